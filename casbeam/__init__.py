@@ -1,0 +1,35 @@
+"""casbeam: modelling and H-infinity vibration control of cable-guyed tapered beams.
+
+The pipeline, one module per stage (lower stages never import higher ones):
+
+``beam``        geometry, material and loads (:class:`TaperedBeam`, :class:`Cable`)
+``elastica``    large-deflection statics as a CasADi collocation BVP (:func:`solve_elastica`)
+``fem``         3D beam finite elements on the deformed shape (:func:`build_fe_model`)
+``modal``       frequencies, mode shapes, plane classification, MAC tracking
+``sensitivity`` exact frequency sensitivities, parameter studies, calibration
+``lti``         a small state-space container, python-control conversion
+``hinf``        H-infinity norm, Riccati and LMI synthesis, weights
+``statespace``  the beam plant (damping, actuator, sensors, modal reduction)
+``simulate``    closed-loop time simulation and metrics
+``paper``       the reference paper's data and its reproduction
+"""
+
+from importlib import import_module as _imp
+
+__version__ = "0.1.0"
+
+_STAGES = (
+    "errors", "beam", "elastica", "fem", "modal", "sensitivity", "lti", "hinf",
+    "statespace", "simulate", "plotting",
+)
+
+__all__ = ["__version__", "paper"]
+for _name in _STAGES:
+    _mod = _imp(f".{_name}", __name__)
+    for _sym in getattr(_mod, "__all__", ()):
+        globals()[_sym] = getattr(_mod, _sym)
+        __all__.append(_sym)
+
+from . import paper  # noqa: E402  (data module, imported after the stages it uses)
+
+del _imp, _name, _mod, _sym

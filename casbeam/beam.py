@@ -1,0 +1,269 @@
+"""Beam geometry, material and loads: the inputs of every casbeam stage.
+
+A :class:`TaperedBeam` is a solid circular rod whose diameter varies along the
+arc length ``s`` (0 at the clamp, ``length`` at the free tip).  By default the
+diameter tapers linearly from ``d_root`` to ``d_tip`` (paper, eq. 6); any other
+profile (stepped, multi-taper, measured) can be given as a callable or as an
+``(s, D)`` table.  A :class:`Cable` pulls the tip towards a fixed anchor with a
+constant tension.
+
+All quantities are SI: metres, newtons, pascals, kilograms.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import _validate as _v
+
+__all__ = ["TaperedBeam", "Cable"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+
+
+@dataclass(frozen=True, eq=False)
+class TaperedBeam:
+    """Solid circular rod with a diameter profile along its arc length.
+
+    Parameters
+    ----------
+    length : float
+        Arc length ``L`` [m], > 0.
+    d_root, d_tip : float
+        Diameter at the clamp (s = 0) and at the tip (s = L) [m], > 0.  With no
+        ``profile`` the diameter is linear in between (paper, eq. 6).
+    E : float
+        Young's modulus [Pa], > 0.
+    rho : float
+        Density [kg/m^3], > 0.
+    nu : float, optional
+        Poisson's ratio, in (-1, 0.5]; sets the shear modulus ``G = E / (2 (1 + nu))``.
+    profile : callable or (s, D) table, optional
+        General diameter profile.  A callable maps arc length(s) [m] to
+        diameter(s) [m] (vectorised); a table is a pair of equal-length arrays
+        ``(s, D)`` with ``s`` non-decreasing from 0 to ``length`` and linear
+        interpolation in between (repeat an ``s`` value to make a step).  When a
+        profile is given, ``d_root`` and ``d_tip`` must match its end values;
+        use :meth:`from_profile` to have them filled in.
+
+    Notes
+    -----
+    Section properties: ``A = pi D^2 / 4``, ``I = pi D^4 / 64`` (eq. 5) and the
+    polar moment ``J = pi D^4 / 32`` (exact torsion constant of a solid circle).
+
+    Examples
+    --------
+    >>> from casbeam import TaperedBeam
+    >>> rod = TaperedBeam(length=0.965, d_root=8.1e-3, d_tip=1.5e-3, E=35e9, rho=2150.0)
+    >>> round(rod.diameter(0.965 / 2) * 1e3, 3)
+    4.8
+    """
+
+    length: float
+    d_root: float
+    d_tip: float
+    E: float
+    rho: float
+    nu: float = 0.3
+    profile: Callable | tuple | None = field(default=None, repr=False)
+    _table: tuple | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
+        set_("length", _v.positive("length", self.length))
+        set_("d_root", _v.positive("d_root", self.d_root))
+        set_("d_tip", _v.positive("d_tip", self.d_tip))
+        set_("E", _v.positive("E", self.E))
+        set_("rho", _v.positive("rho", self.rho))
+        set_("nu", _v.real_scalar("nu", self.nu, low=-1.0, high=0.5, low_open=True))
+        prof = self.profile
+        if prof is None:
+            return
+        if callable(prof):
+            probe = np.asarray(prof(np.linspace(0.0, self.length, 257)), dtype=float)
+            if probe.shape != (257,):
+                raise ValueError("profile callable must map an array of s to an array of "
+                                 f"diameters of the same shape, got shape {probe.shape}")
+            if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
+                raise ValueError("profile must give finite diameters > 0 on [0, length]")
+            ends = probe[0], probe[-1]
+        else:
+            if not isinstance(prof, (tuple, list)) or len(prof) != 2:
+                raise TypeError("profile must be a callable or an (s, D) pair of arrays")
+            s_tab = _v.finite_array("profile s", prof[0], ndim=1)
+            d_tab = _v.finite_array("profile D", prof[1], ndim=1)
+            if s_tab.shape != d_tab.shape or s_tab.size < 2:
+                raise ValueError("profile s and D must have the same length >= 2, got "
+                                 f"{s_tab.size} and {d_tab.size}")
+            if np.any(np.diff(s_tab) < 0):
+                raise ValueError("profile s must be non-decreasing")
+            if abs(s_tab[0]) > 1e-12 * self.length or abs(s_tab[-1] - self.length) > 1e-9 * self.length:
+                raise ValueError(f"profile s must run from 0 to length={self.length}, got "
+                                 f"[{s_tab[0]}, {s_tab[-1]}]")
+            if np.any(d_tab <= 0):
+                raise ValueError("profile D must be > 0 everywhere")
+            s_tab[0], s_tab[-1] = 0.0, self.length
+            set_("_table", (s_tab, d_tab))
+            ends = d_tab[0], d_tab[-1]
+        for name, want, got in (("d_root", ends[0], self.d_root), ("d_tip", ends[1], self.d_tip)):
+            if abs(want - got) > 1e-9 * max(want, got):
+                raise ValueError(f"{name} = {got!r} does not match the profile's end diameter "
+                                 f"{want!r}; use TaperedBeam.from_profile(...)")
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_profile(cls, length: float, profile, E: float, rho: float, nu: float = 0.3
+                     ) -> "TaperedBeam":
+        """Beam with a general diameter profile (callable or ``(s, D)`` table) [m]."""
+        length = _v.positive("length", length)
+        if callable(profile):
+            d0, d1 = (float(v) for v in np.asarray(profile(np.array([0.0, length])), float))
+        else:
+            if not isinstance(profile, (tuple, list)) or len(profile) != 2:
+                raise TypeError("profile must be a callable or an (s, D) pair of arrays")
+            d_tab = _v.finite_array("profile D", profile[1], ndim=1)
+            if d_tab.size < 2:
+                raise ValueError("profile needs at least two points")
+            d0, d1 = d_tab[0], d_tab[-1]
+        return cls(length, d0, d1, E, rho, nu, profile=profile)
+
+    def replace(self, **changes) -> "TaperedBeam":
+        """Copy with some fields changed (validated again)."""
+        if self.profile is not None and ({"d_root", "d_tip"} & set(changes)):
+            raise ValueError("d_root/d_tip cannot be changed on a beam with a general profile")
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def is_linear_taper(self) -> bool:
+        """True when the diameter is the linear taper of eq. 6 (no general profile)."""
+        return self.profile is None
+
+    @property
+    def G(self) -> float:
+        """Shear modulus ``E / (2 (1 + nu))`` [Pa]."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Arc lengths [m] where the profile may have a kink or a step (always includes 0, L)."""
+        if self._table is None:
+            return np.array([0.0, self.length])
+        return np.unique(self._table[0])
+
+    def diameter(self, s) -> np.ndarray | float:
+        """Diameter ``D(s)`` [m] at arc length(s) ``s`` [m] (vectorised)."""
+        s_arr = np.asarray(s, dtype=float)
+        if self.profile is None:
+            d = self.d_root + (self.d_tip - self.d_root) * (s_arr / self.length)
+        elif self._table is not None:
+            d = np.interp(s_arr, *self._table)
+        else:
+            d = np.asarray(self.profile(s_arr), dtype=float).reshape(s_arr.shape)
+        return d if d.ndim else float(d)
+
+    def area(self, s):
+        """Cross-section area ``pi D^2 / 4`` [m^2]."""
+        return np.pi * np.asarray(self.diameter(s)) ** 2 / 4.0
+
+    def inertia(self, s):
+        """Second moment of area ``pi D^4 / 64`` [m^4] (eq. 5)."""
+        return np.pi * np.asarray(self.diameter(s)) ** 4 / 64.0
+
+    def polar(self, s):
+        """Polar moment / torsion constant of a solid circle ``pi D^4 / 32`` [m^4]."""
+        return np.pi * np.asarray(self.diameter(s)) ** 4 / 32.0
+
+    def EA(self, s):
+        """Axial stiffness [N]."""
+        return self.E * self.area(s)
+
+    def EI(self, s):
+        """Bending stiffness [N m^2]."""
+        return self.E * self.inertia(s)
+
+    def GJ(self, s):
+        """Torsional stiffness [N m^2]."""
+        return self.G * self.polar(s)
+
+    def mass_per_length(self, s):
+        """Linear density ``rho A(s)`` [kg/m]."""
+        return self.rho * self.area(s)
+
+    def area_integral(self, s) -> np.ndarray | float:
+        """Integral of ``A`` from 0 to ``s`` [m^3] (exact for tables and the linear taper)."""
+        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        if self.profile is None:
+            d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
+            u = s_arr / L
+            out = np.pi / 4.0 * L * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3.0)
+        else:
+            if self._table is not None:
+                nodes = self.breakpoints
+            else:  # smooth callable: composite Gauss on a fine grid
+                nodes = np.linspace(0.0, self.length, 129)
+            out = np.array([self._integrate_area(nodes, si) for si in s_arr])
+        return out.reshape(np.shape(s)) if np.ndim(s) else float(out[0])
+
+    def _integrate_area(self, nodes, s_end):
+        total = 0.0
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            if a >= s_end:
+                break
+            b = min(b, s_end)
+            if b <= a:
+                continue
+            xs = 0.5 * (a + b) + 0.5 * (b - a) * _GL_X
+            # evaluate strictly inside the segment so steps take the correct side
+            total += 0.5 * (b - a) * float(_GL_W @ self.area(xs))
+        return total
+
+    @property
+    def mass(self) -> float:
+        """Total mass of the rod [kg]."""
+        return self.rho * self.area_integral(self.length)
+
+
+@dataclass(frozen=True)
+class Cable:
+    """Guy cable pulling the beam tip towards a fixed anchor with constant tension.
+
+    Parameters
+    ----------
+    anchor : (float, float)
+        Anchor point (x, y) [m] in the plane of the beam (clamp at the origin, x
+        along the undeformed beam, y up).
+    tension : float
+        Constant cable tension ``P`` [N], >= 0 (the paper's hanging weights over a
+        pulley).  The force on the tip is ``P`` times the unit vector from the tip
+        to the anchor, so its direction depends on the unknown tip position
+        (eq. 4, 11).
+    stiffness : float, optional
+        Axial stiffness of the cable line [N/m], >= 0, used by the finite-element
+        stage as a spring between the tip and its grounding point (1 kN/m in the
+        paper).
+
+    Examples
+    --------
+    >>> from casbeam import Cable
+    >>> Cable(anchor=(0.040, -0.233), tension=0.98, stiffness=1e3).tension
+    0.98
+    """
+
+    anchor: tuple
+    tension: float
+    stiffness: float = 1.0e3
+
+    def __post_init__(self):
+        a = _v.finite_array("anchor", self.anchor, shape=(2,))
+        object.__setattr__(self, "anchor", (float(a[0]), float(a[1])))
+        object.__setattr__(self, "tension", _v.nonnegative("tension", self.tension))
+        object.__setattr__(self, "stiffness", _v.nonnegative("stiffness", self.stiffness))
+
+    def replace(self, **changes) -> "Cable":
+        """Copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)

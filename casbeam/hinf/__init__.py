@@ -1,0 +1,2 @@
+"""H-infinity analysis and synthesis (under construction)."""
+__all__ = []
