@@ -1,2 +1,825 @@
-"""(under construction)"""
-__all__ = []
+"""Closed-loop time simulation of the guyed rod and its performance metrics.
+
+The controller is designed on a reduced plant but always simulated against the
+**full-order** finite-element plant (:meth:`BeamPlant.full_order`), so any
+spillover into unmodelled modes shows up in the response.
+
+Two integrators:
+
+* :func:`simulate_linear` - exact zero-order-hold discretisation.  The input is
+  held constant over each sample ``dt``; the block matrix exponential
+  ``expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]`` gives the state transition
+  without truncation error, so the only errors are round-off (used for the
+  impulse and random responses of the linear closed loop).
+* :func:`simulate` with ``nonlinear=True`` - the servo dead zone, the actuator
+  lag and the unilateral cable (tension ``P0 + f_a >= 0``, clipped) in the loop,
+  integrated by scipy's ``solve_ivp`` with the implicit Radau IIA method (order
+  5).  Why: the full-order FE plant is stiff (with Rayleigh damping the highest
+  FE modes have real poles near ``-tau w^2 ~ -1e7 1/s``), so an explicit method
+  would need steps below 1e-7 s; Radau is L-stable and uses the exact (piecewise
+  constant) Jacobian we pass.  The right-hand side is only piecewise linear
+  (kinks at the dead-zone edges and at the slack limit); terminal events locate
+  each kink and the integration restarts there, so the error control never
+  steps across a non-smooth point, and it also restarts at every input sample
+  (zero-order-hold disturbances are discontinuous there).  With zero dead zone
+  and no saturation it reproduces :func:`simulate_linear` to the integrator
+  tolerance (tested).
+
+Sign conventions follow :mod:`casbeam.statespace`: the controller is ``u = K y``
+(positive feedback convention of :func:`casbeam.hinfsyn`) with ``y`` the sensor
+signal; ``f_a`` > 0 increases the cable tension.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+from scipy import signal as _sig
+from scipy.integrate import solve_ivp
+
+from . import _validate as _v
+from .errors import CasbeamError
+from .statespace import BeamPlant, _abcd
+
+__all__ = [
+    "Disturbance", "impulse_disturbance", "random_disturbance", "series_disturbance",
+    "band_limited_noise", "ClosedLoop", "closed_loop", "TimeResponse", "simulate_linear",
+    "SimulationResult", "simulate", "settling_time", "ResponseMetrics", "response_metrics",
+    "h2_norm",
+]
+
+_TIP = ("tip_x", "tip_y", "tip_z")
+
+
+# ============================================================================ disturbances
+@dataclass(frozen=True, eq=False)
+class Disturbance:
+    """A tip disturbance: an impulse, or a sampled force time series.
+
+    Attributes
+    ----------
+    kind : {"impulse", "series"}
+    direction : str or None
+        For an impulse: ``"x"``, ``"y"`` or ``"z"`` (global axis of the tip force).
+    magnitude : float
+        Impulse [N s] (the tip receives a velocity jump of magnitude / mass).
+    t, values : ndarray or None
+        For a series: uniform sample times [s] (N,) and forces [N] (N, k),
+        held constant over each sample (zero-order hold).
+    directions : tuple of str
+        Which plant disturbance inputs the series columns drive (``"x"``...).
+    """
+
+    kind: str
+    direction: str | None = None
+    magnitude: float = 1.0
+    t: np.ndarray | None = None
+    values: np.ndarray | None = None
+    directions: tuple = ()
+
+
+def impulse_disturbance(direction: str = "y", magnitude: float = 1.0) -> Disturbance:
+    """Impulsive tip force along a global axis, magnitude [N s].
+
+    Examples
+    --------
+    >>> impulse_disturbance("y").direction
+    'y'
+    """
+    if direction not in ("x", "y", "z"):
+        raise ValueError(f"direction must be 'x', 'y' or 'z', got {direction!r}")
+    mag = _v.real_scalar("magnitude", magnitude)
+    return Disturbance("impulse", direction=direction, magnitude=mag)
+
+
+def series_disturbance(t, values, directions: Sequence[str] = ("x", "y")) -> Disturbance:
+    """User-supplied tip force time series (zero-order hold between samples).
+
+    Parameters
+    ----------
+    t : array_like (N,)
+        Uniform sample times [s], strictly increasing.
+    values : array_like (N,) or (N, k)
+        Forces [N]; column ``i`` acts along ``directions[i]``.
+    """
+    t = _uniform_time("t", t)
+    vals = _v.finite_array("values", values)
+    vals = vals.reshape(-1, 1) if vals.ndim == 1 else vals
+    dirs = tuple(directions)
+    if vals.shape != (t.size, len(dirs)):
+        raise ValueError(f"values must have shape ({t.size}, {len(dirs)}) for t of length "
+                         f"{t.size} and directions {dirs}, got {vals.shape}")
+    for d in dirs:
+        if d not in ("x", "y", "z"):
+            raise ValueError(f"directions must be among 'x', 'y', 'z', got {d!r}")
+    return Disturbance("series", t=t, values=vals, directions=dirs)
+
+
+def band_limited_noise(n_samples: int, dt: float, *, n_channels: int = 1, rms: float = 1.0,
+                       bandwidth: float = 50.0, seed: int | None = 0, order: int = 4
+                       ) -> np.ndarray:
+    """Reproducible band-limited Gaussian noise with an exact RMS per channel.
+
+    White Gaussian samples (``numpy.random.default_rng(seed)``) are filtered by
+    a Butterworth low-pass of the given order and cut-off, run forwards and
+    backwards (zero phase, no start-up transient in the kept window), and each
+    channel is rescaled so that its RMS over the window equals ``rms``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples, >= 16.
+    dt : float
+        Sample time [s], > 0.
+    n_channels : int
+        Independent channels (e.g. 2 for simultaneous X and Y forces).
+    rms : float
+        RMS of each channel [N], >= 0.
+    bandwidth : float
+        Cut-off frequency [Hz], in (0, Nyquist = 1 / (2 dt)).
+    seed : int or None
+        Same seed -> same signal.
+
+    Returns
+    -------
+    ndarray (n_samples, n_channels)
+
+    Examples
+    --------
+    >>> w = band_limited_noise(2000, 1e-3, n_channels=2, rms=1.0, seed=3)
+    >>> np.allclose(np.sqrt(np.mean(w**2, axis=0)), 1.0)
+    True
+    """
+    n = int(n_samples)
+    if n < 16:
+        raise ValueError(f"n_samples must be >= 16, got {n_samples!r}")
+    dt = _v.positive("dt", dt)
+    k = int(n_channels)
+    if k < 1:
+        raise ValueError(f"n_channels must be >= 1, got {n_channels!r}")
+    rms = _v.nonnegative("rms", rms)
+    nyq = 0.5 / dt
+    bw = _v.real_scalar("bandwidth", bandwidth, low=0.0, high=nyq, low_open=True, high_open=True)
+    rng = np.random.default_rng(seed)
+    white = rng.standard_normal((n, k))
+    sos = _sig.butter(int(order), bw / nyq, output="sos")
+    col = _sig.sosfiltfilt(sos, white, axis=0)
+    now = np.sqrt(np.mean(col**2, axis=0))
+    return col * (rms / now)
+
+
+def random_disturbance(duration: float, dt: float, *, rms: float = 1.0,
+                       directions: Sequence[str] = ("x", "y"), bandwidth: float = 50.0,
+                       seed: int | None = 0) -> Disturbance:
+    """Simultaneous band-limited random tip forces (paper, Figure 12: 1 N RMS in X and Y).
+
+    Each direction gets an independent channel of :func:`band_limited_noise`
+    with the given RMS [N] over ``[0, duration]``; same seed, same forces.
+    """
+    duration = _v.positive("duration", duration)
+    dt = _v.positive("dt", dt)
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n) * dt
+    vals = band_limited_noise(n, dt, n_channels=len(tuple(directions)), rms=rms,
+                              bandwidth=bandwidth, seed=seed)
+    return series_disturbance(t, vals, directions)
+
+
+# ============================================================================ closed loop
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Plant in feedback with ``u = K (y + n)``; inputs ``[w; n]``.
+
+    Outputs: the plant's physical outputs, then ``"sensor"`` (noise-free
+    measurement), ``"u"`` (controller command) and ``"force"`` (actuator force
+    ``f_a`` acting on the cable, after the lag).  States: plant first
+    (``n_plant`` of them), then the controller.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    input_names: tuple
+    output_names: tuple
+    n_plant: int
+    plant: BeamPlant
+    controller: tuple
+
+    @property
+    def abcd(self):
+        return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
+
+    def is_stable(self) -> bool:
+        """All closed-loop poles in the open left half plane."""
+        return bool(np.max(np.linalg.eigvals(self.A).real) < 0.0)
+
+    def output_index(self, name: str) -> int:
+        try:
+            return self.output_names.index(name)
+        except ValueError:
+            raise ValueError(f"output {name!r} not in {self.output_names}") from None
+
+    def subsystem(self, inputs: Sequence[str], outputs: Sequence[str]) -> tuple:
+        """``(A, B, C, D)`` restricted to named inputs and outputs."""
+        ii = [self.input_names.index(i) for i in inputs]
+        oo = [self.output_index(o) for o in outputs]
+        return self.A, self.B[:, ii], self.C[oo], self.D[np.ix_(oo, ii)]
+
+
+def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -> ClosedLoop:
+    """Interconnect a beam plant with a controller ``u = K y`` (None: open loop).
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        From :func:`casbeam.beam_plant`.  Inputs ``[w; u]``, last output the sensor.
+    controller : LTISystem, StateSpace, (A, B, C, D) or None
+        One input (the sensor signal), one output (the command ``u`` [N]).
+        E.g. ``hinfsyn(...).controller``.
+    full_order : bool
+        Close the loop around the full-order FE plant (default), not the
+        reduced design model.
+
+    Raises
+    ------
+    CasbeamError
+        If the loop is algebraically ill-posed (``1 - Dk Dyu = 0``).
+    """
+    if not isinstance(plant, BeamPlant):
+        raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
+    P = plant.full_order() if full_order else plant
+    A, B, C, D = P.abcd
+    nw = P.n_disturbances
+    n = A.shape[0]
+    if controller is None:
+        Ak, Bk, Ck, Dk = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
+    else:
+        Ak, Bk, Ck, Dk = _abcd(controller)
+        if Bk.shape[1] != 1 or Ck.shape[0] != 1:
+            raise ValueError(f"controller must have 1 input and 1 output, got "
+                             f"{Bk.shape[1]} inputs and {Ck.shape[0]} outputs")
+    nk = Ak.shape[0]
+    Bw, Bu = B[:, :nw], B[:, nw:]
+    Cz, Cy = C[:-1], C[-1:]
+    Dzw, Dzu = D[:-1, :nw], D[:-1, nw:]
+    Dyw, Dyu = D[-1:, :nw], D[-1:, nw:]
+    E = 1.0 - float((Dk @ Dyu)[0, 0])
+    if abs(E) < 1e-12:
+        raise CasbeamError("closed loop is ill-posed: 1 - Dk*Dyu = 0; the controller "
+                           "feedthrough cancels the plant feedthrough, use a strictly proper "
+                           "controller or a model without static correction")
+    # u = Ux [x; xk] + Uw [w; n]  (solve the algebraic loop once)
+    Ux = np.hstack([Dk @ Cy, Ck]) / E
+    Uw = np.hstack([Dk @ Dyw, Dk]) / E
+    Yx = np.hstack([Cy, np.zeros((1, nk))]) + Dyu @ Ux
+    Yw = np.hstack([Dyw, np.ones((1, 1))]) + Dyu @ Uw
+    Acl = np.zeros((n + nk, n + nk))
+    Acl[:n, :n] = A
+    Acl[:n] += Bu @ Ux
+    Acl[n:, n:] = Ak
+    Acl[n:] += Bk @ Yx
+    Bcl = np.zeros((n + nk, nw + 1))
+    Bcl[:n, :nw] = Bw
+    Bcl[:n] += Bu @ Uw
+    Bcl[n:] += Bk @ Yw
+    Cz_cl = np.hstack([Cz, np.zeros((Cz.shape[0], nk))]) + Dzu @ Ux
+    Dz_cl = np.hstack([Dzw, np.zeros((Cz.shape[0], 1))]) + Dzu @ Uw
+    Cy_cl = np.hstack([Cy, np.zeros((1, nk))]) + Dyu @ Ux
+    Dy_cl = np.hstack([Dyw, np.zeros((1, 1))]) + Dyu @ Uw
+    # actuator force: the lag state (last plant state) or gain * command
+    if P.actuator.time_constant is None:
+        Cf, Df = P.actuator.gain * Ux, P.actuator.gain * Uw
+    else:
+        Cf = np.zeros((1, n + nk))
+        Cf[0, n - 1] = 1.0
+        Df = np.zeros((1, nw + 1))
+    Ccl = np.vstack([Cz_cl, Cy_cl, Ux, Cf])
+    Dcl = np.vstack([Dz_cl, Dy_cl, Uw, Df])
+    outs = tuple(P.output_names[:-1]) + ("sensor", "u", "force")
+    ins = tuple(P.input_names[:nw]) + ("noise",)
+    return ClosedLoop(Acl, Bcl, Ccl, Dcl, ins, outs, n, P, (Ak, Bk, Ck, Dk))
+
+
+# ============================================================================ linear path
+@dataclass(frozen=True, eq=False)
+class TimeResponse:
+    """Sampled response of a linear system: ``t`` (N,), ``y`` (N, p), ``x`` (N, n)."""
+
+    t: np.ndarray
+    y: np.ndarray
+    x: np.ndarray
+
+
+def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
+    """Exact zero-order-hold simulation of ``x' = A x + B u, y = C x + D u``.
+
+    Parameters
+    ----------
+    sys : (A, B, C, D), LTISystem, StateSpace or ClosedLoop
+    t : array_like (N,)
+        Uniform time grid [s] starting anywhere.
+    u : array_like (N, m) or None
+        Input samples, held constant on ``[t_k, t_k+1)``; None = zero input.
+    x0 : array_like (n,) or None
+        Initial state (an impulse ``B e_j`` gives the impulse response).
+
+    Returns
+    -------
+    TimeResponse
+
+    Notes
+    -----
+    ``expm([[A, B], [0, 0]] dt)`` yields ``Ad = e^{A dt}`` and
+    ``Bd = int_0^dt e^{A s} ds B`` in one call; the recursion
+    ``x_{k+1} = Ad x_k + Bd u_k`` is then exact for piecewise-constant input.
+
+    Examples
+    --------
+    >>> r = simulate_linear(([[-1.0]], [[0.0]], [[1.0]], [[0.0]]), [0.0, 1.0], x0=[1.0])
+    >>> bool(abs(r.y[1, 0] - np.exp(-1.0)) < 1e-14)
+    True
+    """
+    A, B, C, D = _abcd(sys)
+    t = _uniform_time("t", t)
+    n, m = B.shape
+    N = t.size
+    if u is None:
+        U = np.zeros((N, m))
+    else:
+        U = _v.finite_array("u", u)
+        U = U.reshape(N, -1) if U.ndim == 1 else U
+        if U.shape != (N, m):
+            raise ValueError(f"u must have shape ({N}, {m}), got {U.shape}")
+    x = np.zeros(n) if x0 is None else _v.finite_array("x0", x0).reshape(-1)
+    if x.size != n:
+        raise ValueError(f"x0 must have {n} entries, got {x.size}")
+    dt = t[1] - t[0] if N > 1 else 0.0
+    big = np.zeros((n + m, n + m))
+    big[:n, :n] = A
+    big[:n, n:] = B
+    Phi = sla.expm(big * dt)
+    Ad, Bd = Phi[:n, :n], Phi[:n, n:]
+    X = np.empty((N, n))
+    X[0] = x
+    # the recursion is a sequential dependence; Bd u precomputed as one matrix product
+    BU = U @ Bd.T
+    AdT = Ad.T
+    for k in range(N - 1):
+        X[k + 1] = X[k] @ AdT + BU[k]
+    Y = X @ C.T + U @ D.T
+    if not np.all(np.isfinite(Y)):
+        raise CasbeamError("linear simulation overflowed (unstable system or huge dt); "
+                           "check the closed-loop poles")
+    return TimeResponse(t, Y, X)
+
+
+# ============================================================================ full simulation
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Closed-loop (or open-loop) time response of the beam.
+
+    Attributes
+    ----------
+    t : ndarray (N,) [s]
+    tip : ndarray (N, 3)
+        Tip displacement (x, y, z) from the static shape [m] (zeros for
+        components the plant does not output).
+    sensor : ndarray (N,)
+        Measured signal (noise-free) [sensor units].
+    command : ndarray (N,)
+        Controller command ``u`` [N].
+    force : ndarray (N,)
+        Actuator force ``f_a`` actually applied to the cable (after dead zone,
+        lag and the slack clip) [N].
+    tension : ndarray (N,) or None
+        Cable tension ``P0 + f_a`` [N] (None if the plant has no pretension).
+    slack : ndarray of bool (N,)
+        Where the requested tension ``P0 + f_a`` is < 0 (cable slack).
+    disturbance : ndarray (N, n_w)
+        Disturbance force samples [N] (zeros for an impulse).
+    nonlinear : bool
+    stats : dict
+    """
+
+    t: np.ndarray
+    tip: np.ndarray
+    sensor: np.ndarray
+    command: np.ndarray
+    force: np.ndarray
+    tension: np.ndarray | None
+    slack: np.ndarray
+    disturbance: np.ndarray
+    nonlinear: bool
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def tip_norm(self) -> np.ndarray:
+        """Euclidean norm of the tip displacement [m]."""
+        return np.linalg.norm(self.tip, axis=1)
+
+    @property
+    def slack_fraction(self) -> float:
+        return float(np.mean(self.slack))
+
+
+def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
+             nonlinear: bool = False, saturate: bool = True, noise_seed: int | None = None,
+             rtol: float = 1e-8, atol: float = 1e-12, full_order: bool = True
+             ) -> SimulationResult:
+    """Time simulation of the (full-order) beam plant with an optional controller.
+
+    Parameters
+    ----------
+    plant : BeamPlant
+    controller : LTISystem, StateSpace, (A, B, C, D) or None (open loop)
+    t : array_like
+        Uniform time grid [s] starting at 0; a series disturbance must be
+        sampled on the same grid.
+    disturbance : Disturbance
+        :func:`impulse_disturbance`, :func:`random_disturbance` or
+        :func:`series_disturbance`.
+    nonlinear : bool
+        Include the actuator dead zone (``plant.actuator.dead_zone``) and,
+        with ``saturate``, the unilateral cable (tension clipped at 0).  Uses
+        ``solve_ivp`` (Radau); see the module notes.
+    saturate : bool
+        Clip the cable force at ``-P0`` (nonlinear path only; the linear path
+        reports ``slack`` without clipping).
+    noise_seed : int or None
+        If given and ``plant.sensor.noise_rms > 0``, add white measurement noise.
+    rtol, atol : float
+        Radau tolerances (nonlinear path).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    cl = closed_loop(plant, controller, full_order=full_order)
+    t = _uniform_time("t", t)
+    P = cl.plant
+    nw = P.n_disturbances
+    dist_names = [n[2:] for n in P.input_names[:nw]]
+    W = np.zeros((t.size, nw))
+    x0 = np.zeros(cl.A.shape[0])
+    if not isinstance(disturbance, Disturbance):
+        raise TypeError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
+    if disturbance.kind == "impulse":
+        if disturbance.direction not in dist_names:
+            raise ValueError(f"impulse direction {disturbance.direction!r} is not a disturbance "
+                             f"input of this plant ({dist_names})")
+        j = dist_names.index(disturbance.direction)
+        x0 = cl.B[:, j] * disturbance.magnitude
+    else:
+        if disturbance.t.size != t.size or not np.allclose(disturbance.t, t, rtol=0,
+                                                           atol=1e-9 * max(1.0, t[-1])):
+            raise ValueError("the series disturbance must be sampled on the simulation grid t")
+        for c, d in enumerate(disturbance.directions):
+            if d not in dist_names:
+                raise ValueError(f"series direction {d!r} is not a disturbance input of this "
+                                 f"plant ({dist_names})")
+            W[:, dist_names.index(d)] += disturbance.values[:, c]
+    noise = np.zeros(t.size)
+    if noise_seed is not None and P.sensor.noise_rms > 0:
+        noise = np.random.default_rng(noise_seed).standard_normal(t.size) * P.sensor.noise_rms
+    U = np.column_stack([W, noise])
+    if nonlinear:
+        Y, stats = _simulate_nonlinear(cl, t, U, x0, saturate, rtol, atol)
+    else:
+        Y = simulate_linear(cl, t, U, x0).y
+        stats = {"method": "zoh-expm"}
+    tip = np.zeros((t.size, 3))
+    for k, name in enumerate(_TIP):
+        if name in cl.output_names:
+            tip[:, k] = Y[:, cl.output_index(name)]
+    force = Y[:, cl.output_index("force")]
+    pre = P.pretension
+    tension = None if pre is None else pre + force
+    slack = np.zeros(t.size, bool) if pre is None else (pre + stats.pop("requested", force)) < 0
+    return SimulationResult(t, tip, Y[:, cl.output_index("sensor")], Y[:, cl.output_index("u")],
+                            force, tension, slack, W, nonlinear, stats)
+
+
+def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
+    """Radau integration of the loop with dead zone / lag / slack clip (see module notes)."""
+    P = cl.plant
+    nw = P.n_disturbances
+    As, Bs, Cs, Ds = P.structural.first_order()  # full order (closed_loop used full_order)
+    if np.any(Ds[-1, nw:] != 0):
+        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
+                           "sensor (no static correction); simulate the full-order plant")
+    Ak, Bk, Ck, Dk = cl.controller
+    ns, nk = As.shape[0], Ak.shape[0]
+    lag = P.actuator.time_constant
+    g = P.actuator.gain
+    half = 0.5 * P.actuator.dead_zone
+    f_min = -P.pretension if (saturate and P.pretension is not None) else -np.inf
+    nf = 0 if lag is None else 1
+    # state layout: [structural (ns); lag (nf); controller (nk)] = closed-loop layout of cl
+    Bw, bu = Bs[:, :nw], Bs[:, nw]
+    Cy, Dyw = Cs[-1], Ds[-1, :nw]
+
+    def command(X, w, nse):
+        y = Cy @ X[:ns] + Dyw @ w + nse
+        return float(Ck[0] @ X[ns + nf:]) + Dk[0, 0] * y, y
+
+    def dead(uc):
+        return np.sign(uc) * max(abs(uc) - half, 0.0)
+
+    def forces(X, w, nse):
+        uc, y = command(X, w, nse)
+        fd = g * dead(uc)
+        f_req = X[ns] if lag is not None else fd
+        return uc, y, fd, f_req, max(f_req, f_min)
+
+    def jac_matrix(X, w, nse):
+        uc, _, _, f_req, _ = forces(X, w, nse)
+        J = np.zeros((ns + nf + nk, ns + nf + nk))
+        J[:ns, :ns] = As
+        J[ns + nf:, :ns] = np.outer(Bk[:, 0], Cy) if nk else 0.0
+        if nk:
+            J[ns + nf:, ns + nf:] = Ak
+        du_dX = np.zeros(ns + nf + nk)
+        du_dX[:ns] = Dk[0, 0] * Cy
+        if nk:
+            du_dX[ns + nf:] = Ck[0]
+        active_dz = abs(uc) > half
+        if lag is None:
+            if active_dz and f_req > f_min:
+                J[:ns] += np.outer(bu, g * du_dX)
+        else:
+            if f_req > f_min:
+                J[:ns, ns] = bu
+            J[ns, ns] = -1.0 / lag
+            if active_dz:
+                J[ns] += g * du_dX / lag
+        return J
+
+    def rhs(_t, X, w, nse):
+        uc, y, fd, f_req, f = forces(X, w, nse)
+        dX = np.empty_like(X)
+        dX[:ns] = As @ X[:ns] + Bw @ w + bu * f
+        if lag is not None:
+            dX[ns] = (fd - X[ns]) / lag
+        if nk:
+            dX[ns + nf:] = Ak @ X[ns + nf:] + Bk[:, 0] * y
+        return dX
+
+    def make_events():
+        evs = []
+        if half > 0:
+            for s in (half, -half):
+                ev = (lambda _t, X, w, nse, s=s: command(X, w, nse)[0] - s)
+                ev.terminal = True
+                evs.append(ev)
+        if np.isfinite(f_min):
+            if lag is None:
+                ev = (lambda _t, X, w, nse: forces(X, w, nse)[3] - f_min)
+            else:
+                ev = (lambda _t, X, w, nse: X[ns] - f_min)
+            ev.terminal = True
+            evs.append(ev)
+        return evs
+
+    events = make_events() or None
+    X = x0.copy()
+    N = t.size
+    out = np.empty((N, cl.C.shape[0]))
+    requested = np.empty(N)
+    n_events = 0
+    n_fev = 0
+
+    def record(k, X, w, nse):
+        uc, y, fd, f_req, f = forces(X, w, nse)
+        z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ w
+        out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ w], [uc], [f]])
+        requested[k] = f_req
+
+    for k in range(N):
+        w, nse = U[k, :nw], U[k, nw]
+        record(k, X, w, nse)
+        if k == N - 1:
+            break
+        t0, t1 = t[k], t[k + 1]
+        guard = 0
+        while t0 < t1 - 1e-15 * max(1.0, t1):
+            sol = solve_ivp(rhs, (t0, t1), X, method="Radau", args=(w, nse), rtol=rtol,
+                            atol=atol, jac=lambda _t, X, w, nse: jac_matrix(X, w, nse),
+                            events=events)
+            n_fev += sol.nfev
+            if sol.status < 0:
+                raise CasbeamError(f"Radau integration failed at t = {t0:.6g} s: {sol.message}; "
+                                   "try a smaller sample time or looser tolerances")
+            X = sol.y[:, -1]
+            if sol.status == 1:  # stopped at a kink: step a hair past it and restart
+                n_events += 1
+                t_ev = sol.t[-1]
+                nudge = min(1e-9 * max(1.0, t1), t1 - t_ev)
+                X = X + nudge * rhs(t_ev, X, w, nse)
+                t0 = t_ev + nudge
+                guard += 1
+                if guard > 10_000:
+                    raise CasbeamError("too many dead-zone/slack switchings in one sample "
+                                       "(chattering); increase the dead zone or the actuator lag")
+            else:
+                t0 = t1
+    # the cl output order: physical..., sensor, u, force
+    stats = {"method": "radau-events", "n_events": n_events, "nfev": n_fev,
+             "requested": requested}
+    return out, stats
+
+
+# ============================================================================ metrics
+def settling_time(t, y, band: float = 0.02) -> float:
+    """Time after which ``|y|`` stays within ``band`` times its peak ``max |y|``.
+
+    Definition used throughout casbeam: the last sample time at which
+    ``|y(t)| > band * max|y|`` (the end of the 2 % envelope), with ``y`` a
+    response that decays to zero (impulse response).  Returns ``t[0]`` if
+    ``y`` is identically zero; returns ``t[-1]`` (not settled within the
+    window) if the last sample is still outside the band.
+
+    Examples
+    --------
+    >>> tt = np.linspace(0, 10, 10001)
+    >>> round(settling_time(tt, np.exp(-tt)), 3)  # exp(-t) = 0.02 at t = ln 50
+    3.912
+    """
+    t = np.asarray(t, dtype=float)
+    a = np.abs(np.asarray(y, dtype=float))
+    band = _v.real_scalar("band", band, low=0.0, high=1.0, low_open=True, high_open=True)
+    if a.shape != t.shape:
+        raise ValueError(f"y must have the shape of t {t.shape}, got {a.shape}")
+    peak = a.max() if a.size else 0.0
+    if peak == 0.0:
+        return float(t[0])
+    out = np.flatnonzero(a > band * peak)
+    return float(t[out[-1]])
+
+
+def h2_norm(sys) -> float:
+    """H2 norm of a stable strictly proper system (controllability Gramian).
+
+    ``||G||_2^2 = trace(C P C^T)`` with ``A P + P A^T + B B^T = 0``.  Returns
+    ``inf`` for a nonzero ``D`` or an unstable ``A``.
+    """
+    A, B, C, D = _abcd(sys)
+    if A.shape[0] and np.max(np.linalg.eigvals(A).real) >= 0:
+        return float("inf")
+    if np.any(D != 0):
+        return float("inf")
+    Pg = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    return float(np.sqrt(max(np.trace(C @ Pg @ C.T), 0.0)))
+
+
+@dataclass(frozen=True)
+class ResponseMetrics:
+    """Numbers that summarise a closed-loop design (all SI).
+
+    Attributes
+    ----------
+    settling_time_open_s, settling_time_closed_s : float
+        2 % settling of the tip-displacement norm after a tip impulse (see
+        :func:`settling_time`).
+    peak_open_m, peak_closed_m : float
+        Peak tip displacement norm in the impulse response [m].
+    rms_open_m, rms_closed_m : float
+        RMS of the tip displacement norm under the random disturbance [m].
+    rms_ratio : float
+        ``rms_closed / rms_open``.
+    peak_force_N, rms_force_N : float
+        Peak |f_a| and RMS f_a in the random test [N].
+    min_pretension_taut_N : float
+        ``max(-f_a)`` in the random test: the least pretension that keeps the
+        cable taut under this design and disturbance [N].
+    slack_fraction : float
+        Fraction of the random test during which ``P0 + f_a < 0``.
+    hinf_norm, h2_norm : float
+        Of the closed loop from the disturbances to the tip displacements.
+    hinf_norm_open, h2_norm_open : float
+    dc_compliance_open, dc_compliance_closed : float
+        Largest singular value of the static map from tip forces to tip
+        displacements [m/N].
+    stable : bool
+        Full-order closed loop stable.
+    """
+
+    settling_time_open_s: float
+    settling_time_closed_s: float
+    peak_open_m: float
+    peak_closed_m: float
+    rms_open_m: float
+    rms_closed_m: float
+    rms_ratio: float
+    peak_force_N: float
+    rms_force_N: float
+    min_pretension_taut_N: float
+    slack_fraction: float
+    hinf_norm: float
+    h2_norm: float
+    hinf_norm_open: float
+    h2_norm_open: float
+    dc_compliance_open: float
+    dc_compliance_closed: float
+    stable: bool
+
+    def as_dict(self) -> dict:
+        return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
+                for k, v in self.__dict__.items()}
+
+
+def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "y",
+                     t_impulse: float = 6.0, dt_impulse: float = 1e-3,
+                     random: Disturbance | None = None, random_duration: float = 10.0,
+                     random_dt: float = 1e-3, random_seed: int = 0,
+                     random_bandwidth: float = 50.0) -> ResponseMetrics:
+    """Impulse and random tests of a design on the full-order plant, as numbers.
+
+    The impulse [1 N s] acts at the tip along ``impulse_direction``; the random
+    test (default) applies independent 1 N RMS band-limited forces along every
+    disturbance input of the plant (the paper's X and Y).
+    """
+    cl_open = closed_loop(plant, None)
+    cl = closed_loop(plant, controller)
+    stable = cl.is_stable()
+    ti = np.arange(int(round(t_impulse / dt_impulse)) + 1) * dt_impulse
+    imp = impulse_disturbance(impulse_direction)
+    if random is None:
+        dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
+        random = random_disturbance(random_duration, random_dt, rms=1.0, directions=dirs,
+                                    bandwidth=random_bandwidth, seed=random_seed)
+    tr = random.t
+    ro = simulate(plant, None, t=ti, disturbance=imp)
+    if not stable:
+        nan = float("nan")
+        return ResponseMetrics(settling_time(ti, ro.tip_norm), float("inf"),
+                               float(ro.tip_norm.max()), float("inf"), nan, float("inf"),
+                               float("inf"), float("inf"), float("inf"), float("inf"), nan,
+                               float("inf"), float("inf"), nan, nan, nan, nan, False)
+    rc = simulate(plant, controller, t=ti, disturbance=imp)
+    qo = simulate(plant, None, t=tr, disturbance=random)
+    qc = simulate(plant, controller, t=tr, disturbance=random)
+    rms_o = float(np.sqrt(np.mean(qo.tip_norm**2)))
+    rms_c = float(np.sqrt(np.mean(qc.tip_norm**2)))
+    dist = list(cl.input_names[:plant.n_disturbances])
+    tips = [o for o in _TIP if o in cl.output_names]
+    so = cl_open.subsystem(dist, tips)
+    sc = cl.subsystem(dist, tips)
+    hinf_c, hinf_o = _hinf(sc), _hinf(so)
+    dco = np.linalg.norm(_dc(so), 2)
+    dcc = np.linalg.norm(_dc(sc), 2)
+    slack = qc.slack_fraction if plant.pretension is not None else float("nan")
+    return ResponseMetrics(
+        settling_time(ti, ro.tip_norm), settling_time(ti, rc.tip_norm),
+        float(ro.tip_norm.max()), float(rc.tip_norm.max()), rms_o, rms_c, rms_c / rms_o,
+        float(np.max(np.abs(qc.force))), float(np.sqrt(np.mean(qc.force**2))),
+        float(max(0.0, -qc.force.min())), slack, hinf_c, h2_norm(sc), hinf_o, h2_norm(so),
+        float(dco), float(dcc), stable)
+
+
+# ============================================================================ private
+def _uniform_time(name, t) -> np.ndarray:
+    t = _v.finite_array(name, t, ndim=1)
+    if t.size < 1:
+        raise ValueError(f"{name} must have at least one sample")
+    if t.size > 1:
+        d = np.diff(t)
+        if np.any(d <= 0) or np.ptp(d) > 1e-9 * max(d[0], 1e-300) * t.size:
+            raise ValueError(f"{name} must be a uniform, strictly increasing time grid")
+    return t
+
+
+def _dc(sys):
+    A, B, C, D = sys
+    return D - C @ np.linalg.solve(A, B)
+
+
+def _hinf(sys) -> float:
+    """H-infinity norm via casbeam.hinf when available, else a dense frequency sweep."""
+    try:
+        from .hinf import hinfnorm  # the Hamiltonian algorithm (hinf issue)
+    except ImportError:
+        hinfnorm = None
+    if hinfnorm is not None:
+        return float(hinfnorm(sys)[0])
+    return _hinf_sweep(sys)
+
+
+def _hinf_sweep(sys, n: int = 4000) -> float:
+    """Peak singular value on a log grid refined around the modal frequencies."""
+    A, B, C, D = sys
+    lam = np.linalg.eigvals(A)
+    if np.max(lam.real) >= 0:
+        return float("inf")
+    wn = np.abs(lam)
+    w = np.unique(np.concatenate([np.logspace(-2, 5, n), wn[wn > 0],
+                                  np.abs(lam.imag[lam.imag > 0])]))
+    I = np.eye(A.shape[0])
+    best = np.linalg.norm(_dc(sys), 2)
+    for wi in w:
+        G = C @ np.linalg.solve(1j * wi * I - A, B) + D
+        best = max(best, np.linalg.svd(G, compute_uv=False)[0])
+    return float(best)

@@ -575,13 +575,22 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
 
 
 def plant_from_arrays(M, K, B_w, b_u, C_q, *, C_v=None, damping=None, actuator=None,
-                      sensor_row=None, output_names=None) -> BeamPlant:
+                      sensor_row=None, output_names=None, disturbance_names=None,
+                      pretension: float | None = None) -> BeamPlant:
     """:class:`BeamPlant` from plain second-order arrays (no FE model needed).
 
     ``B_w`` (n, nw) disturbance inputs, ``b_u`` (n,) actuator input, ``C_q``
     (p, n) physical outputs; the sensor signal (last output) is ``sensor_row``
-    (n,) applied to ``q`` (default: the last row of ``C_q``).  Useful for
-    textbook checks (a single damped mode, a two-mass chain).
+    (n,) applied to ``q`` (default: the last row of ``C_q``).  Disturbance
+    inputs are named ``w_x, w_y, w_z`` (or ``w_<name>`` for ``disturbance_names``),
+    ``pretension`` [N] is the static cable tension used for slack checks.
+    Useful for textbook checks (a single damped mode, a two-mass chain).
+
+    Examples
+    --------
+    >>> G = plant_from_arrays([[1.0]], [[100.0]], [[1.0]], [1.0], [[1.0]])
+    >>> G.input_names, G.output_names
+    (('w_x', 'u'), ('y0', 'sensor'))
     """
     B_w = np.atleast_2d(_v.finite_array("B_w", B_w))
     n = _dense("M", M).shape[0]
@@ -595,7 +604,12 @@ def plant_from_arrays(M, K, B_w, b_u, C_q, *, C_v=None, damping=None, actuator=N
         Cv[:-1] = np.atleast_2d(_v.finite_array("C_v", C_v))
     names_out = (tuple(output_names) if output_names is not None
                  else tuple(f"y{i}" for i in range(C_q.shape[0]))) + ("sensor",)
-    names_in = tuple(f"w_{i}" for i in range(B_w.shape[1])) + ("u",)
+    nw = B_w.shape[1]
+    dn = tuple(disturbance_names) if disturbance_names is not None else ("x", "y", "z")[:nw]
+    if len(dn) != nw:
+        raise ValueError(f"need {nw} disturbance_names, got {disturbance_names!r}")
+    names_in = tuple(f"w_{d}" for d in dn) + ("u",)
+    pre = None if pretension is None else _v.nonnegative("pretension", pretension)
     damping = RayleighDamping() if damping is None else damping
     full = structural_model(M, K, np.hstack([B_w, b_u]), Cq, Cv=Cv, damping=damping,
                             input_names=names_in, output_names=names_out)
@@ -603,7 +617,7 @@ def plant_from_arrays(M, K, B_w, b_u, C_q, *, C_v=None, damping=None, actuator=N
     full = replace(full, omega=omega)
     planes_all = np.full(omega.size, "in-plane")
     return _assemble(full, full, None, planes_all, omega, actuator or Actuator(), Sensor(),
-                     damping, None, False, B_w.shape[1], phi)
+                     damping, pre, False, nw, phi)
 
 
 def append_actuator(A, B, C, D, actuator: Actuator, *, control_column: int = -1):
