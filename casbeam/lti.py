@@ -1,2 +1,402 @@
-"""(under construction)"""
-__all__ = []
+"""A small, validated continuous-time state-space container and the operations H-infinity needs.
+
+Everything here is generic linear-systems code (no beams).  Conventions:
+
+* continuous time, ``x' = A x + B u``, ``y = C x + D u``;
+* a feedback controller acts as ``u = K y`` (positive feedback into the plant's control input,
+  the convention of MATLAB / python-control ``hinfsyn`` and of Zhou, Doyle & Glover, *Robust and
+  Optimal Control*, 1996); the closed loop of a generalized plant ``P`` with ``K`` is the lower
+  linear fractional transformation ``F_l(P, K)`` (:func:`lft`).
+
+python-control is an optional dependency: it is imported only by :meth:`LTISystem.to_control`
+and :func:`from_control`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from numbers import Real
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ._validate import finite_array, nonnegative
+
+__all__ = [
+    "LTISystem",
+    "as_lti",
+    "from_control",
+    "static_gain",
+    "series",
+    "parallel",
+    "append",
+    "feedback",
+    "lft",
+    "partition",
+    "poles",
+    "is_stable",
+    "freqresp",
+    "sigma",
+    "dcgain",
+    "h2norm",
+    "balance",
+    "similarity_transform",
+]
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)  # own copy, so freezing it never touches user data
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class LTISystem:
+    """Continuous-time state-space system ``x' = A x + B u, y = C x + D u``.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        Real finite matrices of shapes (n, n), (n, m), (p, n), (p, m).  ``n = 0`` (a static gain)
+        is allowed; pass ``A = np.zeros((0, 0))``, ``B = np.zeros((0, m))``, ``C = np.zeros((p, 0))``
+        or use :func:`static_gain`.  The arrays are copied and made read-only.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[2.0]], [[0.0]])   # 2/(s+1)
+    >>> float(dcgain(g)[0, 0])
+    2.0
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def __post_init__(self) -> None:
+        A = finite_array("A", self.A)
+        B = finite_array("B", self.B)
+        C = finite_array("C", self.C)
+        D = finite_array("D", self.D)
+        if D.ndim == 0:
+            D = D.reshape(1, 1)
+        if A.size == 0:
+            A = A.reshape(0, 0)
+        if A.ndim != 2 or A.shape[0] != A.shape[1]:
+            raise ValueError(f"A must be a square matrix (n, n), got shape {A.shape}")
+        n = A.shape[0]
+        if D.ndim != 2:
+            raise ValueError(f"D must be a 2-D matrix (p, m), got shape {D.shape}")
+        p, m = D.shape
+        if B.size == 0:
+            B = B.reshape(n, m)
+        if C.size == 0:
+            C = C.reshape(p, n)
+        if B.ndim != 2 or B.shape != (n, m):
+            raise ValueError(f"B must have shape (n, m) = ({n}, {m}) to match A and D, got {B.shape}")
+        if C.ndim != 2 or C.shape != (p, n):
+            raise ValueError(f"C must have shape (p, n) = ({p}, {n}) to match A and D, got {C.shape}")
+        for name, val in (("A", A), ("B", B), ("C", C), ("D", D)):
+            object.__setattr__(self, name, _readonly(val))
+
+    @property
+    def nstates(self) -> int:
+        """Number of states n."""
+        return self.A.shape[0]
+
+    @property
+    def ninputs(self) -> int:
+        """Number of inputs m."""
+        return self.D.shape[1]
+
+    @property
+    def noutputs(self) -> int:
+        """Number of outputs p."""
+        return self.D.shape[0]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(noutputs, ninputs)."""
+        return self.D.shape
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Writable copies of (A, B, C, D)."""
+        return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
+
+    def to_control(self):
+        """Return a python-control ``StateSpace`` (continuous time).
+
+        Raises
+        ------
+        ImportError
+            If python-control is not installed (``pip install control``).
+        """
+        try:
+            import control
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("LTISystem.to_control() needs python-control: pip install control") from exc
+        return control.ss(self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy())
+
+    def __repr__(self) -> str:
+        return f"LTISystem(nstates={self.nstates}, ninputs={self.ninputs}, noutputs={self.noutputs})"
+
+
+def static_gain(D) -> LTISystem:
+    """A static gain ``y = D u`` as an :class:`LTISystem` with no states."""
+    D = finite_array("D", D)
+    if D.ndim == 0:
+        D = D.reshape(1, 1)
+    if D.ndim != 2:
+        raise ValueError(f"D must be a scalar or a 2-D matrix, got shape {D.shape}")
+    p, m = D.shape
+    return LTISystem(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), D)
+
+
+def from_control(sys) -> LTISystem:
+    """Convert a python-control ``StateSpace`` (or ``TransferFunction``) to :class:`LTISystem`."""
+    try:
+        import control
+    except ImportError as exc:  # pragma: no cover
+        raise ImportError("from_control() needs python-control: pip install control") from exc
+    if isinstance(sys, control.TransferFunction):
+        sys = control.ss(sys)
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"sys must be a python-control StateSpace, got {type(sys).__name__}")
+    if sys.dt not in (0, None):
+        raise ValueError(f"sys must be continuous time (dt = 0), got dt = {sys.dt!r}")
+    return LTISystem(sys.A, sys.B, sys.C, sys.D)
+
+
+def as_lti(obj: Any) -> LTISystem:
+    """Coerce ``obj`` to an :class:`LTISystem`.
+
+    Accepts an :class:`LTISystem` (returned as is), a python-control ``StateSpace`` or
+    ``TransferFunction``, an ``(A, B, C, D)`` tuple/list, a 2-D array (static gain) or a real
+    scalar (1x1 static gain).
+    """
+    if isinstance(obj, LTISystem):
+        return obj
+    if isinstance(obj, (tuple, list)):
+        if len(obj) != 4:
+            raise ValueError(f"a state-space tuple must be (A, B, C, D), got a sequence of length {len(obj)}")
+        return LTISystem(*obj)
+    if isinstance(obj, np.ndarray) or (isinstance(obj, Real) and not isinstance(obj, bool)):
+        return static_gain(obj)
+    mod = type(obj).__module__ or ""
+    if mod.startswith("control"):
+        return from_control(obj)
+    raise TypeError(
+        "expected an LTISystem, a python-control StateSpace, an (A, B, C, D) tuple or a static "
+        f"gain matrix, got {type(obj).__name__}"
+    )
+
+
+def series(sys1, sys2) -> LTISystem:
+    """Series connection ``y = sys2(sys1(u))`` (``sys1`` first; same order as ``control.series``)."""
+    g1, g2 = as_lti(sys1), as_lti(sys2)
+    if g2.ninputs != g1.noutputs:
+        raise ValueError(f"series: sys2 has {g2.ninputs} inputs but sys1 has {g1.noutputs} outputs")
+    n1, n2 = g1.nstates, g2.nstates
+    A = np.block([[g1.A, np.zeros((n1, n2))], [g2.B @ g1.C, g2.A]])
+    B = np.vstack([g1.B, g2.B @ g1.D])
+    C = np.hstack([g2.D @ g1.C, g2.C])
+    return LTISystem(A, B, C, g2.D @ g1.D)
+
+
+def parallel(sys1, sys2) -> LTISystem:
+    """Parallel connection ``y = sys1(u) + sys2(u)``."""
+    g1, g2 = as_lti(sys1), as_lti(sys2)
+    if g1.shape != g2.shape:
+        raise ValueError(f"parallel: shapes differ, {g1.shape} vs {g2.shape}")
+    return LTISystem(sla.block_diag(g1.A, g2.A), np.vstack([g1.B, g2.B]),
+                     np.hstack([g1.C, g2.C]), g1.D + g2.D)
+
+
+def append(*systems) -> LTISystem:
+    """Block-diagonal stacking: inputs and outputs concatenated, no coupling."""
+    gs = [as_lti(s) for s in systems]
+    if not gs:
+        raise ValueError("append needs at least one system")
+    return LTISystem(sla.block_diag(*[g.A for g in gs]), sla.block_diag(*[g.B for g in gs]),
+                     sla.block_diag(*[g.C for g in gs]), sla.block_diag(*[g.D for g in gs]))
+
+
+def lft(P, K, nmeas: int | None = None, ncon: int | None = None) -> LTISystem:
+    """Lower linear fractional transformation ``F_l(P, K)`` (closed loop ``w -> z``).
+
+    ``P`` maps ``[w; u] -> [z; y]`` where the last ``ncon`` inputs are ``u`` and the last
+    ``nmeas`` outputs are ``y``; the controller closes ``u = K y`` (positive feedback).
+
+    Parameters
+    ----------
+    P : LTISystem or compatible
+        Generalized plant.
+    K : LTISystem or compatible
+        Controller with ``nmeas`` inputs and ``ncon`` outputs.
+    nmeas, ncon : int, optional
+        Partition sizes; default to ``K.ninputs`` and ``K.noutputs``.
+
+    Raises
+    ------
+    ValueError
+        If the sizes do not match or the loop is ill-posed (``I - D22 DK`` singular).
+
+    Examples
+    --------
+    >>> P = LTISystem([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 1.0], [1.0, 0.0]])
+    >>> K = LTISystem([[-3.0]], [[1.0]], [[-1.0]], [[0.0]])
+    >>> lft(P, K).nstates
+    2
+    """
+    P, K = as_lti(P), as_lti(K)
+    nmeas = K.ninputs if nmeas is None else int(nmeas)
+    ncon = K.noutputs if ncon is None else int(ncon)
+    _check_partition(P, nmeas, ncon)
+    if K.shape != (ncon, nmeas):
+        raise ValueError(f"K must have {nmeas} inputs and {ncon} outputs, got shape {K.shape}")
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
+    Ak, Bk, Ck, Dk = K.A, K.B, K.C, K.D
+    M = np.eye(nmeas) - D22 @ Dk
+    if np.linalg.cond(M) > 1e12:
+        raise ValueError("lft: the loop is ill-posed, I - D22*DK is singular")
+    F = np.linalg.inv(M)
+    # y = F (C2 x + D22 Ck xk + D21 w);  u = Ck xk + Dk y
+    Yx, Yk, Yw = F @ C2, F @ D22 @ Ck, F @ D21
+    Ux, Uk, Uw = Dk @ Yx, Ck + Dk @ Yk, Dk @ Yw
+    Acl = np.block([[A + B2 @ Ux, B2 @ Uk], [Bk @ Yx, Ak + Bk @ Yk]])
+    Bcl = np.vstack([B1 + B2 @ Uw, Bk @ Yw])
+    Ccl = np.hstack([C1 + D12 @ Ux, D12 @ Uk])
+    Dcl = D11 + D12 @ Uw
+    return LTISystem(Acl, Bcl, Ccl, Dcl)
+
+
+def feedback(sys1, sys2, sign: int = -1) -> LTISystem:
+    """Closed loop ``y = sys1 (r + sign * sys2 y)`` (negative feedback by default)."""
+    G, K = as_lti(sys1), as_lti(sys2)
+    if sign not in (-1, 1):
+        raise ValueError(f"sign must be -1 or +1, got {sign!r}")
+    p, m = G.shape
+    if K.shape != (m, p):
+        raise ValueError(f"feedback: sys2 must have shape ({m}, {p}), got {K.shape}")
+    P = LTISystem(G.A, np.hstack([G.B, G.B]), np.vstack([G.C, G.C]), np.block([[G.D, G.D], [G.D, G.D]]))
+    Ks = LTISystem(K.A, K.B, sign * K.C, sign * K.D)
+    return lft(P, Ks, p, m)
+
+
+def _check_partition(P: LTISystem, nmeas: int, ncon: int) -> None:
+    for name, v, top, what in (("nmeas", nmeas, P.noutputs, "outputs"), ("ncon", ncon, P.ninputs, "inputs")):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{name} must be an int, got {v!r}")
+        if not 1 <= v < top:
+            raise ValueError(
+                f"{name} = {v} is out of range: the plant has {top} {what}, so {name} must be in "
+                f"[1, {top - 1}] (at least one exogenous signal must remain)"
+            )
+
+
+def partition(P, nmeas: int, ncon: int):
+    """Split a generalized plant into ``A, B1, B2, C1, C2, D11, D12, D21, D22``."""
+    P = as_lti(P)
+    _check_partition(P, nmeas, ncon)
+    m1, p1 = P.ninputs - ncon, P.noutputs - nmeas
+    A, B, C, D = P.matrices()
+    return (A, B[:, :m1], B[:, m1:], C[:p1], C[p1:], D[:p1, :m1], D[:p1, m1:], D[p1:, :m1], D[p1:, m1:])
+
+
+def poles(sys) -> np.ndarray:
+    """Eigenvalues of A (rad/s)."""
+    return np.linalg.eigvals(as_lti(sys).A)
+
+
+def is_stable(sys, margin: float = 0.0) -> bool:
+    """True if every pole has real part ``< -margin`` (``margin >= 0``, rad/s)."""
+    margin = nonnegative("margin", margin)
+    p = poles(sys)
+    return bool(p.size == 0 or np.max(p.real) < -margin)
+
+
+def freqresp(sys, w) -> np.ndarray:
+    """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s."""
+    g = as_lti(sys)
+    w = finite_array("w", w).reshape(-1)
+    n = g.nstates
+    out = np.empty((w.size, g.noutputs, g.ninputs), dtype=complex)
+    if n == 0:
+        out[:] = g.D
+        return out
+    # Hessenberg form once: each frequency then costs one O(n^2)-structured solve on a small matrix
+    H, Q = sla.hessenberg(g.A, calc_q=True)
+    Bq, Cq = Q.T @ g.B, g.C @ Q
+    eye = np.eye(n)
+    for k, wk in enumerate(w):
+        out[k] = Cq @ np.linalg.solve(1j * wk * eye - H, Bq) + g.D
+    return out
+
+
+def sigma(sys, w) -> np.ndarray:
+    """Singular values of ``G(j w)``, shape (len(w), min(p, m)), descending."""
+    return np.linalg.svd(freqresp(sys, w), compute_uv=False)
+
+
+def dcgain(sys) -> np.ndarray:
+    """Static gain ``D - C A^{-1} B``.
+
+    Raises
+    ------
+    ValueError
+        If A is singular (a pole at s = 0 makes the DC gain infinite).
+    """
+    g = as_lti(sys)
+    if g.nstates == 0:
+        return g.D.copy()
+    if np.linalg.cond(g.A) > 1e14:
+        raise ValueError("dcgain: A is singular (pole at s = 0), the DC gain is infinite")
+    return g.D - g.C @ np.linalg.solve(g.A, g.B)
+
+
+def h2norm(sys) -> float:
+    """H2 norm ``sqrt(trace(C P C'))`` with ``A P + P A' + B B' = 0``.
+
+    Returns ``inf`` for an unstable system or one with ``D != 0`` (the H2 norm is infinite).
+    """
+    g = as_lti(sys)
+    if np.any(g.D != 0) or not is_stable(g):
+        return float("inf")
+    if g.nstates == 0:
+        return 0.0
+    Pc = sla.solve_continuous_lyapunov(g.A, -g.B @ g.B.T)
+    return float(np.sqrt(max(np.trace(g.C @ Pc @ g.C.T), 0.0)))
+
+
+def similarity_transform(sys, T) -> LTISystem:
+    """State change ``x = T x_new``: returns ``(T^{-1} A T, T^{-1} B, C T, D)``."""
+    g = as_lti(sys)
+    T = finite_array("T", T, shape=(g.nstates, g.nstates))
+    Ti = np.linalg.inv(T)
+    return LTISystem(Ti @ g.A @ T, Ti @ g.B, g.C @ T, g.D)
+
+
+def balance(sys) -> tuple[LTISystem, np.ndarray]:
+    """Diagonal state scaling that balances the row/column norms of ``[[A, B], [C, 0]]``.
+
+    Improves the conditioning of Hamiltonian and SDP computations without changing the
+    input-output map.  Returns ``(balanced_system, t)`` with ``x = diag(t) x_new``.
+    """
+    g = as_lti(sys)
+    n = g.nstates
+    if n == 0:
+        return g, np.ones(0)
+    # Balance the state block together with (aggregated) input/output couplings so that B and C
+    # do not end up badly scaled; only the first n scalings are applied (states).
+    bn = np.linalg.norm(g.B, axis=1) if g.ninputs else np.zeros(n)
+    cn = np.linalg.norm(g.C, axis=0) if g.noutputs else np.zeros(n)
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = g.A
+    M[:n, n] = bn
+    M[n, :n] = cn
+    _, (s, _perm) = sla.matrix_balance(M, permute=False, separate=True)
+    t = s[:n] / s[n]
+    # powers of two: exact in floating point
+    return LTISystem(g.A * (1.0 / t)[:, None] * t[None, :], g.B / t[:, None], g.C * t[None, :], g.D), t

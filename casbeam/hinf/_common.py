@@ -1,0 +1,146 @@
+"""Shared pieces of the H-infinity synthesis methods: the result type, plant preprocessing,
+D22 loop shifting and the independent closed-loop verification."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import SynthesisError
+from ..lti import LTISystem, as_lti, is_stable, lft, partition
+from .norm import hinfnorm
+
+__all__ = ["HinfResult"]
+
+#: closed-loop norm may exceed the certified gamma by this relative amount (hinfnorm rounding)
+NORM_RTOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class HinfResult:
+    """Result of an H-infinity synthesis.
+
+    Attributes
+    ----------
+    gamma : float
+        Certified performance level: the closed loop is stable and
+        ``closed_loop_norm <= gamma * (1 + 1e-6)`` (checked, not assumed).
+    controller : LTISystem
+        Controller ``K`` with ``u = K y`` (``.A .B .C .D``; ``.to_control()`` for python-control).
+        For state-feedback designs a static gain ``u = F x`` (``D = F``, no states).
+    closed_loop : LTISystem
+        ``T_zw = F_l(P, K)`` built from the *original* plant.
+    closed_loop_norm : float
+        ``||T_zw||_inf`` computed independently by :func:`hinfnorm`.
+    method : str
+        ``"riccati"``, ``"lmi"``, ``"lmi-state-feedback"`` or ``"lmi-multimodel"``.
+    solve_time : float
+        Wall time of the synthesis in s (excluding the final verification).
+    status : str
+        Solver status (``"optimal"``, ``"optimal_inaccurate"``, ...).
+    diagnostics : dict
+        Method-specific numbers (gamma iterations and bounds, Riccati margins, SDP solver name,
+        compile/solve times, ...).
+    """
+
+    gamma: float
+    controller: LTISystem
+    closed_loop: LTISystem
+    closed_loop_norm: float
+    method: str
+    solve_time: float
+    status: str
+    diagnostics: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return (f"HinfResult(method={self.method!r}, gamma={self.gamma:.6g}, "
+                f"closed_loop_norm={self.closed_loop_norm:.6g}, controller_order="
+                f"{self.controller.nstates}, status={self.status!r})")
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A partitioned generalized plant (private working form)."""
+
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    D22: np.ndarray
+
+    @property
+    def dims(self) -> tuple[int, int, int, int, int]:
+        """n, m1, m2, p1, p2."""
+        return (self.A.shape[0], self.B1.shape[1], self.B2.shape[1], self.C1.shape[0],
+                self.C2.shape[0])
+
+    def to_lti(self) -> LTISystem:
+        return LTISystem(self.A, np.hstack([self.B1, self.B2]), np.vstack([self.C1, self.C2]),
+                         np.block([[self.D11, self.D12], [self.D21, self.D22]]))
+
+
+def as_partitioned(P, nmeas: int, ncon: int) -> tuple[LTISystem, Plant]:
+    """Validate and partition a generalized plant."""
+    try:
+        Pl = as_lti(P)
+    except TypeError as exc:
+        raise TypeError(f"P: {exc}") from None
+    return Pl, Plant(*partition(Pl, nmeas, ncon))
+
+
+def balanced(pl: Plant) -> Plant:
+    """Diagonal state scaling (powers of two) of the plant; the input-output map is unchanged."""
+    from ..lti import balance
+    G, t = balance(pl.to_lti())
+    n, m1, m2, p1, p2 = pl.dims
+    return Plant(G.A, G.B[:, :m1], G.B[:, m1:], G.C[:p1], G.C[p1:], pl.D11, pl.D12, pl.D21,
+                 pl.D22)
+
+
+def without_d22(pl: Plant) -> Plant:
+    """The plant with D22 = 0 (loop shifting: design for y0 = y - D22 u)."""
+    return Plant(pl.A, pl.B1, pl.B2, pl.C1, pl.C2, pl.D11, pl.D12, pl.D21, np.zeros_like(pl.D22))
+
+
+def restore_d22(K0: LTISystem, D22: np.ndarray) -> LTISystem:
+    """Controller for the real plant from ``K0`` designed for D22 = 0.
+
+    ``K0`` acts on ``y0 = y - D22 u``; closing that inner loop gives
+    ``K = K0 (I + D22 K0)^-1`` in state space.
+    """
+    if not np.any(D22):
+        return K0
+    Ak, Bk, Ck, Dk = K0.matrices()
+    M = np.eye(Dk.shape[0]) + Dk @ D22
+    if np.linalg.cond(M) > 1e12:
+        raise SynthesisError("the loop shift for D22 is ill-posed: I + DK*D22 is singular. "
+                             "Hint: perturb D22 or use a strictly proper controller")
+    E = np.linalg.inv(M)
+    return LTISystem(Ak - Bk @ D22 @ E @ Ck, Bk @ (np.eye(D22.shape[0]) - D22 @ E @ Dk), E @ Ck, E @ Dk)
+
+
+def verify(P: LTISystem, K: LTISystem, nmeas: int, ncon: int, gamma: float
+           ) -> tuple[bool, LTISystem, float, str]:
+    """Independent check of a controller: (ok, closed loop, its norm, reason if not ok)."""
+    try:
+        cl = lft(P, K, nmeas, ncon)
+    except ValueError as exc:
+        return False, None, float("inf"), str(exc)
+    if not is_stable(cl):
+        return False, cl, float("inf"), "closed loop is unstable"
+    nrm, _ = hinfnorm(cl)
+    if not nrm <= gamma * (1.0 + NORM_RTOL):
+        return False, cl, nrm, f"closed-loop norm {nrm:.9g} exceeds gamma {gamma:.9g}"
+    return True, cl, nrm, ""
+
+
+def result(gamma: float, K: LTISystem, cl: LTISystem, nrm: float, method: str, t: float,
+           status: str, diag: dict[str, Any]) -> HinfResult:
+    return HinfResult(gamma=float(gamma), controller=K, closed_loop=cl, closed_loop_norm=float(nrm),
+                      method=method, solve_time=float(t), status=status, diagnostics=dict(diag))
