@@ -52,6 +52,7 @@ _COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
 _AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]),
          "z": np.array([0.0, 0.0, 1.0])}
 _OUT_OF_PLANE = ("uz", "rx", "ry")
+_VELOCITY_OF = {"tip_vx": "tip_x", "tip_vy": "tip_y", "tip_vz": "tip_z", "cable_v": "cable"}
 _OUTPUT_NAMES = ("tip_x", "tip_y", "tip_z", "cable",
                  "tip_vx", "tip_vy", "tip_vz", "cable_v")
 
@@ -547,8 +548,8 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
     Cq = np.zeros((len(phys), n))
     Cv = np.zeros((len(phys), n))
     for i, name in enumerate(phys):
-        if name.endswith("_v") or name.startswith("tip_v"):
-            Cv[i] = rows[name.replace("_v", "").replace("tip_v", "tip_")]
+        if name in _VELOCITY_OF:
+            Cv[i] = rows[_VELOCITY_OF[name]]
         else:
             Cq[i] = rows[name]
     Cq[-1] *= sensor.gain
