@@ -529,34 +529,104 @@ class _Collocation:
         Jw, Jp = self.jacobians(w, p)
         return -spla.splu(Jw).solve(Jp @ dp)
 
-    def continuation(self, w_a, p_a, p_b, max_jump, min_step=1e-5, stats=None):
-        """Follow the solution path from (w_a, p_a) to p_b, t in [0, 1], tangent predictor."""
-        t, dt = 0.0, 1.0
-        w = w_a
+    def continuation(self, w_a, p_a, p_b, max_jump, min_step=1e-6, stats=None, max_steps=2000):
+        """Pseudo-arclength continuation of g(w, p_a + t (p_b - p_a)) = 0 from t = 0 to t = 1.
+
+        Follows the solution curve through limit points (where natural continuation in t
+        fails), so the result is the equilibrium reached *continuously* from (w_a, p_a).
+        """
+        dp = p_b - p_a
+        n = self.n
+
+        def jac_aug(w, t):
+            Jw, Jp = self.jacobians(w, p_a + t * dp)
+            return Jw, Jp @ dp
+
+        def tangent(w, t, v_prev):
+            Jw, Jt = jac_aug(w, t)
+            A = _bordered(Jw, Jt, v_prev)
+            rhs = np.zeros(n + 1)
+            rhs[n] = 1.0
+            v = spla.splu(A).solve(rhs)
+            return v / np.linalg.norm(v)
+
+        w, t = w_a.copy(), 0.0
+        v = np.zeros(n + 1)
+        v[n] = 1.0
+        v = tangent(w, t, v)
+        if v[n] < 0:
+            v = -v
+        ds = 1.0
         steps = 0
         last_res = np.inf
-        while t < 1.0:
-            dt = min(dt, 1.0 - t)
-            p_t = p_a + t * (p_b - p_a)
-            w_pred = w + dt * self.tangent(w, p_t, p_b - p_a)
-            w_new, ok, it, res = self.newton(w_pred, p_a + (t + dt) * (p_b - p_a))
+        while True:
             steps += 1
-            last_res = res
-            if ok and np.max(np.abs(w_new - w_pred)) <= max_jump:
-                t, w = t + dt, w_new
-                dt *= 2.0 if it <= 4 else 1.0
-            else:
-                dt *= 0.5
-                if dt < min_step:
+            if steps > max_steps:
+                raise ConvergenceError("continuation exceeded its step budget", residual=last_res,
+                                       hint="try a sweep with intermediate loads")
+            z_pred = np.concatenate([w, [t]]) + ds * v
+            z, ok, it, last_res = self._arclength_corrector(z_pred, v, p_a, dp)
+            jump = np.max(np.abs(z - z_pred)) if ok else np.inf
+            if not ok or jump > max_jump:
+                ds *= 0.5
+                if ds < min_step:
                     raise ConvergenceError(
-                        f"load continuation stalled at t = {t:.6f} of the path "
-                        f"(step {dt:.2e} < {min_step:.0e})", residual=last_res,
-                        hint="the load path may pass a limit point (the rod snaps or curls past "
-                             "itself); try n_intervals larger, a smaller load, or a sweep "
-                             "(solve_elastica_sweep) with finer steps")
+                        f"load continuation stalled at t = {t:.6f} of the load path "
+                        f"(arclength step {ds:.1e})", residual=last_res,
+                        hint="the tip may be reaching the cable anchor or the rod touching "
+                             "itself; try n_intervals larger or a smaller load")
+                continue
+            w_new, t_new = z[:n], z[n]
+            if self.has_cable:
+                anchor = (p_a + t_new * dp)[[_IDX["anchor_x"], _IDX["anchor_y"]]]
+                gap = float(np.hypot(*(w_new[-4:-2] - anchor)))
+                if gap < 1e-3 * self.L:
+                    raise ConvergenceError(
+                        f"the tip reaches the cable anchor at t = {t_new:.4f} of the load path "
+                        f"(cable length {gap:.2e} m): no equilibrium with a finite cable beyond it",
+                        hint="reduce the tension or move the anchor farther from the rod")
+            if t_new >= 1.0:
+                # land exactly on t = 1 from the bracketing pair (secant guess, plain Newton)
+                frac = (1.0 - t) / (t_new - t)
+                w_guess = w + frac * (w_new - w)
+                w_fin, ok1, _, res1 = self.newton(w_guess, p_b)
+                if ok1 and np.max(np.abs(w_fin - w_guess)) <= max_jump:
+                    w = w_fin
+                    break
+                ds *= 0.5
+                continue
+            v_new = tangent(w_new, t_new, v)
+            if v_new @ v < 0:
+                v_new = -v_new
+            w, t, v = w_new, t_new, v_new
+            ds = min(ds * (1.6 if it <= 4 else 1.0), 4.0)
         if stats is not None:
             stats["continuation_steps"] = stats.get("continuation_steps", 0) + steps
         return w
+
+    def _arclength_corrector(self, z0, v, p_a, dp, max_iter=12):
+        n = self.n
+        z = z0.copy()
+        res = np.inf
+        for it in range(1, max_iter + 1):
+            w, t = z[:n], z[n]
+            p = p_a + t * dp
+            g = np.asarray(self.g(w, p)).ravel()
+            F = np.concatenate([g, [v @ (z - z0)]])
+            res = float(np.max(np.abs(g)))
+            if not np.all(np.isfinite(F)):
+                return z, False, it, np.inf
+            if res <= self.tol * 1e-2:
+                return z, True, it, res
+            Jw, Jp = self.jacobians(w, p)
+            A = _bordered(Jw, Jp @ dp, v)
+            try:
+                z = z - spla.splu(A).solve(F)
+            except RuntimeError:  # singular augmented Jacobian
+                return z, False, it, res
+        w, t = z[:n], z[n]
+        res = self.residual_norm(w, p_a + t * dp)
+        return z, res <= self.tol, max_iter, res
 
     # -- post-processing --------------------------------------------------------------------
     def locate(self, u):
@@ -601,6 +671,14 @@ class _Collocation:
         Jp = _split(Jp, 8, _NP, n)
         return (np.einsum("ink,nk->in", JX, dX) + np.einsum("ink,k->in", JrL, drL)
                 + np.einsum("ink,k->in", Jp, dp))
+
+
+def _bordered(Jw, col, row):
+    """Sparse [[Jw, col], [row^T]] of the arclength-augmented system."""
+    n = Jw.shape[0]
+    return sp.bmat([[Jw, sp.csc_matrix(col.reshape(n, 1))],
+                    [sp.csc_matrix(row[:n].reshape(1, n)), sp.csc_matrix([[row[n]]])]],
+                   format="csc")
 
 
 def _split(M, rows, cols, n):
