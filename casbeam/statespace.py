@@ -46,6 +46,7 @@ __all__ = [
     "RayleighDamping", "ModalDamping", "Actuator", "Sensor", "SecondOrderModel",
     "BeamPlant", "structural_model", "beam_plant", "plant_from_arrays",
     "modal_reduce", "append_actuator", "plant_to_control", "plant_from_control",
+    "DesignWeights", "DesignProblem", "design_plant",
 ]
 
 _COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -774,3 +775,188 @@ def _select_modes(omega, planes_all, modes, planes, n_modes):
     if k < 1 or k > cand.size:
         raise ValueError(f"n_modes = {n_modes!r} out of range [1, {cand.size}]")
     return cand[:k]
+
+
+# ============================================================================ design plant
+@dataclass(frozen=True)
+class DesignWeights:
+    """Weights of the paper's Figure 8 interconnection (our choice; the paper does not state them).
+
+    The generalized plant has inputs ``[d; n; u]`` and outputs ``[Wp y_p; Wu u; y_s]``:
+
+    * ``d`` - tip disturbance forces (one per plant disturbance input), scaled
+      by the static weight ``Wd = disturbance`` [N per unit d];
+    * ``n`` - sensor noise, static weight ``Wn = noise`` [sensor units];
+    * ``Wp`` - first-order low-pass on each performance output
+      (``performance_outputs``, tip displacements [m]): DC gain ``perf_dc``
+      [1/m], ``|Wp| = perf_dc / sqrt(2)`` at ``perf_crossover`` [rad/s],
+      high-frequency gain ``perf_hf``; it emphasises the band of the two
+      design modes (36.2 and 152 rad/s in the paper);
+    * ``Wu`` - first-order high-pass on the command [1/N]: ``control_dc`` at DC,
+      ``3 * control_dc`` at ``control_crossover`` [rad/s], ``control_hf`` at
+      high frequency; it penalises control effort above the design band so
+      the controller rolls off before the unmodelled modes (spillover).
+
+    Each first-order weight is ``W(s) = (h s + g a) / (s + a)`` with DC gain
+    ``g``, high-frequency gain ``h`` and ``a`` set so that ``|W(j wc)| = m``
+    (the form of MATLAB's ``makeweight``).
+
+    Examples
+    --------
+    >>> w = DesignWeights()
+    >>> abs(w.frequency_response("perf", [w.perf_crossover])[0]) / w.perf_dc  # doctest: +ELLIPSIS
+    0.7071...
+    """
+
+    perf_dc: float = 100.0
+    perf_crossover: float = 200.0
+    perf_hf: float = 0.1
+    control_dc: float = 0.1
+    control_crossover: float = 100.0
+    control_hf: float = 100.0
+    disturbance: float = 1.0
+    noise: float = 1e-4
+    performance_outputs: tuple = ("tip_x", "tip_y")
+
+    def __post_init__(self):
+        for k in ("perf_dc", "perf_crossover", "perf_hf", "control_dc", "control_crossover",
+                  "control_hf", "disturbance", "noise"):
+            object.__setattr__(self, k, _v.positive(k, getattr(self, k)))
+        if not self.perf_hf < self.perf_dc / np.sqrt(2) < self.perf_dc:
+            raise ValueError(f"Wp must be low-pass: need perf_hf < perf_dc/sqrt(2), got "
+                             f"perf_hf={self.perf_hf!r}, perf_dc={self.perf_dc!r}")
+        if not self.control_dc < 3 * self.control_dc < self.control_hf:
+            raise ValueError(f"Wu must be high-pass: need control_hf > 3 control_dc, got "
+                             f"control_hf={self.control_hf!r}, control_dc={self.control_dc!r}")
+        outs = tuple(self.performance_outputs)
+        if not outs or any(o not in _OUTPUT_NAMES for o in outs):
+            raise ValueError(f"performance_outputs must be among {_OUTPUT_NAMES}, got {outs!r}")
+        object.__setattr__(self, "performance_outputs", outs)
+
+    def _abcd(self, which: str):
+        if which == "perf":
+            return _first_order_weight(self.perf_dc, self.perf_crossover,
+                                       self.perf_dc / np.sqrt(2), self.perf_hf)
+        if which == "control":
+            return _first_order_weight(self.control_dc, self.control_crossover,
+                                       3 * self.control_dc, self.control_hf)
+        raise ValueError(f"which must be 'perf' or 'control', got {which!r}")
+
+    def frequency_response(self, which: str, omega) -> np.ndarray:
+        """Complex response of ``Wp`` (``"perf"``) or ``Wu`` (``"control"``) at ``omega`` [rad/s]."""
+        a, b, c, d = self._abcd(which)
+        s = 1j * np.asarray(omega, dtype=float)
+        return d + c * b / (s - a)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignProblem:
+    """A weighted H-infinity design problem built on a beam plant.
+
+    Attributes
+    ----------
+    plant : BeamPlant
+        Full-order plant (simulation, validation).
+    design : BeamPlant
+        Reduced plant the controller is designed on.
+    weights : DesignWeights
+    generalized : tuple (A, B, C, D)
+        Generalized plant, inputs ``[d..., n, u]``, outputs ``[z_p..., z_u, y]``
+        (``nmeas = ncon = 1``); see :func:`design_plant`.
+    input_names, output_names : tuple of str
+    open_loop_norm : float
+        Weighted H-infinity norm from ``[d; n]`` to ``[z_p; z_u]`` with ``u = 0``
+        (the paper's "without control" 3.8326, with its own weights).
+    """
+
+    plant: BeamPlant
+    design: BeamPlant
+    weights: DesignWeights
+    generalized: tuple
+    input_names: tuple
+    output_names: tuple
+    open_loop_norm: float
+
+    def as_lti(self):
+        cls = getattr(_lti, "LTISystem", None)
+        return self.generalized if cls is None else cls(*self.generalized)
+
+
+def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
+                 plant: BeamPlant | None = None) -> DesignProblem:
+    """Generalized plant of the paper's Figure 8 for a (reduced) beam plant.
+
+    ``z_p = Wp y_p``, ``z_u = Wu u``, ``y = y_s + Wn n`` with ``y_p`` the
+    performance outputs and ``y_s`` the sensor signal of ``G`` driven by
+    ``Wd d`` and the command ``u``.
+
+    Parameters
+    ----------
+    G : BeamPlant
+        Design model (e.g. two in-plane modes); must have the weights'
+        ``performance_outputs`` among its outputs.
+    weights : DesignWeights, optional
+    plant : BeamPlant, optional
+        Full-order plant kept in the result (default ``G.full_order()``).
+
+    Returns
+    -------
+    DesignProblem
+    """
+    if not isinstance(G, BeamPlant):
+        raise TypeError(f"G must be a BeamPlant, got {type(G).__name__}")
+    W = DesignWeights() if weights is None else weights
+    perf = [G.output_index(o) for o in W.performance_outputs]
+    A, B, C, D = G.abcd
+    nw = G.n_disturbances
+    ng, npf = A.shape[0], len(perf)
+    ap, bp, cp, dp = W._abcd("perf")
+    au, bu, cu, du = W._abcd("control")
+    Cp, Dp = C[perf], D[perf]
+    Cs, Ds = C[-1:], D[-1:]
+    n = ng + npf + 1
+    AA = np.zeros((n, n))
+    BB = np.zeros((n, nw + 2))
+    CC = np.zeros((npf + 2, n))
+    DD = np.zeros((npf + 2, nw + 2))
+    wd = W.disturbance
+    AA[:ng, :ng] = A
+    BB[:ng, :nw] = B[:, :nw] * wd
+    BB[:ng, -1] = B[:, -1]
+    for i in range(npf):  # one first-order Wp state per performance output
+        k = ng + i
+        AA[k, k] = ap
+        AA[k, :ng] = bp * Cp[i]
+        BB[k, :nw] = bp * Dp[i, :nw] * wd
+        BB[k, -1] = bp * Dp[i, -1]
+        CC[i, :ng] = dp * Cp[i]
+        CC[i, k] = cp
+        DD[i, :nw] = dp * Dp[i, :nw] * wd
+        DD[i, -1] = dp * Dp[i, -1]
+    ku = ng + npf
+    AA[ku, ku] = au
+    BB[ku, -1] = bu
+    CC[npf, ku] = cu
+    DD[npf, -1] = du
+    CC[-1, :ng] = Cs[0]
+    DD[-1, :nw] = Ds[0, :nw] * wd
+    DD[-1, nw] = W.noise
+    DD[-1, -1] = Ds[0, -1]
+    gen = (AA, BB, CC, DD)
+    names_in = tuple(f"d_{nm[2:]}" for nm in G.input_names[:nw]) + ("n", "u")
+    names_out = tuple(f"z_{o}" for o in W.performance_outputs) + ("z_u", "y")
+    open_sys = (AA, BB[:, :-1], CC[:-1], DD[:-1, :-1])
+    return DesignProblem(G.full_order() if plant is None else plant, G, W, gen, names_in,
+                         names_out, _weighted_norm(open_sys))
+
+
+def _first_order_weight(dc, wc, mag, hf):
+    """Scalar ``(a, b, c, d)`` of ``W(s) = (hf s + dc a) / (s + a)`` with ``|W(j wc)| = mag``."""
+    a = wc * np.sqrt((mag**2 - hf**2) / (dc**2 - mag**2))
+    return -a, 1.0, a * (dc - hf), hf
+
+
+def _weighted_norm(sys) -> float:
+    from .hinf import hinfnorm  # lti < hinf; statespace may use both
+
+    return float(hinfnorm(sys)[0])
