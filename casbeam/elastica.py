@@ -516,6 +516,17 @@ class _Collocation:
         Jw, Jp = self.jac(w, p)
         return _to_csc(Jw), _to_csc(Jp)
 
+    def factorized(self, w, p):
+        """(solve, Jp dense, sign of det Jw) from a sparse LU of the residual Jacobian.
+
+        SuperLU (single-threaded) rather than dense LAPACK: on small machines a threaded
+        BLAS under load made a 200x200 dense LU 300x slower than this.
+        """
+        Jw, Jp = self.jacobians(w, p)
+        fac = spla.splu(Jw)
+        sign = np.prod(np.sign(fac.U.diagonal())) * _parity(fac.perm_r) * _parity(fac.perm_c)
+        return fac.solve, Jp.toarray(), int(sign)
+
     def newton(self, w0, p):
         """One root-finder call; returns (w, converged, iterations, residual)."""
         w = np.asarray(self.rf(w0, p)).ravel()
@@ -764,8 +775,8 @@ class _CollocationImpl:
 
     def _dw_all(self):
         if self._dw is None:
-            Jw, Jp = self.prob.jacobians(self.w, self.p)
-            self._dw = -spla.splu(Jw).solve(Jp.toarray())  # (n, _NP)
+            solve, Jp, _ = self.prob.factorized(self.w, self.p)
+            self._dw = -solve(Jp)  # (n, _NP)
         return self._dw
 
     def sensitivity(self, sol, parameter):
@@ -1083,22 +1094,19 @@ def _jacobian_sign(sol) -> int:
     impl = sol._impl
     if not isinstance(impl, _CollocationImpl):
         return 0
-    Jw, _ = impl.prob.jacobians(impl.w, impl.p)
-    lu = spla.splu(Jw)
-    diag = lu.U.diagonal()
-    sign = np.prod(np.sign(diag))
-    # permutation parity of the row and column orderings
-    for perm in (lu.perm_r, lu.perm_c):
-        sign *= _parity(perm)
-    return int(sign)
+    return impl.prob.factorized(impl.w, impl.p)[2]
 
 
 def _parity(perm) -> int:
-    perm = np.asarray(perm).copy()
-    parity = 1
+    """Sign of a permutation, (-1)^(n - number of cycles)."""
+    perm = np.asarray(perm)
+    seen = np.zeros(len(perm), bool)
+    cycles = 0
     for i in range(len(perm)):
-        while perm[i] != i:
-            j = perm[i]
-            perm[i], perm[j] = perm[j], perm[i]
-            parity = -parity
-    return parity
+        if not seen[i]:
+            cycles += 1
+            j = i
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+    return -1 if (len(perm) - cycles) % 2 else 1
