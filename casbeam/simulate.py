@@ -48,7 +48,8 @@ __all__ = [
     "Disturbance", "impulse_disturbance", "random_disturbance", "series_disturbance",
     "band_limited_noise", "ClosedLoop", "closed_loop", "TimeResponse", "simulate_linear",
     "SimulationResult", "simulate", "settling_time", "ResponseMetrics", "response_metrics",
-    "h2_norm",
+    "h2_norm", "PAPER_TARGETS", "DesignCaseResult", "paper_weights", "design_controller",
+    "evaluate_design", "paper_design_case",
 ]
 
 _TIP = ("tip_x", "tip_y", "tip_z")
@@ -742,42 +743,10 @@ def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "
     test (default) applies independent 1 N RMS band-limited forces along every
     disturbance input of the plant (the paper's X and Y).
     """
-    cl_open = closed_loop(plant, None)
-    cl = closed_loop(plant, controller)
-    stable = cl.is_stable()
-    ti = np.arange(int(round(t_impulse / dt_impulse)) + 1) * dt_impulse
-    imp = impulse_disturbance(impulse_direction)
-    if random is None:
-        dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
-        random = random_disturbance(random_duration, random_dt, rms=1.0, directions=dirs,
-                                    bandwidth=random_bandwidth, seed=random_seed)
-    tr = random.t
-    ro = simulate(plant, None, t=ti, disturbance=imp)
-    if not stable:
-        nan = float("nan")
-        return ResponseMetrics(settling_time(ti, ro.tip_norm), float("inf"),
-                               float(ro.tip_norm.max()), float("inf"), nan, float("inf"),
-                               float("inf"), float("inf"), float("inf"), float("inf"), nan,
-                               float("inf"), float("inf"), nan, nan, nan, nan, False)
-    rc = simulate(plant, controller, t=ti, disturbance=imp)
-    qo = simulate(plant, None, t=tr, disturbance=random)
-    qc = simulate(plant, controller, t=tr, disturbance=random)
-    rms_o = float(np.sqrt(np.mean(qo.tip_norm**2)))
-    rms_c = float(np.sqrt(np.mean(qc.tip_norm**2)))
-    dist = list(cl.input_names[:plant.n_disturbances])
-    tips = [o for o in _TIP if o in cl.output_names]
-    so = cl_open.subsystem(dist, tips)
-    sc = cl.subsystem(dist, tips)
-    hinf_c, hinf_o = _hinf(sc), _hinf(so)
-    dco = np.linalg.norm(_dc(so), 2)
-    dcc = np.linalg.norm(_dc(sc), 2)
-    slack = qc.slack_fraction if plant.pretension is not None else float("nan")
-    return ResponseMetrics(
-        settling_time(ti, ro.tip_norm), settling_time(ti, rc.tip_norm),
-        float(ro.tip_norm.max()), float(rc.tip_norm.max()), rms_o, rms_c, rms_c / rms_o,
-        float(np.max(np.abs(qc.force))), float(np.sqrt(np.mean(qc.force**2))),
-        float(max(0.0, -qc.force.min())), slack, hinf_c, h2_norm(sc), hinf_o, h2_norm(so),
-        float(dco), float(dcc), stable)
+    return _tests(plant, controller, impulse_direction=impulse_direction, t_impulse=t_impulse,
+                  dt_impulse=dt_impulse, random=random, random_duration=random_duration,
+                  random_dt=random_dt, random_seed=random_seed,
+                  random_bandwidth=random_bandwidth)[0]
 
 
 # ============================================================================ private
@@ -823,3 +792,232 @@ def _hinf_sweep(sys, n: int = 4000) -> float:
         G = C @ np.linalg.solve(1j * wi * I - A, B) + D
         best = max(best, np.linalg.svd(G, compute_uv=False)[0])
     return float(best)
+
+
+# ============================================================================ paper design case
+#: Targets of the issue for the "as reproduced" model (full-order closed loop).
+PAPER_TARGETS = {"settling_time_closed_s_max": 0.5, "settling_time_open_s_min": 5.0,
+                 "rms_ratio_max": 0.22}
+
+
+@dataclass(frozen=True, eq=False)
+class DesignCaseResult:
+    """Everything measured on one design of the paper's case.
+
+    The numbers are in :attr:`metrics` (a :class:`ResponseMetrics`); its
+    fields are also readable directly on this object
+    (``result.settling_time_closed_s``).  :meth:`as_dict` gives a flat dict of
+    plain numbers for ``results.json``.
+
+    Attributes
+    ----------
+    name, variant, method, rod : str
+    config : int
+    pretension_N : float
+        Static cable tension of the case [N].
+    design_modes_rad_s : ndarray
+        Natural frequencies of the modes kept in the design model [rad/s].
+    gamma : float
+        H-infinity level certified by the synthesis (weighted, design model).
+    open_loop_weighted_norm : float
+        ``||T_zw||_inf`` of the weighted design plant with ``u = 0``.
+    closed_loop_weighted_norm : float
+        Independently computed ``||F_l(P, K)||_inf`` (design model).
+    metrics : ResponseMetrics
+        Full-order closed-loop numbers (impulse and random tests).
+    problem : DesignProblem
+    synthesis : HinfResult
+    responses : dict of SimulationResult
+        ``impulse_open``, ``impulse_closed``, ``random_open``, ``random_closed``.
+    """
+
+    name: str
+    variant: str
+    method: str
+    rod: str
+    config: int
+    pretension_N: float
+    design_modes_rad_s: np.ndarray
+    gamma: float
+    open_loop_weighted_norm: float
+    closed_loop_weighted_norm: float
+    metrics: ResponseMetrics
+    problem: object
+    synthesis: object
+    responses: dict = field(repr=False, default_factory=dict)
+
+    def __getattr__(self, item):
+        # delegate metric names (settling_time_closed_s, rms_ratio, ...) to metrics
+        if item.startswith("_") or item == "metrics":
+            raise AttributeError(item)
+        m = self.__dict__.get("metrics")
+        if m is not None and hasattr(m, item):
+            return getattr(m, item)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {item!r}")
+
+    @property
+    def controller(self):
+        """The controller ``u = K y`` (LTISystem)."""
+        return self.synthesis.controller
+
+    @property
+    def meets_targets(self) -> dict:
+        """Each issue target (:data:`PAPER_TARGETS`) -> True/False."""
+        m = self.metrics
+        return {"settling_closed": bool(m.stable and m.settling_time_closed_s
+                                        <= PAPER_TARGETS["settling_time_closed_s_max"]),
+                "settling_open": bool(m.settling_time_open_s
+                                      > PAPER_TARGETS["settling_time_open_s_min"]),
+                "rms_ratio": bool(m.stable and m.rms_ratio <= PAPER_TARGETS["rms_ratio_max"]),
+                "stable_full_order": bool(m.stable)}
+
+    def as_dict(self) -> dict:
+        d = {"name": self.name, "variant": self.variant, "method": self.method,
+             "rod": self.rod, "config": int(self.config), "pretension_N": float(self.pretension_N),
+             "design_modes_rad_s": [float(w) for w in self.design_modes_rad_s],
+             "gamma": float(self.gamma),
+             "open_loop_weighted_norm": float(self.open_loop_weighted_norm),
+             "closed_loop_weighted_norm": float(self.closed_loop_weighted_norm),
+             "controller_order": int(np.shape(self.controller.A)[0]),
+             "synthesis_time_s": float(getattr(self.synthesis, "solve_time", float("nan")))}
+        d.update(self.metrics.as_dict())
+        d["meets_targets"] = self.meets_targets
+        return d
+
+
+def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
+    """Our documented weights for the paper's design case (see ``docs/control.md``).
+
+    The paper shows its weights only as a plot (Figure 9), so these are ours:
+    Wp a first-order low-pass on the tip X and Y displacements (DC 100 /m,
+    corner 200 rad/s, above the two design modes), Wu a first-order high-pass
+    on the command (0.1 /N at DC, x3 at 100 rad/s, 100 /N at high frequency:
+    roll-off before the unmodelled modes), unit static disturbance weight and
+    1e-4 m sensor noise.
+    """
+    from .statespace import DesignWeights
+
+    return DesignWeights()
+
+
+def _synthesise(P, method: str):
+    from . import hinf
+
+    fn = getattr(hinf, "hinfsyn", None)
+    if fn is not None:
+        return fn(P, 1, 1, method=method)
+    if method == "riccati":
+        return hinf.hinfsyn_riccati(P, 1, 1)
+    if method == "lmi":
+        from .hinf.lmi import hinfsyn_lmi
+
+        return hinfsyn_lmi(P, 1, 1)
+    raise ValueError(f"method must be 'lmi' or 'riccati', got {method!r}")
+
+
+def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
+                      planes: str | None = "in-plane", static_correction: bool = False,
+                      method: str = "riccati"):
+    """Reduce, weight and synthesise: ``(DesignProblem, HinfResult)``.
+
+    The design model keeps the lowest ``n_modes`` modes of ``planes`` (the
+    paper: 2 in-plane modes); the controller is returned in ``result.controller``.
+    """
+    from .statespace import design_plant
+
+    if method not in ("lmi", "riccati"):
+        raise ValueError(f"method must be 'lmi' or 'riccati', got {method!r}")
+    red = plant.reduced(planes=planes, n_modes=n_modes, static_correction=static_correction)
+    prob = design_plant(red, weights, plant=plant.full_order())
+    return prob, _synthesise(prob.generalized, method)
+
+
+def evaluate_design(plant: BeamPlant, controller, **kw):
+    """:class:`ResponseMetrics` and the four responses of a controller on the full plant.
+
+    Returns ``(metrics, responses)``; keyword arguments as :func:`response_metrics`.
+    """
+    return _tests(plant, controller, **kw)
+
+
+def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
+                      rod: str = "table1", config: int = 2, weights=None, n_modes: int = 2,
+                      static_correction: bool = False, n_elements: int = 10,
+                      t_impulse: float = 6.0, random_duration: float = 10.0,
+                      dt: float = 1e-3, random_seed: int = 0, random_bandwidth: float = 50.0,
+                      tension: float | None = None) -> DesignCaseResult:
+    """The paper's H-infinity design case, designed on the reduced model, tested on the full one.
+
+    Config 2 of the Table 1 rod (``rod="table1"``) or the 1.185 m rod of the
+    control experiment (``rod="control"``), reduced to ``n_modes`` in-plane
+    modes, weights :func:`paper_weights` (or ``weights``), synthesised by
+    ``method`` (``"lmi"`` or ``"riccati"``).  Tests: a 1 N s tip impulse along
+    Y (settling of the tip-displacement norm, 2 %), and simultaneous 1 N RMS
+    band-limited random forces along X and Y (``random_bandwidth`` Hz, seed
+    ``random_seed``) for ``random_duration`` s.
+
+    Returns
+    -------
+    DesignCaseResult
+        ``gamma``, ``settling_time_open_s``, ``settling_time_closed_s``,
+        ``rms_ratio``, ``min_pretension_taut_N``, ``slack_fraction``, ... .
+
+    Examples
+    --------
+    >>> r = paper_design_case("as_stated", "riccati")            # doctest: +SKIP
+    >>> r.settling_time_open_s, r.rms_ratio                      # doctest: +SKIP
+    """
+    from .statespace import paper_plant
+
+    plant = paper_plant(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
+    W = paper_weights(variant, rod) if weights is None else weights
+    prob, syn = design_controller(plant, weights=W, n_modes=n_modes,
+                                  static_correction=static_correction, method=method)
+    metrics, resp = _tests(plant, syn.controller, t_impulse=t_impulse, dt_impulse=dt,
+                           random_duration=random_duration, random_dt=dt,
+                           random_seed=random_seed, random_bandwidth=random_bandwidth)
+    name = f"{rod}-config{config}-{variant}-{method}"
+    return DesignCaseResult(name, variant, method, rod, int(config), float(plant.pretension),
+                            prob.design.omega.copy(), float(syn.gamma), prob.open_loop_norm,
+                            float(syn.closed_loop_norm), metrics, prob, syn, resp)
+
+
+def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impulse=1e-3,
+           random=None, random_duration=10.0, random_dt=1e-3, random_seed=0,
+           random_bandwidth=50.0):
+    cl_open = closed_loop(plant, None)
+    cl = closed_loop(plant, controller)
+    stable = cl.is_stable()
+    ti = np.arange(int(round(t_impulse / dt_impulse)) + 1) * dt_impulse
+    imp = impulse_disturbance(impulse_direction)
+    if random is None:
+        dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
+        random = random_disturbance(random_duration, random_dt, rms=1.0, directions=dirs,
+                                    bandwidth=random_bandwidth, seed=random_seed)
+    ro = simulate(plant, None, t=ti, disturbance=imp)
+    qo = simulate(plant, None, t=random.t, disturbance=random)
+    resp = {"impulse_open": ro, "random_open": qo}
+    dist = list(cl.input_names[:plant.n_disturbances])
+    tips = [o for o in _TIP if o in cl.output_names]
+    so = cl_open.subsystem(dist, tips)
+    rms_o = float(np.sqrt(np.mean(qo.tip_norm**2)))
+    ts_o = settling_time(ti, ro.tip_norm)
+    if not stable:
+        inf, nan = float("inf"), float("nan")
+        m = ResponseMetrics(ts_o, inf, float(ro.tip_norm.max()), inf, rms_o, inf, inf, inf, inf,
+                            inf, nan, inf, inf, _hinf(so), h2_norm(so),
+                            float(np.linalg.norm(_dc(so), 2)), nan, False)
+        return m, resp
+    rc = simulate(plant, controller, t=ti, disturbance=imp)
+    qc = simulate(plant, controller, t=random.t, disturbance=random)
+    resp.update(impulse_closed=rc, random_closed=qc)
+    sc = cl.subsystem(dist, tips)
+    rms_c = float(np.sqrt(np.mean(qc.tip_norm**2)))
+    slack = qc.slack_fraction if plant.pretension is not None else float("nan")
+    m = ResponseMetrics(
+        ts_o, settling_time(ti, rc.tip_norm), float(ro.tip_norm.max()), float(rc.tip_norm.max()),
+        rms_o, rms_c, rms_c / rms_o, float(np.max(np.abs(qc.force))),
+        float(np.sqrt(np.mean(qc.force**2))), float(max(0.0, -qc.force.min())), slack,
+        _hinf(sc), h2_norm(sc), _hinf(so), h2_norm(so), float(np.linalg.norm(_dc(so), 2)),
+        float(np.linalg.norm(_dc(sc), 2)), True)
+    return m, resp

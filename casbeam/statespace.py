@@ -46,7 +46,7 @@ __all__ = [
     "RayleighDamping", "ModalDamping", "Actuator", "Sensor", "SecondOrderModel",
     "BeamPlant", "structural_model", "beam_plant", "plant_from_arrays",
     "modal_reduce", "append_actuator", "plant_to_control", "plant_from_control",
-    "DesignWeights", "DesignProblem", "design_plant",
+    "DesignWeights", "DesignProblem", "design_plant", "paper_fe_model", "paper_plant",
 ]
 
 _COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -817,8 +817,14 @@ class DesignWeights:
     disturbance: float = 1.0
     noise: float = 1e-4
     performance_outputs: tuple = ("tip_x", "tip_y")
+    perf_order: int = 1
+    control_order: int = 1
 
     def __post_init__(self):
+        for k in ("perf_order", "control_order"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= 4:
+                raise ValueError(f"{k} must be an integer in [1, 4], got {v!r}")
         for k in ("perf_dc", "perf_crossover", "perf_hf", "control_dc", "control_crossover",
                   "control_hf", "disturbance", "noise"):
             object.__setattr__(self, k, _v.positive(k, getattr(self, k)))
@@ -836,17 +842,18 @@ class DesignWeights:
     def _abcd(self, which: str):
         if which == "perf":
             return _first_order_weight(self.perf_dc, self.perf_crossover,
-                                       self.perf_dc / np.sqrt(2), self.perf_hf)
+                                       self.perf_dc / np.sqrt(2), self.perf_hf, self.perf_order)
         if which == "control":
             return _first_order_weight(self.control_dc, self.control_crossover,
-                                       3 * self.control_dc, self.control_hf)
+                                       3 * self.control_dc, self.control_hf, self.control_order)
         raise ValueError(f"which must be 'perf' or 'control', got {which!r}")
 
     def frequency_response(self, which: str, omega) -> np.ndarray:
         """Complex response of ``Wp`` (``"perf"``) or ``Wu`` (``"control"``) at ``omega`` [rad/s]."""
         a, b, c, d = self._abcd(which)
-        s = 1j * np.asarray(omega, dtype=float)
-        return d + c * b / (s - a)
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        eye = np.eye(a.shape[0])
+        return np.array([d + (c @ np.linalg.solve(1j * wi * eye - a, b))[0, 0] for wi in w])
 
 
 @dataclass(frozen=True, eq=False)
@@ -914,7 +921,8 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
     au, bu, cu, du = W._abcd("control")
     Cp, Dp = C[perf], D[perf]
     Cs, Ds = C[-1:], D[-1:]
-    n = ng + npf + 1
+    kp, ku_ = ap.shape[0], au.shape[0]
+    n = ng + npf * kp + ku_
     AA = np.zeros((n, n))
     BB = np.zeros((n, nw + 2))
     CC = np.zeros((npf + 2, n))
@@ -923,20 +931,20 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
     AA[:ng, :ng] = A
     BB[:ng, :nw] = B[:, :nw] * wd
     BB[:ng, -1] = B[:, -1]
-    for i in range(npf):  # one first-order Wp state per performance output
-        k = ng + i
+    for i in range(npf):  # one copy of Wp per performance output: z_i = Wp (Cp_i x + Dp_i [d; u])
+        k = slice(ng + i * kp, ng + (i + 1) * kp)
         AA[k, k] = ap
-        AA[k, :ng] = bp * Cp[i]
-        BB[k, :nw] = bp * Dp[i, :nw] * wd
-        BB[k, -1] = bp * Dp[i, -1]
+        AA[k, :ng] = np.outer(bp[:, 0], Cp[i])
+        BB[k, :nw] = np.outer(bp[:, 0], Dp[i, :nw] * wd)
+        BB[k, -1] = bp[:, 0] * Dp[i, -1]
         CC[i, :ng] = dp * Cp[i]
-        CC[i, k] = cp
+        CC[i, k] = cp[0]
         DD[i, :nw] = dp * Dp[i, :nw] * wd
         DD[i, -1] = dp * Dp[i, -1]
-    ku = ng + npf
+    ku = slice(ng + npf * kp, n)
     AA[ku, ku] = au
-    BB[ku, -1] = bu
-    CC[npf, ku] = cu
+    BB[ku, -1] = bu[:, 0]
+    CC[npf, ku] = cu[0]
     DD[npf, -1] = du
     CC[-1, :ng] = Cs[0]
     DD[-1, :nw] = Ds[0, :nw] * wd
@@ -950,13 +958,95 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
                          names_out, _weighted_norm(open_sys))
 
 
-def _first_order_weight(dc, wc, mag, hf):
-    """Scalar ``(a, b, c, d)`` of ``W(s) = (hf s + dc a) / (s + a)`` with ``|W(j wc)| = mag``."""
-    a = wc * np.sqrt((mag**2 - hf**2) / (dc**2 - mag**2))
-    return -a, 1.0, a * (dc - hf), hf
+def _first_order_weight(dc, wc, mag, hf, order: int = 1):
+    """``(A, B, C, D)`` of ``W = W1^order``, ``W1(s) = (h s + g a) / (s + a)``, ``|W(j wc)| = mag``.
+
+    Each of the ``order`` identical sections has the gains ``dc, mag, hf`` to the
+    power ``1/order``, so ``W`` has exactly the requested DC, crossover and
+    high-frequency magnitudes and a slope of ``order`` decades per decade.
+    """
+    g, m, h = (v ** (1.0 / order) for v in (dc, mag, hf))
+    a = wc * np.sqrt((m**2 - h**2) / (g**2 - m**2))
+    A = np.zeros((order, order))
+    B = np.zeros((order, 1))
+    C = np.zeros((1, order))
+    # chain: x_k' = -a x_k + (input of section k); output_k = a (g - h) x_k + h input_k
+    for k in range(order):
+        A[k, k] = -a
+        # input of section k = output of section k-1 = c x_{k-1} + h * input_{k-1} ...
+        gain_in = h ** k
+        B[k, 0] = gain_in
+        for j in range(k):
+            A[k, j] = a * (g - h) * h ** (k - 1 - j)
+    for j in range(order):
+        C[0, j] = a * (g - h) * h ** (order - 1 - j)
+    return A, B, C, h**order
 
 
 def _weighted_norm(sys) -> float:
     from .hinf import hinfnorm  # lti < hinf; statespace may use both
 
     return float(hinfnorm(sys)[0])
+
+
+# ============================================================================ paper plant
+_VARIANTS = ("as_stated", "as_reproduced")
+_RODS = ("table1", "control")
+
+
+def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
+                   tension: float | None = None, n_elements: int = 10):
+    """FE model of the paper's guyed rod (static shape + FE), for one named variant.
+
+    Parameters
+    ----------
+    variant : {"as_stated", "as_reproduced"}
+        ``"as_stated"``: the paper's data verbatim (Table 1 rod, cable anchor,
+        1 kN/m cable spring, 15 g tip mass, 10 elements, no prestress).
+        ``"as_reproduced"``: the FE issue's variant that matches Table 2, from
+        ``casbeam.paper.paper_case`` (raises :class:`CasbeamError` if that
+        module does not provide it).
+    config : int
+        Configuration 1-6 (cable tension, see ``casbeam.paper.CONFIG_TENSIONS``).
+    rod : {"table1", "control"}
+        The Table 1 rod (0.965 m) or the rod of the control experiment
+        (1.185 m, E = 4.4 GPa; the paper does not state that experiment's cable,
+        we use the same anchor and the tension of ``config``).
+    tension : float, optional
+        Cable tension [N] overriding the configuration's.
+    """
+    from . import paper as _paper  # data module (imports beam only)
+    from .elastica import solve_elastica
+    from .fem import build_fe_model
+
+    if variant not in _VARIANTS:
+        raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
+    if rod not in _RODS:
+        raise ValueError(f"rod must be one of {_RODS}, got {rod!r}")
+    beam = _paper.TABLE1_BEAM if rod == "table1" else _paper.CONTROL_BEAM
+    if variant == "as_reproduced":
+        case = getattr(_paper, "paper_case", None)
+        if case is None:
+            raise CasbeamError("the 'as_reproduced' model variant comes from "
+                               "casbeam.paper.paper_case (FE issue), which this build lacks; "
+                               "use variant='as_stated'")
+        return case(config, variant, rod=rod, tension=tension, n_elements=n_elements)
+    cab = _paper.cable(config, tension)
+    static = solve_elastica(beam, cable=cab, tip_mass=_paper.TIP_MASS)
+    return build_fe_model(static, n_elements=n_elements)
+
+
+def paper_plant(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
+                tension: float | None = None, n_elements: int = 10,
+                outputs: Sequence[str] = ("tip_x", "tip_y", "tip_z", "cable"),
+                actuator: Actuator | None = None, sensor: Sensor | None = None,
+                damping=None) -> BeamPlant:
+    """Full-order beam plant of the paper's case (tip forces X, Y; cable sensor).
+
+    Damping defaults to the paper's Rayleigh values (eq. 28).  Reduce with
+    ``.reduced(planes="in-plane", n_modes=2)`` for the paper's design model.
+    See :func:`paper_fe_model` for the arguments.
+    """
+    fe = paper_fe_model(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
+    return beam_plant(fe, disturbances=("x", "y"), outputs=outputs, actuator=actuator,
+                      sensor=sensor, damping=damping)
