@@ -369,9 +369,10 @@ def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
     # the recursion is a sequential dependence; Bd u precomputed as one matrix product
     BU = U @ Bd.T
     AdT = Ad.T
-    for k in range(N - 1):
-        X[k + 1] = X[k] @ AdT + BU[k]
-    Y = X @ C.T + U @ D.T
+    with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+        for k in range(N - 1):
+            X[k + 1] = X[k] @ AdT + BU[k]
+        Y = X @ C.T + U @ D.T
     if not np.all(np.isfinite(Y)):
         raise CasbeamError("linear simulation overflowed (unstable system or huge dt); "
                            "check the closed-loop poles")

@@ -1,0 +1,268 @@
+"""Tests of casbeam.simulate: exact linear path, nonlinear path, disturbances, metrics, paper case."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from casbeam.errors import CasbeamError
+from casbeam.simulate import (PAPER_TARGETS, band_limited_noise, closed_loop, design_controller,
+                              h2_norm, impulse_disturbance, paper_design_case,
+                              random_disturbance, series_disturbance, settling_time, simulate,
+                              simulate_linear)
+from casbeam.statespace import Actuator, DesignWeights, RayleighDamping, plant_from_arrays
+
+# ----------------------------------------------------------------------------- small plants
+_m, _k = 0.7, 250.0
+_DAMP = RayleighDamping(sigma=0.3, tau=2e-3)
+
+
+def _one_mode(actuator=None, pretension=None):
+    return plant_from_arrays([[_m]], [[_k]], [[1.0]], [1.0], [[1.0]], damping=_DAMP,
+                             actuator=actuator, output_names=("tip_y",),
+                             disturbance_names=("y",), pretension=pretension)
+
+
+def _two_mass(actuator=None, pretension=0.5):
+    M = np.diag([1.0, 0.5])
+    K = np.array([[300.0, -100.0], [-100.0, 100.0]])
+    return plant_from_arrays(M, K, [[0.0], [1.0]], [0.0, 1.0], [[0.0, 1.0]], actuator=actuator,
+                             output_names=("tip_y",), disturbance_names=("y",),
+                             pretension=pretension)
+
+
+def _derivative_controller(p=100.0, c=2.0):
+    """u = -c p s / (s + p) y: filtered velocity feedback (stabilising, collocated)."""
+    return ([[-p]], [[1.0]], [[c * p * p]], [[-c * p]])
+
+
+# ----------------------------------------------------------------------------- linear path
+def test_impulse_matches_analytic_damped_mode():
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    wn = np.sqrt(_k / _m)
+    zeta = c / (2 * np.sqrt(_k * _m))
+    wd = wn * np.sqrt(1 - zeta**2)
+    t = np.arange(0, 3.0, 1e-3)
+    r = simulate(G, None, t=t, disturbance=impulse_disturbance("y", 2.5))
+    exact = 2.5 / (_m * wd) * np.exp(-zeta * wn * t) * np.sin(wd * t)
+    # the ZOH recursion is exact for zero input: only round-off accumulates (~N eps)
+    assert np.max(np.abs(r.tip[:, 1] - exact)) <= 1e-8 * np.max(np.abs(exact))
+
+
+def test_free_response_from_initial_displacement():
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    wn = np.sqrt(_k / _m)
+    zeta = c / (2 * np.sqrt(_k * _m))
+    wd = wn * np.sqrt(1 - zeta**2)
+    t = np.linspace(0.0, 2.0, 4001)
+    r = simulate_linear(G.abcd, t, x0=[1e-2, 0.0])
+    exact = 1e-2 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
+    assert np.max(np.abs(r.y[:, 0] - exact)) <= 1e-8 * 1e-2
+
+
+def test_step_response_zoh_exact():
+    # constant input: ZOH is exact, x(t) = F/k [1 - e^(-zeta wn t)(cos wd t + ...)]
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    wn = np.sqrt(_k / _m)
+    zeta = c / (2 * np.sqrt(_k * _m))
+    wd = wn * np.sqrt(1 - zeta**2)
+    t = np.linspace(0, 5.0, 2001)
+    F = np.zeros((t.size, 2))
+    F[:, 0] = 3.0
+    r = simulate_linear(G.abcd, t, F)
+    exact = 3.0 / _k * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t)
+                                                      + zeta * wn / wd * np.sin(wd * t)))
+    assert np.max(np.abs(r.y[:, 0] - exact)) <= 1e-8 * 3.0 / _k
+
+
+def test_closed_loop_matches_independent_lft():
+    lti = pytest.importorskip("casbeam.lti")
+    if not hasattr(lti, "lft"):
+        pytest.skip("casbeam.lti.lft not available")
+    G = _two_mass(actuator=Actuator(time_constant=0.01))
+    K = _derivative_controller()
+    cl = closed_loop(G, K)
+    ref = lti.lft(G.abcd, K, 1, 1)  # w -> z (tip_y), a different implementation
+    w = np.array([0.5, 10.0, 20.0, 300.0])
+    A, B, C, D = cl.subsystem(["w_y"], ["tip_y"])
+    H1 = np.array([C @ np.linalg.solve(1j * wi * np.eye(A.shape[0]) - A, B) + D for wi in w])
+    H2 = np.array([ref.C @ np.linalg.solve(1j * wi * np.eye(ref.A.shape[0]) - ref.A, ref.B)
+                   + ref.D for wi in w])
+    assert np.max(np.abs(H1 - H2[:, :1, :1])) <= 1e-10 * np.max(np.abs(H2))
+
+
+def test_h2_norm_single_mode_analytic():
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    A, B, C, D = G.abcd
+    # ||1 / (m s^2 + c s + k)||_2^2 = 1 / (2 c k)
+    assert h2_norm((A, B[:, :1], C[:1], D[:1, :1])) == pytest.approx(np.sqrt(1 / (2 * c * _k)),
+                                                                      rel=1e-10)
+
+
+# ----------------------------------------------------------------------------- nonlinear path
+def test_nonlinear_without_nonlinearity_equals_linear():
+    G = _two_mass(actuator=Actuator(time_constant=0.01))
+    K = _derivative_controller()
+    t = np.arange(0, 1.0, 1e-3)
+    for dist in (impulse_disturbance("y"),
+                 random_disturbance(t[-1], 1e-3, directions=("y",), seed=4)):
+        lin = simulate(G, K, t=t, disturbance=dist)
+        nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=False)
+        # Radau with rtol 1e-8 / atol 1e-12 on each 1 ms hold interval: the global
+        # error stays far below 1e-6 of the peak (measured ~1e-13)
+        scale = np.max(np.abs(lin.tip))
+        assert np.max(np.abs(nl.tip - lin.tip)) <= 1e-6 * scale
+        assert np.max(np.abs(nl.force - lin.force)) <= 1e-6 * np.max(np.abs(lin.force))
+
+
+def test_dead_zone_and_slack_clip():
+    dz = 0.2
+    G = _two_mass(actuator=Actuator(dead_zone=dz), pretension=0.05)
+    K = _derivative_controller()
+    t = np.arange(0, 0.6, 1e-3)
+    dist = random_disturbance(t[-1], 1e-3, rms=1.0, directions=("y",), seed=1)
+    nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=True)
+    lin = simulate(G, K, t=t, disturbance=dist)
+    inside = np.abs(nl.command) < dz / 2
+    assert inside.any() and (~inside).any()
+    # ideal actuator: no force inside the dead zone, g (|u| - dz/2) sign(u) outside,
+    # clipped so the cable never pushes (tension >= 0)
+    assert np.all(nl.force[inside] == 0.0)
+    expect = np.maximum(np.sign(nl.command) * np.maximum(np.abs(nl.command) - dz / 2, 0), -0.05)
+    assert np.allclose(nl.force, expect, atol=1e-12)
+    assert nl.tension.min() >= -1e-12
+    assert nl.slack_fraction > 0 and lin.slack_fraction > 0
+    assert nl.stats["n_events"] > 0
+
+
+def test_full_order_fe_nonlinear_equals_linear_short():
+    casbeam = pytest.importorskip("casbeam")
+    G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
+    prob, syn = design_controller(G, method="riccati")
+    t = np.arange(0, 0.05, 1e-3)
+    lin = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"))
+    nl = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,
+                  saturate=False)
+    # stiff full-order plant (poles to ~-1e7 1/s): Radau still matches the exact path
+    assert np.max(np.abs(nl.tip - lin.tip)) <= 1e-5 * np.max(np.abs(lin.tip))
+
+
+# ----------------------------------------------------------------------------- disturbances
+def test_band_limited_noise_rms_seed_and_band():
+    w = band_limited_noise(20000, 1e-3, n_channels=2, rms=1.3, bandwidth=40.0, seed=11)
+    assert np.allclose(np.sqrt(np.mean(w**2, axis=0)), 1.3, rtol=1e-12)  # rescaled exactly
+    assert np.array_equal(w, band_limited_noise(20000, 1e-3, n_channels=2, rms=1.3,
+                                                bandwidth=40.0, seed=11))
+    other = band_limited_noise(20000, 1e-3, n_channels=2, rms=1.3, bandwidth=40.0, seed=12)
+    assert not np.allclose(w, other)
+    # independent channels: sample correlation ~ 1/sqrt(N_eff) ~ 0.03
+    assert abs(np.corrcoef(w[:, 0], w[:, 1])[0, 1]) < 0.1
+    spec = np.abs(np.fft.rfft(w[:, 0]))**2
+    f = np.fft.rfftfreq(w.shape[0], 1e-3)
+    # 4th-order Butterworth run twice: -48 dB/octave beyond the cut-off
+    assert spec[f > 80.0].sum() / spec.sum() < 1e-3
+
+
+def test_random_disturbance_grid():
+    d = random_disturbance(2.0, 1e-3, rms=1.0, directions=("x", "y"), seed=0)
+    assert d.t.size == 2001 and d.values.shape == (2001, 2)
+    assert np.allclose(np.sqrt(np.mean(d.values**2, axis=0)), 1.0, rtol=1e-12)
+
+
+def test_series_disturbance_superposition():
+    G = _one_mode()
+    t = np.arange(0, 1.0, 1e-3)
+    f = np.sin(7 * t)
+    r1 = simulate(G, None, t=t, disturbance=series_disturbance(t, f, ("y",)))
+    r2 = simulate(G, None, t=t, disturbance=series_disturbance(t, 2 * f, ("y",)))
+    assert np.allclose(r2.tip, 2 * r1.tip, rtol=0, atol=1e-15)
+
+
+def test_settling_time_definition():
+    t = np.linspace(0, 10, 100001)
+    assert settling_time(t, np.exp(-2 * t)) == pytest.approx(np.log(50) / 2, abs=1e-4)
+    y = np.exp(-t) * np.cos(30 * t)
+    ts = settling_time(t, y)
+    assert np.all(np.abs(y[t > ts]) <= 0.02) and abs(y[t == ts][0]) > 0.02
+
+
+# ----------------------------------------------------------------------------- bad input
+def test_bad_inputs():
+    G = _one_mode()
+    t = np.arange(0, 0.1, 1e-3)
+    with pytest.raises(ValueError, match="uniform"):
+        simulate(G, None, t=np.array([0.0, 0.1, 0.3]), disturbance=impulse_disturbance())
+    with pytest.raises(ValueError, match="direction"):
+        impulse_disturbance("q")
+    with pytest.raises(ValueError, match="not a disturbance input"):
+        simulate(G, None, t=t, disturbance=impulse_disturbance("x"))
+    with pytest.raises(ValueError, match="grid"):
+        simulate(G, None, t=t, disturbance=series_disturbance(t[:50], np.ones(50), ("y",)))
+    with pytest.raises(ValueError, match="bandwidth"):
+        band_limited_noise(100, 1e-3, bandwidth=600.0)
+    with pytest.raises(ValueError, match="rms"):
+        band_limited_noise(100, 1e-3, rms=-1.0)
+    with pytest.raises(ValueError, match="1 input"):
+        closed_loop(G, ([[-1.0]], [[1.0, 1.0]], [[1.0]], [[0.0, 0.0]]))
+    with pytest.raises(TypeError, match="BeamPlant"):
+        closed_loop("plant", None)
+    with pytest.raises(ValueError, match="shape"):
+        series_disturbance(t, np.ones((t.size, 3)), ("x", "y"))
+    with pytest.raises(CasbeamError, match="overflow|unstable"):
+        simulate_linear(([[5.0]], [[0.0]], [[1.0]], [[0.0]]), np.arange(0, 200.0, 1.0),
+                        x0=[1e300])
+    with pytest.raises(ValueError, match="method"):
+        design_controller(G, method="magic")
+
+
+# ----------------------------------------------------------------------------- paper case
+@pytest.fixture(scope="module")
+def stated():
+    """As-stated config-2 designs (cached: built once for the module)."""
+    return {m: paper_design_case("as_stated", m, random_duration=6.0) for m in ("riccati",)}
+
+
+def test_as_stated_case_numbers(stated):
+    r = stated["riccati"]
+    # the paper's data verbatim: open loop settles in ~3.3 s (independent model: 3.3 s)
+    assert 3.0 < r.settling_time_open_s < 3.6
+    assert r.stable and r.settling_time_closed_s < 0.5 * r.settling_time_open_s
+    # one in-line sensor cannot separate X and Y forces: the ratio stays near 0.4
+    assert 0.3 < r.rms_ratio < 0.5
+    # the weighted norm falls a lot; gamma is certified by an independent norm
+    assert r.closed_loop_weighted_norm <= r.gamma * (1 + 1e-6)
+    assert r.gamma < 0.1 * r.open_loop_weighted_norm
+    # the design model keeps the first two in-plane modes
+    assert np.allclose(r.design_modes_rad_s, r.problem.plant.omega_full[
+        r.problem.plant.mode_planes == "in-plane"][:2])
+    d = r.as_dict()
+    assert {"gamma", "settling_time_open_s", "settling_time_closed_s", "rms_ratio",
+            "min_pretension_taut_N"} <= set(d)
+
+
+def test_spillover_is_visible():
+    import casbeam
+
+    G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
+    W = DesignWeights(control_dc=0.03, control_crossover=200.0, control_hf=30.0)
+    prob, syn = design_controller(G, weights=W, method="riccati")
+    # stable on the 2-mode design model, unstable on the full FE plant: spillover
+    assert closed_loop(prob.design, syn.controller, full_order=False).is_stable()
+    assert not closed_loop(G, syn.controller).is_stable()
+
+
+def test_as_reproduced_targets():
+    import casbeam
+
+    if not hasattr(casbeam.paper, "paper_case"):
+        pytest.skip("the 'as_reproduced' variant (casbeam.paper.paper_case) is not available")
+    for method in ("riccati", "lmi"):
+        r = paper_design_case("as_reproduced", method, random_duration=6.0)
+        assert r.settling_time_open_s > PAPER_TARGETS["settling_time_open_s_min"]
+        assert r.stable
+        assert r.settling_time_closed_s <= PAPER_TARGETS["settling_time_closed_s_max"]
+        assert r.rms_ratio <= PAPER_TARGETS["rms_ratio_max"]
