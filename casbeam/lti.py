@@ -25,23 +25,23 @@ from ._validate import finite_array, nonnegative
 
 __all__ = [
     "LTISystem",
-    "as_lti",
-    "from_control",
-    "static_gain",
-    "series",
-    "parallel",
     "append",
+    "as_lti",
+    "balance",
+    "dcgain",
     "feedback",
+    "freqresp",
+    "from_control",
+    "h2norm",
+    "is_stable",
     "lft",
+    "parallel",
     "partition",
     "poles",
-    "is_stable",
-    "freqresp",
+    "series",
     "sigma",
-    "dcgain",
-    "h2norm",
-    "balance",
     "similarity_transform",
+    "static_gain",
 ]
 
 

@@ -97,8 +97,8 @@ def as_partitioned(P, nmeas: int, ncon: int) -> tuple[LTISystem, Plant]:
 def balanced(pl: Plant) -> Plant:
     """Diagonal state scaling (powers of two) of the plant; the input-output map is unchanged."""
     from ..lti import balance
-    G, t = balance(pl.to_lti())
-    n, m1, m2, p1, p2 = pl.dims
+    G, _t = balance(pl.to_lti())
+    _n, m1, _m2, p1, _p2 = pl.dims
     return Plant(G.A, G.B[:, :m1], G.B[:, m1:], G.C[:p1], G.C[p1:], pl.D11, pl.D12, pl.D21,
                  pl.D22)
 

@@ -16,8 +16,16 @@ import scipy.linalg as sla
 from .._validate import real_scalar
 from ..errors import AssumptionError, SynthesisError
 from ..lti import LTISystem
-from ._common import HinfResult, Plant, as_partitioned, balanced, restore_d22, result, verify, \
-    without_d22
+from ._common import (
+    HinfResult,
+    Plant,
+    as_partitioned,
+    balanced,
+    restore_d22,
+    result,
+    verify,
+    without_d22,
+)
 
 __all__ = ["hinfsyn_riccati"]
 
@@ -30,7 +38,7 @@ def _normalise(pl: Plant):
     Returns the normalised plant and (Tu, Ty) with ``u = Tu u~`` and ``y~ = Ty y``
     (z and w are rotated orthogonally, which leaves the closed-loop norm unchanged).
     """
-    n, m1, m2, p1, p2 = pl.dims
+    _n, m1, m2, p1, p2 = pl.dims
     if p1 < m2:
         raise AssumptionError(f"D12 ({p1}x{m2}) cannot have full column rank: there are fewer "
                               f"performance outputs ({p1}) than controls ({m2}). Hint: add a "
@@ -73,7 +81,7 @@ def _pbh_fail(A: np.ndarray, M: np.ndarray, lam: complex, rows: bool) -> bool:
 
 
 def _check_assumptions(pl: Plant) -> None:
-    n, m1, m2, p1, p2 = pl.dims
+    _n, m1, m2, p1, p2 = pl.dims
     A = pl.A
     lam = np.linalg.eigvals(A)
     tol = 1e-9 * max(1.0, np.linalg.norm(A, 1))
@@ -106,7 +114,7 @@ def _check_assumptions(pl: Plant) -> None:
 
 
 def _partition_bound(pl: Plant) -> float:
-    n, m1, m2, p1, p2 = pl.dims
+    _n, m1, m2, p1, p2 = pl.dims
     D = pl.D11
     a = D[: p1 - m2, :]                 # [D1111, D1112]
     b = D[:, : m1 - p2]                 # [D1111; D1121]
