@@ -1,2 +1,344 @@
-"""(under construction)"""
-__all__ = []
+"""Modal analysis of an :class:`~casbeam.fem.FEModel`: frequencies, shapes, planes, tracking.
+
+Solves the generalised eigenproblem ``K phi = omega^2 M phi`` (paper, section
+"Dynamic characteristics") with a dense LAPACK ``eigh`` for small models and a
+sparse shift-invert Lanczos ``eigsh`` for large ones.  Each mode is labelled
+"in-plane" (XY, the paper's asterisk in Table 2) or "out-of-plane" from the
+split of its modal kinetic energy between the in-plane DOFs (ux, uy, rz) and
+the out-of-plane DOFs (uz, rx, ry).  :func:`mac` and :func:`track_modes`
+follow modes through a parameter sweep (e.g. cable tension) by the modal
+assurance criterion, so branches stay continuous where frequencies cross.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.optimize import linear_sum_assignment
+
+from .errors import ConvergenceError, InaccurateSolutionWarning
+from .fem import FEModel
+
+__all__ = ["ModalResult", "ModeTracks", "modal_analysis", "mac", "track_modes", "DENSE_MAX_DOF"]
+
+#: Above this many free DOFs ``method="auto"`` uses the sparse shift-invert path.
+DENSE_MAX_DOF = 600
+
+_IN_PLANE = ("ux", "uy", "rz")
+_OUT_PLANE = ("uz", "rx", "ry")
+
+
+@dataclass(frozen=True, eq=False)
+class ModalResult:
+    """Natural frequencies and mass-normalised mode shapes.
+
+    Attributes
+    ----------
+    frequencies_hz : ndarray (n_modes,)
+        Natural frequencies [Hz], ascending.
+    omega : ndarray (n_modes,)
+        Circular frequencies [rad/s] (0 for rigid-body modes).
+    eigenvalues : ndarray (n_modes,)
+        ``omega^2`` [rad^2/s^2] as computed (tiny negative values kept for rigid-body modes).
+    mode_shapes : ndarray (n_dof, n_modes)
+        Mass-normalised (``phi^T M phi = I``) shapes over the free DOFs.
+    planes : ndarray of str (n_modes,)
+        "in-plane" or "out-of-plane" (by kinetic-energy fraction).
+    inplane_fraction : ndarray (n_modes,)
+        Share of the modal kinetic energy in the in-plane DOFs (ux, uy, rz), in [0, 1].
+    participation : ndarray (n_modes, 3)
+        Modal participation factors ``phi^T M r_d`` [kg^0.5] for rigid translations along X, Y, Z.
+    effective_mass : ndarray (n_modes, 3)
+        Effective modal masses ``participation^2`` [kg]; summed over all modes they give
+        the mass moving with a rigid translation of the free nodes.
+    residual : ndarray (n_modes,)
+        Normwise backward error ``||K phi - lam M phi|| / ((||K|| + |lam| ||M||) ||phi||)``
+        (recomputed and checked, the solver's status is not trusted).
+    method : str
+        "dense" or "sparse".
+    model : FEModel
+    """
+
+    frequencies_hz: np.ndarray
+    omega: np.ndarray
+    eigenvalues: np.ndarray
+    mode_shapes: np.ndarray
+    planes: np.ndarray
+    inplane_fraction: np.ndarray
+    participation: np.ndarray
+    effective_mass: np.ndarray
+    residual: np.ndarray
+    method: str
+    model: Any = field(default=None, repr=False)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of computed modes."""
+        return int(self.frequencies_hz.size)
+
+    def mode_at(self, mode: int, node: int) -> np.ndarray:
+        """Six global DOF values (ux, uy, uz, rx, ry, rz) of ``mode`` at ``node`` (0 if constrained)."""
+        idx = self.model.dof_map[node]
+        out = np.zeros(6)
+        out[idx >= 0] = self.mode_shapes[idx[idx >= 0], mode]
+        return out
+
+
+def _plane_masks(model: FEModel):
+    dm = model.dof_map
+    ins = np.zeros(model.n_dof, bool)
+    outs = np.zeros(model.n_dof, bool)
+    for c in range(6):
+        idx = dm[:, c]
+        idx = idx[idx >= 0]
+        (ins if c in (0, 1, 5) else outs)[idx] = True
+    return ins, outs
+
+
+def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
+                   sigma: float | None = None, tol: float = 1e-8) -> ModalResult:
+    """Lowest ``n_modes`` natural modes of ``model``.
+
+    Parameters
+    ----------
+    model : FEModel
+    n_modes : int
+        Number of modes, 1 <= n_modes <= model.n_dof (``n_modes < n_dof`` on the sparse path).
+    method : {"auto", "dense", "sparse"}
+        "auto" is dense up to :data:`DENSE_MAX_DOF` free DOFs, sparse above.
+    sigma : float, optional
+        Shift [rad^2/s^2] of the sparse shift-invert; default -1 (0.16 Hz below zero) so
+        ``K - sigma M`` is positive definite even with rigid-body modes.
+    tol : float
+        Maximal accepted backward error of an eigenpair; above it a
+        :class:`~casbeam.errors.ConvergenceError` is raised.
+
+    Returns
+    -------
+    ModalResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import TaperedBeam, build_fe_model_from_geometry, modal_analysis
+    >>> rod = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
+    >>> xyz = np.c_[np.linspace(0, 1, 21), np.zeros(21), np.zeros(21)]
+    >>> res = modal_analysis(build_fe_model_from_geometry(rod, xyz), n_modes=2)
+    >>> round(float(res.frequencies_hz[0]), 3)    # 1.8751^2 sqrt(EI/rhoA)/(2 pi)
+    7.123
+    """
+    if not isinstance(model, FEModel):
+        raise TypeError(f"model must be an FEModel, got {type(model).__name__}")
+    n = model.n_dof
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)):
+        raise TypeError(f"n_modes must be an integer, got {type(n_modes).__name__}")
+    if not 1 <= n_modes <= n:
+        raise ValueError(f"n_modes = {n_modes} is out of range (allowed: 1..{n}, the number of "
+                         "free DOFs)")
+    if method not in ("auto", "dense", "sparse"):
+        raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
+    if method == "auto":
+        method = "dense" if n <= DENSE_MAX_DOF else "sparse"
+    if method == "sparse" and n_modes >= n:
+        raise ValueError(f"n_modes = {n_modes} must be < n_dof = {n} on the sparse path; "
+                         "use method='dense'")
+    K, M = model.K, model.M
+    if method == "dense":
+        Kd, Md = K.toarray(), M.toarray()
+        try:
+            lam, phi = sla.eigh(Kd, Md, subset_by_index=(0, n_modes - 1))
+        except np.linalg.LinAlgError as exc:
+            raise ConvergenceError(f"dense eigensolver failed: {exc}",
+                                   hint="check that M is positive definite (free DOFs "
+                                        "without mass?)") from exc
+    else:
+        if sigma is None:
+            # a shift just below zero keeps K - sigma M definite (rigid-body modes allowed)
+            # while leaving the lowest eigenvalues well separated after the inversion
+            sigma = -1.0
+        try:
+            lam, phi = spla.eigsh(K.tocsc(), k=n_modes, M=M.tocsc(), sigma=float(sigma),
+                                  which="LM", mode="normal")
+        except (spla.ArpackNoConvergence, RuntimeError) as exc:
+            raise ConvergenceError(f"sparse shift-invert eigsh failed: {exc}",
+                                   hint="try method='dense' or another sigma") from exc
+        order = np.argsort(lam)
+        lam, phi = lam[order], phi[:, order]
+    # mass-normalise explicitly (do not rely on the solver's normalisation)
+    mm = np.einsum("ij,ij->j", phi, M @ phi)
+    phi = phi / np.sqrt(mm)[None, :]
+    phi = _split_degenerate(model, lam, phi)
+    # sign convention: largest component positive, for reproducible shapes
+    imax = np.argmax(np.abs(phi), axis=0)
+    phi = phi * np.sign(phi[imax, np.arange(phi.shape[1])])[None, :]
+    Kphi = K @ phi
+    Mphi = M @ phi
+    # normwise backward error (Higham): the eigenpair is exact for a perturbation of K, M of
+    # this relative size, independent of the huge axial/bending stiffness ratio
+    nK = float(abs(K).sum(axis=0).max())
+    nM = float(abs(M).sum(axis=0).max())
+    res = np.linalg.norm(Kphi - Mphi * lam[None, :], axis=0)
+    rel = res / ((nK + np.abs(lam) * nM) * np.linalg.norm(phi, axis=0))
+    bad = rel > tol
+    if np.any(bad):
+        raise ConvergenceError(
+            f"eigen backward error of mode(s) {np.flatnonzero(bad).tolist()} is "
+            f"{rel[bad].max():.2e} > tol={tol:.1e}", residual=float(rel.max()),
+            hint="use method='dense' or another shift sigma")
+    lam_c = np.where(lam < 0, 0.0, lam)
+    if np.any(lam < -1e-6 * max(float(np.max(np.abs(lam))), 1.0)):
+        warnings.warn("negative eigenvalues: K is not positive semi-definite (unstable "
+                      "prestressed state?)", InaccurateSolutionWarning, stacklevel=2)
+    omega = np.sqrt(lam_c)
+    ins, outs = _plane_masks(model)
+    e_in = np.einsum("ij,ij->j", phi[ins], (M[ins][:, ins] @ phi[ins]))
+    e_out = np.einsum("ij,ij->j", phi[outs], (M[outs][:, outs] @ phi[outs]))
+    frac = e_in / np.maximum(e_in + e_out, 1e-300)
+    planes = np.where(frac >= 0.5, "in-plane", "out-of-plane")
+    R = np.stack([model.translation_vector(np.eye(3)[d]) for d in range(3)], axis=1)
+    part = Mphi.T @ R
+    arrays = dict(frequencies_hz=omega / (2 * np.pi), omega=omega, eigenvalues=lam,
+                  mode_shapes=phi, planes=planes, inplane_fraction=frac, participation=part,
+                  effective_mass=part**2, residual=rel)
+    for a in arrays.values():
+        a.setflags(write=False)
+    return ModalResult(**arrays, method=method, model=model)
+
+
+def mac(phi_a, phi_b, M=None) -> np.ndarray | float:
+    """Modal assurance criterion between mode shapes.
+
+    ``MAC_ij = |a_i^T M b_j|^2 / ((a_i^T M a_i)(b_j^T M b_j))`` in [0, 1]
+    (``M = I`` if not given).
+
+    Parameters
+    ----------
+    phi_a, phi_b : array_like, shape (n,) or (n, k)
+        Mode shapes (columns).
+    M : array or sparse matrix (n, n), optional
+        Weighting (mass) matrix.
+
+    Returns
+    -------
+    float for two vectors, else ndarray (k_a, k_b).
+    """
+    a = np.asarray(phi_a)
+    b = np.asarray(phi_b)
+    vec = a.ndim == 1 and b.ndim == 1
+    a2 = a.reshape(a.shape[0], -1)
+    b2 = b.reshape(b.shape[0], -1)
+    if a2.shape[0] != b2.shape[0]:
+        raise ValueError(f"phi_a and phi_b must have the same number of rows, got {a2.shape[0]} "
+                         f"and {b2.shape[0]}")
+    if not (np.all(np.isfinite(a2)) and np.all(np.isfinite(b2))):
+        raise ValueError("mode shapes must be finite")
+    Mb = b2 if M is None else M @ b2
+    Ma = a2 if M is None else M @ a2
+    num = np.abs(np.conj(a2).T @ Mb) ** 2
+    na = np.real(np.einsum("ij,ij->j", np.conj(a2), Ma))
+    nb = np.real(np.einsum("ij,ij->j", np.conj(b2), Mb))
+    den = np.outer(na, nb)
+    if np.any(den <= 0):
+        raise ValueError("a mode shape has zero (M-)norm")
+    out = num / den
+    return float(out[0, 0]) if vec else out
+
+
+@dataclass(frozen=True)
+class ModeTracks:
+    """Modes followed through a sweep.
+
+    Attributes
+    ----------
+    frequencies_hz : ndarray (n_steps, n_branches)
+        Frequency of each branch at each step [Hz].
+    planes : ndarray of str (n_steps, n_branches)
+    index : ndarray of int (n_steps, n_branches)
+        Index of the branch's mode in each step's ModalResult.
+    mac : ndarray (n_steps, n_branches)
+        MAC between the branch's shape at a step and at the previous step (1 at step 0).
+    """
+
+    frequencies_hz: np.ndarray
+    planes: np.ndarray
+    index: np.ndarray
+    mac: np.ndarray
+
+
+def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> ModeTracks:
+    """Follow modes through a parameter sweep by MAC (continuous branches through crossings).
+
+    Consecutive results are matched by the assignment that maximises the sum
+    of MAC values (Hungarian algorithm), so two modes whose frequencies cross
+    keep their identity (shape) instead of their rank.  Branches are numbered by
+    the order of the modes in the first result.
+
+    Parameters
+    ----------
+    results : sequence of ModalResult
+        Same DOF count and number of modes, in sweep order.
+    use_mass : bool
+        Weight the MAC by the (later) mass matrix.
+
+    Returns
+    -------
+    ModeTracks
+    """
+    results = list(results)
+    if not results:
+        raise ValueError("results must hold at least one ModalResult")
+    for r in results:
+        if not isinstance(r, ModalResult):
+            raise TypeError(f"results must be ModalResult objects, got {type(r).__name__}")
+    nm = results[0].n_modes
+    nd = results[0].mode_shapes.shape[0]
+    for r in results:
+        if r.n_modes != nm or r.mode_shapes.shape[0] != nd:
+            raise ValueError("all results must have the same number of modes and DOFs")
+    ns = len(results)
+    idx = np.zeros((ns, nm), int)
+    macs = np.ones((ns, nm))
+    idx[0] = np.arange(nm)
+    for k in range(1, ns):
+        prev = results[k - 1].mode_shapes[:, idx[k - 1]]
+        M = results[k].model.M if (use_mass and results[k].model is not None) else None
+        C = mac(prev, results[k].mode_shapes, M)
+        rows, cols = linear_sum_assignment(-C)
+        idx[k, rows] = cols
+        macs[k] = C[rows, cols]
+    freqs = np.array([r.frequencies_hz[i] for r, i in zip(results, idx)])
+    planes = np.array([r.planes[i] for r, i in zip(results, idx)])
+    return ModeTracks(frequencies_hz=freqs, planes=planes, index=idx, mac=macs)
+
+
+def _split_degenerate(model, lam, phi, rtol=1e-7):
+    """Within clusters of (numerically) equal eigenvalues pick the basis that separates planes.
+
+    A straight rod has exactly repeated XY/XZ frequencies and the solver returns an
+    arbitrary mix of the two; diagonalising the in-plane kinetic energy inside the
+    cluster's M-orthonormal basis gives pure in-plane / out-of-plane shapes.
+    """
+    ins, _ = _plane_masks(model)
+    M = model.M
+    Min = M[ins][:, ins]
+    phi = phi.copy()
+    n = lam.size
+    scale = max(float(np.max(np.abs(lam))), 1e-300)
+    i = 0
+    while i < n:
+        j = i + 1
+        while j < n and abs(lam[j] - lam[i]) <= rtol * max(abs(lam[i]), 1e-12 * scale):
+            j += 1
+        if j - i > 1:
+            blk = phi[:, i:j]
+            C = blk[ins].T @ (Min @ blk[ins])
+            _, Q = np.linalg.eigh(0.5 * (C + C.T))
+            phi[:, i:j] = blk @ Q[:, ::-1]
+        i = j
+    return phi
