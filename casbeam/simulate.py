@@ -49,7 +49,10 @@ __all__ = [
     "band_limited_noise", "ClosedLoop", "closed_loop", "TimeResponse", "simulate_linear",
     "SimulationResult", "simulate", "settling_time", "ResponseMetrics", "response_metrics",
     "h2_norm", "PAPER_TARGETS", "DesignCaseResult", "paper_weights", "design_controller",
-    "evaluate_design", "paper_design_case",
+    "evaluate_design", "paper_design_case", "RobustnessResult", "loop_margins",
+    "robustness_sweep", "PretensionResult", "min_pretension_taut", "plot_weights",
+    "plot_singular_values", "plot_impulse", "plot_random", "plot_robustness",
+    "ScheduleResult", "tension_schedule",
 ]
 
 _TIP = ("tip_x", "tip_y", "tip_z")
@@ -1022,3 +1025,356 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
         _hinf(sc), h2_norm(sc), _hinf(so), h2_norm(so), float(np.linalg.norm(_dc(so), 2)),
         float(np.linalg.norm(_dc(sc), 2)), True)
     return m, resp
+
+
+# ============================================================================ robustness
+@dataclass(frozen=True, eq=False)
+class RobustnessResult:
+    """One controller evaluated on several operating points (configs, tensions).
+
+    Arrays are indexed like ``labels``.  Margins are of the loop
+    ``L = -K G_yu`` (negative-feedback convention of the ``u = K y`` loop) on
+    the full-order plant: ``gain_margin_db`` the smallest |gain change| [dB]
+    that reaches the -180 deg crossing, ``phase_margin_deg`` the smallest phase
+    margin at a unit-gain crossing, ``modulus_margin = 1 / ||S||_inf`` (the
+    distance of the Nyquist curve to -1, exact via the H-infinity norm).
+    """
+
+    labels: tuple
+    tensions_N: np.ndarray
+    stable: np.ndarray
+    max_pole_real: np.ndarray
+    settling_time_open_s: np.ndarray
+    settling_time_closed_s: np.ndarray
+    rms_ratio: np.ndarray
+    gain_margin_db: np.ndarray
+    phase_margin_deg: np.ndarray
+    modulus_margin: np.ndarray
+    min_pretension_taut_N: np.ndarray
+
+    @property
+    def all_stable(self) -> bool:
+        return bool(np.all(self.stable))
+
+    def table(self) -> str:
+        """Plain-text table of the sweep."""
+        head = (f"{'case':>14} {'P [N]':>7} {'stable':>6} {'ts_open':>8} {'ts_cl':>7} "
+                f"{'rms':>6} {'GM dB':>7} {'PM deg':>7} {'mod.m':>6} {'P_taut':>7}")
+        rows = [head]
+        for i, lab in enumerate(self.labels):
+            rows.append(f"{lab:>14} {self.tensions_N[i]:7.3f} {str(bool(self.stable[i])):>6} "
+                        f"{self.settling_time_open_s[i]:8.3f} {self.settling_time_closed_s[i]:7.3f}"
+                        f" {self.rms_ratio[i]:6.3f} {self.gain_margin_db[i]:7.2f} "
+                        f"{self.phase_margin_deg[i]:7.1f} {self.modulus_margin[i]:6.3f} "
+                        f"{self.min_pretension_taut_N[i]:7.3f}")
+        return "\n".join(rows)
+
+    def as_dict(self) -> dict:
+        out = {"labels": list(self.labels)}
+        for k, v in self.__dict__.items():
+            if k != "labels":
+                out[k] = [bool(x) if v.dtype == bool else float(x) for x in v]
+        return out
+
+
+def loop_margins(plant: BeamPlant, controller, *, omega=None) -> tuple:
+    """``(gain_margin_db, phase_margin_deg, modulus_margin)`` of the full-order loop.
+
+    Gain and phase margins are read from ``L(j w) = -K(j w) G_yu(j w)`` on a
+    dense grid (default 6000 log-spaced points in [1e-1, 1e5] rad/s plus the
+    plant's natural frequencies) with linear interpolation at the crossings;
+    ``inf`` when there is no crossing.  The modulus margin is exact.
+    """
+    P = plant.full_order()
+    A, B, C, D = P.abcd
+    Ak, Bk, Ck, Dk = _abcd(controller)
+    w = (np.unique(np.concatenate([np.logspace(-1, 5, 6000), P.omega_full]))
+         if omega is None else np.asarray(omega, float))
+    g = _freq_eig(A, B[:, -1:], C[-1:], D[-1:, -1:], w)[:, 0, 0]
+    k = _freq_eig(Ak, Bk, Ck, Dk, w)[:, 0, 0] if Ak.shape[0] else np.full(w.size, Dk[0, 0])
+    L = -k * g
+    mag = np.abs(L)
+    ph = np.angle(L)
+    gm = np.inf
+    im = L.imag
+    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        f = im[i] / (im[i] - im[i + 1])
+        re = L.real[i] + f * (L.real[i + 1] - L.real[i])
+        if re < 0:
+            gm = min(gm, abs(20 * np.log10(1.0 / abs(re))))
+    pm = np.inf
+    lm = np.log(mag)
+    for i in np.flatnonzero(np.sign(lm[:-1]) * np.sign(lm[1:]) < 0):
+        f = lm[i] / (lm[i] - lm[i + 1])
+        phi = ph[i] + f * np.angle(np.exp(1j * (ph[i + 1] - ph[i])))
+        pm = min(pm, abs(np.degrees(np.angle(np.exp(1j * (phi - np.pi))))))
+    cl = closed_loop(plant, controller)
+    if not cl.is_stable():
+        return gm, pm, 0.0
+    A_, B_, C_, D_ = cl.subsystem(["noise"], ["sensor"])
+    S = (A_, B_, C_, D_ + 1.0)  # y_meas = y + n: S = 1 + T_{n -> y}
+    return float(gm), float(pm), 1.0 / _hinf(S)
+
+
+def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "table1",
+                     configs: Sequence[int] = (1, 2, 3, 6), tensions: Sequence[float] = (),
+                     n_elements: int = 10, t_impulse: float = 6.0, random_duration: float = 6.0,
+                     dt: float = 1e-3, random_seed: int = 0) -> RobustnessResult:
+    """Evaluate one controller across configurations and/or cable tensions.
+
+    Each operating point rebuilds the static shape and the FE model (the
+    geometry changes with tension) and runs the impulse and random tests on
+    the full-order closed loop (see :func:`paper_design_case`).  Configs 4 and
+    5 have no stated tension in the paper and are skipped unless given as
+    ``tensions``.
+    """
+    from . import paper as _paper
+    from .statespace import paper_plant
+
+    points = []
+    for c in configs:
+        if _paper.CONFIG_TENSIONS.get(c) is None:
+            continue
+        points.append((f"config {c}", c, None))
+    for p in tensions:
+        p = _v.nonnegative("tension", p)
+        points.append((f"P={p:.3g} N", 2, p))
+    if not points:
+        raise ValueError("robustness_sweep needs at least one config with a stated tension or "
+                         "one tension")
+    cols = {k: [] for k in ("P", "stable", "pole", "tso", "tsc", "rms", "gm", "pm", "mm", "taut")}
+    for _lab, c, p in points:
+        G = paper_plant(variant, config=c, rod=rod, tension=p, n_elements=n_elements)
+        m, _ = _tests(G, controller, t_impulse=t_impulse, dt_impulse=dt,
+                      random_duration=random_duration, random_dt=dt, random_seed=random_seed)
+        cl = closed_loop(G, controller)
+        gm, pm, mm = loop_margins(G, controller)
+        for key, val in (("P", G.pretension), ("stable", m.stable),
+                         ("pole", np.max(np.linalg.eigvals(cl.A).real)),
+                         ("tso", m.settling_time_open_s), ("tsc", m.settling_time_closed_s),
+                         ("rms", m.rms_ratio), ("gm", gm), ("pm", pm), ("mm", mm),
+                         ("taut", m.min_pretension_taut_N)):
+            cols[key].append(val)
+    arr = {k: np.asarray(v, dtype=bool if k == "stable" else float) for k, v in cols.items()}
+    return RobustnessResult(tuple(p[0] for p in points), arr["P"], arr["stable"], arr["pole"],
+                            arr["tso"], arr["tsc"], arr["rms"], arr["gm"], arr["pm"], arr["mm"],
+                            arr["taut"])
+
+
+@dataclass(frozen=True)
+class PretensionResult:
+    """Self-consistent minimum pretension that keeps the cable taut.
+
+    Attributes
+    ----------
+    tension_N : float
+        Smallest static tension ``P`` found with ``P >= max(-f_a)`` for the
+        design made at ``P`` (the cable never goes slack in the random test).
+    rms_ratio : float
+        RMS ratio of that design at that tension (compare with the target).
+    meets_rms_target : bool
+    converged : bool
+    history : tuple of (tension, required_tension, rms_ratio, stable)
+    """
+
+    tension_N: float
+    rms_ratio: float
+    meets_rms_target: bool
+    converged: bool
+    history: tuple
+
+
+def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
+                        rod: str = "table1", weights=None, n_modes: int = 2,
+                        rms_target: float = 0.22, start: float | None = None,
+                        tol: float = 0.01, max_iter: int = 8, random_duration: float = 6.0,
+                        dt: float = 1e-3, random_seed: int = 0,
+                        n_elements: int = 10) -> PretensionResult:
+    """Minimum pretension [N] that keeps the cable taut under the paper's random test.
+
+    The design is redone at each tension (the static shape, the FE model and
+    the plant change with it): fixed-point iteration ``P_{k+1} = max(-f_a(P_k))``
+    from the config-2 tension, stopped when ``|P_{k+1} - P_k| <= tol P_k``.
+    A tension is accepted only if its design is stable on the full-order plant.
+    """
+    from . import paper as _paper
+    from .statespace import paper_plant
+
+    P = _paper.CONFIG_TENSIONS[2] if start is None else _v.positive("start", start)
+    tol = _v.positive("tol", tol)
+    hist = []
+    converged = False
+    last = None
+    for _ in range(int(max_iter)):
+        G = paper_plant(variant, tension=P, rod=rod, n_elements=n_elements)
+        W = paper_weights(variant, rod) if weights is None else weights
+        _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+        m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
+                      random_dt=dt, random_seed=random_seed)
+        req = m.min_pretension_taut_N
+        hist.append((float(P), float(req), float(m.rms_ratio), bool(m.stable)))
+        last = m
+        if not m.stable:
+            raise CasbeamError(f"the design at tension {P:.4g} N is unstable on the full-order "
+                               "plant; change the weights or the number of design modes")
+        if abs(req - P) <= tol * max(P, 1e-9):
+            converged = True
+            P = max(P, req)
+            break
+        P = max(req, 1e-6)
+    return PretensionResult(float(P), float(last.rms_ratio), bool(last.rms_ratio <= rms_target),
+                            converged, tuple(hist))
+
+
+@dataclass(frozen=True, eq=False)
+class ScheduleResult:
+    """Controllers designed at several cable tensions (gain scheduling over tension).
+
+    ``controllers[i]`` is designed and evaluated at ``tensions_N[i]``;
+    ``metrics[i]`` is its :class:`ResponseMetrics` on the full-order plant there.
+    Between grid points, pick the nearest design (or interpolate the
+    measured tension); the sweep shows how far each design holds.
+    """
+
+    tensions_N: np.ndarray
+    controllers: tuple
+    metrics: tuple
+
+    @property
+    def all_stable(self) -> bool:
+        return all(m.stable for m in self.metrics)
+
+    def nearest(self, tension: float):
+        """Controller designed at the tension closest to ``tension`` [N]."""
+        i = int(np.argmin(np.abs(self.tensions_N - _v.nonnegative("tension", tension))))
+        return self.controllers[i]
+
+
+def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced",
+                     method: str = "riccati", rod: str = "table1", weights=None,
+                     n_modes: int = 2, random_duration: float = 6.0, dt: float = 1e-3,
+                     random_seed: int = 0, n_elements: int = 10) -> ScheduleResult:
+    """Gain-scheduling remedy: one H-infinity design per cable tension [N].
+
+    The multi-model LMI of :mod:`casbeam.hinf` is a state-feedback design and
+    does not apply to the single in-line sensor, so when one controller
+    cannot hold the tension range (see :func:`robustness_sweep`) the natural
+    output-feedback remedy is a schedule of designs over the measured static
+    tension (the servo's torque gives it).
+    """
+    from .statespace import paper_plant
+
+    Ps = np.array([_v.nonnegative("tension", p) for p in tensions], dtype=float)
+    if Ps.size == 0:
+        raise ValueError("tensions must not be empty")
+    ctrls, mets = [], []
+    for p in Ps:
+        G = paper_plant(variant, tension=float(p), rod=rod, n_elements=n_elements)
+        W = paper_weights(variant, rod) if weights is None else weights
+        _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+        m, _ = _tests(G, syn.controller, random_duration=random_duration, random_dt=dt,
+                      random_seed=random_seed, dt_impulse=dt)
+        ctrls.append(syn.controller)
+        mets.append(m)
+    return ScheduleResult(Ps, tuple(ctrls), tuple(mets))
+
+
+def _freq_eig(A, B, C, D, w):
+    """``C (jw I - A)^-1 B + D`` on a grid via an eigen-decomposition (fast for long grids)."""
+    lam, V = np.linalg.eig(A)
+    if np.linalg.cond(V) > 1e10:  # defective / ill-conditioned: fall back to solves
+        eye = np.eye(A.shape[0])
+        return np.array([C @ np.linalg.solve(1j * wi * eye - A, B) + D for wi in w])
+    CV = C @ V
+    WB = np.linalg.solve(V, B)
+    return np.einsum("pi,wi,im->wpm", CV, 1.0 / (1j * w[:, None] - lam[None, :]), WB) + D
+
+
+# ============================================================================ plots
+# Figures 9-12 of the paper; each takes ax=None (new figure) and returns the axes.
+def _axes(ax):
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6.4, 4.0))
+    return ax
+
+
+def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None):
+    """Figure 9: |Wp|, |Wu| (and optionally the plant's |G_yu|) versus frequency."""
+    ax = _axes(ax)
+    w = np.logspace(0, 4, 800) if omega is None else np.asarray(omega, float)
+    ax.loglog(w, np.abs(weights.frequency_response("perf", w)), label="Wp (performance)")
+    ax.loglog(w, np.abs(weights.frequency_response("control", w)), label="Wu (control)")
+    if plant is not None:
+        A, B, C, D = plant.abcd
+        g = _freq_eig(A, B[:, -1:], C[-1:], D[-1:, -1:], w)[:, 0, 0]
+        ax.loglog(w, np.abs(g), "k--", lw=0.8, label="plant u -> sensor")
+    ax.set_xlabel("frequency [rad/s]")
+    ax.set_ylabel("magnitude")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
+    """Figure 10: largest singular value of disturbance -> tip, open and closed loop (full order)."""
+    ax = _axes(ax)
+    w = np.logspace(0, 4, 1500) if omega is None else np.asarray(omega, float)
+    plant = case.problem.plant
+    for K, lab, sty in ((None, "open loop", "-"), (case.controller, "closed loop", "-")):
+        cl = closed_loop(plant, K)
+        dist = list(cl.input_names[:plant.n_disturbances])
+        tips = [o for o in _TIP if o in cl.output_names]
+        H = _freq_eig(*cl.subsystem(dist, tips), w)
+        sv = np.linalg.svd(H, compute_uv=False)[:, 0]
+        ax.loglog(w, sv, sty, label=lab)
+    ax.set_xlabel("frequency [rad/s]")
+    ax.set_ylabel("max singular value [m/N]")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
+    """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm)."""
+    ax = _axes(ax)
+    for key, lab, col in (("impulse_open", "open loop", "0.6"),
+                          ("impulse_closed", "closed loop", "k")):
+        r = case.responses.get(key)
+        if r is None:
+            continue
+        y = r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]
+        ax.plot(r.t, y * 1e3, color=col, label=lab)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"tip displacement {component} [mm]")
+    ax.legend()
+    return ax
+
+
+def plot_random(case: DesignCaseResult, ax=None, *, component: str = "norm"):
+    """Figure 12: tip response to the random X/Y forces, open (grey) vs closed loop (black)."""
+    ax = _axes(ax)
+    for key, lab, col in (("random_open", "open loop", "0.6"),
+                          ("random_closed", "closed loop", "k")):
+        r = case.responses.get(key)
+        if r is None:
+            continue
+        y = r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]
+        ax.plot(r.t, y * 1e3, color=col, lw=0.8, label=lab)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"tip displacement {component} [mm]")
+    ax.legend()
+    return ax
+
+
+def plot_robustness(result: RobustnessResult, ax=None):
+    """Settling time and RMS ratio across the sweep (one controller)."""
+    ax = _axes(ax)
+    x = np.arange(len(result.labels))
+    ax.plot(x, result.settling_time_closed_s, "o-", label="settling closed [s]")
+    ax.plot(x, result.rms_ratio, "s-", label="RMS ratio")
+    ax.set_xticks(x, result.labels, rotation=30)
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    return ax
