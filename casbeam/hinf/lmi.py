@@ -44,7 +44,7 @@ from .norm import hinfnorm
 __all__ = ["MultiModelResult", "hinfsyn_lmi", "hinfsyn_multimodel", "hinfsyn_state_feedback"]
 
 _SOLVERS = ("CLARABEL", "SCS")
-_BACKOFFS = (1e-4, 1e-3, 5e-3, 2e-2, 0.1, 0.3, 1.0)
+_BACKOFFS = (1e-4, 1e-3, 1e-2, 0.1, 0.3, 1.0)
 
 
 def _cvxpy():
@@ -122,7 +122,7 @@ def _of_lmis(cp, pl: Plant, R, S, g):
 
 
 def _reconstruct(cp, pl: Plant, g: float, cap: float, solver: str, timing: dict,
-                 options: dict) -> tuple[LTISystem, float]:
+                 options: dict, hat_cap: float | None = None) -> tuple[LTISystem, float]:
     """Full-order controller at level ``g`` (plant with D22 = 0).
 
     Uses the linearising change of variables of Scherer, Gahinet & Chilali (1997): with
@@ -150,11 +150,13 @@ def _reconstruct(cp, pl: Plant, g: float, cap: float, solver: str, timing: dict,
                    [M41, M42, M43, -g * np.eye(p1)]])
     k = 2 * n + m1 + p1
     cpl = _sym(cp.bmat([[R, np.eye(n)], [np.eye(n), S]]))
-    capk = cap * max(1.0, np.linalg.norm(A, 2))
+    capk = (hat_cap or 1.0) * max(1.0, np.linalg.norm(A, 2))
     cons = [_sym(big) << -s * np.eye(k), cpl >> s * np.eye(2 * n),
             R << cap * np.eye(n), S << cap * np.eye(n),
             cp.bmat([[capk * np.eye(n + m2), cp.bmat([[Ah, Bh], [Ch, Dh]])],
                      [cp.bmat([[Ah, Bh], [Ch, Dh]]).T, capk * np.eye(n + p2)]]) >> 0]
+    if hat_cap is None:
+        cons = cons[:-1]
     prob = cp.Problem(cp.Maximize(s), cons)
     _solve(prob, solver, "controller reconstruction", timing, options)
     if not s.value > 0:
@@ -174,8 +176,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     """H-infinity output-feedback synthesis by the Gahinet-Apkarian projected LMIs.
 
     Use through :func:`casbeam.hinfsyn` (``method="lmi"``).  ``backoff`` is the relative gamma
-    back-off of the controller reconstruction (default: tried in turn 1e-4, 1e-3, 5e-3, 2e-2,
-    0.1, 0.3, 1 until the reconstructed closed loop verifies).  The returned ``gamma`` is the
+    back-off of the controller reconstruction (default: tried in turn 1e-4, 1e-3, 1e-2, 0.1,
+    0.3, 1 until the reconstructed closed loop verifies).  The returned ``gamma`` is the
     larger of the LMI level used and the independently computed closed-loop norm (if solver
     inaccuracy puts the norm slightly above the level, the controller is kept and certified
     at its true norm; the best stable design over the back-offs tried is returned).  ``diagnostics`` holds ``gamma_opt`` (the SDP
@@ -200,7 +202,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     status = _solve(prob, solver, "gamma minimisation", timing, opts)
     gamma_opt = float(g.value)
     R1, S1 = np.asarray(R.value), np.asarray(S.value)
-    cap = 10.0 * max(1.0, np.linalg.norm(R1, 2), np.linalg.norm(S1, 2))
+    # R, S grow as gamma -> gamma_opt; the bound only keeps the interior point finite
+    cap = 1e3 * max(1.0, np.linalg.norm(R1, 2), np.linalg.norm(S1, 2))
     last, best = "", None
     for bo in backoffs:
         gb = gamma_opt * (1.0 + bo) + 1e-12

@@ -125,7 +125,11 @@ def _partition_bound(pl: Plant) -> float:
 
 def _ric(H: np.ndarray, n: int):
     """Stabilising solution of the Riccati equation with Hamiltonian H, or (None, reason)."""
-    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    try:
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        # reordering fails when eigenvalues sit (numerically) on the imaginary axis
+        return None, "Schur reordering failed (eigenvalues on the imaginary axis)", 0.0
     ev = np.diag(T) if n == 0 else np.linalg.eigvals(T)
     margin = float(np.min(np.abs(ev.real))) / max(1.0, np.linalg.norm(H, 1))
     if sdim != n or margin < 1e-12:
