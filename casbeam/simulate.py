@@ -32,8 +32,8 @@ signal; ``f_a`` > 0 increases the cable tension.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -45,14 +45,39 @@ from .errors import CasbeamError
 from .statespace import BeamPlant, _abcd
 
 __all__ = [
-    "Disturbance", "impulse_disturbance", "random_disturbance", "series_disturbance",
-    "band_limited_noise", "ClosedLoop", "closed_loop", "TimeResponse", "simulate_linear",
-    "SimulationResult", "simulate", "settling_time", "ResponseMetrics", "response_metrics",
-    "h2_norm", "PAPER_TARGETS", "DesignCaseResult", "paper_weights", "design_controller",
-    "evaluate_design", "paper_design_case", "RobustnessResult", "loop_margins",
-    "robustness_sweep", "PretensionResult", "min_pretension_taut", "plot_weights",
-    "plot_singular_values", "plot_impulse", "plot_random", "plot_robustness",
-    "ScheduleResult", "tension_schedule",
+    "PAPER_TARGETS",
+    "ClosedLoop",
+    "DesignCaseResult",
+    "Disturbance",
+    "PretensionResult",
+    "ResponseMetrics",
+    "RobustnessResult",
+    "ScheduleResult",
+    "SimulationResult",
+    "TimeResponse",
+    "band_limited_noise",
+    "closed_loop",
+    "design_controller",
+    "evaluate_design",
+    "h2_norm",
+    "impulse_disturbance",
+    "loop_margins",
+    "min_pretension_taut",
+    "paper_design_case",
+    "paper_weights",
+    "plot_impulse",
+    "plot_random",
+    "plot_robustness",
+    "plot_singular_values",
+    "plot_weights",
+    "random_disturbance",
+    "response_metrics",
+    "robustness_sweep",
+    "series_disturbance",
+    "settling_time",
+    "simulate",
+    "simulate_linear",
+    "tension_schedule",
 ]
 
 _TIP = ("tip_x", "tip_y", "tip_z")
@@ -185,7 +210,7 @@ def random_disturbance(duration: float, dt: float, *, rms: float = 1.0,
     """
     duration = _v.positive("duration", duration)
     dt = _v.positive("dt", dt)
-    n = int(round(duration / dt)) + 1
+    n = round(duration / dt) + 1
     t = np.arange(n) * dt
     vals = band_limited_noise(n, dt, n_channels=len(tuple(directions)), rms=rms,
                               bandwidth=bandwidth, seed=seed)
@@ -564,7 +589,7 @@ def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
         return J
 
     def rhs(_t, X, w, nse):
-        uc, y, fd, f_req, f = forces(X, w, nse)
+        _uc, y, fd, _f_req, f = forces(X, w, nse)
         dX = np.empty_like(X)
         dX[:ns] = As @ X[:ns] + Bw @ w + bu * f
         if lag is not None:
@@ -598,7 +623,7 @@ def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
     n_fev = 0
 
     def record(k, X, w, nse):
-        uc, y, fd, f_req, f = forces(X, w, nse)
+        uc, _y, _fd, f_req, f = forces(X, w, nse)
         z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ w
         out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ w], [uc], [f]])
         requested[k] = f_req
@@ -992,7 +1017,7 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
     cl_open = closed_loop(plant, None)
     cl = closed_loop(plant, controller)
     stable = cl.is_stable()
-    ti = np.arange(int(round(t_impulse / dt_impulse)) + 1) * dt_impulse
+    ti = np.arange(round(t_impulse / dt_impulse) + 1) * dt_impulse
     imp = impulse_disturbance(impulse_direction)
     if random is None:
         dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
@@ -1062,7 +1087,7 @@ class RobustnessResult:
                 f"{'rms':>6} {'GM dB':>7} {'PM deg':>7} {'mod.m':>6} {'P_taut':>7}")
         rows = [head]
         for i, lab in enumerate(self.labels):
-            rows.append(f"{lab:>14} {self.tensions_N[i]:7.3f} {str(bool(self.stable[i])):>6} "
+            rows.append(f"{lab:>14} {self.tensions_N[i]:7.3f} {bool(self.stable[i])!s:>6} "
                         f"{self.settling_time_open_s[i]:8.3f} {self.settling_time_closed_s[i]:7.3f}"
                         f" {self.rms_ratio[i]:6.3f} {self.gain_margin_db[i]:7.2f} "
                         f"{self.phase_margin_deg[i]:7.1f} {self.modulus_margin[i]:6.3f} "

@@ -32,8 +32,8 @@ the sensor signal last), as :func:`casbeam.hinfsyn` expects (``ncon = nmeas = 1`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -43,10 +43,24 @@ from . import lti as _lti
 from .errors import CasbeamError
 
 __all__ = [
-    "RayleighDamping", "ModalDamping", "Actuator", "Sensor", "SecondOrderModel",
-    "BeamPlant", "structural_model", "beam_plant", "plant_from_arrays",
-    "modal_reduce", "append_actuator", "plant_to_control", "plant_from_control",
-    "DesignWeights", "DesignProblem", "design_plant", "paper_fe_model", "paper_plant",
+    "Actuator",
+    "BeamPlant",
+    "DesignProblem",
+    "DesignWeights",
+    "ModalDamping",
+    "RayleighDamping",
+    "SecondOrderModel",
+    "Sensor",
+    "append_actuator",
+    "beam_plant",
+    "design_plant",
+    "modal_reduce",
+    "paper_fe_model",
+    "paper_plant",
+    "plant_from_arrays",
+    "plant_from_control",
+    "plant_to_control",
+    "structural_model",
 ]
 
 _COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -346,7 +360,7 @@ class BeamPlant:
         """python-control ``StateSpace`` (optional dependency)."""
         return plant_to_control(self)
 
-    def full_order(self) -> "BeamPlant":
+    def full_order(self) -> BeamPlant:
         """The same plant (damping, actuator, sensor, outputs) at full order."""
         if self.modes is None:
             return self
@@ -355,7 +369,7 @@ class BeamPlant:
                          False, self.n_disturbances, self._phi_full)
 
     def reduced(self, *, modes=None, planes=None, n_modes=None,
-                static_correction: bool = False) -> "BeamPlant":
+                static_correction: bool = False) -> BeamPlant:
         """Modal reduction of the full model, see :func:`beam_plant` for the arguments."""
         idx = _select_modes(self.omega_full, self.mode_planes, modes, planes, n_modes)
         struct = modal_reduce(self.full, self._phi_full, idx, static_correction=static_correction)
@@ -795,11 +809,16 @@ class DesignWeights:
     * ``Wu`` - first-order high-pass on the command [1/N]: ``control_dc`` at DC,
       ``3 * control_dc`` at ``control_crossover`` [rad/s], ``control_hf`` at
       high frequency; it penalises control effort above the design band so
-      the controller rolls off before the unmodelled modes (spillover).
+      the controller rolls off before the unmodelled modes (spillover);
+      ``static_penalty`` [1/N] > 0 adds a parallel low-pass
+      ``static_penalty * wc / (s + wc)`` (``wc = static_corner`` rad/s) that
+      penalises static control force, so the controller does not change the
+      static tip compliance (a vibration controller must not degrade
+      positioning).
 
-    Each first-order weight is ``W(s) = (h s + g a) / (s + a)`` with DC gain
-    ``g``, high-frequency gain ``h`` and ``a`` set so that ``|W(j wc)| = m``
-    (the form of MATLAB's ``makeweight``).
+    Each weight is :func:`casbeam.hinf.makeweight` (MATLAB's form, ``order``
+    identical first-order sections ``(h s + g a) / (s + a)``), so it has
+    exactly the stated DC, crossover and high-frequency magnitudes.
 
     Examples
     --------
@@ -819,8 +838,13 @@ class DesignWeights:
     performance_outputs: tuple = ("tip_x", "tip_y")
     perf_order: int = 1
     control_order: int = 1
+    static_penalty: float = 0.0
+    static_corner: float = 5.0
 
     def __post_init__(self):
+        object.__setattr__(self, "static_penalty",
+                           _v.nonnegative("static_penalty", self.static_penalty))
+        object.__setattr__(self, "static_corner", _v.positive("static_corner", self.static_corner))
         for k in ("perf_order", "control_order"):
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 1 <= v <= 4:
@@ -841,16 +865,25 @@ class DesignWeights:
 
     def _abcd(self, which: str):
         if which == "perf":
-            return _first_order_weight(self.perf_dc, self.perf_crossover,
+            return _makeweight(self.perf_dc, self.perf_crossover,
                                        self.perf_dc / np.sqrt(2), self.perf_hf, self.perf_order)
         if which == "control":
-            return _first_order_weight(self.control_dc, self.control_crossover,
-                                       3 * self.control_dc, self.control_hf, self.control_order)
+            A, B, C, D = _makeweight(self.control_dc, self.control_crossover,
+                                             3 * self.control_dc, self.control_hf,
+                                             self.control_order)
+            if self.static_penalty > 0:  # parallel low-pass: penalty * wc / (s + wc)
+                wc, k = self.static_corner, self.static_penalty
+                n = A.shape[0]
+                A = np.block([[A, np.zeros((n, 1))], [np.zeros((1, n)), -wc * np.ones((1, 1))]])
+                B = np.vstack([B, [[1.0]]])
+                C = np.hstack([C, [[k * wc]]])
+            return A, B, C, D
         raise ValueError(f"which must be 'perf' or 'control', got {which!r}")
 
     def frequency_response(self, which: str, omega) -> np.ndarray:
         """Complex response of ``Wp`` (``"perf"``) or ``Wu`` (``"control"``) at ``omega`` [rad/s]."""
         a, b, c, d = self._abcd(which)
+        d = float(np.asarray(d).reshape(-1)[0])
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         eye = np.eye(a.shape[0])
         return np.array([d + (c @ np.linalg.solve(1j * wi * eye - a, b))[0, 0] for wi in w])
@@ -895,7 +928,8 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
 
     ``z_p = Wp y_p``, ``z_u = Wu u``, ``y = y_s + Wn n`` with ``y_p`` the
     performance outputs and ``y_s`` the sensor signal of ``G`` driven by
-    ``Wd d`` and the command ``u``.
+    ``Wd d`` and the command ``u``; assembled by
+    :func:`casbeam.hinf.disturbance_rejection_plant`.
 
     Parameters
     ----------
@@ -912,75 +946,33 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
     """
     if not isinstance(G, BeamPlant):
         raise TypeError(f"G must be a BeamPlant, got {type(G).__name__}")
+    from .hinf import disturbance_rejection_plant  # lti < hinf; statespace may use both
+
     W = DesignWeights() if weights is None else weights
     perf = [G.output_index(o) for o in W.performance_outputs]
     A, B, C, D = G.abcd
     nw = G.n_disturbances
-    ng, npf = A.shape[0], len(perf)
-    ap, bp, cp, dp = W._abcd("perf")
-    au, bu, cu, du = W._abcd("control")
-    Cp, Dp = C[perf], D[perf]
-    Cs, Ds = C[-1:], D[-1:]
-    kp, ku_ = ap.shape[0], au.shape[0]
-    n = ng + npf * kp + ku_
-    AA = np.zeros((n, n))
-    BB = np.zeros((n, nw + 2))
-    CC = np.zeros((npf + 2, n))
-    DD = np.zeros((npf + 2, nw + 2))
-    wd = W.disturbance
-    AA[:ng, :ng] = A
-    BB[:ng, :nw] = B[:, :nw] * wd
-    BB[:ng, -1] = B[:, -1]
-    for i in range(npf):  # one copy of Wp per performance output: z_i = Wp (Cp_i x + Dp_i [d; u])
-        k = slice(ng + i * kp, ng + (i + 1) * kp)
-        AA[k, k] = ap
-        AA[k, :ng] = np.outer(bp[:, 0], Cp[i])
-        BB[k, :nw] = np.outer(bp[:, 0], Dp[i, :nw] * wd)
-        BB[k, -1] = bp[:, 0] * Dp[i, -1]
-        CC[i, :ng] = dp * Cp[i]
-        CC[i, k] = cp[0]
-        DD[i, :nw] = dp * Dp[i, :nw] * wd
-        DD[i, -1] = dp * Dp[i, -1]
-    ku = slice(ng + npf * kp, n)
-    AA[ku, ku] = au
-    BB[ku, -1] = bu[:, 0]
-    CC[npf, ku] = cu[0]
-    DD[npf, -1] = du
-    CC[-1, :ng] = Cs[0]
-    DD[-1, :nw] = Ds[0, :nw] * wd
-    DD[-1, nw] = W.noise
-    DD[-1, -1] = Ds[0, -1]
-    gen = (AA, BB, CC, DD)
+    rows = perf + [C.shape[0] - 1]  # [y_perf; y_sensor]
+    Gsel = _lti.LTISystem(A, B, C[rows], D[rows])
+    Wp = _lti.append(*[_lti.LTISystem(*W._abcd("perf")) for _ in perf])
+    Wu = _lti.LTISystem(*W._abcd("control"))
+    Wd = W.disturbance * np.eye(nw)
+    Wn = W.noise * np.eye(1)
+    P = disturbance_rejection_plant(Gsel, nw, len(perf), Wd=Wd, Wn=Wn, Wp=Wp, Wu=Wu)
+    gen = (np.array(P.A), np.array(P.B), np.array(P.C), np.array(P.D))
     names_in = tuple(f"d_{nm[2:]}" for nm in G.input_names[:nw]) + ("n", "u")
     names_out = tuple(f"z_{o}" for o in W.performance_outputs) + ("z_u", "y")
+    AA, BB, CC, DD = gen
     open_sys = (AA, BB[:, :-1], CC[:-1], DD[:-1, :-1])
     return DesignProblem(G.full_order() if plant is None else plant, G, W, gen, names_in,
                          names_out, _weighted_norm(open_sys))
 
 
-def _first_order_weight(dc, wc, mag, hf, order: int = 1):
-    """``(A, B, C, D)`` of ``W = W1^order``, ``W1(s) = (h s + g a) / (s + a)``, ``|W(j wc)| = mag``.
+def _makeweight(dc, wc, mag, hf, order):
+    from .hinf import makeweight  # the hinf issue's weight builder (MATLAB makeweight form)
 
-    Each of the ``order`` identical sections has the gains ``dc, mag, hf`` to the
-    power ``1/order``, so ``W`` has exactly the requested DC, crossover and
-    high-frequency magnitudes and a slope of ``order`` decades per decade.
-    """
-    g, m, h = (v ** (1.0 / order) for v in (dc, mag, hf))
-    a = wc * np.sqrt((m**2 - h**2) / (g**2 - m**2))
-    A = np.zeros((order, order))
-    B = np.zeros((order, 1))
-    C = np.zeros((1, order))
-    # chain: x_k' = -a x_k + (input of section k); output_k = a (g - h) x_k + h input_k
-    for k in range(order):
-        A[k, k] = -a
-        # input of section k = output of section k-1 = c x_{k-1} + h * input_{k-1} ...
-        gain_in = h ** k
-        B[k, 0] = gain_in
-        for j in range(k):
-            A[k, j] = a * (g - h) * h ** (k - 1 - j)
-    for j in range(order):
-        C[0, j] = a * (g - h) * h ** (order - 1 - j)
-    return A, B, C, h**order
+    W = makeweight(dc, (wc, mag), hf, order)
+    return np.array(W.A), np.array(W.B), np.array(W.C), np.array(W.D)
 
 
 def _weighted_norm(sys) -> float:

@@ -6,10 +6,20 @@ import numpy as np
 import pytest
 
 from casbeam.errors import CasbeamError
-from casbeam.simulate import (PAPER_TARGETS, band_limited_noise, closed_loop, design_controller,
-                              h2_norm, impulse_disturbance, paper_design_case,
-                              random_disturbance, series_disturbance, settling_time, simulate,
-                              simulate_linear)
+from casbeam.simulate import (
+    PAPER_TARGETS,
+    band_limited_noise,
+    closed_loop,
+    design_controller,
+    h2_norm,
+    impulse_disturbance,
+    paper_design_case,
+    random_disturbance,
+    series_disturbance,
+    settling_time,
+    simulate,
+    simulate_linear,
+)
 from casbeam.statespace import Actuator, DesignWeights, RayleighDamping, plant_from_arrays
 
 # ----------------------------------------------------------------------------- small plants
@@ -142,7 +152,7 @@ def test_dead_zone_and_slack_clip():
 def test_full_order_fe_nonlinear_equals_linear_short():
     casbeam = pytest.importorskip("casbeam")
     G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
-    prob, syn = design_controller(G, method="riccati")
+    _, syn = design_controller(G, method="riccati")
     t = np.arange(0, 0.05, 1e-3)
     lin = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"))
     nl = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,

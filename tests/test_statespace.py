@@ -14,9 +14,20 @@ import types
 import numpy as np
 import pytest
 
-from casbeam.statespace import (Actuator, BeamPlant, ModalDamping, RayleighDamping, Sensor,
-                                append_actuator, beam_plant, modal_reduce, plant_from_arrays,
-                                plant_from_control, plant_to_control, structural_model)
+from casbeam.statespace import (
+    Actuator,
+    BeamPlant,
+    ModalDamping,
+    RayleighDamping,
+    Sensor,
+    append_actuator,
+    beam_plant,
+    modal_reduce,
+    plant_from_arrays,
+    plant_from_control,
+    plant_to_control,
+    structural_model,
+)
 
 _COMP = ("ux", "uy", "uz", "rx", "ry", "rz")
 
@@ -225,7 +236,7 @@ def test_structural_model_and_append_actuator_small():
     m = structural_model([[2.0]], [[8.0]], [[1.0]], [[1.0]], damping=RayleighDamping(0.0, 0.0))
     A, B, C, D = m.first_order()
     assert np.allclose(A, [[0, 1], [-4, 0]]) and np.allclose(B, [[0], [0.5]])
-    A2, B2, C2, D2 = append_actuator(A, B, C, D, Actuator(time_constant=0.1))
+    A2, B2, _C2, _D2 = append_actuator(A, B, C, D, Actuator(time_constant=0.1))
     assert A2.shape == (3, 3) and A2[2, 2] == -10.0 and B2[2, 0] == 10.0 and B2[1, 0] == 0.0
     red = modal_reduce(m, None, [0])
     assert red.omega[0] == pytest.approx(2.0, rel=1e-14)
@@ -270,3 +281,54 @@ def test_bad_inputs(cant):
 
 def test_beam_plant_type(cant):
     assert isinstance(beam_plant(cant, modes=[0]), BeamPlant)
+
+
+# ----------------------------------------------------------------------------- design plant
+def test_design_weights_magnitudes():
+    from casbeam.statespace import DesignWeights
+
+    for order in (1, 2):
+        w = DesignWeights(perf_order=order, control_order=order)
+        p = np.abs(w.frequency_response("perf", [1e-6, w.perf_crossover, 1e9]))
+        u = np.abs(w.frequency_response("control", [1e-6, w.control_crossover, 1e9]))
+        # makeweight is exact at the crossover; DC / HF limits reached to ~1e-6 relative
+        assert np.allclose(p, [w.perf_dc, w.perf_dc / np.sqrt(2), w.perf_hf], rtol=1e-5)
+        assert np.allclose(u, [w.control_dc, 3 * w.control_dc, w.control_hf], rtol=1e-5)
+    with pytest.raises(ValueError, match="perf_hf"):
+        DesignWeights(perf_hf=200.0)
+    with pytest.raises(ValueError, match="control_order"):
+        DesignWeights(control_order=0)
+
+
+def test_design_plant_blocks_match_weighted_plant(cant_cable):
+    from casbeam.statespace import DesignWeights, design_plant
+
+    G = beam_plant(cant_cable, outputs=("tip_x", "tip_y", "cable")).reduced(
+        planes="in-plane", n_modes=2)
+    W = DesignWeights(disturbance=2.0, noise=3e-4, static_penalty=1.0, control_order=2)
+    prob = design_plant(G, W)
+    A, B, C, D = prob.generalized
+    assert prob.input_names == ("d_x", "d_y", "n", "u")
+    assert prob.output_names == ("z_tip_x", "z_tip_y", "z_u", "y")
+    w = np.array([0.7, G.omega[0], 90.0, 2000.0])
+    Hg = G.frequency_response(w)  # outputs tip_x, tip_y, cable, sensor; inputs w_x, w_y, u
+    wp = W.frequency_response("perf", w)
+    wu = W.frequency_response("control", w)
+    for i, wi in enumerate(w):
+        P = C @ np.linalg.solve(1j * wi * np.eye(A.shape[0]) - A, B) + D
+        # independent assembly from the plant's and the weights' own responses
+        expect = np.zeros((4, 4), complex)
+        expect[0:2, 0:2] = wp[i] * Hg[i, 0:2, 0:2] * W.disturbance
+        expect[0:2, 3] = wp[i] * Hg[i, 0:2, 2]
+        expect[2, 3] = wu[i]
+        expect[3, 0:2] = Hg[i, 3, 0:2] * W.disturbance
+        expect[3, 2] = W.noise
+        expect[3, 3] = Hg[i, 3, 2]
+        assert np.max(np.abs(P - expect)) <= 1e-9 * np.max(np.abs(expect))
+    # open-loop weighted norm: u = 0, [d; n] -> [z_p; z_u]
+    sweep = max(np.linalg.svd(C[:-1] @ np.linalg.solve(1j * wi * np.eye(A.shape[0]) - A,
+                                                       B[:, :-1]) + D[:-1, :-1],
+                              compute_uv=False)[0] for wi in np.linspace(0.5, 1.5, 2001)
+                * G.omega[0])
+    assert prob.open_loop_norm >= sweep * (1 - 1e-9)
+    assert prob.open_loop_norm <= sweep * 1.01  # the peak is at the first mode; grid is 5e-4 wide
