@@ -1,0 +1,527 @@
+"""Parameter studies: frequency branches along a path in parameter space (private module).
+
+Public names are re-exported by :mod:`casbeam.sensitivity`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import _validate as _v
+from .beam import Cable, TaperedBeam
+from .elastica import solve_elastica
+from .fem import build_fe_model
+from .modal import ModalResult, modal_analysis, track_modes
+from .sensitivity import (
+    SENSITIVITY_PARAMETERS,
+    _check_fe_options,
+    _get_parameter,
+    _set_parameter,
+    frequency_sensitivities,
+)
+
+__all__ = ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
+           "plot_frequencies", "plot_sensitivities", "plot_shapes", "plot_mode_shape_3d"]
+
+#: Default number of path points per chunk (each chunk starts cold and warm-starts inside).
+CHUNK_SIZE = 50
+
+
+@dataclass(frozen=True, eq=False)
+class _LightModel:
+    """Picklable stand-in for an FEModel inside study results (what plots and MAC need)."""
+
+    M: Any
+    dof_map: np.ndarray
+    node_coords: np.ndarray
+    s_nodes: np.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.node_coords.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class StudyResult:
+    """Frequencies, tracked branches and sensitivities along a parameter path.
+
+    Branch ``b`` is the mode ``b`` of the first point, followed by MAC
+    (:func:`casbeam.track_modes`) so crossings keep the mode's identity.
+
+    Attributes
+    ----------
+    parameter : str or tuple of str
+        Swept parameter(s).
+    values : ndarray (n,) or (n, k)
+        Parameter values [SI] in path order.
+    frequencies_hz : ndarray (n, n_branches)
+        Branch frequencies [Hz].
+    planes : ndarray of str (n, n_branches)
+        Plane of each branch at each point.
+    mode_index : ndarray of int (n, n_branches)
+        Index of the branch's mode in that point's modal analysis.
+    mac : ndarray (n, n_branches)
+        MAC with the previous point (1 at the first point).
+    dfdp : dict of str -> ndarray (n, n_branches)
+        Exact ``d f / d p`` of each branch [Hz per SI unit] for each swept parameter
+        (empty if ``with_sensitivity=False``).
+    degenerate : ndarray of bool (n, n_branches)
+        True where the branch's mode is in a degenerate cluster (``dfdp`` is then the
+        projected one-sided derivative).
+    tip : ndarray (n, 2)
+        Static tip position [m].
+    tip_angle : ndarray (n,)
+        Static tip angle [rad].
+    s_shape : ndarray (k,)
+        Arc lengths [m] of the stored static shapes.
+    shape_x, shape_y : ndarray (n, k)
+        Static deformed shapes [m].
+    modal : tuple of ModalResult
+        Per-point modal results (mode shapes; ``model`` is a light stand-in with
+        ``M``, ``dof_map``, ``node_coords``, ``s_nodes``).
+    time : float
+        Wall time [s].
+    """
+
+    parameter: Any
+    values: np.ndarray
+    frequencies_hz: np.ndarray
+    planes: np.ndarray
+    mode_index: np.ndarray
+    mac: np.ndarray
+    dfdp: dict
+    degenerate: np.ndarray
+    tip: np.ndarray
+    tip_angle: np.ndarray
+    s_shape: np.ndarray
+    shape_x: np.ndarray
+    shape_y: np.ndarray
+    modal: tuple = field(repr=False)
+    time: float = 0.0
+
+    def __len__(self) -> int:
+        return int(self.frequencies_hz.shape[0])
+
+    @property
+    def n_branches(self) -> int:
+        return int(self.frequencies_hz.shape[1])
+
+    @property
+    def branch_planes(self) -> np.ndarray:
+        """Majority plane of each branch along the path."""
+        inp = (self.planes == "in-plane").mean(axis=0) >= 0.5
+        return np.where(inp, "in-plane", "out-of-plane")
+
+    def to_dataframe(self):
+        """Long-format :class:`pandas.DataFrame` (one row per point and branch).
+
+        Columns: the parameter name(s), ``branch``, ``frequency_hz``, ``plane``, ``mac``,
+        ``degenerate``, ``tip_x``, ``tip_y`` and ``dfd_<parameter>`` for each sensitivity.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (it is an optional dependency).
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:  # optional dependency
+            raise ImportError("StudyResult.to_dataframe() needs pandas, which is not a casbeam "
+                              "dependency: pip install pandas") from exc
+        n, nb = self.frequencies_hz.shape
+        names = (self.parameter,) if isinstance(self.parameter, str) else tuple(self.parameter)
+        vals = self.values.reshape(n, -1)
+        cols = {nm: np.repeat(vals[:, k], nb) for k, nm in enumerate(names)}
+        cols.update(branch=np.tile(np.arange(nb), n), frequency_hz=self.frequencies_hz.ravel(),
+                    plane=self.planes.ravel(), mac=self.mac.ravel(),
+                    degenerate=self.degenerate.ravel(), tip_x=np.repeat(self.tip[:, 0], nb),
+                    tip_y=np.repeat(self.tip[:, 1], nb))
+        for p, d in self.dfdp.items():
+            cols[f"dfd_{p}"] = d.ravel()
+        return pd.DataFrame(cols)
+
+
+@dataclass(frozen=True, eq=False)
+class StudyMap:
+    """A 2D parameter map (grid), computed along a serpentine path.
+
+    Attributes
+    ----------
+    parameters : (str, str)
+    values : (ndarray (n1,), ndarray (n2,))
+    frequencies_hz : ndarray (n1, n2, n_branches)
+        Tracked branches on the grid [Hz].
+    planes : ndarray of str (n1, n2, n_branches)
+    dfdp : dict of str -> ndarray (n1, n2, n_branches)
+    tip : ndarray (n1, n2, 2)
+    path : StudyResult
+        The underlying path study (serpentine order).
+    """
+
+    parameters: tuple
+    values: tuple
+    frequencies_hz: np.ndarray
+    planes: np.ndarray
+    dfdp: dict
+    tip: np.ndarray
+    path: StudyResult = field(repr=False)
+
+
+# ---------------------------------------------------------------------------------- engine
+def _run_chunk(task):
+    """Solve one contiguous piece of a path (module-level so process pools can pickle it)."""
+    (inputs, fe_options, static_options, n_elements, n_modes, names, points, sens_params,
+     s_shape) = task
+    prev = None
+    out = []
+    for vals in points:
+        inp, fo = inputs, fe_options
+        for nm, v in zip(names, vals):
+            inp, fo = _set_parameter(inp, fo, nm, v)
+        st = solve_elastica(**inp, initial=prev, **static_options)
+        model = build_fe_model(st, n_elements=n_elements, **fo)
+        modal = modal_analysis(model, n_modes=n_modes)
+        sens = frequency_sensitivities(st, sens_params, modal=modal, **fo) if sens_params else {}
+        ev = st.evaluate(s_shape)
+        light = _LightModel(model.M, model.dof_map, model.node_coords, model.s_nodes)
+        out.append(dict(
+            tip=np.array(st.tip), tip_angle=float(st.tip_angle),
+            shape=np.vstack([np.asarray(ev.x, float), np.asarray(ev.y, float)]),
+            modal=dataclasses.replace(modal, model=light),
+            dfdp={p: np.asarray(d.dfdp) for p, d in sens.items()},
+            degenerate=sorted({i for d in sens.values() for g in d.degenerate_groups for i in g})))
+        prev = st
+    return out
+
+
+def _validate_names(names, inputs, fe_options):
+    for nm in names:
+        if nm not in SENSITIVITY_PARAMETERS:
+            raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS}, got {nm!r}")
+        _get_parameter(inputs, fe_options, nm)  # raises for cable parameters without a cable
+
+
+def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, n_modes,
+              with_sensitivity, executor, progress, chunk_size, n_shape):
+    t0 = time.perf_counter()
+    n = len(points)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    s_shape = np.linspace(0.0, inputs["beam"].length, int(n_shape))
+    sens_params = tuple(names) if with_sensitivity else ()
+    chunks = [points[i:i + chunk_size] for i in range(0, n, chunk_size)]
+    tasks = [(inputs, fe_options, static_options, n_elements, n_modes, tuple(names), c,
+              sens_params, s_shape) for c in chunks]
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=n, desc=f"study {'/'.join(names)}", unit="pt")
+    results = []
+    try:
+        if executor is None:
+            for t in tasks:
+                results.append(_run_chunk(t))
+                if bar is not None:
+                    bar.update(len(t[6]))
+        else:
+            futures = [executor.submit(_run_chunk, t) for t in tasks]
+            for t, fut in zip(tasks, futures):  # in path order: chunks are contiguous
+                results.append(fut.result())
+                if bar is not None:
+                    bar.update(len(t[6]))
+    finally:
+        if bar is not None:
+            bar.close()
+    recs = [r for chunk in results for r in chunk]
+    modals = [r["modal"] for r in recs]
+    tr = track_modes(modals)
+    idx = tr.index
+    rows = np.arange(n)[:, None]
+    dfdp = {p: np.array([r["dfdp"][p] for r in recs])[rows, idx] for p in sens_params}
+    deg = np.zeros((n, modals[0].n_modes), bool)
+    for k, r in enumerate(recs):
+        deg[k, r["degenerate"]] = True
+    shapes = np.array([r["shape"] for r in recs])
+    return dict(frequencies_hz=tr.frequencies_hz, planes=tr.planes, mode_index=idx, mac=tr.mac,
+                dfdp=dfdp, degenerate=deg[rows, idx], tip=np.array([r["tip"] for r in recs]),
+                tip_angle=np.array([r["tip_angle"] for r in recs]), s_shape=s_shape,
+                shape_x=shapes[:, 0], shape_y=shapes[:, 1], modal=tuple(modals),
+                time=time.perf_counter() - t0)
+
+
+def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable | None = None,
+                    tip_mass: float = 0.0, tip_force: Sequence[float] = (0.0, 0.0),
+                    tip_moment: float = 0.0, gravity: float = 9.81, n_elements: int = 10,
+                    n_modes: int = 10, with_sensitivity: bool = True, executor=None,
+                    progress: bool = False, chunk_size: int = CHUNK_SIZE, n_shape: int = 41,
+                    static_options: dict | None = None, **fe_options) -> StudyResult:
+    """Sweep one parameter: statics, FE modes, MAC-tracked branches and exact ``d f / d p``.
+
+    The path is cut into contiguous chunks of ``chunk_size`` points; each chunk solves its
+    first point from scratch (load continuation from the unloaded rod, so it lies on the
+    principal branch) and warm-starts every next static solve from the previous one.
+    Chunks run serially by default, or in parallel on ``executor``: any
+    :class:`concurrent.futures.Executor`, e.g. ``ProcessPoolExecutor(4)`` on one machine
+    or, unchanged, ``dask.distributed.Client(...).get_executor()`` on a cluster.  Because
+    the chunking does not depend on the executor, parallel and serial results are the
+    same computation (identical to rounding).  Branches are tracked afterwards over the
+    whole path.
+
+    Parameters
+    ----------
+    beam : TaperedBeam
+    parameter : str
+        One of :data:`casbeam.SENSITIVITY_PARAMETERS` (e.g. "tension" [N], "tip_mass" [kg],
+        "E" [Pa], "anchor_y" [m], "cable_stiffness" [N/m]).
+    values : array_like (n,)
+        Values of the parameter in path order [SI].
+    cable, tip_mass, tip_force, tip_moment, gravity
+        Base static inputs (:func:`casbeam.solve_elastica`); the swept parameter overrides
+        its own entry.
+    n_elements, n_modes : int
+        FE mesh and number of modes (branches).
+    with_sensitivity : bool
+        Also compute ``d f / d parameter`` of every branch (exact).
+    executor : concurrent.futures.Executor, optional
+        Where to run the chunks (default: serially in this process).
+    progress : bool
+        Show a tqdm progress bar (updated per chunk).
+    chunk_size : int
+        Points per chunk (default 50).
+    n_shape : int
+        Points of the stored static shapes.
+    static_options : dict, optional
+        Collocation options of :func:`casbeam.solve_elastica`.
+    **fe_options
+        Options of :func:`casbeam.build_fe_model` (``prestress``, ``cable_ground``, ...).
+
+    Returns
+    -------
+    StudyResult
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.parameter_study(casbeam.paper.TABLE1_BEAM, "tip_mass",
+    ...                              np.linspace(0.0, 0.03, 4), cable=casbeam.paper.cable(2))
+    >>> st.frequencies_hz.shape
+    (4, 10)
+    """
+    names = (parameter,)
+    vals = _v.finite_array("values", values, ndim=1)
+    if vals.size == 0:
+        raise ValueError("values must not be empty")
+    return _study(beam, names, vals[:, None], cable, tip_mass, tip_force, tip_moment, gravity,
+                  n_elements, n_modes, with_sensitivity, executor, progress, chunk_size, n_shape,
+                  static_options, fe_options, parameter, vals)
+
+
+def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity, n_elements,
+           n_modes, with_sensitivity, executor, progress, chunk_size, n_shape, static_options,
+           fe_options, label, values):
+    _check_fe_options(fe_options)
+    if not isinstance(beam, TaperedBeam):
+        raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
+    if cable is not None and not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
+    inputs = dict(beam=beam, cable=cable, tip_mass=tip_mass, tip_force=tuple(tip_force),
+                  tip_moment=tip_moment, gravity=gravity)
+    _validate_names(names, inputs, fe_options)
+    for row in points:  # validate every value before any work is spent
+        inp, fo = inputs, dict(fe_options)
+        for nm, v in zip(names, row):
+            inp, fo = _set_parameter(inp, fo, nm, v)
+    if executor is not None and not hasattr(executor, "submit"):
+        raise TypeError(f"executor must be a concurrent.futures.Executor, got "
+                        f"{type(executor).__name__}")
+    res = _run_path(inputs, dict(fe_options), dict(static_options or {}), names,
+                    [tuple(float(x) for x in row) for row in points], n_elements=n_elements,
+                    n_modes=n_modes, with_sensitivity=with_sensitivity, executor=executor,
+                    progress=progress, chunk_size=chunk_size, n_shape=n_shape)
+    for a in res.values():
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    return StudyResult(parameter=label, values=values, **res)
+
+
+def tension_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass: float = 0.0,
+                  n_elements: int = 10, n_modes: int = 10, prestress: bool = False,
+                  with_sensitivity: bool = True, executor=None, progress: bool = False,
+                  **options) -> StudyResult:
+    """Frequency branches and ``d f / d P`` versus cable tension ``P`` [N].
+
+    Shorthand for ``parameter_study(beam, "tension", tensions, cable=cable, ...)``; see
+    :func:`parameter_study` for ``executor`` (parallel chunks, e.g. a process pool or a
+    dask cluster's ``Client.get_executor()``), chunking and the remaining ``options``.
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> sw = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0, 5, 6),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015)
+    >>> sw.dfdp["tension"].shape
+    (6, 10)
+    """
+    if not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable, got {type(cable).__name__}")
+    return parameter_study(beam, "tension", tensions, cable=cable, tip_mass=tip_mass,
+                           n_elements=n_elements, n_modes=n_modes, prestress=prestress,
+                           with_sensitivity=with_sensitivity, executor=executor,
+                           progress=progress, **options)
+
+
+def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=None,
+                  tip_mass: float = 0.0, tip_force=(0.0, 0.0), tip_moment: float = 0.0,
+                  gravity: float = 9.81, n_elements: int = 10, n_modes: int = 10,
+                  with_sensitivity: bool = True, executor=None, progress: bool = False,
+                  chunk_size: int = CHUNK_SIZE, static_options: dict | None = None,
+                  **fe_options) -> StudyMap:
+    """2D map over a grid of two parameters (e.g. tension x tip mass).
+
+    The grid is traversed as a serpentine (boustrophedon) path, so consecutive points are
+    neighbours: the statics warm-start and the MAC tracking stay continuous.  Same
+    ``executor`` semantics as :func:`parameter_study`.
+
+    Parameters
+    ----------
+    parameters : (str, str)
+    values : (array_like (n1,), array_like (n2,))
+
+    Returns
+    -------
+    StudyMap
+    """
+    if not (isinstance(parameters, (tuple, list)) and len(parameters) == 2):
+        raise ValueError(f"parameters must be a pair of names, got {parameters!r}")
+    if not (isinstance(values, (tuple, list)) and len(values) == 2):
+        raise ValueError("values must be a pair of 1D arrays")
+    if parameters[0] == parameters[1]:
+        raise ValueError(f"parameters must differ, got {parameters!r}")
+    v1 = _v.finite_array("values[0]", values[0], ndim=1)
+    v2 = _v.finite_array("values[1]", values[1], ndim=1)
+    if v1.size == 0 or v2.size == 0:
+        raise ValueError("values must not be empty")
+    order = []
+    for i in range(v1.size):
+        js = range(v2.size) if i % 2 == 0 else range(v2.size - 1, -1, -1)
+        order.extend((i, j) for j in js)
+    pts = np.array([(v1[i], v2[j]) for i, j in order])
+    path = _study(beam, tuple(parameters), pts, cable, tip_mass, tip_force, tip_moment, gravity,
+                  n_elements, n_modes, with_sensitivity, executor, progress, chunk_size, 41,
+                  static_options, fe_options, tuple(parameters), pts)
+    n1, n2, nb = v1.size, v2.size, path.n_branches
+    where = np.empty((n1, n2), int)
+    for k, (i, j) in enumerate(order):
+        where[i, j] = k
+    return StudyMap(tuple(parameters), (v1, v2), path.frequencies_hz[where],
+                    path.planes[where], {p: d[where] for p, d in path.dfdp.items()},
+                    path.tip[where], path)
+
+
+# ---------------------------------------------------------------------------------- plots
+_PLANE_COLOURS = {"in-plane": "tab:blue", "out-of-plane": "tab:orange"}
+
+
+def _axes(ax, projection=None):
+    if ax is None:
+        import matplotlib.pyplot as plt
+        fig = plt.figure()
+        ax = fig.add_subplot(111, projection=projection)
+    return ax
+
+
+def _xvalues(study: StudyResult):
+    if not isinstance(study, StudyResult):
+        raise TypeError(f"study must be a StudyResult, got {type(study).__name__}")
+    if study.values.ndim != 1:
+        raise ValueError("this plot needs a 1D study (use StudyMap arrays for 2D maps)")
+    return study.values
+
+
+def _label(name):
+    units = {"tension": "N", "tip_mass": "kg", "E": "Pa", "rho": "kg/m^3", "anchor_x": "m",
+             "anchor_y": "m", "d_root": "m", "d_tip": "m", "gravity": "m/s^2",
+             "cable_stiffness": "N/m", "tip_moment": "N m", "tip_force_x": "N",
+             "tip_force_y": "N", "nu": "-"}
+    return f"{name} [{units.get(name, '-')}]"
+
+
+def plot_frequencies(study: StudyResult, ax=None, *, branches=None):
+    """Frequency branches versus the swept parameter, coloured by plane (majority per branch)."""
+    x = _xvalues(study)
+    ax = _axes(ax)
+    bp = study.branch_planes
+    seen = set()
+    for b in range(study.n_branches) if branches is None else branches:
+        lab = bp[b] if bp[b] not in seen else None
+        seen.add(bp[b])
+        ax.plot(x, study.frequencies_hz[:, b], color=_PLANE_COLOURS[bp[b]], label=lab)
+    ax.set_xlabel(_label(study.parameter))
+    ax.set_ylabel("frequency [Hz]")
+    ax.legend()
+    return ax
+
+
+def plot_sensitivities(study: StudyResult, ax=None, *, parameter=None, branches=None):
+    """``d f / d p`` of each branch versus the swept parameter, coloured by plane."""
+    x = _xvalues(study)
+    if not study.dfdp:
+        raise ValueError("the study has no sensitivities (with_sensitivity=False)")
+    p = parameter or next(iter(study.dfdp))
+    if p not in study.dfdp:
+        raise ValueError(f"parameter must be one of {list(study.dfdp)}, got {p!r}")
+    ax = _axes(ax)
+    bp = study.branch_planes
+    for b in range(study.n_branches) if branches is None else branches:
+        ax.plot(x, study.dfdp[p][:, b], color=_PLANE_COLOURS[bp[b]])
+    ax.set_xlabel(_label(study.parameter))
+    ax.set_ylabel(f"df/d{p} [Hz per {_label(p).split('[')[1].rstrip(']')}]")
+    return ax
+
+
+def plot_shapes(study: StudyResult, ax=None, *, every: int | None = None):
+    """Static deformed shapes (x, y) along the study (every ``every``-th point)."""
+    if not isinstance(study, StudyResult):
+        raise TypeError(f"study must be a StudyResult, got {type(study).__name__}")
+    ax = _axes(ax)
+    n = len(study)
+    step = every or max(1, math.ceil(n / 10))
+    for k in range(0, n, step):
+        ax.plot(study.shape_x[k], study.shape_y[k], color="0.3", lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return ax
+
+
+def plot_mode_shape_3d(modal: ModalResult, mode: int, ax=None, *, scale: float | None = None):
+    """A mode shape in 3D over the static shape (nodes displaced by ``scale * phi``)."""
+    if not isinstance(modal, ModalResult) or modal.model is None:
+        raise TypeError("modal must be a ModalResult with its model")
+    if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not (
+            0 <= mode < modal.n_modes):
+        raise ValueError(f"mode = {mode!r} out of range (allowed: 0..{modal.n_modes - 1})")
+    ax = _axes(ax, "3d")
+    X = np.asarray(modal.model.node_coords)
+    dm = modal.model.dof_map
+    U = np.zeros_like(X)
+    for c in range(3):
+        idx = dm[:, c]
+        U[idx >= 0, c] = modal.mode_shapes[idx[idx >= 0], mode]
+    span = float(np.ptp(X, axis=0).max()) or 1.0
+    k = 0.2 * span / max(float(np.abs(U).max()), 1e-300) if scale is None else float(scale)
+    ax.plot(X[:, 0], X[:, 1], X[:, 2], color="0.6", lw=1, label="static")
+    Y = X + k * U
+    ax.plot(Y[:, 0], Y[:, 1], Y[:, 2], color=_PLANE_COLOURS.get(modal.planes[mode], "k"),
+            marker="o", ms=3, label=f"mode {mode + 1}: {modal.frequencies_hz[mode]:.2f} Hz")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend()
+    return ax
