@@ -920,7 +920,7 @@ def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
     The paper shows its weights only as a plot (Figure 9), so these are ours:
     Wp a first-order low-pass on the tip X and Y displacements (DC 100 /m,
     corner 200 rad/s, above the two design modes), Wu a first-order high-pass
-    on the command (0.1 /N at DC, x3 at 100 rad/s, 100 /N at high frequency:
+    on the command (0.1 /N at DC, x3 at 100 rad/s, 1 /N at high frequency:
     roll-off before the unmodelled modes), unit static disturbance weight and
     1e-4 m sensor noise.
     """

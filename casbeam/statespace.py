@@ -832,7 +832,7 @@ class DesignWeights:
     perf_hf: float = 0.1
     control_dc: float = 0.1
     control_crossover: float = 100.0
-    control_hf: float = 100.0
+    control_hf: float = 1.0
     disturbance: float = 1.0
     noise: float = 1e-4
     performance_outputs: tuple = ("tip_x", "tip_y")

@@ -233,7 +233,7 @@ def test_bad_inputs():
 @pytest.fixture(scope="module")
 def stated():
     """As-stated config-2 designs (cached: built once for the module)."""
-    return {m: paper_design_case("as_stated", m, random_duration=6.0) for m in ("riccati",)}
+    return {m: paper_design_case("as_stated", m, random_duration=6.0) for m in ("riccati", "lmi")}
 
 
 def test_as_stated_case_numbers(stated):
@@ -249,6 +249,12 @@ def test_as_stated_case_numbers(stated):
     # the design model keeps the first two in-plane modes
     assert np.allclose(r.design_modes_rad_s, r.problem.plant.omega_full[
         r.problem.plant.mode_planes == "in-plane"][:2])
+    lmi = stated["lmi"]
+    # both synthesis methods give full-order-stable designs; the LMI gamma cannot beat the
+    # Riccati optimum (bisection to 1e-6) by more than the SDP accuracy
+    assert lmi.stable and lmi.settling_time_closed_s < 0.5 * lmi.settling_time_open_s
+    assert lmi.gamma >= r.gamma * (1 - 1e-3)
+    assert lmi.closed_loop_weighted_norm <= lmi.gamma * (1 + 1e-6)
     d = r.as_dict()
     assert {"gamma", "settling_time_open_s", "settling_time_closed_s", "rms_ratio",
             "min_pretension_taut_N"} <= set(d)
