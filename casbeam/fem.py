@@ -236,7 +236,8 @@ def _frames(coords, orientation):
     v = np.broadcast_to(orientation, e1.shape)
     e2 = np.cross(v, e1)
     n2 = np.sqrt(np.sum(e2 * e2, axis=1))
-    e2 = e2 / n2[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):  # parallel case is reported by caller
+        e2 = e2 / n2[:, None]
     e3 = np.cross(e1, e2)
     R = np.stack([e1, e2, e3], axis=2)
     return R, L, n2
@@ -542,6 +543,8 @@ def build_fe_model_from_geometry(
     for name, pt in (("cable_ground", ground), ("anchor", anc)):
         if pt is not None and np.linalg.norm(pt - X[-1]) < 1e-9 * beam.length:
             raise ValueError(f"{name} {pt} coincides with the tip node; the cable has no direction")
+    if ground is not None and anc is not None and np.array_equal(ground, anc):
+        _ground_is_anchor = True  # the spring's far end moves with the anchor (derivatives)
     if prestress and internal_forces is None:
         raise ValueError("prestress=True needs internal_forces (or use build_fe_model(static))")
     if internal_forces is not None and not callable(internal_forces):
@@ -689,14 +692,14 @@ def build_fe_model(
     k = 0.0
     tension = 0.0
     is_anchor = False
+    if isinstance(cable_ground, str) and cable_ground != "anchor":
+        raise ValueError(f"cable_ground must be 'anchor', None or a point (x, y[, z]), got "
+                         f"{cable_ground!r}")
     if cable is not None:
         anchor = np.array([cable.anchor[0], cable.anchor[1], 0.0])
         tension = cable.tension
         k = cable.stiffness if cable_stiffness is None else cable_stiffness
         if isinstance(cable_ground, str):
-            if cable_ground != "anchor":
-                raise ValueError(f"cable_ground must be 'anchor', None or a point, got "
-                                 f"{cable_ground!r}")
             ground, is_anchor = anchor, True
         elif cable_ground is not None:
             ground = cable_ground

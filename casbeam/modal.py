@@ -150,9 +150,15 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
                          "use method='dense'")
     K, M = model.K, model.M
     if method == "dense":
-        Kd, Md = K.toarray(), M.toarray()
+        # symmetric Jacobi scaling: same eigenvalues, but the graded matrix (axial stiffness
+        # ~1e6 x bending for slender rods) loses much less relative accuracy in LAPACK
+        dg = K.diagonal() + M.diagonal() * max(float(np.mean(K.diagonal() / M.diagonal())), 0)
+        sc = 1.0 / np.sqrt(np.where(dg > 0, dg, 1.0))
+        Kd = K.toarray() * sc[:, None] * sc[None, :]
+        Md = M.toarray() * sc[:, None] * sc[None, :]
         try:
             lam, phi = sla.eigh(Kd, Md, subset_by_index=(0, n_modes - 1))
+            phi = phi * sc[:, None]
         except np.linalg.LinAlgError as exc:
             raise ConvergenceError(f"dense eigensolver failed: {exc}",
                                    hint="check that M is positive definite (free DOFs "
