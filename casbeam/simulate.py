@@ -972,7 +972,7 @@ def evaluate_design(plant: BeamPlant, controller, **kw):
 def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
                       rod: str = "table1", config: int = 2, weights=None, n_modes: int = 2,
                       static_correction: bool = False, n_elements: int = 10,
-                      t_impulse: float = 6.0, random_duration: float = 10.0,
+                      t_impulse: float = 8.0, random_duration: float = 10.0,
                       dt: float = 1e-3, random_seed: int = 0, random_bandwidth: float = 50.0,
                       tension: float | None = None) -> DesignCaseResult:
     """The paper's H-infinity design case, designed on the reduced model, tested on the full one.
@@ -1193,13 +1193,15 @@ class PretensionResult:
     Attributes
     ----------
     tension_N : float
-        Smallest static tension ``P`` found with ``P >= max(-f_a)`` for the
-        design made at ``P`` (the cable never goes slack in the random test).
+        Smallest static tension ``P`` found (to ``rtol``) with
+        ``P >= max(-f_a)`` for the design made at ``P`` (the cable never goes
+        slack in the random test); NaN if none below ``p_max``.
     rms_ratio : float
         RMS ratio of that design at that tension (compare with the target).
     meets_rms_target : bool
     converged : bool
     history : tuple of (tension, required_tension, rms_ratio, stable)
+        Every tension tried, in order.
     """
 
     tension_N: float
@@ -1211,44 +1213,66 @@ class PretensionResult:
 
 def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
                         rod: str = "table1", weights=None, n_modes: int = 2,
-                        rms_target: float = 0.22, start: float | None = None,
-                        tol: float = 0.01, max_iter: int = 8, random_duration: float = 6.0,
-                        dt: float = 1e-3, random_seed: int = 0,
+                        rms_target: float = 0.22, require_rms_target: bool = False,
+                        start: float | None = None, p_max: float = 64.0, rtol: float = 0.01,
+                        random_duration: float = 6.0, dt: float = 1e-3, random_seed: int = 0,
                         n_elements: int = 10) -> PretensionResult:
     """Minimum pretension [N] that keeps the cable taut under the paper's random test.
 
-    The design is redone at each tension (the static shape, the FE model and
-    the plant change with it): fixed-point iteration ``P_{k+1} = max(-f_a(P_k))``
-    from the config-2 tension, stopped when ``|P_{k+1} - P_k| <= tol P_k``.
-    A tension is accepted only if its design is stable on the full-order plant.
+    The design is redone at each tension ``P`` (the static shape, the FE model
+    and the plant change with it).  ``P`` is *taut* when its design is stable
+    on the full-order plant and the random test needs at most ``P`` of
+    negative cable force (``max(-f_a) <= P``; with ``require_rms_target``
+    also ``rms_ratio <= rms_target``).  From ``start`` (config 2's 0.98 N) the
+    tension is doubled until taut (up to ``p_max``), then bisected between the
+    last non-taut and the first taut tension to ``rtol``.
+
+    Returns
+    -------
+    PretensionResult
+        ``converged`` is False if no taut tension was found below ``p_max``.
     """
     from . import paper as _paper
     from .statespace import paper_plant
 
     P = _paper.CONFIG_TENSIONS[2] if start is None else _v.positive("start", start)
-    tol = _v.positive("tol", tol)
+    p_max = _v.positive("p_max", p_max)
+    rtol = _v.positive("rtol", rtol)
     hist = []
-    converged = False
-    last = None
-    for _ in range(int(max_iter)):
-        G = paper_plant(variant, tension=P, rod=rod, n_elements=n_elements)
+    cache = {}
+
+    def taut(p):
         W = paper_weights(variant, rod) if weights is None else weights
-        _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
-        m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
-                      random_dt=dt, random_seed=random_seed)
-        req = m.min_pretension_taut_N
-        hist.append((float(P), float(req), float(m.rms_ratio), bool(m.stable)))
-        last = m
-        if not m.stable:
-            raise CasbeamError(f"the design at tension {P:.4g} N is unstable on the full-order "
-                               "plant; change the weights or the number of design modes")
-        if abs(req - P) <= tol * max(P, 1e-9):
-            converged = True
-            P = max(P, req)
-            break
-        P = max(req, 1e-6)
-    return PretensionResult(float(P), float(last.rms_ratio), bool(last.rms_ratio <= rms_target),
-                            converged, tuple(hist))
+        try:  # no static equilibrium (tip pulled onto the anchor) counts as not taut
+            G = paper_plant(variant, tension=p, rod=rod, n_elements=n_elements)
+            _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+            m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
+                          random_dt=dt, random_seed=random_seed)
+        except CasbeamError:
+            hist.append((float(p), float("inf"), float("inf"), False))
+            return False
+        hist.append((float(p), float(m.min_pretension_taut_N), float(m.rms_ratio),
+                     bool(m.stable)))
+        cache[p] = m
+        ok = m.stable and m.min_pretension_taut_N <= p
+        return bool(ok and (m.rms_ratio <= rms_target or not require_rms_target))
+
+    lo = 0.0
+    while not taut(P):
+        lo = P
+        P *= 2.0
+        if P > p_max:
+            return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
+    hi = P
+    while lo > 0 and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if taut(mid):
+            hi = mid
+        else:
+            lo = mid
+    m = cache[hi]
+    return PretensionResult(float(hi), float(m.rms_ratio), bool(m.rms_ratio <= rms_target), True,
+                            tuple(hist))
 
 
 @dataclass(frozen=True, eq=False)
