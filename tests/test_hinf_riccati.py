@@ -1,0 +1,186 @@
+"""Two-Riccati H-infinity synthesis: published/analytic optima, peers, assumptions, bad input."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import casbeam
+from casbeam.errors import AssumptionError, SynthesisError
+from casbeam.hinf import hinfnorm, hinfsyn
+from casbeam.lti import LTISystem, is_stable, lft
+
+from hinf_examples import octave_example, random_plant, scalar_output_feedback, sp_example_2_11
+
+
+def check_certificate(r, P, nmeas, ncon):
+    """Independent re-verification of a result (not trusting its own fields)."""
+    cl = lft(P, r.controller, nmeas, ncon)
+    assert is_stable(cl)
+    nrm, _ = hinfnorm(cl)
+    assert nrm <= r.gamma * (1 + 1e-6)
+    assert nrm == pytest.approx(r.closed_loop_norm, rel=1e-9)   # same computation, same numbers
+
+
+def test_skogestad_postlethwaite_2_11():
+    ex = sp_example_2_11()
+    r = hinfsyn(ex.plant, ex.nmeas, ex.ncon, method="riccati")
+    # published to two decimals (1.37): |gamma - 1.37| <= 0.005
+    assert abs(r.gamma - ex.gamma_opt) <= ex.gamma_abs_precision
+    check_certificate(r, ex.plant, 1, 1)
+    assert r.controller.nstates == ex.plant.nstates
+    assert r.diagnostics["gamma_upper"] / r.diagnostics["gamma_lower"] - 1 <= 1e-6
+
+
+@pytest.mark.parametrize("a", [-1.0, 0.0, 1.0])
+def test_scalar_analytic_optimum(a):
+    ex = scalar_output_feedback(a)
+    r = hinfsyn(ex.plant, 1, 1, gamma_tol=1e-8)
+    # bisection to 1e-8 relative: gamma within 2e-8 of a + sqrt(a^2 + 2) (from above)
+    assert ex.gamma_opt * (1 - 1e-12) <= r.gamma <= ex.gamma_opt * (1 + 2e-8)
+    check_certificate(r, ex.plant, 1, 1)
+
+
+def test_octave_example_zero_optimum():
+    ex = octave_example()
+    r = hinfsyn(ex.plant, 1, 1)
+    assert r.closed_loop_norm < 1e-6            # gamma_opt = 0 (exact state reconstruction)
+    K = r.controller
+    # same controller as Octave / SB10AD, to the gamma reached (~1e-6): 1e-5 absolute
+    np.testing.assert_allclose([K.A[0, 0], K.B[0, 0] * K.C[0, 0], K.D[0, 0]], [-3, -1, 0], atol=1e-5)
+
+
+def test_d22_loop_shift_does_not_change_the_optimum():
+    # gamma_opt is independent of D22 (u -> y feedthrough is cancelled exactly by the shift)
+    for seed in range(3):
+        P0 = random_plant(seed, d11=True)
+        P1 = random_plant(seed, d11=True, d22=True)
+        assert np.any(P1.D[-1:, -1:] != 0)
+        r0, r1 = hinfsyn(P0, 1, 1), hinfsyn(P1, 1, 1)
+        assert r1.gamma == pytest.approx(r0.gamma, rel=3e-6)    # two bisections at 1e-6 each
+        check_certificate(r1, P1, 1, 1)
+
+
+def test_mimo_general_d11():
+    P = random_plant(11, n=6, m1=3, m2=2, p1=3, p2=2, d11=True, d22=True)
+    r = hinfsyn(P, 2, 2)
+    check_certificate(r, P, 2, 2)
+    assert r.gamma >= r.diagnostics["partition_bound"]
+
+
+def test_against_python_control_hinfsyn():
+    control = pytest.importorskip("control")
+    pytest.importorskip("slycot")
+    wins = 0
+    for seed in range(8):
+        P = random_plant(seed)
+        r = hinfsyn(P, 1, 1)
+        check_certificate(r, P, 1, 1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            K, _, gam, _ = control.hinfsyn(P.to_control(), 1, 1)
+        # judge the peer by its own closed loop, never by its reported gamma
+        cl = lft(P, LTISystem(K.A, K.B, K.C, K.D))
+        peer = hinfnorm(cl)[0] if is_stable(cl) else np.inf
+        # our certified gamma is never worse than what the peer's controller achieves
+        # (1e-6: our bisection tolerance)
+        assert r.gamma <= peer * (1 + 1e-6)
+        # ... and its own claim is an upper bound of ours only up to its tolerance
+        assert gam >= r.gamma * (1 - 1e-4) or peer > gam
+        wins += peer > r.gamma * (1 + 1e-4)
+    assert wins >= 1   # seed 4: python-control's controller does not even stabilise
+
+
+def test_accepts_tuple_and_control_statespace():
+    ex = scalar_output_feedback(0.0)
+    P = ex.plant
+    r1 = casbeam.hinfsyn((P.A, P.B, P.C, P.D), 1, 1)
+    control = pytest.importorskip("control")
+    r2 = casbeam.hinfsyn(P.to_control(), 1, 1)
+    assert r1.gamma == pytest.approx(r2.gamma, rel=1e-12)   # identical computation
+    Kc = r1.controller.to_control()
+    assert isinstance(Kc, control.StateSpace)
+
+
+# ---------------------------------------------------------------- assumptions and bad input
+
+
+def _plant(A, B1, B2, C1, C2, D11, D12, D21):
+    B1, B2, C1, C2, D11, D12, D21 = (np.asarray(x, dtype=float) for x in (B1, B2, C1, C2, D11, D12, D21))
+    D22 = np.zeros((C2.shape[0], B2.shape[1]))
+    return LTISystem(A, np.hstack([B1, B2]), np.vstack([C1, C2]), np.block([[D11, D12], [D21, D22]]))
+
+
+def test_rank_assumptions():
+    a = [[-1.0]]
+    # D12 = 0: no control penalty
+    P = _plant(a, [[1.0, 0.0]], [[1.0]], [[1.0]], [[1.0]], [[0.0, 0.0]], [[0.0]], [[0.0, 1.0]])
+    with pytest.raises(AssumptionError, match="D12 does not have full column rank"):
+        hinfsyn(P, 1, 1)
+    # D21 = 0: noise-free measurement
+    P = _plant(a, [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0]], [[0.0], [0.0]], [[0.0], [1.0]], [[0.0]])
+    with pytest.raises(AssumptionError, match="D21 does not have full row rank"):
+        hinfsyn(P, 1, 1)
+    # more controls than performance outputs
+    P = _plant(a, [[1.0, 0.0]], [[1.0, 1.0]], [[1.0]], [[1.0]], [[0.0, 0.0]], [[1.0, 0.0]],
+               [[0.0, 1.0]])
+    with pytest.raises(AssumptionError, match="fewer performance outputs"):
+        hinfsyn(P, 1, 2)
+
+
+def test_stabilisability_and_detectability():
+    A = np.diag([1.0, -1.0])        # unstable mode 1
+    B1 = np.array([[1.0, 0.0], [1.0, 0.0]])
+    C1 = np.array([[1.0, 1.0], [0.0, 0.0]])
+    D11, D12, D21 = np.zeros((2, 2)), np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]])
+    P = _plant(A, B1, [[0.0], [1.0]], C1, [[1.0, 1.0]], D11, D12, D21)
+    with pytest.raises(AssumptionError, match="not stabilisable"):
+        hinfsyn(P, 1, 1)
+    P = _plant(A, B1, [[1.0], [1.0]], C1, [[0.0, 1.0]], D11, D12, D21)
+    with pytest.raises(AssumptionError, match="not detectable"):
+        hinfsyn(P, 1, 1)
+
+
+def test_imaginary_axis_conditions():
+    A = -np.eye(2)
+    B1 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    # z2 = [1, -1] x + u and z1 = 0: A - B2 C12 has an eigenvalue at s = 0 unseen by C11
+    C1 = np.array([[0.0, 0.0], [1.0, -1.0]])
+    P = _plant(A, B1, [[0.0], [1.0]], C1, [[1.0, 0.0]], np.zeros((2, 3)), [[0.0], [1.0]],
+               [[0.0, 0.0, 1.0]])
+    with pytest.raises(AssumptionError, match=r"\[\[A - jwI, B2\], \[C1, D12\]\]"):
+        hinfsyn(P, 1, 1)
+    # dual: y = x1 + n and the noise also drives x1' = -x1 - n: A - B12 C2 has s = 0,
+    # a mode the other disturbance (w1, acting on x2 only) cannot reach
+    B1 = np.array([[0.0, -1.0], [1.0, 0.0]])
+    C2 = np.array([[1.0, 0.0]])
+    P = _plant(A, B1, [[1.0], [0.0]], np.array([[1.0, 0.0], [0.0, 0.0]]), C2,
+               np.zeros((2, 2)), [[0.0], [1.0]], [[0.0, 1.0]])
+    with pytest.raises(AssumptionError, match=r"\[\[A - jwI, B1\], \[C2, D21\]\]"):
+        hinfsyn(P, 1, 1)
+
+
+def test_bad_partition_and_values():
+    P = scalar_output_feedback(0.0).plant
+    with pytest.raises(ValueError, match="nmeas = 3 is out of range"):
+        hinfsyn(P, 3, 1)
+    with pytest.raises(ValueError, match="ncon = 0 is out of range"):
+        hinfsyn(P, 1, 0)
+    with pytest.raises(TypeError, match="nmeas must be an int"):
+        hinfsyn(P, 1.5, 1)
+    with pytest.raises(ValueError, match="finite"):
+        hinfsyn((P.A, P.B, np.full(P.C.shape, np.nan), P.D), 1, 1)
+    with pytest.raises(ValueError, match="method"):
+        hinfsyn(P, 1, 1, method="magic")
+    with pytest.raises(ValueError, match="gamma_tol"):
+        hinfsyn(P, 1, 1, gamma_tol=0.9)
+
+
+def test_infeasible_gamma_range():
+    ex = scalar_output_feedback(0.0)               # gamma_opt = sqrt(2)
+    with pytest.raises(SynthesisError, match="given gamma range"):
+        hinfsyn(ex.plant, 1, 1, gamma_max=1.3)
+    r = hinfsyn(ex.plant, 1, 1, gamma_max=1.5)     # a feasible cap still reaches the optimum
+    assert r.gamma == pytest.approx(np.sqrt(2), rel=2e-6)
+    with pytest.raises(ValueError, match="gamma_max"):
+        hinfsyn(ex.plant, 1, 1, gamma_min=2.0, gamma_max=1.0)
