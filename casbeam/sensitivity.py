@@ -502,3 +502,11 @@ from ._studies import (  # noqa: E402
 
 __all__ += ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
             "plot_frequencies", "plot_sensitivities", "plot_shapes", "plot_mode_shape_3d"]
+from ._calibration import (  # noqa: E402
+    CalibrationCase, CalibrationResult, PaperCalibration, Prediction, TensionEstimate,
+    TipPositioning, calibrate, calibrate_paper, identify_tension, predict, tension_for_tip,
+)
+
+__all__ += ["CalibrationCase", "CalibrationResult", "Prediction", "calibrate", "predict",
+            "calibrate_paper", "PaperCalibration", "TensionEstimate", "identify_tension",
+            "TipPositioning", "tension_for_tip"]

@@ -1,0 +1,784 @@
+"""Inverse problems: model updating, tension identification, tip positioning (private module).
+
+Public names are re-exported by :mod:`casbeam.sensitivity`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import _validate as _v
+from .beam import Cable, TaperedBeam
+from .elastica import solve_elastica
+from .errors import CasbeamError, ConvergenceError
+from .fem import build_fe_model
+from .modal import modal_analysis
+from .sensitivity import (
+    SENSITIVITY_PARAMETERS,
+    _check_fe_options,
+    _get_parameter,
+    _set_parameter,
+    frequency_sensitivities,
+)
+
+__all__ = ["CalibrationCase", "CalibrationResult", "Prediction", "calibrate", "predict",
+           "calibrate_paper", "PaperCalibration", "TensionEstimate", "identify_tension",
+           "TipPositioning", "tension_for_tip"]
+
+_PLANES = ("in-plane", "out-of-plane")
+_NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity"}
+_POSITIVE = {"E", "rho", "d_root", "d_tip"}
+
+
+@dataclass(frozen=True)
+class CalibrationCase:
+    """One measured configuration: static inputs and measured natural frequencies.
+
+    Parameters
+    ----------
+    name : str
+        Label used in parameter names (``"tension@<name>"``) and reports.
+    beam : TaperedBeam
+    measured_hz : array_like (k,)
+        Measured frequencies [Hz]; NaN = not measured.  Entry ``i`` is the
+        ``rank``-th mode of plane ``planes[i]`` where ``rank`` counts the entries of
+        that plane before ``i`` (measured or not), so unmeasured modes keep their slot.
+    planes : array_like of str (k,), optional
+        "in-plane" / "out-of-plane" of each entry; None pairs entry ``i`` with mode ``i``.
+    cable : Cable, optional
+    tip_mass, gravity : float
+        Static inputs [kg, m/s^2].
+    sigma_hz : array_like (k,), optional
+        1-sigma measurement errors [Hz]; residuals are then ``(f - f_meas) / sigma``
+        (default: relative residuals ``(f - f_meas) / f_meas``).
+    """
+
+    name: str
+    beam: TaperedBeam
+    measured_hz: Any
+    planes: Any = None
+    cable: Cable | None = None
+    tip_mass: float = 0.0
+    gravity: float = 9.81
+    sigma_hz: Any = None
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name or "@" in self.name:
+            raise ValueError(f"name must be a non-empty string without '@', got {self.name!r}")
+        if not isinstance(self.beam, TaperedBeam):
+            raise TypeError(f"beam must be a TaperedBeam, got {type(self.beam).__name__}")
+        if self.cable is not None and not isinstance(self.cable, Cable):
+            raise TypeError(f"cable must be a Cable or None, got {type(self.cable).__name__}")
+        f = np.array(self.measured_hz, dtype=float).ravel()
+        if f.size == 0 or np.any(np.isinf(f)) or np.any(f[~np.isnan(f)] <= 0):
+            raise ValueError(f"measured_hz must be finite positive frequencies or NaN, got {f}")
+        if np.all(np.isnan(f)):
+            raise ValueError("measured_hz has no measured (non-NaN) entry")
+        f.setflags(write=False)
+        object.__setattr__(self, "measured_hz", f)
+        if self.planes is not None:
+            pl = np.array(self.planes, dtype=str).ravel()
+            if pl.shape != f.shape or not np.all(np.isin(pl, _PLANES)):
+                raise ValueError(f"planes must have {f.size} entries among {_PLANES}, got {pl}")
+            pl.setflags(write=False)
+            object.__setattr__(self, "planes", pl)
+        if self.sigma_hz is not None:
+            s = _v.finite_array("sigma_hz", self.sigma_hz).ravel()
+            if s.shape != f.shape or np.any(s <= 0):
+                raise ValueError(f"sigma_hz must hold {f.size} positive values, got {s}")
+            s.setflags(write=False)
+            object.__setattr__(self, "sigma_hz", s)
+        object.__setattr__(self, "tip_mass", _v.nonnegative("tip_mass", self.tip_mass))
+        object.__setattr__(self, "gravity", _v.nonnegative("gravity", self.gravity))
+
+    def pairing(self) -> np.ndarray:
+        """For each entry, (plane or None, rank within plane) as an object array."""
+        if self.planes is None:
+            return np.array([(None, i) for i in range(self.measured_hz.size)], dtype=object)
+        out = []
+        count = {p: 0 for p in _PLANES}
+        for p in self.planes:
+            out.append((p, count[p]))
+            count[p] += 1
+        return np.array(out, dtype=object)
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """Model frequencies paired with measurements.
+
+    Attributes
+    ----------
+    table : tuple of dict
+        One row per measured entry: ``case``, ``entry`` (row index), ``plane``,
+        ``measured_hz``, ``model_hz``, ``error`` (relative, model/measured - 1).
+    rms_percent : float
+        RMS of the relative errors [%].
+    model_hz : dict of str -> ndarray
+        Paired model frequency of every entry (also unmeasured ones) per case.
+    """
+
+    table: tuple
+    rms_percent: float
+    model_hz: dict
+
+    @property
+    def errors(self) -> np.ndarray:
+        return np.array([r["error"] for r in self.table])
+
+
+@dataclass(frozen=True, eq=False)
+class CalibrationResult:
+    """Outcome of :func:`calibrate`.
+
+    Attributes
+    ----------
+    parameters : dict
+        Calibrated values [SI] by parameter name.
+    std : dict
+        1-sigma standard errors from the covariance.
+    covariance : ndarray (n, n)
+        ``s^2 (J^T J)^-1`` in SI units, ``s^2 = |r|^2 / (m - n)`` (or 1 with ``sigma_hz``).
+    correlation : ndarray (n, n)
+    singular_values : ndarray (n,)
+        Of the Jacobian in relative parameters ``d r / d ln p`` (identifiability).
+    condition_number : float
+    fit : Prediction
+        Residuals per entry on the fitted cases.
+    names : tuple of str
+    cost, nfev, success, message
+        From :func:`scipy.optimize.least_squares` (success is re-checked through the
+        gradient norm, not trusted alone).
+    fixed : dict
+        Parameters that were held at given values (``fixed=``).
+    settings : dict
+        Model settings (n_elements, n_modes, FE options) used.
+    """
+
+    parameters: dict
+    std: dict
+    covariance: np.ndarray
+    correlation: np.ndarray
+    singular_values: np.ndarray
+    condition_number: float
+    fit: Prediction
+    names: tuple
+    cost: float
+    nfev: int
+    success: bool
+    message: str
+    fixed: dict
+    settings: dict = field(repr=False)
+
+    def report(self) -> str:
+        """Human-readable summary (parameters, residuals, identifiability)."""
+        lines = ["parameter            value          1-sigma"]
+        for n in self.names:
+            lines.append(f"{n:18s} {self.parameters[n]:14.6g} {self.std[n]:12.3g}")
+        lines.append(f"fit RMS {self.fit.rms_percent:.2f} % over {len(self.fit.table)} entries; "
+                     f"Jacobian singular values {np.array2string(self.singular_values, precision=3)}"
+                     f", condition {self.condition_number:.3g}")
+        for r in self.fit.table:
+            lines.append(f"  {r['case']:>8s} #{r['entry'] + 1:<2d} {r['plane'] or '':13s} "
+                         f"meas {r['measured_hz']:8.3f}  model {r['model_hz']:8.3f}  "
+                         f"{100 * r['error']:+6.2f} %")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------- model
+def _parse(name: str, cases):
+    m = re.fullmatch(r"([A-Za-z_]+)(?:@(.+))?", name) if isinstance(name, str) else None
+    if m is None or m.group(1) not in SENSITIVITY_PARAMETERS:
+        raise ValueError(f"parameter names must be '<p>' or '<p>@<case name>' with p in "
+                         f"{SENSITIVITY_PARAMETERS}, got {name!r}")
+    p, case = m.group(1), m.group(2)
+    if case is not None and case not in {c.name for c in cases}:
+        raise ValueError(f"parameter {name!r} names an unknown case; cases: "
+                         f"{[c.name for c in cases]}")
+    return p, case
+
+
+def _case_inputs(case: CalibrationCase):
+    return dict(beam=case.beam, cable=case.cable, tip_mass=case.tip_mass, tip_force=(0.0, 0.0),
+                tip_moment=0.0, gravity=case.gravity)
+
+
+class _Model:
+    """Evaluates paired frequencies and their exact Jacobian for a set of cases."""
+
+    def __init__(self, cases, names, fixed, n_elements, n_modes, fe_options, static_options):
+        self.cases = list(cases)
+        self.names = tuple(names)
+        self.parsed = [_parse(n, self.cases) for n in self.names]
+        self.fixed = {k: float(v) for k, v in dict(fixed or {}).items()}
+        self.fixed_parsed = [(_parse(k, self.cases), v) for k, v in self.fixed.items()]
+        self.n_elements, self.n_modes = int(n_elements), int(n_modes)
+        self.fe_options = dict(fe_options)
+        self.static_options = dict(static_options or {})
+        self.warm: dict = {}
+
+    def setup(self, case, theta):
+        inp, fo = _case_inputs(case), dict(self.fe_options)
+        for (p, c), v in self.fixed_parsed + list(zip(self.parsed, theta)):
+            if c is None or c == case.name:
+                inp, fo = _set_parameter(inp, fo, p, v)
+        return inp, fo
+
+    def initial(self):
+        vals = []
+        for p, c in self.parsed:
+            case = next(cs for cs in self.cases if c is None or cs.name == c)
+            inp, fo = self.setup(case, [])
+            vals.append(_get_parameter(inp, fo, p))
+        return np.array(vals)
+
+    def evaluate(self, theta, jacobian=True):
+        """Paired model frequencies (per case, all entries) and d f / d theta (entries x n)."""
+        out, jac = {}, {}
+        for case in self.cases:
+            inp, fo = self.setup(case, theta)
+            try:
+                st = solve_elastica(**inp, initial=self.warm.get(case.name), **self.static_options)
+            except ConvergenceError:
+                st = solve_elastica(**inp, **self.static_options)  # cold start from the unloaded rod
+            self.warm[case.name] = st
+            model = build_fe_model(st, n_elements=self.n_elements, **fo)
+            modal = modal_analysis(model, n_modes=self.n_modes)
+            modes = _pair_modes(case, modal)
+            out[case.name] = np.asarray(modal.frequencies_hz)[modes]
+            if jacobian:
+                J = np.zeros((modes.size, len(self.names)))
+                needed = sorted({p for (p, c) in self.parsed if c is None or c == case.name})
+                sens = frequency_sensitivities(st, needed, modal=modal, **fo) if needed else {}
+                for k, (p, c) in enumerate(self.parsed):
+                    if c is None or c == case.name:
+                        J[:, k] = np.asarray(sens[p])[modes]
+                jac[case.name] = J
+        return out, jac
+
+
+def _pair_modes(case: CalibrationCase, modal) -> np.ndarray:
+    idx = []
+    planes = np.asarray(modal.planes)
+    for plane, rank in case.pairing():
+        cand = np.arange(modal.n_modes) if plane is None else np.flatnonzero(planes == plane)
+        if rank >= cand.size:
+            raise CasbeamError(f"case {case.name!r}: the model has only {cand.size} "
+                               f"{plane or ''} modes among its {modal.n_modes}, entry needs "
+                               f"#{rank + 1}. Increase n_modes")
+        idx.append(int(cand[rank]))
+    return np.array(idx)
+
+
+def _prediction(cases, model_hz) -> Prediction:
+    rows = []
+    for case in cases:
+        f = model_hz[case.name]
+        pl = case.planes if case.planes is not None else [None] * f.size
+        for i, (fm, fmod) in enumerate(zip(case.measured_hz, f)):
+            if not np.isnan(fm):
+                rows.append(dict(case=case.name, entry=i, plane=pl[i], measured_hz=float(fm),
+                                 model_hz=float(fmod), error=float(fmod / fm - 1.0)))
+    err = np.array([r["error"] for r in rows])
+    return Prediction(tuple(rows), float(100 * np.sqrt(np.mean(err**2))), dict(model_hz))
+
+
+def _check_cases(cases):
+    cases = list(cases) if not isinstance(cases, CalibrationCase) else [cases]
+    if not cases or not all(isinstance(c, CalibrationCase) for c in cases):
+        raise TypeError("cases must be a non-empty sequence of CalibrationCase")
+    if len({c.name for c in cases}) != len(cases):
+        raise ValueError("case names must be unique")
+    return cases
+
+
+def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
+              initial: Mapping | None = None, bounds: Mapping | None = None,
+              fixed: Mapping | None = None, n_elements: int = 10, n_modes: int = 12,
+              static_options: dict | None = None, max_nfev: int = 50, ftol: float = 1e-10,
+              **fe_options) -> CalibrationResult:
+    """Least-squares model updating of parameters to measured frequencies (exact Jacobian).
+
+    Minimises ``sum r_j^2`` with ``r_j = f_model / f_meas - 1`` (or ``(f_model - f_meas) /
+    sigma`` when the cases give ``sigma_hz``) over the measured entries of all cases, with
+    :func:`scipy.optimize.least_squares` (``method="trf"``, bounds) and ``jac=`` from
+    :func:`casbeam.frequency_sensitivities` (exact chain through statics and FE).  Model
+    modes are paired with the entries by plane and rank within the plane
+    (:meth:`CalibrationCase.pairing`), so an out-of-plane measurement is never matched
+    with an in-plane mode.  Parameters are scaled by their initial values.
+
+    Parameters
+    ----------
+    cases : sequence of CalibrationCase
+    parameters : sequence of str
+        ``"<p>"`` shared by all cases (e.g. "E", "tip_mass", "cable_stiffness") or
+        ``"<p>@<case>"`` for one case only (e.g. "tension@4" for an unknown tension).
+    initial : mapping, optional
+        Starting values (default: the cases' own values).
+    bounds : mapping name -> (low, high), optional
+        Default ``[0, inf)`` for tension, tip mass, cable stiffness, gravity; ``(0, inf)``
+        for E, rho, diameters; unbounded otherwise.
+    fixed : mapping, optional
+        Parameters held at given values (same naming), e.g. a known tension.
+    n_elements, n_modes : int
+        FE model size; ``n_modes`` must cover the highest paired mode of each plane.
+    max_nfev, ftol
+        Passed to least_squares.
+    **fe_options
+        Options of :func:`casbeam.build_fe_model` (e.g. ``prestress=True``).
+
+    Returns
+    -------
+    CalibrationResult
+
+    Examples
+    --------
+    >>> import casbeam                                                       # doctest: +SKIP
+    >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],
+    ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
+    ...                                tip_mass=0.015)
+    >>> casbeam.calibrate([case], ["tip_mass"]).parameters                   # doctest: +SKIP
+    """
+    cases = _check_cases(cases)
+    _check_fe_options(fe_options)
+    names = tuple(parameters)
+    if not names or len(set(names)) != len(names):
+        raise ValueError(f"parameters must be a non-empty list of distinct names, got {names}")
+    model = _Model(cases, names, fixed, n_elements, n_modes, fe_options, static_options)
+    theta0 = model.initial()
+    for k, n in enumerate(names):
+        if initial and n in initial:
+            theta0[k] = _v.real_scalar(f"initial[{n!r}]", initial[n])
+    lo, hi = np.full(len(names), -np.inf), np.full(len(names), np.inf)
+    for k, (p, _) in enumerate(model.parsed):
+        if p in _NONNEG or p in _POSITIVE:
+            lo[k] = 0.0
+        if bounds and names[k] in bounds:
+            b = bounds[names[k]]
+            lo[k], hi[k] = (_v.real_scalar(f"bounds[{names[k]!r}]", x) if np.isfinite(x) else x
+                            for x in (float(b[0]), float(b[1])))
+        if not lo[k] <= theta0[k] <= hi[k]:
+            raise ValueError(f"initial value {theta0[k]} of {names[k]!r} is outside its bounds "
+                             f"[{lo[k]}, {hi[k]}]")
+    scale = np.where(np.abs(theta0) > 0, np.abs(theta0), 1.0)
+    meas = np.concatenate([c.measured_hz for c in cases])
+    sig = np.concatenate([c.sigma_hz if c.sigma_hz is not None else c.measured_hz
+                          for c in cases])
+    have_sigma = all(c.sigma_hz is not None for c in cases)
+    ok = ~np.isnan(meas)
+    cache = {}
+
+    def both(x):
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            f, J = model.evaluate(x * scale)
+            fv = np.concatenate([f[c.name] for c in cases])
+            Jv = np.vstack([J[c.name] for c in cases])
+            cache[key] = ((fv - meas)[ok] / sig[ok], (Jv[ok] / sig[ok, None]) * scale[None, :])
+        return cache[key]
+
+    sol = least_squares(lambda x: both(x)[0], theta0 / scale, jac=lambda x: both(x)[1],
+                        bounds=(lo / scale, hi / scale), method="trf", x_scale=1.0,
+                        max_nfev=max_nfev, ftol=ftol, xtol=1e-12, gtol=1e-12)
+    theta = sol.x * scale
+    r, Jn = both(sol.x)
+    f, _ = model.evaluate(theta, jacobian=False)
+    m, n = r.size, len(names)
+    # covariance in SI: J_si = Jn / scale; cov = s^2 (J_si^T J_si)^-1
+    s2 = 1.0 if have_sigma else (float(r @ r) / (m - n) if m > n else np.nan)
+    U, sv, Vt = np.linalg.svd(Jn, full_matrices=False)
+    if sv.size and sv[-1] > 1e-14 * sv[0]:
+        cov_n = (Vt.T / sv**2) @ Vt
+        cov = cov_n * np.outer(scale, scale) * s2
+    else:
+        cov = np.full((n, n), np.inf)
+    sd = np.sqrt(np.abs(np.diag(cov)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    # identifiability in log-parameters (scale-free): d r / d ln p
+    Jlog = Jn * (np.abs(theta) / scale)[None, :]
+    svl = np.linalg.svd(Jlog, compute_uv=False)
+    cond = float(svl[0] / svl[-1]) if svl[-1] > 0 else np.inf
+    # stationarity check (not only the solver's flag): projected gradient small
+    g = Jn.T @ r
+    active = (np.isclose(sol.x, lo / scale) & (g > 0)) | (np.isclose(sol.x, hi / scale) & (g < 0))
+    grad_ok = bool(np.all(np.abs(g[~active]) <= 1e-6 * max(1.0, float(np.abs(Jn).max()))))
+    return CalibrationResult(
+        parameters=dict(zip(names, map(float, theta))), std=dict(zip(names, map(float, sd))),
+        covariance=cov, correlation=corr, singular_values=svl, condition_number=cond,
+        fit=_prediction(cases, f), names=names, cost=float(sol.cost), nfev=int(sol.nfev),
+        success=bool(sol.success) and grad_ok, message=str(sol.message),
+        fixed=dict(model.fixed),
+        settings=dict(n_elements=n_elements, n_modes=n_modes, fe_options=dict(fe_options),
+                      static_options=dict(static_options or {})))
+
+
+def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationResult | None = None,
+            *, n_elements: int | None = None, n_modes: int | None = None,
+            **fe_options) -> Prediction:
+    """Model frequencies of ``cases`` with ``parameters`` (e.g. a calibration's, for held-out cases).
+
+    Parameters given for a case name not in ``cases`` are ignored; shared parameters apply
+    to all.  With a :class:`CalibrationResult`, its values, fixed values and settings are used.
+    """
+    cases = _check_cases(cases)
+    settings = dict(n_elements=10, n_modes=12, fe_options={}, static_options={})
+    params: dict = {}
+    if isinstance(parameters, CalibrationResult):
+        settings.update(parameters.settings)
+        params = {**parameters.fixed, **parameters.parameters}
+    elif parameters is not None:
+        params = {k: float(v) for k, v in dict(parameters).items()}
+    fe = {**settings["fe_options"], **fe_options}
+    _check_fe_options(fe)
+    names = {c.name for c in cases}
+    keep = {k: v for k, v in params.items() if "@" not in k or k.split("@", 1)[1] in names}
+    model = _Model(cases, (), keep, n_elements or settings["n_elements"],
+                   n_modes or settings["n_modes"], fe, settings["static_options"])
+    f, _ = model.evaluate(np.zeros(0), jacobian=False)
+    return _prediction(cases, f)
+
+
+# ---------------------------------------------------------------------------------- paper
+@dataclass(frozen=True, eq=False)
+class PaperCalibration:
+    """Calibration on some of the paper's configurations, prediction of the others.
+
+    Attributes
+    ----------
+    target : str
+        "table3" (experiments) or "table2" (the paper's model).
+    fit_configs, test_configs : tuple of int
+    result : CalibrationResult
+        Fit on ``fit_configs``.
+    held_out : Prediction
+        Prediction of ``test_configs`` with the calibrated parameters.
+    tensions : dict
+        Tensions [N] used for every configuration (configs 4-5: see ``tension_source``).
+    tension_source : str
+    paper_rms_percent : float
+        RMS of the paper's own Table 2 against the same held-out Table 3 entries (for
+        comparison; only for target "table3").
+    """
+
+    target: str
+    fit_configs: tuple
+    test_configs: tuple
+    result: CalibrationResult
+    held_out: Prediction
+    tensions: dict
+    tension_source: str
+    paper_rms_percent: float
+
+
+def _paper_cases(configs, target, tensions, tip_mass, beam=None):
+    from . import paper
+    data = paper.TABLE3 if target == "table3" else paper.TABLE2
+    out = []
+    for c in configs:
+        out.append(CalibrationCase(str(c), beam or paper.TABLE1_BEAM, data[:, c - 1],
+                                   paper.TABLE2_PLANES[:, c - 1],
+                                   cable=paper.cable(c, tension=tensions[c]), tip_mass=tip_mass))
+    return out
+
+
+def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 3, 6),
+                    parameters: Sequence[str] = ("tip_mass", "E", "cable_stiffness"),
+                    tensions: Mapping | None = None, prestress: bool = True,
+                    n_elements: int = 10, n_modes: int = 12, **fe_options) -> PaperCalibration:
+    """Calibrate on some of the paper's configurations and predict the held-out ones.
+
+    Parameters
+    ----------
+    target : {"table3", "table2"}
+        Fit the experiments (Table 3; NaN entries skipped) or the paper's FE model (Table 2).
+    fit_configs : sequence of int
+        Configurations (1-6) to fit on; at most half of them by default policy (3).
+    parameters : sequence of str
+        Calibrated parameters (shared names, see :func:`calibrate`); default the effective
+        tip mass, E and the cable grounding stiffness.
+    tensions : mapping config -> N, optional
+        Tensions of configurations 4 and 5 (not stated in the paper).  Default: identified
+        interpolated in the paper's own Table 2 (its model was run at the true tensions;
+        median over the rows monotonic in tension).  Table 3 is not used for them, so
+        held-out configurations stay unseen.
+    prestress : bool
+        Stress stiffening (geometric stiffness of the static forces); physically part of
+        the tangent stiffness about the bent equilibrium.
+    n_elements, n_modes, **fe_options
+        FE settings (see :func:`casbeam.build_fe_model`).
+
+    Returns
+    -------
+    PaperCalibration
+    """
+    from . import paper
+    if target not in ("table3", "table2"):
+        raise ValueError(f"target must be 'table3' or 'table2', got {target!r}")
+    fit = tuple(int(c) for c in fit_configs)
+    if not fit or any(c not in range(1, 7) for c in fit) or len(set(fit)) != len(fit):
+        raise ValueError(f"fit_configs must be distinct configurations in 1..6, got {fit_configs!r}")
+    test = tuple(c for c in range(1, 7) if c not in fit)
+    fe = dict(prestress=prestress, **fe_options)
+    T = {c: paper.CONFIG_TENSIONS[c] for c in range(1, 7)}
+    source = "stated in the paper"
+    if tensions is not None:
+        T.update({int(k): float(v) for k, v in dict(tensions).items()})
+        source = "given"
+    if T[4] is None or T[5] is None:
+        T4, T5 = _tensions_from_table2()
+        T[4] = T4 if T[4] is None else T[4]
+        T[5] = T5 if T[5] is None else T[5]
+        source = "configs 4-5 identified from Table 2 (paper's model), others stated"
+    cases_fit = _paper_cases(fit, target, T, paper.TIP_MASS)
+    res = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes, **fe)
+    held = predict(_paper_cases(test, target, T, paper.TIP_MASS), res) if test else \
+        Prediction((), float("nan"), {})
+    prms = float("nan")
+    if target == "table3" and test:
+        errs = []
+        for c in test:
+            m = paper.TABLE3[:, c - 1]
+            ok = ~np.isnan(m)
+            errs.append(paper.TABLE2[ok, c - 1] / m[ok] - 1.0)
+        prms = float(100 * np.sqrt(np.mean(np.concatenate(errs) ** 2)))
+    return PaperCalibration(target, fit, test, res, held, T, source, prms)
+
+
+def _tensions_from_table2():
+    """Tensions of configs 4-5 [N] from the paper's Table 2 (its model, run at the true tensions).
+
+    Each Table 2 row that is strictly monotonic over the configurations of known tension
+    (1, 2, 3, 6) defines f(T) by linear interpolation; inverting it at the config 4 / 5
+    entry gives one estimate per row, and the median over rows is returned.  Table 3 is
+    not used, so these tensions carry no information from the experiments.
+    """
+    from . import paper
+    known = (1, 2, 3, 6)
+    T = np.array([paper.CONFIG_TENSIONS[c] for c in known])
+    out = []
+    for c in (4, 5):
+        est = []
+        for row in paper.TABLE2:
+            f = row[[k - 1 for k in known]]
+            d = np.diff(f)
+            if np.all(d > 0) or np.all(d < 0):
+                order = np.argsort(f)
+                if f.min() <= row[c - 1] <= f.max():
+                    est.append(float(np.interp(row[c - 1], f[order], T[order])))
+        out.append(float(np.median(est)))
+    return out[0], out[1]
+
+
+# ---------------------------------------------------------------------------------- tension
+@dataclass(frozen=True, eq=False)
+class TensionEstimate:
+    """Cable tension identified from measured frequencies.
+
+    Attributes
+    ----------
+    tension : float
+        Estimate [N].
+    std : float
+        1-sigma uncertainty [N] from the Jacobian (``sigma_hz`` if given, else the
+        residual variance).
+    residuals_hz : ndarray
+        Model minus measured [Hz] at the estimate (measured entries).
+    dfdP : ndarray
+        Sensitivities of the paired modes [Hz/N] at the estimate.
+    result : CalibrationResult
+    """
+
+    tension: float
+    std: float
+    residuals_hz: np.ndarray
+    dfdP: np.ndarray
+    result: CalibrationResult
+
+
+def identify_tension(beam: TaperedBeam, cable: Cable, measured_hz, *, planes=None,
+                     sigma_hz=None, tip_mass: float = 0.0, gravity: float = 9.81,
+                     n_elements: int = 10, n_modes: int = 12, bounds=(0.0, np.inf),
+                     **fe_options) -> TensionEstimate:
+    """Estimate the cable tension from one or more measured frequencies.
+
+    Gauss-Newton / trust-region least squares on the tension alone with the exact
+    ``d f / d P``; the cable's own tension is the starting point.  Uncertainty:
+    ``std = sqrt(s^2 / (J^T J))`` with ``J = d r / d P``; ``s^2 = 1`` when ``sigma_hz`` is
+    given (residuals in sigmas), otherwise the residual variance (needs >= 2 frequencies).
+
+    Parameters
+    ----------
+    beam, cable, tip_mass, gravity
+        Static inputs (the cable's tension is the initial guess).
+    measured_hz : array_like
+        Measured frequencies [Hz] (NaN = not measured).
+    planes : array_like of str, optional
+        Plane of each entry (pairing as in :class:`CalibrationCase`); None = mode order.
+    sigma_hz : float or array_like, optional
+        1-sigma frequency errors [Hz].
+
+    Returns
+    -------
+    TensionEstimate
+
+    Examples
+    --------
+    >>> import casbeam                                                         # doctest: +SKIP
+    >>> est = casbeam.identify_tension(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2, 1.5),
+    ...                                [6.04], planes=["in-plane"], sigma_hz=0.05, tip_mass=0.015)
+    """
+    f = np.array(measured_hz, dtype=float).ravel()
+    if sigma_hz is not None and np.ndim(sigma_hz) == 0:
+        sigma_hz = np.full(f.size, float(sigma_hz))
+    case = CalibrationCase("case", beam, f, planes, cable=cable, tip_mass=tip_mass,
+                           gravity=gravity, sigma_hz=sigma_hz)
+    m = int(np.sum(~np.isnan(f)))
+    if sigma_hz is None and m < 2:
+        raise ValueError("with a single measured frequency the uncertainty needs sigma_hz "
+                         "(the residual variance is undefined); pass sigma_hz=")
+    res = calibrate([case], ["tension"], bounds={"tension": bounds}, n_elements=n_elements,
+                    n_modes=n_modes, **fe_options)
+    P = res.parameters["tension"]
+    mdl = _Model([case], ("tension",), None, n_elements, n_modes, fe_options, None)
+    fm, J = mdl.evaluate(np.array([P]))
+    ok = ~np.isnan(f)
+    return TensionEstimate(P, res.std["tension"], (fm["case"] - f)[ok], J["case"][ok, 0], res)
+
+
+# ---------------------------------------------------------------------------------- tip
+@dataclass(frozen=True, eq=False)
+class TipPositioning:
+    """Cable setting that puts the tip at (or nearest to) a target.
+
+    Attributes
+    ----------
+    tension : float
+        Cable tension [N].
+    anchor : (float, float)
+        Anchor used [m] (optimised if requested).
+    tip : ndarray (2,)
+        Achieved tip position [m].
+    target : ndarray (2,) or float
+        Requested point (or tip height).
+    distance : float
+        Remaining distance to the target [m].
+    reached : bool
+        ``distance <= tol``; False means ``tip`` is the nearest reachable point within the bounds.
+    static : ElasticaSolution
+    """
+
+    tension: float
+    anchor: tuple
+    tip: np.ndarray
+    target: Any
+    distance: float
+    reached: bool
+    static: Any = field(repr=False)
+
+
+def tension_for_tip(beam: TaperedBeam, cable: Cable, *, target_xy=None, target_y=None,
+                    tip_mass: float = 0.0, gravity: float = 9.81, optimise_anchor: bool = False,
+                    tension_bounds=(0.0, 20.0), tol: float = 1e-6,
+                    static_options: dict | None = None) -> TipPositioning:
+    """Find the tension (optionally the anchor) that puts the tip at a requested point.
+
+    Least squares (trust-region reflective, bounds on the tension) on the tip position
+    error with the exact static Jacobian ``d tip / d (P, anchor)`` from
+    :meth:`ElasticaSolution.sensitivity`; each static solve warm-starts from the
+    previous iterate (continuation along the iterates).  If the target cannot be reached
+    within ``tension_bounds`` the nearest reachable point is returned with
+    ``reached=False``.
+
+    Parameters
+    ----------
+    beam, cable, tip_mass, gravity
+        Static inputs; the cable's tension (and anchor) is the starting point.
+    target_xy : (float, float), optional
+        Requested tip point [m].
+    target_y : float, optional
+        Requested tip height only [m] (give exactly one of the two).
+    optimise_anchor : bool
+        Also move the anchor (x, y) (3 unknowns; with a 2D target the solution is then not
+        unique and the least-norm change from the initial anchor is preferred by the solver).
+    tension_bounds : (float, float)
+        Allowed tensions [N]; the default upper bound 20 N keeps the paper's rod below the
+        tension where the elastica has several equilibria.
+    tol : float
+        Distance [m] under which the target counts as reached.
+
+    Returns
+    -------
+    TipPositioning
+
+    Examples
+    --------
+    >>> import casbeam                                                         # doctest: +SKIP
+    >>> out = casbeam.tension_for_tip(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2),
+    ...                               target_y=-0.3, tip_mass=0.015)
+    """
+    if not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable, got {type(cable).__name__}")
+    if (target_xy is None) == (target_y is None):
+        raise ValueError("give exactly one of target_xy=(x, y) or target_y=")
+    if target_xy is not None:
+        target = _v.finite_array("target_xy", target_xy, shape=(2,))
+        comp = np.array([0, 1])
+    else:
+        target = np.array([_v.real_scalar("target_y", target_y)])
+        comp = np.array([1])
+    lo, hi = (float(x) for x in tension_bounds)
+    if not (0.0 <= lo < hi):
+        raise ValueError(f"tension_bounds must satisfy 0 <= low < high, got {tension_bounds!r}")
+    tol = _v.positive("tol", tol)
+    so = dict(static_options or {})
+    state = {"prev": None}
+
+    def solve(z):
+        P = float(z[0])
+        anchor = (float(z[1]), float(z[2])) if optimise_anchor else cable.anchor
+        c = cable.replace(tension=P, anchor=anchor)
+        key = z.tobytes()
+        if state.get("key") != key:
+            st = solve_elastica(beam, cable=c, tip_mass=tip_mass, gravity=gravity,
+                                initial=state["prev"], **so)
+            state.update(prev=st, key=key)
+        return state["prev"]
+
+    names = ("tension", "anchor_x", "anchor_y") if optimise_anchor else ("tension",)
+    z0 = np.array([min(max(cable.tension, lo), hi)] + (list(cable.anchor) if optimise_anchor
+                                                       else []))
+    lb = np.array([lo] + [-np.inf] * (len(names) - 1))
+    ub = np.array([hi] + [np.inf] * (len(names) - 1))
+    sc = np.array([max(hi - lo, 1e-3) if np.isfinite(hi) else 1.0] + [beam.length] * (len(names) - 1))
+
+    # with a free anchor the solution set is a curve: a weak pull (weight 1e-4, second-order
+    # effect on the tip error) towards the initial anchor picks its nearest point
+    wreg = 1e-4 if optimise_anchor else 0.0
+    u0 = z0 / sc
+
+    def fun(u):
+        r = solve(u * sc).tip[comp] - target
+        return np.concatenate([r, wreg * (u[1:] - u0[1:])]) if optimise_anchor else r
+
+    def jac(u):
+        st = solve(u * sc)
+        J = np.column_stack([st.sensitivity(n).tip[comp] for n in names]) * sc[None, :]
+        if optimise_anchor:
+            J = np.vstack([J, np.c_[np.zeros((2, 1)), wreg * np.eye(2)]])
+        return J
+
+    sol = least_squares(fun, z0 / sc, jac=jac, bounds=(lb / sc, ub / sc), method="trf",
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=100)
+    z = sol.x * sc
+    st = solve(z)
+    dist = float(np.linalg.norm(st.tip[comp] - target))
+    anchor = (float(z[1]), float(z[2])) if optimise_anchor else tuple(cable.anchor)
+    return TipPositioning(float(z[0]), anchor, np.array(st.tip), target if comp.size == 2
+                          else float(target[0]), dist, dist <= tol, st)
