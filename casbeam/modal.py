@@ -179,6 +179,12 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     # mass-normalise explicitly (do not rely on the solver's normalisation)
     mm = np.einsum("ij,ij->j", phi, M @ phi)
     phi = phi / np.sqrt(mm)[None, :]
+    # Rayleigh quotients with the sparse matrices: the eigenvalue error is quadratic in the
+    # vector error, and a slender rod's pencil is so graded (axial vs bending stiffness) that
+    # LAPACK's normwise-stable eigenvalues drift by ~1e-6 relative while its vectors do not
+    lam = np.einsum("ij,ij->j", phi, K @ phi)
+    order = np.argsort(lam)
+    lam, phi = lam[order], phi[:, order]
     phi = _split_degenerate(model, lam, phi)
     # sign convention: largest component positive, for reproducible shapes
     imax = np.argmax(np.abs(phi), axis=0)
