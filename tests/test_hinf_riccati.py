@@ -72,7 +72,7 @@ def test_against_python_control_hinfsyn():
     control = pytest.importorskip("control")
     pytest.importorskip("slycot")
     wins = 0
-    for seed in range(8):
+    for seed in range(5):   # python-control's hinfsyn costs ~1 s per plant here
         P = random_plant(seed)
         r = hinfsyn(P, 1, 1)
         check_certificate(r, P, 1, 1)

@@ -206,7 +206,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     cap = 1e3 * max(1.0, np.linalg.norm(R1, 2), np.linalg.norm(S1, 2))
     last, best = "", None
     for bo in backoffs:
-        gb = gamma_opt * (1.0 + bo) + 1e-12
+        gb = gamma_opt * (1.0 + bo) + 1e-2 * bo  # absolute part: gamma_opt may be 0
         try:
             Kn, margin = _reconstruct(cp, pl, gb, cap, solver, timing, opts)
             K = restore_d22(Kn, D22)
@@ -278,7 +278,7 @@ def _sf_design(parts, ncon, solver, backoff, opts, what):
     capY = 10.0 * max(1.0, np.linalg.norm(Y.value, 2))
     out = []
     for bo in ((backoff,) if backoff is not None else _BACKOFFS):
-        gb = gamma_opt * (1.0 + bo) + 1e-12
+        gb = gamma_opt * (1.0 + bo) + 1e-2 * bo  # absolute part: gamma_opt may be 0
         s = cp.Variable()
         lm2 = [_sf_lmi(cp, *p, Q, Y, gb) for p in parts]
         cons2 = [L << -s * np.eye(L.shape[0]) for L in lm2]
