@@ -386,6 +386,26 @@ class BeamPlant:
             out[i] = self.C @ np.linalg.solve(1j * wi * np.eye(n) - self.A, self.B) + self.D
         return out
 
+    def static_shares(self, input: str = "u", output: str = "sensor") -> np.ndarray:
+        """Share of each full-model mode in the static gain of one channel.
+
+        ``share_i = (c phi_i)(phi_i^T b) / w_i^2 / (c K^-1 b)`` with ``b`` the
+        force input and ``c`` the displacement output (mass-normalised modes);
+        the shares sum to 1 because ``K^-1 = sum_i phi_i phi_i^T / w_i^2``.  For
+        the collocated cable channel (``u -> sensor``) they are all >= 0 and tell
+        which modes a reduced design model must keep: a large share left out
+        is a spillover risk.
+        """
+        j = self.input_index(input)
+        i = self.output_index(output)
+        b = self.full.B[:, j]
+        c = self.full.Cq[i]
+        phi = self._phi_full
+        total = c @ np.linalg.solve(self.full.K, b)
+        if total == 0:
+            raise ValueError(f"the static gain {input!r} -> {output!r} is zero")
+        return (c @ phi) * (phi.T @ b) / self.omega_full**2 / total
+
     def dc_gain(self) -> np.ndarray:
         """Static gain ``D - C A^-1 B``."""
         return self.D - self.C @ np.linalg.solve(self.A, self.B)

@@ -332,3 +332,16 @@ def test_design_plant_blocks_match_weighted_plant(cant_cable):
                 * G.omega[0])
     assert prob.open_loop_norm >= sweep * (1 - 1e-9)
     assert prob.open_loop_norm <= sweep * 1.01  # the peak is at the first mode; grid is 5e-4 wide
+
+
+def test_static_shares_sum_to_one_and_collocated_nonnegative(cant_cable):
+    G = beam_plant(cant_cable)
+    sh = G.static_shares("u", "sensor")
+    # spectral identity K^-1 = sum phi phi^T / w^2: exact up to round-off
+    assert sh.sum() == pytest.approx(1.0, rel=1e-10)
+    # collocated force/displacement pair: every residue is a square (>= 0)
+    assert np.all(sh >= -1e-12)
+    shy = G.static_shares("w_y", "tip_y")
+    assert shy.sum() == pytest.approx(1.0, rel=1e-10)
+    # a straight cantilever's first bending mode carries ~97 % of the tip compliance
+    assert shy[G.mode_planes == "in-plane"][0] == pytest.approx(0.97, abs=0.01)
