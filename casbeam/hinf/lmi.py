@@ -74,7 +74,10 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
         opts.setdefault("eps_rel", 1e-7)
         opts.setdefault("max_iters", 50000)
     try:
-        prob.solve(solver=solver, **opts)
+        with warnings.catch_warnings():
+            # CVXPY's generic "may be inaccurate" warning is replaced by ours below
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            prob.solve(solver=solver, **opts)
     except cp.error.SolverError as exc:
         raise SynthesisError(f"LMI {what}: solver {solver} failed ({exc}). Hint: try "
                              "solver='SCS' / 'CLARABEL' or rescale the plant") from None
