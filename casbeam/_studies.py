@@ -27,7 +27,7 @@ from .sensitivity import (
 )
 
 __all__ = ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
-           "plot_frequencies", "plot_sensitivities", "plot_shapes", "plot_mode_shape_3d"]
+           "plot_study_frequencies", "plot_study_sensitivities", "plot_study_shapes", "plot_mode_shape_3d"]
 
 #: Default number of path points per chunk (each chunk starts cold and warm-starts inside).
 CHUNK_SIZE = 50
@@ -452,7 +452,7 @@ def _label(name):
     return f"{name} [{units.get(name, '-')}]"
 
 
-def plot_frequencies(study: StudyResult, ax=None, *, branches=None):
+def plot_study_frequencies(study: StudyResult, ax=None, *, branches=None):
     """Frequency branches versus the swept parameter, coloured by plane (majority per branch)."""
     x = _xvalues(study)
     ax = _axes(ax)
@@ -468,7 +468,7 @@ def plot_frequencies(study: StudyResult, ax=None, *, branches=None):
     return ax
 
 
-def plot_sensitivities(study: StudyResult, ax=None, *, parameter=None, branches=None):
+def plot_study_sensitivities(study: StudyResult, ax=None, *, parameter=None, branches=None):
     """``d f / d p`` of each branch versus the swept parameter, coloured by plane."""
     x = _xvalues(study)
     if not study.dfdp:
@@ -485,7 +485,7 @@ def plot_sensitivities(study: StudyResult, ax=None, *, parameter=None, branches=
     return ax
 
 
-def plot_shapes(study: StudyResult, ax=None, *, every: int | None = None):
+def plot_study_shapes(study: StudyResult, ax=None, *, every: int | None = None):
     """Static deformed shapes (x, y) along the study (every ``every``-th point)."""
     if not isinstance(study, StudyResult):
         raise TypeError(f"study must be a StudyResult, got {type(study).__name__}")

@@ -496,12 +496,12 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
 # ---------------------------------------------------------------------------------- re-exports
 # studies and inverse problems live in private modules that build on the functions above
 from ._studies import (  # noqa: E402
-    StudyMap, StudyResult, parameter_map, parameter_study, plot_frequencies,
-    plot_mode_shape_3d, plot_sensitivities, plot_shapes, tension_sweep,
+    StudyMap, StudyResult, parameter_map, parameter_study, plot_study_frequencies,
+    plot_mode_shape_3d, plot_study_sensitivities, plot_study_shapes, tension_sweep,
 )
 
 __all__ += ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
-            "plot_frequencies", "plot_sensitivities", "plot_shapes", "plot_mode_shape_3d"]
+            "plot_study_frequencies", "plot_study_sensitivities", "plot_study_shapes", "plot_mode_shape_3d"]
 from ._calibration import (  # noqa: E402
     CalibrationCase, CalibrationResult, PaperCalibration, Prediction, TensionEstimate,
     TipPositioning, calibrate, calibrate_paper, identify_tension, predict, tension_for_tip,

@@ -1,0 +1,107 @@
+"""Parameter studies: tracking, sensitivities along the path, executor == serial."""
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+import casbeam as cb
+from casbeam import paper
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    return cb.tension_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 5.0, 11), cable=paper.cable(2),
+                            tip_mass=paper.TIP_MASS, chunk_size=4)
+
+
+def test_sweep_matches_pointwise_solutions(sweep):
+    # endpoints recomputed independently (cold static solve, fresh FE and modal analysis)
+    for k in (0, 10):
+        P = sweep.values[k]
+        st = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2, tension=P),
+                               tip_mass=paper.TIP_MASS)
+        f = cb.modal_analysis(cb.build_fe_model(st)).frequencies_hz
+        idx = sweep.mode_index[k]
+        # same equilibrium to the static tolerance (1e-10): 1e-8 relative on frequencies
+        np.testing.assert_allclose(sweep.frequencies_hz[k], f[idx], rtol=1e-8)
+        np.testing.assert_allclose(sweep.tip[k], st.tip, atol=1e-9)
+
+
+def test_branch_sensitivity_integrates_to_frequency_change(sweep):
+    # trapezoidal integral of df/dP along each tracked branch = frequency change (step 0.5 N,
+    # error O(h^2 f'''): 1 % of the total change is a safe bound measured at ~0.1 %)
+    P = sweep.values
+    dfd = sweep.dfdp["tension"]
+    integral = np.sum(0.5 * (dfd[1:] + dfd[:-1]) * np.diff(P)[:, None], axis=0)
+    change = sweep.frequencies_hz[-1] - sweep.frequencies_hz[0]
+    np.testing.assert_allclose(integral, change, atol=0.01 * np.abs(change).max())
+
+
+def test_tracking_keeps_planes(sweep):
+    # the in-plane / out-of-plane character is preserved by MAC tracking (planar problem)
+    assert np.all(sweep.planes == sweep.planes[0][None, :])
+    assert np.all(sweep.mac[1:] > 0.9)
+
+
+def test_executor_equals_serial(sweep):
+    with ProcessPoolExecutor(2) as ex:
+        par = cb.tension_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 5.0, 11),
+                               cable=paper.cable(2), tip_mass=paper.TIP_MASS, chunk_size=4,
+                               executor=ex)
+    # same chunks, same arithmetic: identical results
+    np.testing.assert_array_equal(par.frequencies_hz, sweep.frequencies_hz)
+    np.testing.assert_array_equal(par.dfdp["tension"], sweep.dfdp["tension"])
+    np.testing.assert_array_equal(par.mode_index, sweep.mode_index)
+    np.testing.assert_array_equal(par.tip, sweep.tip)
+
+
+def test_other_parameter_and_map():
+    st = cb.parameter_study(paper.TABLE1_BEAM, "tip_mass", [0.0, 0.01, 0.02],
+                            cable=paper.cable(2), n_modes=4)
+    # heavier tip -> every branch lower (more mass, and the first-order shape effect is small)
+    assert np.all(np.diff(st.frequencies_hz, axis=0) < 0)
+    assert np.all(st.dfdp["tip_mass"] < 0)
+    mp = cb.parameter_map(paper.TABLE1_BEAM, ("tension", "tip_mass"),
+                          ([0.0, 1.0], [0.0, 0.015]), cable=paper.cable(2), n_modes=4)
+    assert mp.frequencies_hz.shape == (2, 2, 4)
+    st2 = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2, tension=1.0), tip_mass=0.015)
+    f = cb.modal_analysis(cb.build_fe_model(st2), 4).frequencies_hz
+    np.testing.assert_allclose(np.sort(mp.frequencies_hz[1, 1]), f, rtol=1e-8)
+
+
+def test_dataframe_optional(sweep):
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="needs pandas"):
+            sweep.to_dataframe()
+    else:
+        df = sweep.to_dataframe()
+        assert len(df) == 11 * 10 and "dfd_tension" in df
+
+
+def test_plots(sweep):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ax = cb.plot_study_frequencies(sweep)
+    assert len(ax.lines) == 10
+    ax = cb.plot_study_sensitivities(sweep)
+    assert len(ax.lines) == 10
+    ax = cb.plot_study_shapes(sweep, every=5)
+    np.testing.assert_allclose(ax.lines[-1].get_ydata()[-1], sweep.tip[10, 1])
+    ax = cb.plot_mode_shape_3d(sweep.modal[3], 1)
+    assert ax.name == "3d"
+    plt.close("all")
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="parameter must be one of"):
+        cb.parameter_study(paper.TABLE1_BEAM, "length", [1.0])
+    with pytest.raises(ValueError, match="tension"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [-1.0], cable=paper.cable(2))
+    with pytest.raises(TypeError, match="executor"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), executor=3)
+    with pytest.raises(ValueError, match="chunk_size"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), chunk_size=0)
