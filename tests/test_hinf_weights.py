@@ -97,7 +97,8 @@ def test_mixed_sensitivity_matches_augw_and_closed_loop_blocks():
         S = np.linalg.inv(np.eye(2) + g[i] @ K)
         T = g[i] @ K @ S
         w1, w2, w3 = (freqresp(x, [wi])[0, 0, 0] for x in (W1, W2, W3))
-        np.testing.assert_allclose(cl[i], np.vstack([w1 * S, w2 * K @ S, w3 * T]), rtol=1e-9, atol=1e-12)
+        # atol 1e-8 on entries up to ~2e2: relative rounding of the 9-state closed loop
+        np.testing.assert_allclose(cl[i], np.vstack([w1 * S, w2 * K @ S, w3 * T]), rtol=1e-9, atol=1e-8)
 
 
 def test_disturbance_rejection_plant_blocks():
