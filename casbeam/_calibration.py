@@ -336,6 +336,12 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     -------
     CalibrationResult
 
+    Notes
+    -----
+    The problem is non-convex (e.g. tip mass and E trade off on the cable-spring mode);
+    least_squares finds a local minimum near ``initial``.  Check ``fit.rms_percent`` and,
+    if in doubt, restart from several initial values.
+
     Examples
     --------
     >>> import casbeam                                                       # doctest: +SKIP
