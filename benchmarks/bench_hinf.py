@@ -1,0 +1,175 @@
+"""Benchmark: H-infinity synthesis on flexible-structure plants (lightly damped modal chains).
+
+Methods: our Riccati (two-Riccati + bisection), our LMI with Clarabel and with SCS, and
+python-control's ``hinfsyn`` (SLICOT SB10AD).  For every design the closed-loop H-infinity norm
+is recomputed independently (``casbeam.hinfnorm`` on ``F_l(P, K)``), so a method's own gamma is
+never trusted.  Prints a table with ratios to the Riccati design and writes
+``benchmarks/results/bench_hinf.json``.
+
+Usage::
+
+    python benchmarks/bench_hinf.py            # orders 4, 8, 20, 40
+    python benchmarks/bench_hinf.py --quick    # orders 4, 8 (used by the benchmark notebook)
+
+From a notebook: ``from bench_hinf import run; records = run((4, 8), METHODS, seed=0)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from casbeam.hinf import disturbance_rejection_plant, hinfnorm, hinfsyn, makeweight
+from casbeam.lti import LTISystem, is_stable, lft
+
+METHODS = ("riccati", "lmi-clarabel", "lmi-scs", "python-control")
+RESULTS = Path(__file__).resolve().parent / "results" / "bench_hinf.json"
+
+
+def flexible_plant(order: int, seed: int = 0) -> LTISystem:
+    """Weighted generalized plant of the given order (even, >= 4) from a modal chain.
+
+    ``(order - 2) / 2`` modes with natural frequencies log-spaced in 5..300 rad/s (jittered),
+    damping ratios 0.5-2 %, random seeded mode-shape gains; inputs [disturbance d, control u],
+    outputs [tip y_perf, measurement y_meas].  Weights: Wp low-pass (DC 10, crossover 3 rad/s,
+    HF 0.01), Wu high-pass (0.05 -> 10, crossover 100 rad/s), Wn = 1e-2, Wd = 1.  Built with
+    :func:`casbeam.hinf.disturbance_rejection_plant` (Figure 8 structure).
+    """
+    if order < 4 or order % 2:
+        raise ValueError(f"order must be an even integer >= 4, got {order!r}")
+    rng = np.random.default_rng(seed + 1000 * order)
+    k = (order - 2) // 2
+    wn = np.geomspace(5.0, 300.0, k) * rng.uniform(0.95, 1.05, k)
+    zeta = rng.uniform(0.005, 0.02, k)
+    A = np.zeros((2 * k, 2 * k))
+    B = np.zeros((2 * k, 2))
+    C = np.zeros((2, 2 * k))
+    for i in range(k):
+        # modal coordinates q_i with states (q_i, q_i' / w_i): well scaled blocks
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[0.0, wn[i]], [-wn[i], -2 * zeta[i] * wn[i]]]
+        phi_d, phi_u = rng.uniform(0.5, 1.5) / (i + 1), rng.uniform(0.5, 1.5) / (i + 1)
+        B[2 * i + 1] = [phi_d, phi_u]
+        C[:, 2 * i] = [rng.uniform(0.5, 1.5), rng.uniform(-1.0, 1.0)] / wn[i]
+    G = LTISystem(A, B, C, np.zeros((2, 2)))
+    Wp = makeweight(10.0, 3.0, 0.01)
+    Wu = makeweight(0.05, 100.0, 10.0)
+    return disturbance_rejection_plant(G, n_dist=1, n_perf=1, Wn=1e-2, Wp=Wp, Wu=Wu)
+
+
+def _python_control(P: LTISystem):
+    import control
+    t = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        K, _, gam, _ = control.hinfsyn(P.to_control(), 1, 1)
+    return LTISystem(K.A, K.B, K.C, K.D), float(gam), time.perf_counter() - t
+
+
+def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = True,
+        scs_max_order: int = 20) -> list[dict]:
+    """Run the benchmark and return one record (dict) per (order, method).
+
+    SCS (first order, slow to reach 1e-7) is skipped above ``scs_max_order``.
+    """
+    records = []
+    for order in orders:
+        P = flexible_plant(order, seed)
+        for m in methods:
+            rec = {"order": order, "method": m, "seed": seed}
+            if m == "lmi-scs" and order > scs_max_order:
+                rec.update(status=f"skipped (order > scs_max_order = {scs_max_order})", gamma=None,
+                           closed_loop_norm=None, wall_time=None)
+                records.append(rec)
+                continue
+            try:
+                if m == "python-control":
+                    K, gam, wall = _python_control(P)
+                    rec.update(gamma=gam, wall_time=wall, compile_time=None, solver_time=None,
+                               status="ok")
+                else:
+                    t = time.perf_counter()
+                    if m == "riccati":
+                        r = hinfsyn(P, 1, 1, method="riccati")
+                    else:
+                        with warnings.catch_warnings():
+                            warnings.simplefilter("ignore")
+                            r = hinfsyn(P, 1, 1, method="lmi", solver=m.split("-")[1].upper())
+                    wall = time.perf_counter() - t
+                    K = r.controller
+                    rec.update(gamma=r.gamma, wall_time=wall, synthesis_time=r.solve_time,
+                               compile_time=r.diagnostics.get("compile_time"),
+                               solver_time=r.diagnostics.get("solver_time"), status=r.status,
+                               gamma_opt=r.diagnostics.get("gamma_opt"))
+                cl = lft(P, K, 1, 1)
+                rec["closed_loop_stable"] = bool(is_stable(cl))
+                rec["closed_loop_norm"] = float(hinfnorm(cl)[0]) if rec["closed_loop_stable"] else float("inf")
+            except Exception as exc:  # a failing peer is a result, not a crash
+                rec.update(status=f"error: {type(exc).__name__}: {str(exc)[:200]}", gamma=None,
+                           closed_loop_norm=None, wall_time=None)
+            records.append(rec)
+            if verbose:
+                print(_row(rec), flush=True)
+    _ratios(records)
+    return records
+
+
+def _ratios(records: list[dict]) -> None:
+    base = {r["order"]: r for r in records if r["method"] == "riccati" and r.get("closed_loop_norm")}
+    for r in records:
+        b = base.get(r["order"])
+        if b and r.get("closed_loop_norm") is not None and r.get("wall_time"):
+            r["norm_ratio_vs_riccati"] = r["closed_loop_norm"] / b["closed_loop_norm"]
+            r["time_ratio_vs_riccati"] = r["wall_time"] / b["wall_time"]
+
+
+def _fmt(x, f="{:.6g}"):
+    return "-" if x is None else f.format(x)
+
+
+def _row(r: dict) -> str:
+    return (f"{r['order']:>5} {r['method']:>15} {_fmt(r.get('gamma')):>12} "
+            f"{_fmt(r.get('closed_loop_norm')):>12} {_fmt(r.get('wall_time'), '{:.3f}'):>9} "
+            f"{_fmt(r.get('compile_time'), '{:.3f}'):>9} {_fmt(r.get('solver_time'), '{:.3f}'):>9}  "
+            f"{r.get('status', '')[:40]}")
+
+
+def print_table(records: list[dict]) -> None:
+    print(f"{'order':>5} {'method':>15} {'gamma':>12} {'||Tzw||':>12} {'wall s':>9} "
+          f"{'compile':>9} {'solver':>9}  status")
+    for r in records:
+        print(_row(r))
+    print("\nratios to the Riccati design (closed-loop norm, wall time):")
+    for r in records:
+        if "norm_ratio_vs_riccati" in r:
+            print(f"{r['order']:>5} {r['method']:>15} norm x{r['norm_ratio_vs_riccati']:.6f} "
+                  f"time x{r['time_ratio_vs_riccati']:.2f}")
+
+
+def main(argv=None) -> list[dict]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="orders 4 and 8 only")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--methods", nargs="*", default=list(METHODS))
+    ap.add_argument("--out", default=str(RESULTS))
+    a = ap.parse_args(argv)
+    orders = (4, 8) if a.quick else (4, 8, 20, 40)
+    recs = run(orders, tuple(a.methods), a.seed, verbose=False)
+    print_table(recs)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    import casbeam
+    meta = {"python": platform.python_version(), "machine": platform.machine(),
+            "casbeam": casbeam.__version__, "orders": list(orders), "seed": a.seed}
+    out.write_text(json.dumps({"meta": meta, "records": recs}, indent=2, default=float))
+    print(f"\nwrote {out}")
+    return recs
+
+
+if __name__ == "__main__":
+    main()
