@@ -109,7 +109,7 @@ def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = T
                 cl = lft(P, K, 1, 1)
                 rec["closed_loop_stable"] = bool(is_stable(cl))
                 rec["closed_loop_norm"] = float(hinfnorm(cl)[0]) if rec["closed_loop_stable"] else float("inf")
-            except Exception as exc:  # a failing peer is a result, not a crash
+            except Exception as exc:  # noqa: BLE001 - a failing peer is a result, not a crash
                 rec.update(status=f"error: {type(exc).__name__}: {str(exc)[:200]}", gamma=None,
                            closed_loop_norm=None, wall_time=None)
             records.append(rec)

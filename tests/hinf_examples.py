@@ -35,7 +35,7 @@ def sp_example_2_11() -> Example:
     decimals), as does python-control's test suite (``robust_test.py``, atol 1e-2).
     """
     # G = 200 / (0.025 s^3 + 10.5 s^2 ... ) built as a series of first-order lags (exact)
-    lag = lambda tau: LTISystem([[-1.0 / tau]], [[1.0]], [[1.0 / tau]], [[0.0]])  # noqa: E731
+    lag = lambda tau: LTISystem([[-1.0 / tau]], [[1.0]], [[1.0 / tau]], [[0.0]])
     from casbeam.lti import series
     G = series(series(lag(10.0), lag(0.05)), lag(0.05))
     G = LTISystem(G.A, G.B, 200.0 * G.C, 200.0 * G.D)

@@ -4,11 +4,6 @@ import warnings
 
 import numpy as np
 import pytest
-
-from casbeam.errors import AssumptionError, InaccurateSolutionWarning, SynthesisError
-from casbeam.hinf import hinfnorm, hinfsyn, hinfsyn_multimodel, hinfsyn_state_feedback
-from casbeam.lti import LTISystem, is_stable, lft
-
 from hinf_examples import (
     octave_example,
     random_plant,
@@ -16,6 +11,10 @@ from hinf_examples import (
     scalar_state_feedback,
     sp_example_2_11,
 )
+
+from casbeam.errors import AssumptionError, InaccurateSolutionWarning, SynthesisError
+from casbeam.hinf import hinfnorm, hinfsyn, hinfsyn_multimodel, hinfsyn_state_feedback
+from casbeam.lti import LTISystem, is_stable, lft
 
 
 def check_certificate(r, P, nmeas, ncon):
@@ -101,14 +100,18 @@ def test_scs_solver_selectable():
     assert r.gamma == pytest.approx(np.sqrt(2), rel=1e-2)
 
 
+def _starved_scs(P):
+    try:
+        hinfsyn(P, 1, 1, method="lmi", solver="SCS",
+                solver_options={"max_iters": 30, "eps_abs": 1e-12, "eps_rel": 1e-12})
+    except SynthesisError:
+        pass   # the warning must have been raised before any failure
+
+
 def test_inaccurate_status_is_a_warning():
     ex = scalar_output_feedback(0.0)
     with pytest.warns(InaccurateSolutionWarning):
-        try:
-            hinfsyn(ex.plant, 1, 1, method="lmi", solver="SCS",
-                    solver_options={"max_iters": 30, "eps_abs": 1e-12, "eps_rel": 1e-12})
-        except SynthesisError:
-            pass   # the warning must have been raised before any failure
+        _starved_scs(ex.plant)
 
 
 def test_bad_solver_and_partition():

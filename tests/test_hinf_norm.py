@@ -95,7 +95,7 @@ def test_against_dense_sweep_with_refinement():
         for i in np.flatnonzero((sv[1:-1] >= sv[:-2]) & (sv[1:-1] >= sv[2:])) + 1:
             if sv[i] < 0.99 * sv.max():
                 continue
-            res = minimize_scalar(lambda x: -sigma(g, [x])[0, 0], bounds=(w[i - 1], w[i + 1]),
+            res = minimize_scalar(lambda x, g=g: -sigma(g, [x])[0, 0], bounds=(w[i - 1], w[i + 1]),
                                   method="bounded", options={"xatol": 1e-13 * w[i + 1],
                                                              "maxiter": 2000})
             best = max(best, sv[i], -res.fun)

@@ -4,13 +4,12 @@ import warnings
 
 import numpy as np
 import pytest
+from hinf_examples import octave_example, random_plant, scalar_output_feedback, sp_example_2_11
 
 import casbeam
 from casbeam.errors import AssumptionError, SynthesisError
 from casbeam.hinf import hinfnorm, hinfsyn
 from casbeam.lti import LTISystem, is_stable, lft
-
-from hinf_examples import octave_example, random_plant, scalar_output_feedback, sp_example_2_11
 
 
 def check_certificate(r, P, nmeas, ncon):

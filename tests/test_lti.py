@@ -152,8 +152,8 @@ def test_balance_preserves_response():
     T = np.diag(10.0 ** rng.uniform(-4, 4, 4))
     g = rand_sys(6)
     bad = LTISystem(np.linalg.inv(T) @ g.A @ T, np.linalg.inv(T) @ g.B, g.C @ T, g.D)
-    gb, t = balance(bad)
+    gb, _t = balance(bad)
     np.testing.assert_allclose(freqresp(gb, W), freqresp(bad, W), rtol=1e-10, atol=1e-12)
     # the scaling removes most of the 1e8 spread of the entries
-    spread = lambda M: np.abs(M[M != 0]).max() / np.abs(M[M != 0]).min()  # noqa: E731
+    spread = lambda M: np.abs(M[M != 0]).max() / np.abs(M[M != 0]).min()
     assert spread(gb.A) < spread(bad.A) / 100

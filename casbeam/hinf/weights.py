@@ -50,7 +50,7 @@ def makeweight(dc_gain: float, crossover, hf_gain: float, order: int = 1) -> LTI
     --------
     >>> W = makeweight(100.0, 10.0, 0.1)          # low-pass, |W(j 10)| = 1
     >>> from casbeam.lti import freqresp
-    >>> round(abs(freqresp(W, [10.0])[0, 0, 0]), 12)
+    >>> round(float(abs(freqresp(W, [10.0])[0, 0, 0])), 12)
     1.0
     """
     d = positive("dc_gain", dc_gain)
