@@ -6,8 +6,9 @@ Public names are re-exported by :mod:`casbeam.sensitivity`.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -26,9 +27,19 @@ from .sensitivity import (
     frequency_sensitivities,
 )
 
-__all__ = ["CalibrationCase", "CalibrationResult", "Prediction", "calibrate", "predict",
-           "calibrate_paper", "PaperCalibration", "TensionEstimate", "identify_tension",
-           "TipPositioning", "tension_for_tip"]
+__all__ = [
+    "CalibrationCase",
+    "CalibrationResult",
+    "PaperCalibration",
+    "Prediction",
+    "TensionEstimate",
+    "TipPositioning",
+    "calibrate",
+    "calibrate_paper",
+    "identify_tension",
+    "predict",
+    "tension_for_tip",
+]
 
 _PLANES = ("in-plane", "out-of-plane")
 _NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity"}
@@ -204,8 +215,8 @@ def _parse(name: str, cases):
 
 
 def _case_inputs(case: CalibrationCase):
-    return dict(beam=case.beam, cable=case.cable, tip_mass=case.tip_mass, tip_force=(0.0, 0.0),
-                tip_moment=0.0, gravity=case.gravity)
+    return {"beam": case.beam, "cable": case.cable, "tip_mass": case.tip_mass, "tip_force": (0.0, 0.0),
+                "tip_moment": 0.0, "gravity": case.gravity}
 
 
 class _Model:
@@ -282,8 +293,8 @@ def _prediction(cases, model_hz) -> Prediction:
         pl = case.planes if case.planes is not None else [None] * f.size
         for i, (fm, fmod) in enumerate(zip(case.measured_hz, f)):
             if not np.isnan(fm):
-                rows.append(dict(case=case.name, entry=i, plane=pl[i], measured_hz=float(fm),
-                                 model_hz=float(fmod), error=float(fmod / fm - 1.0)))
+                rows.append({"case": case.name, "entry": i, "plane": pl[i], "measured_hz": float(fm),
+                                 "model_hz": float(fmod), "error": float(fmod / fm - 1.0)})
     err = np.array([r["error"] for r in rows])
     return Prediction(tuple(rows), float(100 * np.sqrt(np.mean(err**2))), dict(model_hz))
 
@@ -398,7 +409,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     m, n = r.size, len(names)
     # covariance in SI: J_si = Jn / scale; cov = s^2 (J_si^T J_si)^-1
     s2 = 1.0 if have_sigma else (float(r @ r) / (m - n) if m > n else np.nan)
-    U, sv, Vt = np.linalg.svd(Jn, full_matrices=False)
+    _U, sv, Vt = np.linalg.svd(Jn, full_matrices=False)
     if sv.size and sv[-1] > 1e-14 * sv[0]:
         cov_n = (Vt.T / sv**2) @ Vt
         cov = cov_n * np.outer(scale, scale) * s2
@@ -421,8 +432,8 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
         fit=_prediction(cases, f), names=names, cost=float(sol.cost), nfev=int(sol.nfev),
         success=bool(sol.success) and grad_ok, message=str(sol.message),
         fixed=dict(model.fixed),
-        settings=dict(n_elements=n_elements, n_modes=n_modes, fe_options=dict(fe_options),
-                      static_options=dict(static_options or {})))
+        settings={"n_elements": n_elements, "n_modes": n_modes, "fe_options": dict(fe_options),
+                      "static_options": dict(static_options or {})})
 
 
 def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationResult | None = None,
@@ -434,7 +445,7 @@ def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationR
     to all.  With a :class:`CalibrationResult`, its values, fixed values and settings are used.
     """
     cases = _check_cases(cases)
-    settings = dict(n_elements=10, n_modes=12, fe_options={}, static_options={})
+    settings = {"n_elements": 10, "n_modes": 12, "fe_options": {}, "static_options": {}}
     params: dict = {}
     if isinstance(parameters, CalibrationResult):
         settings.update(parameters.settings)

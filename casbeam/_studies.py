@@ -8,8 +8,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -26,8 +27,17 @@ from .sensitivity import (
     frequency_sensitivities,
 )
 
-__all__ = ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
-           "plot_study_frequencies", "plot_study_sensitivities", "plot_study_shapes", "plot_mode_shape_3d"]
+__all__ = [
+    "StudyMap",
+    "StudyResult",
+    "parameter_map",
+    "parameter_study",
+    "plot_mode_shape_3d",
+    "plot_study_frequencies",
+    "plot_study_sensitivities",
+    "plot_study_shapes",
+    "tension_sweep",
+]
 
 #: Default number of path points per chunk (each chunk starts cold and warm-starts inside).
 CHUNK_SIZE = 50
@@ -190,12 +200,12 @@ def _run_chunk(task):
         sens = frequency_sensitivities(st, sens_params, modal=modal, **fo) if sens_params else {}
         ev = st.evaluate(s_shape)
         light = _LightModel(model.M, model.dof_map, model.node_coords, model.s_nodes)
-        out.append(dict(
-            tip=np.array(st.tip), tip_angle=float(st.tip_angle),
-            shape=np.vstack([np.asarray(ev.x, float), np.asarray(ev.y, float)]),
-            modal=dataclasses.replace(modal, model=light),
-            dfdp={p: np.asarray(d.dfdp) for p, d in sens.items()},
-            degenerate=sorted({i for d in sens.values() for g in d.degenerate_groups for i in g})))
+        out.append({
+            "tip": np.array(st.tip), "tip_angle": float(st.tip_angle),
+            "shape": np.vstack([np.asarray(ev.x, float), np.asarray(ev.y, float)]),
+            "modal": dataclasses.replace(modal, model=light),
+            "dfdp": {p: np.asarray(d.dfdp) for p, d in sens.items()},
+            "degenerate": sorted({i for d in sens.values() for g in d.degenerate_groups for i in g})})
         prev = st
     return out
 
@@ -248,11 +258,11 @@ def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, 
     for k, r in enumerate(recs):
         deg[k, r["degenerate"]] = True
     shapes = np.array([r["shape"] for r in recs])
-    return dict(frequencies_hz=tr.frequencies_hz, planes=tr.planes, mode_index=idx, mac=tr.mac,
-                dfdp=dfdp, degenerate=deg[rows, idx], tip=np.array([r["tip"] for r in recs]),
-                tip_angle=np.array([r["tip_angle"] for r in recs]), s_shape=s_shape,
-                shape_x=shapes[:, 0], shape_y=shapes[:, 1], modal=tuple(modals),
-                time=time.perf_counter() - t0)
+    return {"frequencies_hz": tr.frequencies_hz, "planes": tr.planes, "mode_index": idx, "mac": tr.mac,
+                "dfdp": dfdp, "degenerate": deg[rows, idx], "tip": np.array([r["tip"] for r in recs]),
+                "tip_angle": np.array([r["tip_angle"] for r in recs]), "s_shape": s_shape,
+                "shape_x": shapes[:, 0], "shape_y": shapes[:, 1], "modal": tuple(modals),
+                "time": time.perf_counter() - t0}
 
 
 def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable | None = None,
@@ -330,8 +340,8 @@ def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity,
         raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
     if cable is not None and not isinstance(cable, Cable):
         raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
-    inputs = dict(beam=beam, cable=cable, tip_mass=tip_mass, tip_force=tuple(tip_force),
-                  tip_moment=tip_moment, gravity=gravity)
+    inputs = {"beam": beam, "cable": cable, "tip_mass": tip_mass, "tip_force": tuple(tip_force),
+                  "tip_moment": tip_moment, "gravity": gravity}
     _validate_names(names, inputs, fe_options)
     for row in points:  # validate every value before any work is spent
         inp, fo = inputs, dict(fe_options)
@@ -415,7 +425,7 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
     path = _study(beam, tuple(parameters), pts, cable, tip_mass, tip_force, tip_moment, gravity,
                   n_elements, n_modes, with_sensitivity, executor, progress, chunk_size, 41,
                   static_options, fe_options, tuple(parameters), pts)
-    n1, n2, nb = v1.size, v2.size, path.n_branches
+    n1, n2, _nb = v1.size, v2.size, path.n_branches
     where = np.empty((n1, n2), int)
     for k, (i, j) in enumerate(order):
         where[i, j] = k

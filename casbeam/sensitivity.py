@@ -31,8 +31,9 @@ this; their implementation lives in ``casbeam._studies`` and ``casbeam._calibrat
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,8 +49,8 @@ __all__ = [
     "SENSITIVITY_PARAMETERS",
     "FrequencySensitivity",
     "ModeShapeSensitivity",
-    "frequency_sensitivity",
     "frequency_sensitivities",
+    "frequency_sensitivity",
     "mode_shape_sensitivity",
 ]
 
@@ -432,9 +433,9 @@ def mode_shape_sensitivity(static, parameter: str, modes: Sequence[int] | int, *
 # ---------------------------------------------------------------------------------- inputs
 def _static_inputs(static) -> dict:
     """The inputs that made ``static`` (keyword arguments of :func:`solve_elastica`)."""
-    return dict(beam=static.beam, cable=static.cable, tip_mass=static.tip_mass,
-                tip_force=tuple(static.tip_force), tip_moment=static.tip_moment,
-                gravity=static.gravity)
+    return {"beam": static.beam, "cable": static.cable, "tip_mass": static.tip_mass,
+                "tip_force": tuple(static.tip_force), "tip_moment": static.tip_moment,
+                "gravity": static.gravity}
 
 
 def _static_options(static) -> dict:
@@ -495,18 +496,53 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
 
 # ---------------------------------------------------------------------------------- re-exports
 # studies and inverse problems live in private modules that build on the functions above
-from ._studies import (  # noqa: E402
-    StudyMap, StudyResult, parameter_map, parameter_study, plot_study_frequencies,
-    plot_mode_shape_3d, plot_study_sensitivities, plot_study_shapes, tension_sweep,
+from ._studies import (
+    StudyMap,
+    StudyResult,
+    parameter_map,
+    parameter_study,
+    plot_mode_shape_3d,
+    plot_study_frequencies,
+    plot_study_sensitivities,
+    plot_study_shapes,
+    tension_sweep,
 )
 
-__all__ += ["StudyResult", "StudyMap", "parameter_study", "tension_sweep", "parameter_map",
-            "plot_study_frequencies", "plot_study_sensitivities", "plot_study_shapes", "plot_mode_shape_3d"]
-from ._calibration import (  # noqa: E402
-    CalibrationCase, CalibrationResult, PaperCalibration, Prediction, TensionEstimate,
-    TipPositioning, calibrate, calibrate_paper, identify_tension, predict, tension_for_tip,
+__all__ += [
+    "StudyMap",
+    "StudyResult",
+    "parameter_map",
+    "parameter_study",
+    "plot_mode_shape_3d",
+    "plot_study_frequencies",
+    "plot_study_sensitivities",
+    "plot_study_shapes",
+    "tension_sweep",
+]
+from ._calibration import (
+    CalibrationCase,
+    CalibrationResult,
+    PaperCalibration,
+    Prediction,
+    TensionEstimate,
+    TipPositioning,
+    calibrate,
+    calibrate_paper,
+    identify_tension,
+    predict,
+    tension_for_tip,
 )
 
-__all__ += ["CalibrationCase", "CalibrationResult", "Prediction", "calibrate", "predict",
-            "calibrate_paper", "PaperCalibration", "TensionEstimate", "identify_tension",
-            "TipPositioning", "tension_for_tip"]
+__all__ += [
+    "CalibrationCase",
+    "CalibrationResult",
+    "PaperCalibration",
+    "Prediction",
+    "TensionEstimate",
+    "TipPositioning",
+    "calibrate",
+    "calibrate_paper",
+    "identify_tension",
+    "predict",
+    "tension_for_tip",
+]

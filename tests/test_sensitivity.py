@@ -63,7 +63,7 @@ PARAMS = [p for p in cb.SENSITIVITY_PARAMETERS if p != "nu"]
 @pytest.mark.parametrize("prestress", [False, True])
 @pytest.mark.parametrize("parameter", PARAMS)
 def test_ad_matches_fd(config2, parameter, prestress):
-    fo = dict(prestress=prestress)
+    fo = {"prestress": prestress}
     d = cb.frequency_sensitivity(config2, parameter, **fo)
     assert d.degenerate_groups == ()  # config 2: all modes well separated
     fd = _fd(config2, parameter, fo)
