@@ -96,3 +96,21 @@ def random_plant(seed: int, n: int = 4, m1: int = 2, m2: int = 1, p1: int = 2, p
     D22 = 0.2 * rng.standard_normal((p2, m2)) if d22 else np.zeros((p2, m2))
     return LTISystem(A, np.hstack([B1, B2]), np.vstack([C1, C2]),
                      np.block([[D11, D12], [D21, D22]]))
+
+
+def modal_chain_plant(nmodes: int = 3, seed: int = 0) -> LTISystem:
+    """Lightly damped flexible structure (modes 5..150 rad/s, 1 % damping) in the Figure-8
+    disturbance-rejection structure: Wp low-pass, Wu high-pass, Wn = 1e-2 (order 2 nmodes + 2)."""
+    from casbeam.hinf import disturbance_rejection_plant, makeweight
+    rng = np.random.default_rng(seed)
+    wn = np.geomspace(5.0, 150.0, nmodes)
+    A = np.zeros((2 * nmodes, 2 * nmodes))
+    B = np.zeros((2 * nmodes, 2))
+    C = np.zeros((2, 2 * nmodes))
+    for i, w in enumerate(wn):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[0.0, w], [-w, -0.02 * w]]
+        B[2 * i + 1] = rng.uniform(0.5, 1.5, 2) / (i + 1)
+        C[:, 2 * i] = [rng.uniform(0.5, 1.5), rng.uniform(-1.0, 1.0)] / w
+    G = LTISystem(A, B, C, np.zeros((2, 2)))
+    return disturbance_rejection_plant(G, 1, 1, Wn=1e-2, Wp=makeweight(10.0, 3.0, 0.01),
+                                       Wu=makeweight(0.05, 100.0, 10.0))

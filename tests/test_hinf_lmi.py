@@ -167,3 +167,18 @@ def test_multimodel_bad_input():
     p2 = random_plant(0)
     with pytest.raises(ValueError, match="same sizes"):
         hinfsyn_multimodel([p1, p2], 1)
+
+
+def test_flexible_structure_all_methods():
+    """Lightly damped modal chain (order 8): LMI vs Riccati, judged by their closed loops.
+
+    (python-control on this family: see benchmarks/bench_hinf.py; ~5 s per plant.)
+    """
+    from hinf_examples import modal_chain_plant
+    P = modal_chain_plant(3, seed=1)
+    ric = hinfsyn(P, 1, 1, method="riccati")
+    lmi = hinfsyn(P, 1, 1, method="lmi")
+    check_certificate(ric, P, 1, 1)
+    check_certificate(lmi, P, 1, 1)
+    assert abs(lmi.gamma / ric.gamma - 1) < 1e-3            # target: within 1e-3 of Riccati
+    assert lmi.closed_loop_norm >= ric.diagnostics["gamma_lower"] * (1 - 1e-6)
