@@ -12,9 +12,16 @@ Two integrators:
   without truncation error, so the only errors are round-off (used for the
   impulse and random responses of the linear closed loop).
 * :func:`simulate` with ``nonlinear=True`` - the servo dead zone, the actuator
-  lag and the unilateral cable (tension ``P0 + f_a >= 0``, clipped) in the loop,
-  integrated by scipy's ``solve_ivp`` with the implicit Radau IIA method (order
-  5).  Why: the full-order FE plant is stiff (with Rayleigh damping the highest
+  lag and the unilateral cable (tension ``P0 + f_a >= 0``, clipped) in the loop.
+  Default ``integrator="exact"``: the dead zone and the clip are *continuous
+  piecewise-linear* functions, so on each piece the loop is an affine LTI system
+  that the matrix exponential integrates exactly; switching times are located
+  by Brent's method on the closed-form flow (eigen-decomposition), and the
+  integration continues on the next piece.  It is exact to root-finding
+  precision and >100x faster than Radau on the full FE plant (see
+  ``benchmarks/bench_simulate.py``).  Reference ``integrator="radau"``:
+  scipy's ``solve_ivp`` with the implicit Radau IIA method (order 5).  Why
+  Radau: the full-order FE plant is stiff (with Rayleigh damping the highest
   FE modes have real poles near ``-tau w^2 ~ -1e7 1/s``), so an explicit method
   would need steps below 1e-7 s; Radau is L-stable and uses the exact (piecewise
   constant) Jacobian we pass.  The right-hand side is only piecewise linear
@@ -22,8 +29,9 @@ Two integrators:
   each kink and the integration restarts there, so the error control never
   steps across a non-smooth point, and it also restarts at every input sample
   (zero-order-hold disturbances are discontinuous there).  With zero dead zone
-  and no saturation it reproduces :func:`simulate_linear` to the integrator
-  tolerance (tested).
+  and no saturation both reproduce :func:`simulate_linear` to the integrator
+  tolerance, and with the nonlinearities active they agree with each other to
+  ~1e-9 (tested).
 
 Sign conventions follow :mod:`casbeam.statespace`: the controller is ``u = K y``
 (positive feedback convention of :func:`casbeam.hinfsyn`) with ``y`` the sensor
@@ -458,8 +466,8 @@ class SimulationResult:
 
 def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
              nonlinear: bool = False, saturate: bool = True, noise_seed: int | None = None,
-             rtol: float = 1e-8, atol: float = 1e-12, full_order: bool = True
-             ) -> SimulationResult:
+             integrator: str = "exact", rtol: float = 1e-8, atol: float = 1e-12,
+             full_order: bool = True) -> SimulationResult:
     """Time simulation of the (full-order) beam plant with an optional controller.
 
     Parameters
@@ -474,15 +482,19 @@ def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
         :func:`series_disturbance`.
     nonlinear : bool
         Include the actuator dead zone (``plant.actuator.dead_zone``) and,
-        with ``saturate``, the unilateral cable (tension clipped at 0).  Uses
-        ``solve_ivp`` (Radau); see the module notes.
+        with ``saturate``, the unilateral cable (tension clipped at 0).
+    integrator : {"exact", "radau"}
+        Nonlinear path only.  ``"exact"`` (default): piecewise-linear exact
+        integration with located switching times (fast); ``"radau"``: scipy
+        ``solve_ivp`` Radau with events (reference, slow on the full FE plant).
+        See the module notes.
     saturate : bool
         Clip the cable force at ``-P0`` (nonlinear path only; the linear path
         reports ``slack`` without clipping).
     noise_seed : int or None
         If given and ``plant.sensor.noise_rms > 0``, add white measurement noise.
     rtol, atol : float
-        Radau tolerances (nonlinear path).
+        Radau tolerances (``integrator="radau"``).
 
     Returns
     -------
@@ -516,8 +528,12 @@ def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
     if noise_seed is not None and P.sensor.noise_rms > 0:
         noise = np.random.default_rng(noise_seed).standard_normal(t.size) * P.sensor.noise_rms
     U = np.column_stack([W, noise])
-    if nonlinear:
+    if integrator not in ("exact", "radau"):
+        raise ValueError(f"integrator must be 'exact' or 'radau', got {integrator!r}")
+    if nonlinear and integrator == "radau":
         Y, stats = _simulate_nonlinear(cl, t, U, x0, saturate, rtol, atol)
+    elif nonlinear:
+        Y, stats = _simulate_switching(cl, t, U, x0, saturate)
     else:
         Y = simulate_linear(cl, t, U, x0).y
         stats = {"method": "zoh-expm"}
@@ -531,6 +547,257 @@ def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
     slack = np.zeros(t.size, bool) if pre is None else (pre + stats.pop("requested", force)) < 0
     return SimulationResult(t, tip, Y[:, cl.output_index("sensor")], Y[:, cl.output_index("u")],
                             force, tension, slack, W, nonlinear, stats)
+
+
+class _Region:
+    """Affine closed-loop dynamics ``X' = A X + B [w; n; 1]`` on one piece of the nonlinearity."""
+
+    def __init__(self, A, B, dt):
+        n, m = B.shape
+        big = np.zeros((n + m, n + m))
+        big[:n, :n] = A
+        big[:n, n:] = B
+        Phi = sla.expm(big * dt)
+        self.Ad, self.Bd = Phi[:n, :n], Phi[:n, n:]
+        self.A, self.B = A, B
+        lam, V = np.linalg.eig(A)
+        self.ok_eig = bool(np.linalg.cond(V) < 1e8)
+        self.lam, self.V = lam, V
+        self.Vinv = np.linalg.inv(V) if self.ok_eig else None
+
+    def modal(self, X, Ue):
+        """Modal coordinates of the state and of the (constant) forcing."""
+        return self.Vinv @ X, self.Vinv @ (self.B @ Ue)
+
+    def flow(self, z0, gz, tau):
+        """State after ``tau`` from modal data (exact for constant forcing)."""
+        lt = self.lam * tau
+        e = np.exp(lt)
+        small = np.abs(lt) < 1e-8
+        phi = np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, self.lam))
+        return (self.V @ (e * z0 + phi * gz)).real
+
+    def flow_expm(self, X, Ue, tau):
+        n, m = self.B.shape
+        big = np.zeros((n + m, n + m))
+        big[:n, :n] = self.A
+        big[:n, n:] = self.B
+        Phi = sla.expm(big * tau)
+        return Phi[:n, :n] @ X + Phi[:n, n:] @ Ue
+
+
+def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
+    """Exact integration of the piecewise-linear loop (dead zone, slack clip, lag).
+
+    The dead zone and the clip are continuous piecewise-linear functions, so on
+    each piece the closed loop is an affine LTI system, integrated exactly by a
+    matrix exponential over the zero-order-hold sample.  The switching
+    function (distance of the element's input to its breakpoints) is sampled
+    at 16 points of each step in closed form (eigen-decomposition of the
+    piece's matrix); the first crossing is located by Brent's method, the
+    integration switches to the next piece there and continues.  Crossings
+    that enter and leave a piece between two of the 16 points are missed (the
+    time scale of such a visit is below dt/16).
+    """
+    from scipy.optimize import brentq
+
+    P = cl.plant
+    nw = P.n_disturbances
+    As, Bs, Cs, Ds = P.structural.first_order()
+    if np.any(Ds[-1, nw:] != 0):
+        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
+                           "sensor (no static correction); simulate the full-order plant")
+    Ak, Bk, Ck, Dk = cl.controller
+    ns, nk = As.shape[0], Ak.shape[0]
+    lag = P.actuator.time_constant
+    g = P.actuator.gain
+    h = 0.5 * P.actuator.dead_zone
+    fmin = -P.pretension if (saturate and P.pretension is not None) else -np.inf
+    nf = 0 if lag is None else 1
+    n = ns + nf + nk
+    m = nw + 2  # [w; n; 1]
+    Bw, bu = Bs[:, :nw], Bs[:, nw]
+    Cy, Dyw = Cs[-1], Ds[-1, :nw]
+    # command u_c = cu . X + du . [w; n; 1]
+    cu = np.zeros(n)
+    cu[:ns] = Dk[0, 0] * Cy
+    if nk:
+        cu[ns + nf:] = Ck[0]
+    du = np.concatenate([Dk[0, 0] * Dyw, [Dk[0, 0]], [0.0]])
+    # A0, B0: linear part with the nonlinear paths removed
+    A0 = np.zeros((n, n))
+    B0 = np.zeros((n, m))
+    A0[:ns, :ns] = As
+    B0[:ns, :nw] = Bw
+    if nk:
+        A0[ns + nf:, :ns] = np.outer(Bk[:, 0], Cy)
+        A0[ns + nf:, ns + nf:] = Ak
+        B0[ns + nf:, :nw] = np.outer(Bk[:, 0], Dyw)
+        B0[ns + nf:, nw] = Bk[:, 0]
+    # scalar piecewise-linear elements: (input row c, input feed d, breakpoints, pieces
+    # [(slope, offset)], output column b)
+    elems = []
+
+    def pieces_dead_clip(scale, clip):
+        """``clip(scale * dz(s))`` as ordered breakpoints and (slope, offset) pieces."""
+        bps, pcs = [], []
+        if np.isfinite(clip):
+            s_clip = clip / scale - h  # scale*(s + h) = clip
+            bps.append(s_clip)
+            pcs.append((0.0, clip))
+        pcs.append((scale, scale * h))  # s in (s_clip, -h]: scale (s + h)
+        if h > 0:
+            bps.append(-h)
+            pcs.append((0.0, 0.0))
+            bps.append(h)
+            pcs.append((scale, -scale * h))
+        else:
+            pcs[-1] = (scale, 0.0)
+        return np.array(bps), pcs
+
+    if lag is None:
+        bps, pcs = pieces_dead_clip(g, fmin)
+        b = np.zeros(n)
+        b[:ns] = bu
+        elems.append((cu, du, bps, pcs, b))
+    else:
+        A0[ns, ns] = -1.0 / lag
+        bps, pcs = pieces_dead_clip(g, -np.inf)
+        b = np.zeros(n)
+        b[ns] = 1.0 / lag
+        elems.append((cu, du, bps, pcs, b))
+        cf = np.zeros(n)
+        cf[ns] = 1.0
+        if np.isfinite(fmin):
+            bps2, pcs2 = np.array([fmin]), [(0.0, fmin), (1.0, 0.0)]
+        else:
+            bps2, pcs2 = np.zeros(0), [(1.0, 0.0)]
+        b2 = np.zeros(n)
+        b2[:ns] = bu
+        elems.append((cf, np.zeros(m), bps2, pcs2, b2))
+
+    dt = t[1] - t[0] if t.size > 1 else 1.0
+    regions = {}
+
+    def region(key):
+        if key not in regions:
+            A = A0.copy()
+            B = B0.copy()
+            for (c, d, _bp, pcs, b), k in zip(elems, key):
+                a, off = pcs[k]
+                A += a * np.outer(b, c)
+                B += a * np.outer(b, d)
+                B[:, -1] += off * b
+            regions[key] = _Region(A, B, dt)
+        return regions[key]
+
+    def piece_of(val, bps):
+        return int(np.searchsorted(bps, val, side="left"))
+
+    def key_of(X, Ue):
+        return tuple(piece_of(c @ X + d @ Ue, bp) for c, d, bp, _p, _b in elems)
+
+    def outputs(X, Ue):
+        uc = cu @ X + du @ Ue
+        vals = [pcs[piece_of(c @ X + d @ Ue, bp)] for c, d, bp, pcs, _b in elems]
+        s_vals = [c @ X + d @ Ue for c, d, _bp, _pcs, _b in elems]
+        if lag is None:
+            a, off = vals[0]
+            force = a * s_vals[0] + off
+            requested = g * np.sign(uc) * max(abs(uc) - h, 0.0)
+        else:
+            a, off = vals[1]
+            force = a * s_vals[1] + off
+            requested = X[ns]
+        return uc, force, requested
+
+    N = t.size
+    out = np.empty((N, cl.C.shape[0]))
+    requested = np.empty(N)
+    X = x0.astype(float).copy()
+    taus = np.linspace(0.0, dt, 17)[1:]
+    n_switch = 0
+    for k in range(N):
+        Ue = np.concatenate([U[k, :nw], [U[k, nw]], [1.0]])
+        uc, force, req = outputs(X, Ue)
+        z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ U[k, :nw]
+        out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ U[k, :nw]], [uc], [force]])
+        requested[k] = req
+        if k == N - 1:
+            break
+        left = dt
+        guard = 0
+        while left > 0:
+            key = key_of(X, Ue)
+            R = region(key)
+            if left == dt:
+                X_end = R.Ad @ X + R.Bd @ Ue
+            elif R.ok_eig:
+                z0, gz = R.modal(X, Ue)
+                X_end = R.flow(z0, gz, left)
+            else:
+                X_end = R.flow_expm(X, Ue, left)
+            if key_of(X_end, Ue) == key and not _crosses_inside(R, X, Ue, elems, key, left,
+                                                                 taus * (left / dt)):
+                X = X_end
+                break
+            # locate the first crossing of a breakpoint inside [0, left]
+            z0, gz = R.modal(X, Ue) if R.ok_eig else (None, None)
+
+            def state(tau, X=X, Ue=Ue, R=R, z0=z0, gz=gz):
+                return R.flow(z0, gz, tau) if R.ok_eig else R.flow_expm(X, Ue, tau)
+
+            grid = np.concatenate([taus * (left / dt)])
+            prev = 0.0
+            hit = None
+            for tau in grid:
+                if key_of(state(tau), Ue) != key:
+                    hit = (prev, tau)
+                    break
+                prev = tau
+            if hit is None:  # only the end point changed by round-off: accept it
+                X = X_end
+                break
+            # which element and breakpoint: the first that changed at hit[1]
+            Xh = state(hit[1])
+            for ei, (c, d, bp, _p, _b) in enumerate(elems):
+                k_old, k_new = key[ei], piece_of(c @ Xh + d @ Ue, bp)
+                if k_new != k_old:
+                    edge = bp[min(k_old, k_new)]
+                    fn = (lambda tau, c=c, d=d, edge=edge: c @ state(tau) + d @ Ue - edge)
+                    break
+            a_, b_ = hit
+            try:
+                tau_s = brentq(fn, a_, b_, xtol=1e-14 * dt, rtol=1e-12)
+            except ValueError:
+                tau_s = b_
+            # step just past the crossing so the new piece is seen
+            tau_s = min(left, tau_s + 1e-12 * dt)
+            X = state(tau_s)
+            left -= tau_s
+            n_switch += 1
+            guard += 1
+            if guard > 1000:
+                raise CasbeamError("too many switchings of the dead zone / slack cable within "
+                                   "one sample; reduce dt")
+            if left <= 1e-15 * dt:
+                break
+    stats = {"method": "exact-switching", "n_switches": n_switch, "n_regions": len(regions),
+             "requested": requested}
+    return out, stats
+
+
+def _crosses_inside(R, X, Ue, elems, key, left, taus):
+    """True if some element's input leaves its piece at one of the interior sample times."""
+    if not R.ok_eig:
+        return False
+    z0, gz = R.modal(X, Ue)
+    for tau in taus[:-1]:
+        Xt = R.flow(z0, gz, tau)
+        for (c, d, bp, _p, _b), k in zip(elems, key):
+            if int(np.searchsorted(bp, c @ Xt + d @ Ue, side="left")) != k:
+                return True
+    return False
 
 
 def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):

@@ -1013,11 +1013,12 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     Parameters
     ----------
     variant : {"as_stated", "as_reproduced"}
-        ``"as_stated"``: the paper's data verbatim (Table 1 rod, cable anchor,
-        1 kN/m cable spring, 15 g tip mass, 10 elements, no prestress).
-        ``"as_reproduced"``: the FE issue's variant that matches Table 2, from
-        ``casbeam.paper.paper_case`` (raises :class:`CasbeamError` if that
-        module does not provide it).
+        The assumption sets of :func:`casbeam.paper.paper_case`:
+        ``"as_stated"`` the paper's data verbatim (15 g tip mass, 1 kN/m cable
+        spring grounded at the anchor, 10 elements, no prestress);
+        ``"as_reproduced"`` the variant that matches Table 2 (5.1 g dynamic tip
+        mass, spring grounded at the base).  A 0 N configuration keeps a
+        zero-tension cable so that the actuator exists.
     config : int
         Configuration 1-6 (cable tension, see ``casbeam.paper.CONFIG_TENSIONS``).
     rod : {"table1", "control"}
@@ -1027,25 +1028,25 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     tension : float, optional
         Cable tension [N] overriding the configuration's.
     """
+    import dataclasses
+
     from . import paper as _paper  # data module (imports beam only)
-    from .elastica import solve_elastica
-    from .fem import build_fe_model
 
     if variant not in _VARIANTS:
         raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
     if rod not in _RODS:
         raise ValueError(f"rod must be one of {_RODS}, got {rod!r}")
-    beam = _paper.TABLE1_BEAM if rod == "table1" else _paper.CONTROL_BEAM
-    if variant == "as_reproduced":
-        case = getattr(_paper, "paper_case", None)
-        if case is None:
-            raise CasbeamError("the 'as_reproduced' model variant comes from "
-                               "casbeam.paper.paper_case (FE issue), which this build lacks; "
-                               "use variant='as_stated'")
-        return case(config, variant, rod=rod, tension=tension, n_elements=n_elements)
-    cab = _paper.cable(config, tension)
-    static = solve_elastica(beam, cable=cab, tip_mass=_paper.TIP_MASS)
-    return build_fe_model(static, n_elements=n_elements)
+    tensions = None
+    if tension is not None:
+        tensions = {int(config): _v.nonnegative("tension", tension)}
+    case = _paper.paper_case(config, variant, n_elements=n_elements, tensions=tensions)
+    if rod == "control":
+        case = dataclasses.replace(case, beam=_paper.CONTROL_BEAM)
+    if case.cable is None:
+        # 0 N (config 1): keep the cable line (and its spring) so the actuator exists;
+        # it can only pull, so the slack fraction will be about one half
+        case = dataclasses.replace(case, cable=_paper.cable(2, 0.0))
+    return case.fe_model(case.solve())
 
 
 def paper_plant(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",

@@ -114,19 +114,40 @@ def test_h2_norm_single_mode_analytic():
 
 
 # ----------------------------------------------------------------------------- nonlinear path
-def test_nonlinear_without_nonlinearity_equals_linear():
+@pytest.mark.parametrize("integrator", ["exact", "radau"])
+def test_nonlinear_without_nonlinearity_equals_linear(integrator):
     G = _two_mass(actuator=Actuator(time_constant=0.01))
     K = _derivative_controller()
     t = np.arange(0, 1.0, 1e-3)
     for dist in (impulse_disturbance("y"),
                  random_disturbance(t[-1], 1e-3, directions=("y",), seed=4)):
         lin = simulate(G, K, t=t, disturbance=dist)
-        nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=False)
+        nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=False,
+                      integrator=integrator)
         # Radau with rtol 1e-8 / atol 1e-12 on each 1 ms hold interval: the global
-        # error stays far below 1e-6 of the peak (measured ~1e-13)
+        # error stays far below 1e-6 of the peak (measured ~1e-13); the exact
+        # integrator has a single piece here and differs by round-off only
         scale = np.max(np.abs(lin.tip))
         assert np.max(np.abs(nl.tip - lin.tip)) <= 1e-6 * scale
         assert np.max(np.abs(nl.force - lin.force)) <= 1e-6 * np.max(np.abs(lin.force))
+
+
+@pytest.mark.parametrize("lag", [None, 0.01])
+def test_exact_switching_matches_radau_with_dead_zone_and_slack(lag):
+    G = _two_mass(actuator=Actuator(dead_zone=0.2, time_constant=lag), pretension=0.05)
+    K = _derivative_controller()
+    t = np.arange(0, 0.6, 1e-3)
+    dist = random_disturbance(t[-1], 1e-3, rms=1.0, directions=("y",), seed=1)
+    ex = simulate(G, K, t=t, disturbance=dist, nonlinear=True)
+    ra = simulate(G, K, t=t, disturbance=dist, nonlinear=True, integrator="radau")
+    lin = simulate(G, K, t=t, disturbance=dist)
+    assert ex.stats["n_switches"] > 3 and ex.slack_fraction > 0.1
+    # the nonlinearity matters (tens of % of the response) ...
+    assert np.max(np.abs(ex.tip - lin.tip)) > 0.1 * np.max(np.abs(lin.tip))
+    # ... and two independent integrators (exact pieces with located switches vs
+    # Radau with events, rtol 1e-8) agree to well below 1e-6 (measured ~1e-9)
+    assert np.max(np.abs(ex.tip - ra.tip)) <= 1e-6 * np.max(np.abs(ra.tip))
+    assert np.max(np.abs(ex.force - ra.force)) <= 1e-6 * np.max(np.abs(ra.force))
 
 
 def test_dead_zone_and_slack_clip():
@@ -146,7 +167,7 @@ def test_dead_zone_and_slack_clip():
     assert np.allclose(nl.force, expect, atol=1e-12)
     assert nl.tension.min() >= -1e-12
     assert nl.slack_fraction > 0 and lin.slack_fraction > 0
-    assert nl.stats["n_events"] > 0
+    assert nl.stats["n_switches"] > 0
 
 
 def test_full_order_fe_nonlinear_equals_linear_short():
@@ -156,9 +177,12 @@ def test_full_order_fe_nonlinear_equals_linear_short():
     t = np.arange(0, 0.05, 1e-3)
     lin = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"))
     nl = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,
+                  saturate=False, integrator="radau")
+    ex = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,
                   saturate=False)
     # stiff full-order plant (poles to ~-1e7 1/s): Radau still matches the exact path
     assert np.max(np.abs(nl.tip - lin.tip)) <= 1e-5 * np.max(np.abs(lin.tip))
+    assert np.max(np.abs(ex.tip - lin.tip)) <= 1e-10 * np.max(np.abs(lin.tip))
 
 
 # ----------------------------------------------------------------------------- disturbances
@@ -227,6 +251,9 @@ def test_bad_inputs():
                         x0=[1e300])
     with pytest.raises(ValueError, match="method"):
         design_controller(G, method="magic")
+    with pytest.raises(ValueError, match="integrator"):
+        simulate(G, None, t=t, disturbance=impulse_disturbance(), nonlinear=True,
+                 integrator="euler")
 
 
 # ----------------------------------------------------------------------------- paper case
