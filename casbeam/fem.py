@@ -34,8 +34,9 @@ cancellation, unlike finite differences).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -45,12 +46,12 @@ from .beam import TaperedBeam
 from .errors import ConvergenceError
 
 __all__ = [
+    "DOF_COMPONENTS",
     "FEModel",
     "StaticNotConvergedError",
     "build_fe_model",
     "build_fe_model_from_geometry",
     "fe_matrix_derivatives",
-    "DOF_COMPONENTS",
 ]
 
 #: Names of the 6 global DOFs of a node, in storage order.
@@ -85,7 +86,7 @@ class FEModel:
     node_coords : ndarray, shape (n_nodes, 3)
         Node positions in the global frame [m] (the static deformed shape).
     orientation : ndarray, shape (3,)
-        Vector fixing the element frames (local axis 3 lies in the plane of it and the element axis).
+        Vector fixing the element frames (local axis 2 = orientation x axis 1, normalised).
     dof_map : ndarray of int, shape (n_nodes, 6)
         Free-DOF index of each (node, component), -1 where constrained.
     tip_node : int
@@ -256,7 +257,8 @@ def _shape_ops(L, xi):
         Lg * (-(x**2) + x**3)
     d1, d2, d3, d4 = (-6 * x + 6 * x**2) / Lg, 1 - 4 * x + 3 * x**2, (6 * x - 6 * x**2) / Lg, \
         -2 * x + 3 * x**2
-    c1, c2, c3, c4 = (-6 + 12 * x) / Lg**2, (-4 + 6 * x) / Lg, (6 - 12 * x) / Lg**2, (-2 + 6 * x) / Lg
+    c1, c2 = (-6 + 12 * x) / Lg**2, (-4 + 6 * x) / Lg
+    c3, c4 = (6 - 12 * x) / Lg**2, (-2 + 6 * x) / Lg
     dt = np.result_type(L, float)
 
     def op(entries):
@@ -352,10 +354,10 @@ def _element_values(p: _Params, orientation, xi, w, prestress: bool):
     wL = w[None, :] * L[:, None]
     D = p.D_g
     A = np.pi * D**2 / 4.0
-    I = np.pi * D**4 / 64.0
+    I2 = np.pi * D**4 / 64.0
     J = np.pi * D**4 / 32.0
     G = p.E / (2.0 * (1.0 + p.nu))
-    ck = np.stack([p.E * A, G * J, p.E * I, p.E * I], axis=2)
+    ck = np.stack([p.E * A, G * J, p.E * I2, p.E * I2], axis=2)
     k_loc = _quad_form(ops, ("du1", "dt1", "ddu2", "ddu3"), ck, wL)
     cm = np.stack([p.rho * A, p.rho * A, p.rho * A, p.rho * J], axis=2)
     m_loc = _quad_form(ops, ("u1", "u2", "u3", "t1"), cm, wL)
@@ -524,7 +526,8 @@ def build_fe_model_from_geometry(
         if np.any(np.diff(s) <= 0):
             raise ValueError("s_nodes must be strictly increasing")
         if s[0] < -1e-12 * beam.length or s[-1] > beam.length * (1 + 1e-12):
-            raise ValueError(f"s_nodes must lie in [0, length={beam.length}], got [{s[0]}, {s[-1]}]")
+            raise ValueError(f"s_nodes must lie in [0, length={beam.length}], got "
+                             f"[{s[0]}, {s[-1]}]")
         s = np.clip(s, 0.0, beam.length)
     orient = _v.finite_array("orientation", orientation, shape=(3,))
     if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or n_gauss < 1:
@@ -567,7 +570,9 @@ def build_fe_model_from_geometry(
     kv, mv = _values(p, orient, xi, w, bool(prestress))
     K = _to_csr(kv, pat)
     M = _to_csr(mv, pat)
-    unit = (lambda pt: None if pt is None else (pt - X[-1]) / np.linalg.norm(pt - X[-1]))
+
+    def unit(pt):
+        return None if pt is None else (pt - X[-1]) / np.linalg.norm(pt - X[-1])
     for arr in (X, s, orient, rot, dof_map):
         arr.setflags(write=False)
     cdir, sdir = unit(anc), unit(ground)

@@ -13,22 +13,22 @@ assurance criterion, so branches stay continuous where frequencies cross.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
 from .errors import ConvergenceError, InaccurateSolutionWarning
 from .fem import FEModel
 
-__all__ = ["ModalResult", "ModeTracks", "modal_analysis", "mac", "track_modes", "DENSE_MAX_DOF"]
+__all__ = ["DENSE_MAX_DOF", "ModalResult", "ModeTracks", "mac", "modal_analysis", "track_modes"]
 
 #: Above this many free DOFs ``method="auto"`` uses the sparse shift-invert path.
-DENSE_MAX_DOF = 600
+DENSE_MAX_DOF = 240
 
 _IN_PLANE = ("ux", "uy", "rz")
 _OUT_PLANE = ("uz", "rx", "ry")
@@ -83,7 +83,7 @@ class ModalResult:
         return int(self.frequencies_hz.size)
 
     def mode_at(self, mode: int, node: int) -> np.ndarray:
-        """Six global DOF values (ux, uy, uz, rx, ry, rz) of ``mode`` at ``node`` (0 if constrained)."""
+        """Global DOF values (ux, uy, uz, rx, ry, rz) of ``mode`` at ``node`` (0: constrained)."""
         idx = self.model.dof_map[node]
         out = np.zeros(6)
         out[idx >= 0] = self.mode_shapes[idx[idx >= 0], mode]
@@ -215,9 +215,10 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     planes = np.where(frac >= 0.5, "in-plane", "out-of-plane")
     R = np.stack([model.translation_vector(np.eye(3)[d]) for d in range(3)], axis=1)
     part = Mphi.T @ R
-    arrays = dict(frequencies_hz=omega / (2 * np.pi), omega=omega, eigenvalues=lam,
-                  mode_shapes=phi, planes=planes, inplane_fraction=frac, participation=part,
-                  effective_mass=part**2, residual=rel)
+    arrays = {"frequencies_hz": omega / (2 * np.pi), "omega": omega, "eigenvalues": lam,
+                  "mode_shapes": phi, "planes": planes, "inplane_fraction": frac,
+                  "participation": part,
+                  "effective_mass": part**2, "residual": rel}
     for a in arrays.values():
         a.setflags(write=False)
     return ModalResult(**arrays, method=method, model=model)
@@ -324,8 +325,8 @@ def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> Mod
         rows, cols = linear_sum_assignment(-C)
         idx[k, rows] = cols
         macs[k] = C[rows, cols]
-    freqs = np.array([r.frequencies_hz[i] for r, i in zip(results, idx)])
-    planes = np.array([r.planes[i] for r, i in zip(results, idx)])
+    freqs = np.array([r.frequencies_hz[i] for r, i in zip(results, idx, strict=True)])
+    planes = np.array([r.planes[i] for r, i in zip(results, idx, strict=True)])
     return ModeTracks(frequencies_hz=freqs, planes=planes, index=idx, mac=macs)
 
 

@@ -122,9 +122,18 @@ from dataclasses import dataclass as _dataclass  # noqa: E402
 from dataclasses import field as _field  # noqa: E402
 
 __all__ += [
-    "VARIANTS", "INFERRED_TENSIONS", "REPRODUCED_TIP_MASS", "REPRODUCED_CABLE_GROUND",
-    "PaperCase", "TableComparison", "paper_case", "config_tension", "model_modes",
-    "reproduce_table2", "compare_tables", "fit_reproduction",
+    "INFERRED_TENSIONS",
+    "REPRODUCED_CABLE_GROUND",
+    "REPRODUCED_TIP_MASS",
+    "VARIANTS",
+    "PaperCase",
+    "TableComparison",
+    "compare_tables",
+    "config_tension",
+    "fit_reproduction",
+    "model_modes",
+    "paper_case",
+    "reproduce_table2",
 ]
 
 #: Names of the two assumption sets of :func:`paper_case`.
@@ -227,9 +236,9 @@ def paper_case(config: int, variant: str = "as_reproduced", *, n_elements: int =
     T = config_tension(config, tensions)
     cab = None if T == 0.0 else Cable(anchor=CABLE_ANCHOR, tension=T, stiffness=CABLE_STIFFNESS)
     if variant == "as_stated":
-        opts = dict(tip_mass=TIP_MASS, cable_ground="anchor")
+        opts = {"tip_mass": TIP_MASS, "cable_ground": "anchor"}
     else:
-        opts = dict(tip_mass=REPRODUCED_TIP_MASS, cable_ground=REPRODUCED_CABLE_GROUND)
+        opts = {"tip_mass": REPRODUCED_TIP_MASS, "cable_ground": REPRODUCED_CABLE_GROUND}
     if tip_mass is not None:
         opts["tip_mass"] = tip_mass
     opts.update(prestress=False, n_elements=n_elements)
@@ -318,7 +327,8 @@ class TableComparison:
             cells = []
             for j in range(6):
                 e = self.percent_error[i, j]
-                cells.append(f"{self.model[i, j]:9.2f} ({'   n/a' if np.isnan(e) else f'{e:+6.2f}'}%)")
+                txt = "   n/a" if np.isnan(e) else f"{e:+6.2f}"
+                cells.append(f"{self.model[i, j]:9.2f} ({txt}%)")
             lines.append(f"{i + 1:4d} " + " ".join(f"{c:>19}" for c in cells))
         lines.append(f"RMS {self.rms_percent:.2f} % over {self.n_entries} entries, max |e| "
                      f"{self.max_abs_percent:.2f} %")
@@ -372,6 +382,7 @@ def fit_reproduction(n_elements: int = 10) -> dict:
     sol = least_squares(resid, [REPRODUCED_TIP_MASS, INFERRED_TENSIONS[4], INFERRED_TENSIONS[5]],
                         bounds=([0.0, 0.5, 0.5], [0.03, 6.0, 6.0]), x_scale=[2e-3, 0.5, 0.5],
                         diff_step=1e-4)
-    return dict(tip_mass=float(sol.x[0]), tensions={4: float(sol.x[1]), 5: float(sol.x[2])},
-                rms_percent=float(100 * np.sqrt(np.mean(sol.fun**2))),
-                max_abs_percent=float(100 * np.max(np.abs(sol.fun))))
+    return {"tip_mass": float(sol.x[0]),
+            "tensions": {4: float(sol.x[1]), 5: float(sol.x[2])},
+            "rms_percent": float(100 * np.sqrt(np.mean(sol.fun**2))),
+            "max_abs_percent": float(100 * np.max(np.abs(sol.fun)))}

@@ -137,8 +137,9 @@ def test_rotating_the_model_leaves_frequencies_unchanged():
         m = 100 * np.c_[0.01 * s, 0.02 * (1 - s), 0.05 * s**2]
         return n, m
 
-    kw = dict(tip_mass=1.0, tip_rotary_inertia=1e-3, cable_stiffness=1e5, cable_tension=200.0,
-              prestress=True)
+    kw = {"tip_mass": 1.0, "tip_rotary_inertia": 1e-3, "cable_stiffness": 1e5,
+          "cable_tension": 200.0,
+              "prestress": True}
     base = build_fe_model_from_geometry(beam, X, cable_ground=anchor, anchor=anchor,
                                         internal_forces=forces, orientation=(0, 0, 1), **kw)
     Q = _random_rotation(11)
@@ -177,7 +178,8 @@ def test_tip_mass_and_rotary_inertia_in_M():
                                                                                     3e-3))
     dM = (m1.M - m0.M).toarray()
     t = m1.tip_node
-    for c, v in zip(("ux", "uy", "uz", "rx", "ry", "rz"), (0.2, 0.2, 0.2, 1e-3, 2e-3, 3e-3)):
+    for c, v in zip(("ux", "uy", "uz", "rx", "ry", "rz"), (0.2, 0.2, 0.2, 1e-3, 2e-3, 3e-3),
+                    strict=True):
         i = m1.dof_index(t, c)
         assert dM[i, i] == pytest.approx(v, rel=1e-12)
     assert np.count_nonzero(dM) == 6
@@ -259,7 +261,7 @@ def test_prestress_euler_buckling_load():
 
 @pytest.mark.parametrize("config", [1, 3])
 def test_prestress_equals_elastica_tangent(config):
-    """Static tip compliance from K^-1 vs d(tip)/d(tip force) of the geometrically exact elastica."""
+    """Tip compliance from K^-1 vs d(tip)/d(tip force) of the geometrically exact elastica."""
     cable = paper.cable(config) if config > 1 else None
     sol = casbeam.solve_elastica(paper.TABLE1_BEAM, cable=cable, tip_mass=0.015)
     C_ref = np.c_[sol.sensitivity("tip_force_x").tip, sol.sensitivity("tip_force_y").tip]
@@ -328,23 +330,23 @@ def test_matrix_derivatives_vs_central_differences():
     def dforces(s):
         return forces(s, 1.0)
 
-    base = dict(tip_mass=0.015, cable_ground=anchor, cable_stiffness=1e3, anchor=anchor,
-                cable_tension=2.0, prestress=True)
+    base = {"tip_mass": 0.015, "cable_ground": anchor, "cable_stiffness": 1e3, "anchor": anchor,
+                "cable_tension": 2.0, "prestress": True}
     model = build_fe_model_from_geometry(beam, X, internal_forces=forces, **base)
     cases = {
-        "E": (dict(E=1.0), lambda h: dict(beam=beam.replace(E=beam.E + h)), 1e5),
-        "rho": (dict(rho=1.0), lambda h: dict(beam=beam.replace(rho=beam.rho + h)), 1e-2),
-        "nu": (dict(nu=1.0), lambda h: dict(beam=beam.replace(nu=beam.nu + h)), 1e-5),
-        "d_tip": (dict(d_tip=1.0), lambda h: dict(beam=beam.replace(d_tip=beam.d_tip + h)), 1e-7),
-        "d_root": (dict(d_root=1.0), lambda h: dict(beam=beam.replace(d_root=beam.d_root + h)),
+        "E": ({"E": 1.0}, lambda h: {"beam": beam.replace(E=beam.E + h)}, 1e5),
+        "rho": ({"rho": 1.0}, lambda h: {"beam": beam.replace(rho=beam.rho + h)}, 1e-2),
+        "nu": ({"nu": 1.0}, lambda h: {"beam": beam.replace(nu=beam.nu + h)}, 1e-5),
+        "d_tip": ({"d_tip": 1.0}, lambda h: {"beam": beam.replace(d_tip=beam.d_tip + h)}, 1e-7),
+        "d_root": ({"d_root": 1.0}, lambda h: {"beam": beam.replace(d_root=beam.d_root + h)},
                    1e-7),
-        "tip_mass": (dict(tip_mass=1.0), lambda h: dict(tip_mass=0.015 + h), 1e-5),
-        "k": (dict(cable_stiffness=1.0), lambda h: dict(cable_stiffness=1e3 + h), 1e-2),
-        "T": (dict(cable_tension=1.0), lambda h: dict(cable_tension=2.0 + h), 1e-4),
-        "ax": (dict(anchor_x=1.0),
-               lambda h: dict(anchor=anchor + [h, 0, 0], cable_ground=anchor + [h, 0, 0]), 1e-6),
-        "forces": (dict(internal_forces=dforces),
-                   lambda h: dict(internal_forces=lambda s: forces(s, 1.0 + h)), 1e-4),
+        "tip_mass": ({"tip_mass": 1.0}, lambda h: {"tip_mass": 0.015 + h}, 1e-5),
+        "k": ({"cable_stiffness": 1.0}, lambda h: {"cable_stiffness": 1e3 + h}, 1e-2),
+        "T": ({"cable_tension": 1.0}, lambda h: {"cable_tension": 2.0 + h}, 1e-4),
+        "ax": ({"anchor_x": 1.0},
+               lambda h: {"anchor": anchor + [h, 0, 0], "cable_ground": anchor + [h, 0, 0]}, 1e-6),
+        "forces": ({"internal_forces": dforces},
+                   lambda h: {"internal_forces": lambda s: forces(s, 1.0 + h)}, 1e-4),
     }
     for name, (dp, change, h) in cases.items():
         def build(eps, change=change):
