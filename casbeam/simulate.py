@@ -40,6 +40,7 @@ signal; ``f_a`` > 0 increases the cable tension.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -764,7 +765,7 @@ def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
                 k_old, k_new = key[ei], piece_of(c @ Xh + d @ Ue, bp)
                 if k_new != k_old:
                     edge = bp[min(k_old, k_new)]
-                    fn = (lambda tau, c=c, d=d, edge=edge: c @ state(tau) + d @ Ue - edge)
+                    fn = (lambda tau, c=c, d=d, edge=edge, Ue=Ue: c @ state(tau) + d @ Ue - edge)
                     break
             a_, b_ = hit
             try:
@@ -1184,15 +1185,33 @@ class DesignCaseResult:
 def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
     """Our documented weights for the paper's design case (see ``docs/control.md``).
 
-    The paper shows its weights only as a plot (Figure 9), so these are ours:
-    Wp a first-order low-pass on the tip X and Y displacements (DC 100 /m,
-    corner 200 rad/s, above the two design modes), Wu a first-order high-pass
-    on the command (0.1 /N at DC, x3 at 100 rad/s, 1 /N at high frequency:
-    roll-off before the unmodelled modes), unit static disturbance weight and
-    1e-4 m sensor noise.
+    The paper shows its weights only as a plot (Figure 9), so these are ours
+    (:class:`casbeam.DesignWeights`; unit static disturbance weight, 1e-4 m
+    sensor noise, first-order weights):
+
+    ============== ===== ============================== ==================================
+    variant        rod   Wp (on tip x, y) [1/m]         Wu (on u) [1/N]
+    ============== ===== ============================== ==================================
+    as_reproduced  table DC 30, 21.2 at 200 rad/s, 0.03  DC 0.3, 0.9 at 100 rad/s, HF 3
+    as_reproduced  ctrl  DC 100, 70.7 at 50 rad/s, 0.1   DC 0.3, 0.9 at 30 rad/s, HF 3
+    as_stated      both  DC 100, 70.7 at 200 rad/s, 0.1  DC 0.1, 0.3 at 100 rad/s, HF 1
+    ============== ===== ============================== ==================================
+
+    Chosen by a coarse search for a full-order-stable design with good margins
+    that meets the issue's targets with the least cable force (as reproduced:
+    GM 10 dB, PM 72 deg, modulus margin 0.81 at config 2).
     """
     from .statespace import DesignWeights
 
+    if variant not in ("as_stated", "as_reproduced"):
+        raise ValueError(f"variant must be 'as_stated' or 'as_reproduced', got {variant!r}")
+    if rod not in ("table1", "control"):
+        raise ValueError(f"rod must be 'table1' or 'control', got {rod!r}")
+    if variant == "as_reproduced" and rod == "table1":
+        return DesignWeights(perf_dc=30.0, perf_hf=0.03, control_dc=0.3, control_hf=3.0)
+    if variant == "as_reproduced":
+        return DesignWeights(perf_dc=100.0, perf_hf=0.1, perf_crossover=50.0, control_dc=0.3,
+                             control_hf=3.0, control_crossover=30.0)
     return DesignWeights()
 
 
@@ -1417,16 +1436,15 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "
     Each operating point rebuilds the static shape and the FE model (the
     geometry changes with tension) and runs the impulse and random tests on
     the full-order closed loop (see :func:`paper_design_case`).  Configs 4 and
-    5 have no stated tension in the paper and are skipped unless given as
-    ``tensions``.
+    5 use the tensions inferred by ``casbeam.paper`` (``INFERRED_TENSIONS``).
     """
     from . import paper as _paper
     from .statespace import paper_plant
 
     points = []
     for c in configs:
-        if _paper.CONFIG_TENSIONS.get(c) is None:
-            continue
+        if c not in _paper.CONFIG_TENSIONS:
+            raise ValueError(f"configs must be among 1..6, got {c!r}")
         points.append((f"config {c}", c, None))
     for p in tensions:
         p = _v.nonnegative("tension", p)
@@ -1481,6 +1499,7 @@ class PretensionResult:
 def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
                         rod: str = "table1", weights=None, n_modes: int = 2,
                         rms_target: float = 0.22, require_rms_target: bool = False,
+                        effort_scales: Sequence[float] = (1.0,),
                         start: float | None = None, p_max: float = 64.0, rtol: float = 0.01,
                         random_duration: float = 6.0, dt: float = 1e-3, random_seed: int = 0,
                         n_elements: int = 10) -> PretensionResult:
@@ -1493,6 +1512,15 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
     also ``rms_ratio <= rms_target``).  From ``start`` (config 2's 0.98 N) the
     tension is doubled until taut (up to ``p_max``), then bisected between the
     last non-taut and the first taut tension to ``rtol``.
+
+    ``effort_scales`` multiplies the control weight ``Wu`` (DC and HF gains):
+    at each tension the designs are tried from the largest scale (least cable
+    force) down, and the first one meeting ``rms_target`` is used, so the
+    answer is the pretension of the *least forceful* design meeting the
+    target.  The required force is not monotonic in the tension (each
+    tension gets a new design), so the result is the smallest taut tension
+    on the search path, not a certified global minimum; ``history`` lists
+    every evaluation.
 
     Returns
     -------
@@ -1508,13 +1536,32 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
     hist = []
     cache = {}
 
-    def taut(p):
-        W = paper_weights(variant, rod) if weights is None else weights
-        try:  # no static equilibrium (tip pulled onto the anchor) counts as not taut
-            G = paper_plant(variant, tension=p, rod=rod, n_elements=n_elements)
-            _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+    W0 = paper_weights(variant, rod) if weights is None else weights
+    scales = sorted((_v.positive("effort_scales", x) for x in effort_scales), reverse=True)
+    if not scales:
+        raise ValueError("effort_scales must not be empty")
+
+    def design_at(p):
+        G = paper_plant(variant, tension=p, rod=rod, n_elements=n_elements)
+        m = None
+        for lam in scales:
+            W = dataclasses.replace(W0, control_dc=W0.control_dc * lam,
+                                    control_hf=W0.control_hf * lam)
+            try:
+                _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+            except CasbeamError:
+                continue
             m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
                           random_dt=dt, random_seed=random_seed)
+            if m.stable and m.rms_ratio <= rms_target:
+                break
+        if m is None:
+            raise CasbeamError("no synthesis succeeded")
+        return m
+
+    def taut(p):
+        try:  # no static equilibrium (tip pulled onto the anchor) counts as not taut
+            m = design_at(p)
         except CasbeamError:
             hist.append((float(p), float("inf"), float("inf"), False))
             return False

@@ -1,0 +1,102 @@
+"""Benchmark of casbeam.simulate on the paper's config-2 plant (full order, as stated).
+
+Times: exact ZOH linear path vs Radau nonlinear path (same loop, same input), the
+whole paper design case (design + impulse + random tests), and the robustness sweep.
+Prints a table, writes benchmarks/results/bench_simulate.json and reports ratios.
+
+Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_simulate.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import casbeam
+from casbeam.simulate import (
+    design_controller,
+    impulse_disturbance,
+    paper_design_case,
+    random_disturbance,
+    robustness_sweep,
+    simulate,
+)
+
+
+def _best(fn, repeat=3):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main() -> dict:
+    warnings.simplefilter("ignore")
+    G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
+    _, syn = design_controller(G, method="riccati")
+    K = syn.controller
+    rows = {}
+    n_states = int(G.n_states + np.shape(K.A)[0])
+    for dur, radau in ((0.2, True), (2.0, False)):
+        t = np.arange(0, dur, 1e-3)
+        rnd = random_disturbance(t[-1], 1e-3, directions=("x", "y"), seed=0)
+        t_lin, lin = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r))
+        t_ex, ex = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r, nonlinear=True,
+                                                     saturate=False), repeat=1)
+        row = {"linear_s": t_lin, "exact_switching_s": t_ex,
+               "ratio_exact_over_linear": t_ex / t_lin,
+               "exact_max_rel_difference": float(np.max(np.abs(ex.tip - lin.tip))
+                                                 / np.max(np.abs(lin.tip))),
+               "n_states": n_states}
+        if radau:
+            t_ra, ra = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r,
+                                                         nonlinear=True, saturate=False,
+                                                         integrator="radau"), repeat=1)
+            row.update(radau_s=t_ra, ratio_radau_over_exact=t_ra / t_ex,
+                       radau_max_rel_difference=float(np.max(np.abs(ra.tip - lin.tip))
+                                                      / np.max(np.abs(lin.tip))))
+        rows[f"random_{dur:g}s"] = row
+    # clipped cable (slack) and dead zone + lag, exact switching, 2 s
+    t = np.arange(0, 2.0, 1e-3)
+    rnd = random_disturbance(t[-1], 1e-3, directions=("x", "y"), seed=0)
+    G2 = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"),
+                             actuator=casbeam.Actuator(dead_zone=0.2, time_constant=0.005))
+    _, syn2 = design_controller(G2, method="riccati")
+    t_sw, sw = _best(lambda: simulate(G2, syn2.controller, t=t, disturbance=rnd,
+                                      nonlinear=True, saturate=True), repeat=1)
+    rows["deadzone_lag_slack_2s"] = {"exact_switching_s": t_sw,
+                                     "n_switches": int(sw.stats["n_switches"]),
+                                     "slack_fraction": sw.slack_fraction}
+    t = np.arange(0, 8.0, 1e-3)
+    rows["impulse_8s_linear_s"] = _best(lambda: simulate(G, K, t=t,
+                                                         disturbance=impulse_disturbance()))[0]
+    for m in ("riccati", "lmi"):
+        rows[f"paper_case_{m}_s"] = _best(lambda m=m: paper_design_case("as_stated", m),
+                                          repeat=1)[0]
+    rows["robustness_sweep_4configs_s"] = _best(
+        lambda: robustness_sweep(K, variant="as_stated", configs=(1, 2, 3, 6)), repeat=1)[0]
+    rows["env_OPENBLAS_NUM_THREADS"] = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
+
+    for k, v in rows.items():
+        if isinstance(v, dict):
+            print(k)
+            for kk, vv in v.items():
+                print(f"    {kk:32s} {vv:.4g}" if isinstance(vv, float) else f"    {kk:32s} {vv}")
+        else:
+            print(f"{k:36s} {v:.4g}" if isinstance(v, float) else f"{k:36s} {v}")
+    out = Path(__file__).parent / "results"
+    out.mkdir(exist_ok=True)
+    (out / "bench_simulate.json").write_text(json.dumps(rows, indent=2))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
