@@ -298,14 +298,41 @@ def test_spillover_is_visible():
     assert not closed_loop(G, syn.controller).is_stable()
 
 
-def test_as_reproduced_targets():
+@pytest.fixture(scope="module")
+def reproduced():
+    """As-reproduced config-2 designs, both methods (cached for the module)."""
     import casbeam
 
     if not hasattr(casbeam.paper, "paper_case"):
         pytest.skip("the 'as_reproduced' variant (casbeam.paper.paper_case) is not available")
-    for method in ("riccati", "lmi"):
-        r = paper_design_case("as_reproduced", method, random_duration=6.0)
-        assert r.settling_time_open_s > PAPER_TARGETS["settling_time_open_s_min"]
-        assert r.stable
-        assert r.settling_time_closed_s <= PAPER_TARGETS["settling_time_closed_s_max"]
-        assert r.rms_ratio <= PAPER_TARGETS["rms_ratio_max"]
+    return {m: paper_design_case("as_reproduced", m) for m in ("riccati", "lmi")}
+
+
+@pytest.mark.parametrize("method", ["riccati", "lmi"])
+def test_as_reproduced_targets(reproduced, method):
+    r = reproduced[method]
+    # the issue's targets, full-order plant (spillover included)
+    assert r.stable
+    assert r.settling_time_open_s > PAPER_TARGETS["settling_time_open_s_min"]
+    assert r.settling_time_closed_s <= PAPER_TARGETS["settling_time_closed_s_max"]
+    assert r.rms_ratio <= PAPER_TARGETS["rms_ratio_max"]
+    assert all(r.meets_targets.values())
+    # independent model of the issue: open loop settles in about 5.4 s
+    assert 5.0 < r.settling_time_open_s < 6.0
+    # the design modes are the model's first two in-plane modes (paper: 36.2, 152 rad/s)
+    assert r.design_modes_rad_s[0] == pytest.approx(36.2, rel=0.1)
+    assert r.design_modes_rad_s[1] == pytest.approx(152.0, rel=0.1)
+    # with the paper's 0.98 N the cable would go slack: the controller needs more tension
+    assert r.slack_fraction > 0.05 and r.min_pretension_taut_N > 0.98
+    # the vibration controller must not degrade static tip positioning
+    assert r.dc_compliance_closed <= r.dc_compliance_open
+    assert r.hinf_norm < r.hinf_norm_open and r.h2_norm < r.h2_norm_open
+
+
+def test_as_reproduced_lmi_vs_riccati(reproduced):
+    ric, lmi = reproduced["riccati"], reproduced["lmi"]
+    # the Riccati bisection (tol 1e-6) is the optimum; the LMI cannot beat it beyond the
+    # SDP accuracy, and its certified gamma holds on an independently computed norm
+    assert lmi.gamma >= ric.gamma * (1 - 1e-3)
+    assert lmi.closed_loop_weighted_norm <= lmi.gamma * (1 + 1e-6)
+    assert ric.closed_loop_weighted_norm <= ric.gamma * (1 + 1e-6)
