@@ -323,10 +323,12 @@ def _geometric_local(ops, fl, wL):
 
 
 def _to_global(k_loc, R):
+    """K_e = T^T k_e T with T = blockdiag(R^T, R^T, R^T, R^T) (eq. 24, 25), batched matmuls."""
     ne = k_loc.shape[0]
-    k5 = k_loc.reshape(ne, 4, 3, 4, 3)
-    kg = np.einsum("eip,eapbq,ejq->eaibj", R, k5, R, optimize=True)
-    return kg.reshape(ne, 12, 12)
+    Tt = np.zeros((ne, 12, 12), dtype=np.result_type(k_loc, R))
+    for b in range(4):
+        Tt[:, 3 * b:3 * b + 3, 3 * b:3 * b + 3] = R
+    return Tt @ k_loc @ np.swapaxes(Tt, 1, 2)
 
 
 @dataclass(frozen=True)

@@ -169,8 +169,10 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
             # while leaving the lowest eigenvalues well separated after the inversion
             sigma = -1.0
         try:
-            lam, phi = spla.eigsh(K.tocsc(), k=n_modes, M=M.tocsc(), sigma=float(sigma),
-                                  which="LM", mode="normal")
+            # tol 1e-10 on the shifted-inverted problem: the Rayleigh quotients below make the
+            # eigenvalues accurate to ~tol^2 and the backward error is checked independently
+            lam, phi = spla.eigsh(K.tocsc(), k=n_modes, M=M.tocsr(), sigma=float(sigma),
+                                  which="LM", mode="normal", tol=1e-10)
         except (spla.ArpackNoConvergence, RuntimeError) as exc:
             raise ConvergenceError(f"sparse shift-invert eigsh failed: {exc}",
                                    hint="try method='dense' or another sigma") from exc
