@@ -406,3 +406,27 @@ def test_bad_input():
         casbeam.modal_analysis(m, n_modes=m.n_dof + 1)
     with pytest.raises(ValueError, match="d_params"):
         fe_matrix_derivatives(m, None, {"length": 1.0})
+
+
+@pytest.mark.parametrize("prestress", [False, True])
+def test_chain_frequency_derivative_vs_finite_differences(prestress):
+    """d(omega^2)/dT through statics + FE: node motion and internal forces from the elastica."""
+    beam = paper.TABLE1_BEAM
+
+    def chain(T):
+        sol = casbeam.solve_elastica(beam, cable=paper.cable(3, tension=T), tip_mass=0.015)
+        m = build_fe_model(sol, prestress=prestress)
+        return sol, m, casbeam.modal_analysis(m, 6)
+
+    T0, h = 2.015, 1e-4
+    sol, m, r = chain(T0)
+    sens = sol.sensitivity("tension")
+    ev = sens.evaluate(m.s_nodes)
+    dX = np.c_[ev.x, ev.y, np.zeros(m.n_nodes)]
+    dK, dM = fe_matrix_derivatives(m, dX, {"cable_tension": 1.0, "internal_forces": sens})
+    phi, lam = r.mode_shapes, r.eigenvalues
+    dlam = np.einsum("ij,ij->j", phi, dK @ phi) - lam * np.einsum("ij,ij->j", phi, dM @ phi)
+    fd = (chain(T0 + h)[2].eigenvalues - chain(T0 - h)[2].eigenvalues) / (2 * h)
+    # simple modes; central differences of the whole chain have O(h^2) ~ 1e-8 truncation and
+    # solver-tolerance noise: measured agreement 3e-7 (no prestress) and 1e-7 (prestress)
+    np.testing.assert_allclose(dlam, fd, rtol=3e-6)
