@@ -336,3 +336,84 @@ def test_as_reproduced_lmi_vs_riccati(reproduced):
     assert lmi.gamma >= ric.gamma * (1 - 1e-3)
     assert lmi.closed_loop_weighted_norm <= lmi.gamma * (1 + 1e-6)
     assert ric.closed_loop_weighted_norm <= ric.gamma * (1 + 1e-6)
+
+
+# ----------------------------------------------------------------------------- margins, sweeps
+def test_loop_margins_analytic_single_mode():
+    from casbeam.simulate import loop_margins
+
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    kg = 400.0
+    # static gain u = -kg y: L = kg / (k - m w^2 + j c w)
+    K = (np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[-kg]])
+    gm, pm, mm = loop_margins(G, K)
+    # |L| = 1: (k - m w^2)^2 + c^2 w^2 = kg^2, a quadratic in w^2
+    a, b, cc = _m**2, c**2 - 2 * _k * _m, _k**2 - kg**2
+    w2 = (-b + np.sqrt(b * b - 4 * a * cc)) / (2 * a)
+    w = np.sqrt(w2)
+    phase = np.degrees(np.arctan2(c * w, _k - _m * w2))
+    assert gm == np.inf  # a second-order loop never reaches -180 deg
+    # grid interpolation of the crossing (6000 log points): well below 0.1 deg
+    assert pm == pytest.approx(180.0 - phase, abs=0.1)
+    ww = np.linspace(0.1, 200.0, 400001)
+    L = kg / (_k - _m * ww**2 + 1j * c * ww)
+    # modulus margin is exact (H-infinity norm of S); the dense grid brackets it from above
+    assert mm <= np.min(np.abs(1 + L)) * (1 + 1e-9)
+    assert mm == pytest.approx(np.min(np.abs(1 + L)), rel=1e-4)
+
+
+def test_loop_margins_gain_margin_third_order():
+    from scipy.optimize import brentq
+
+    from casbeam.simulate import loop_margins
+
+    G = _one_mode()
+    c = _DAMP.sigma * _m + _DAMP.tau * _k
+    kg, p = 20.0, 20.0
+    K = ([[-p]], [[1.0]], [[-kg * p]], [[0.0]])  # u = -kg p/(s+p) y
+    gm, _, _ = loop_margins(G, K)
+
+    def L(w):
+        return kg * p / (1j * w + p) / (_k - _m * w**2 + 1j * c * w)
+
+    w180 = brentq(lambda w: L(w).imag, 19.0, 100.0)  # phase crossover, found independently
+    assert L(w180).real < 0
+    assert gm == pytest.approx(20 * np.log10(1 / abs(L(w180))), abs=0.02)
+
+
+def test_robustness_sweep_consistent_with_case(reproduced):
+    from casbeam.simulate import robustness_sweep
+
+    r = reproduced["riccati"]
+    rb = robustness_sweep(r.controller, variant="as_reproduced", configs=(2,))
+    assert rb.labels == ("config 2",) and rb.all_stable
+    # same plant, controller and impulse: identical settling time (window 6 s vs 8 s)
+    assert rb.settling_time_closed_s[0] == pytest.approx(r.settling_time_closed_s, abs=1e-12)
+    assert rb.gain_margin_db[0] > 6.0 and rb.phase_margin_deg[0] > 45.0
+    assert 0.5 < rb.modulus_margin[0] <= 1.0
+    assert "config 2" in rb.table()
+
+
+def test_plot_functions_draw_the_responses(reproduced):
+    mpl = pytest.importorskip("matplotlib")
+    mpl.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from casbeam.simulate import plot_impulse, plot_random, plot_singular_values, plot_weights
+
+    r = reproduced["riccati"]
+    fig, axs = plt.subplots(2, 2)
+    assert plot_weights(r.problem.weights, axs[0, 0], plant=r.problem.design) is axs[0, 0]
+    plot_singular_values(r, axs[0, 1], omega=np.logspace(0, 3, 200))
+    ax = plot_impulse(r, axs[1, 0])
+    closed = ax.get_lines()[1].get_ydata()
+    assert np.allclose(closed, r.responses["impulse_closed"].tip_norm * 1e3)
+    ax = plot_random(r, axs[1, 1])
+    assert len(ax.get_lines()) == 2
+    # the singular-value peak of the open loop matches the independent H-inf norm (m/N)
+    sv_open = axs[0, 1].get_lines()[0].get_ydata()
+    assert np.max(sv_open) <= r.hinf_norm_open * (1 + 1e-9)
+    plt.close(fig)
+    assert plot_impulse(r).figure is not None
+    plt.close("all")
