@@ -270,7 +270,8 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
                     tip_moment: float = 0.0, gravity: float = 9.81, n_elements: int = 10,
                     n_modes: int = 10, with_sensitivity: bool = True, executor=None,
                     progress: bool = False, chunk_size: int = CHUNK_SIZE, n_shape: int = 41,
-                    static_options: dict | None = None, **fe_options) -> StudyResult:
+                    static_options: dict | None = None, fe_tip_mass: float | None = None,
+                    **fe_options) -> StudyResult:
     """Sweep one parameter: statics, FE modes, MAC-tracked branches and exact ``d f / d p``.
 
     The path is cut into contiguous chunks of ``chunk_size`` points; each chunk solves its
@@ -308,6 +309,9 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
         Points of the stored static shapes.
     static_options : dict, optional
         Collocation options of :func:`casbeam.solve_elastica`.
+    fe_tip_mass : float, optional
+        Dynamic tip mass of the FE stage [kg] (``build_fe_model(tip_mass=)``) when it
+        differs from the static ``tip_mass`` (e.g. the paper's "as_reproduced" case).
     **fe_options
         Options of :func:`casbeam.build_fe_model` (``prestress``, ``cable_ground``, ...).
 
@@ -324,12 +328,21 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
     (4, 10)
     """
     names = (parameter,)
+    fe_options = _with_fe_tip_mass(fe_options, fe_tip_mass)
     vals = _v.finite_array("values", values, ndim=1)
     if vals.size == 0:
         raise ValueError("values must not be empty")
     return _study(beam, names, vals[:, None], cable, tip_mass, tip_force, tip_moment, gravity,
                   n_elements, n_modes, with_sensitivity, executor, progress, chunk_size, n_shape,
                   static_options, fe_options, parameter, vals)
+
+
+def _with_fe_tip_mass(fe_options, fe_tip_mass):
+    if fe_tip_mass is None:
+        return fe_options
+    if "tip_mass" in fe_options:
+        raise TypeError("give the FE tip mass once, as fe_tip_mass=")
+    return {**fe_options, "tip_mass": _v.nonnegative("fe_tip_mass", fe_tip_mass)}
 
 
 def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity, n_elements,
@@ -391,7 +404,7 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
                   gravity: float = 9.81, n_elements: int = 10, n_modes: int = 10,
                   with_sensitivity: bool = True, executor=None, progress: bool = False,
                   chunk_size: int = CHUNK_SIZE, static_options: dict | None = None,
-                  **fe_options) -> StudyMap:
+                  fe_tip_mass: float | None = None, **fe_options) -> StudyMap:
     """2D map over a grid of two parameters (e.g. tension x tip mass).
 
     The grid is traversed as a serpentine (boustrophedon) path, so consecutive points are
@@ -407,6 +420,7 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
     -------
     StudyMap
     """
+    fe_options = _with_fe_tip_mass(fe_options, fe_tip_mass)
     if not (isinstance(parameters, (tuple, list)) and len(parameters) == 2):
         raise ValueError(f"parameters must be a pair of names, got {parameters!r}")
     if not (isinstance(values, (tuple, list)) and len(values) == 2):
