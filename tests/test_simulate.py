@@ -417,3 +417,23 @@ def test_plot_functions_draw_the_responses(reproduced):
     plt.close(fig)
     assert plot_impulse(r).figure is not None
     plt.close("all")
+
+
+def test_sensor_noise_reproducible_and_scaled():
+    from casbeam.statespace import Sensor
+
+    G = _two_mass()
+    Gn = type(G)(**{**G.__dict__, "sensor": Sensor(noise_rms=1e-3)})
+    K = _derivative_controller()
+    t = np.arange(0, 0.5, 1e-3)
+    dist = series_disturbance(t, np.zeros(t.size), ("y",))
+    a = simulate(Gn, K, t=t, disturbance=dist, noise_seed=3)
+    b = simulate(Gn, K, t=t, disturbance=dist, noise_seed=3)
+    c = simulate(Gn, K, t=t, disturbance=dist, noise_seed=4)
+    quiet = simulate(Gn, K, t=t, disturbance=dist)  # no seed: noise off
+    assert np.array_equal(a.tip, b.tip) and not np.allclose(a.tip, c.tip)
+    assert np.all(quiet.tip == 0.0)
+    # linear in the noise: doubling its RMS doubles the response (same seed)
+    G2 = type(G)(**{**G.__dict__, "sensor": Sensor(noise_rms=2e-3)})
+    d = simulate(G2, K, t=t, disturbance=dist, noise_seed=3)
+    assert np.allclose(d.tip, 2 * a.tip, rtol=1e-12, atol=1e-18)
