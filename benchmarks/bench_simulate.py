@@ -24,7 +24,7 @@ from casbeam.simulate import (
     paper_design_case,
     random_disturbance,
     robustness_sweep,
-    simulate,
+    simulate_closed_loop,
 )
 
 
@@ -48,18 +48,18 @@ def main() -> dict:
     for dur, radau in ((0.2, True), (2.0, False)):
         t = np.arange(0, dur, 1e-3)
         rnd = random_disturbance(t[-1], 1e-3, directions=("x", "y"), seed=0)
-        t_lin, lin = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r))
-        t_ex, ex = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r, nonlinear=True,
-                                                     saturate=False), repeat=1)
+        t_lin, lin = _best(lambda t=t, r=rnd: simulate_closed_loop(G, K, t=t, disturbance=r))
+        t_ex, ex = _best(lambda t=t, r=rnd: simulate_closed_loop(
+            G, K, t=t, disturbance=r, nonlinear=True, saturate=False), repeat=1)
         row = {"linear_s": t_lin, "exact_switching_s": t_ex,
                "ratio_exact_over_linear": t_ex / t_lin,
                "exact_max_rel_difference": float(np.max(np.abs(ex.tip - lin.tip))
                                                  / np.max(np.abs(lin.tip))),
                "n_states": n_states}
         if radau:
-            t_ra, ra = _best(lambda t=t, r=rnd: simulate(G, K, t=t, disturbance=r,
-                                                         nonlinear=True, saturate=False,
-                                                         integrator="radau"), repeat=1)
+            t_ra, ra = _best(lambda t=t, r=rnd: simulate_closed_loop(
+                G, K, t=t, disturbance=r, nonlinear=True, saturate=False, integrator="radau"),
+                repeat=1)
             row.update(radau_s=t_ra, ratio_radau_over_exact=t_ra / t_ex,
                        radau_max_rel_difference=float(np.max(np.abs(ra.tip - lin.tip))
                                                       / np.max(np.abs(lin.tip))))
@@ -70,14 +70,14 @@ def main() -> dict:
     G2 = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"),
                              actuator=casbeam.Actuator(dead_zone=0.2, time_constant=0.005))
     _, syn2 = design_controller(G2, method="riccati")
-    t_sw, sw = _best(lambda: simulate(G2, syn2.controller, t=t, disturbance=rnd,
-                                      nonlinear=True, saturate=True), repeat=1)
+    t_sw, sw = _best(lambda: simulate_closed_loop(G2, syn2.controller, t=t, disturbance=rnd,
+                                                  nonlinear=True, saturate=True), repeat=1)
     rows["deadzone_lag_slack_2s"] = {"exact_switching_s": t_sw,
                                      "n_switches": int(sw.stats["n_switches"]),
                                      "slack_fraction": sw.slack_fraction}
     t = np.arange(0, 8.0, 1e-3)
-    rows["impulse_8s_linear_s"] = _best(lambda: simulate(G, K, t=t,
-                                                         disturbance=impulse_disturbance()))[0]
+    rows["impulse_8s_linear_s"] = _best(
+        lambda: simulate_closed_loop(G, K, t=t, disturbance=impulse_disturbance()))[0]
     for m in ("riccati", "lmi"):
         rows[f"paper_case_{m}_s"] = _best(lambda m=m: paper_design_case("as_stated", m),
                                           repeat=1)[0]

@@ -11,7 +11,7 @@ Two integrators:
   ``expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]`` gives the state transition
   without truncation error, so the only errors are round-off (used for the
   impulse and random responses of the linear closed loop).
-* :func:`simulate` with ``nonlinear=True`` - the servo dead zone, the actuator
+* :func:`simulate_closed_loop` with ``nonlinear=True`` - the servo dead zone, the actuator
   lag and the unilateral cable (tension ``P0 + f_a >= 0``, clipped) in the loop.
   Default ``integrator="exact"``: the dead zone and the clip are *continuous
   piecewise-linear* functions, so on each piece the loop is an affine LTI system
@@ -84,7 +84,7 @@ __all__ = [
     "robustness_sweep",
     "series_disturbance",
     "settling_time",
-    "simulate",
+    "simulate_closed_loop",
     "simulate_linear",
     "tension_schedule",
 ]
@@ -465,7 +465,7 @@ class SimulationResult:
         return float(np.mean(self.slack))
 
 
-def simulate(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
+def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
              nonlinear: bool = False, saturate: bool = True, noise_seed: int | None = None,
              integrator: str = "exact", rtol: float = 1e-8, atol: float = 1e-12,
              full_order: bool = True) -> SimulationResult:
@@ -1309,8 +1309,8 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
         dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
         random = random_disturbance(random_duration, random_dt, rms=1.0, directions=dirs,
                                     bandwidth=random_bandwidth, seed=random_seed)
-    ro = simulate(plant, None, t=ti, disturbance=imp)
-    qo = simulate(plant, None, t=random.t, disturbance=random)
+    ro = simulate_closed_loop(plant, None, t=ti, disturbance=imp)
+    qo = simulate_closed_loop(plant, None, t=random.t, disturbance=random)
     resp = {"impulse_open": ro, "random_open": qo}
     dist = list(cl.input_names[:plant.n_disturbances])
     tips = [o for o in _TIP if o in cl.output_names]
@@ -1323,8 +1323,8 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
                             inf, nan, inf, inf, _hinf(so), h2_norm(so),
                             float(np.linalg.norm(_dc(so), 2)), nan, False)
         return m, resp
-    rc = simulate(plant, controller, t=ti, disturbance=imp)
-    qc = simulate(plant, controller, t=random.t, disturbance=random)
+    rc = simulate_closed_loop(plant, controller, t=ti, disturbance=imp)
+    qc = simulate_closed_loop(plant, controller, t=random.t, disturbance=random)
     resp.update(impulse_closed=rc, random_closed=qc)
     sc = cl.subsystem(dist, tips)
     rms_c = float(np.sqrt(np.mean(qc.tip_norm**2)))
@@ -1681,7 +1681,7 @@ def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None
 
 
 def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
-    """Figure 10: largest singular value of disturbance -> tip, open and closed loop (full order)."""
+    """Figure 10: largest singular value, disturbance -> tip, open and closed loop (full order)."""
     ax = _axes(ax)
     w = np.logspace(0, 4, 1500) if omega is None else np.asarray(omega, float)
     plant = case.problem.plant

@@ -1,4 +1,4 @@
-"""Tests of casbeam.simulate: exact linear path, nonlinear path, disturbances, metrics, paper case."""
+"""Tests of casbeam.simulate: linear and nonlinear paths, disturbances, metrics, paper case."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from casbeam.simulate import (
     random_disturbance,
     series_disturbance,
     settling_time,
-    simulate,
+    simulate_closed_loop,
     simulate_linear,
 )
 from casbeam.statespace import Actuator, DesignWeights, RayleighDamping, plant_from_arrays
@@ -54,7 +54,7 @@ def test_impulse_matches_analytic_damped_mode():
     zeta = c / (2 * np.sqrt(_k * _m))
     wd = wn * np.sqrt(1 - zeta**2)
     t = np.arange(0, 3.0, 1e-3)
-    r = simulate(G, None, t=t, disturbance=impulse_disturbance("y", 2.5))
+    r = simulate_closed_loop(G, None, t=t, disturbance=impulse_disturbance("y", 2.5))
     exact = 2.5 / (_m * wd) * np.exp(-zeta * wn * t) * np.sin(wd * t)
     # the ZOH recursion is exact for zero input: only round-off accumulates (~N eps)
     assert np.max(np.abs(r.tip[:, 1] - exact)) <= 1e-8 * np.max(np.abs(exact))
@@ -121,9 +121,9 @@ def test_nonlinear_without_nonlinearity_equals_linear(integrator):
     t = np.arange(0, 1.0, 1e-3)
     for dist in (impulse_disturbance("y"),
                  random_disturbance(t[-1], 1e-3, directions=("y",), seed=4)):
-        lin = simulate(G, K, t=t, disturbance=dist)
-        nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=False,
-                      integrator=integrator)
+        lin = simulate_closed_loop(G, K, t=t, disturbance=dist)
+        nl = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True,
+                                  saturate=False, integrator=integrator)
         # Radau with rtol 1e-8 / atol 1e-12 on each 1 ms hold interval: the global
         # error stays far below 1e-6 of the peak (measured ~1e-13); the exact
         # integrator has a single piece here and differs by round-off only
@@ -138,9 +138,9 @@ def test_exact_switching_matches_radau_with_dead_zone_and_slack(lag):
     K = _derivative_controller()
     t = np.arange(0, 0.6, 1e-3)
     dist = random_disturbance(t[-1], 1e-3, rms=1.0, directions=("y",), seed=1)
-    ex = simulate(G, K, t=t, disturbance=dist, nonlinear=True)
-    ra = simulate(G, K, t=t, disturbance=dist, nonlinear=True, integrator="radau")
-    lin = simulate(G, K, t=t, disturbance=dist)
+    ex = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True)
+    ra = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True, integrator="radau")
+    lin = simulate_closed_loop(G, K, t=t, disturbance=dist)
     assert ex.stats["n_switches"] > 3 and ex.slack_fraction > 0.1
     # the nonlinearity matters (tens of % of the response) ...
     assert np.max(np.abs(ex.tip - lin.tip)) > 0.1 * np.max(np.abs(lin.tip))
@@ -156,8 +156,8 @@ def test_dead_zone_and_slack_clip():
     K = _derivative_controller()
     t = np.arange(0, 0.6, 1e-3)
     dist = random_disturbance(t[-1], 1e-3, rms=1.0, directions=("y",), seed=1)
-    nl = simulate(G, K, t=t, disturbance=dist, nonlinear=True, saturate=True)
-    lin = simulate(G, K, t=t, disturbance=dist)
+    nl = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True, saturate=True)
+    lin = simulate_closed_loop(G, K, t=t, disturbance=dist)
     inside = np.abs(nl.command) < dz / 2
     assert inside.any() and (~inside).any()
     # ideal actuator: no force inside the dead zone, g (|u| - dz/2) sign(u) outside,
@@ -175,11 +175,12 @@ def test_full_order_fe_nonlinear_equals_linear_short():
     G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
     _, syn = design_controller(G, method="riccati")
     t = np.arange(0, 0.05, 1e-3)
-    lin = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"))
-    nl = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,
-                  saturate=False, integrator="radau")
-    ex = simulate(G, syn.controller, t=t, disturbance=impulse_disturbance("y"), nonlinear=True,
-                  saturate=False)
+    lin = simulate_closed_loop(G, syn.controller, t=t, disturbance=impulse_disturbance("y"))
+    imp = impulse_disturbance("y")
+    nl = simulate_closed_loop(G, syn.controller, t=t, disturbance=imp, nonlinear=True,
+                              saturate=False, integrator="radau")
+    ex = simulate_closed_loop(G, syn.controller, t=t, disturbance=imp, nonlinear=True,
+                              saturate=False)
     # stiff full-order plant (poles to ~-1e7 1/s): Radau still matches the exact path
     assert np.max(np.abs(nl.tip - lin.tip)) <= 1e-5 * np.max(np.abs(lin.tip))
     assert np.max(np.abs(ex.tip - lin.tip)) <= 1e-10 * np.max(np.abs(lin.tip))
@@ -211,8 +212,8 @@ def test_series_disturbance_superposition():
     G = _one_mode()
     t = np.arange(0, 1.0, 1e-3)
     f = np.sin(7 * t)
-    r1 = simulate(G, None, t=t, disturbance=series_disturbance(t, f, ("y",)))
-    r2 = simulate(G, None, t=t, disturbance=series_disturbance(t, 2 * f, ("y",)))
+    r1 = simulate_closed_loop(G, None, t=t, disturbance=series_disturbance(t, f, ("y",)))
+    r2 = simulate_closed_loop(G, None, t=t, disturbance=series_disturbance(t, 2 * f, ("y",)))
     assert np.allclose(r2.tip, 2 * r1.tip, rtol=0, atol=1e-15)
 
 
@@ -229,13 +230,15 @@ def test_bad_inputs():
     G = _one_mode()
     t = np.arange(0, 0.1, 1e-3)
     with pytest.raises(ValueError, match="uniform"):
-        simulate(G, None, t=np.array([0.0, 0.1, 0.3]), disturbance=impulse_disturbance())
+        simulate_closed_loop(G, None, t=np.array([0.0, 0.1, 0.3]),
+                             disturbance=impulse_disturbance())
     with pytest.raises(ValueError, match="direction"):
         impulse_disturbance("q")
     with pytest.raises(ValueError, match="not a disturbance input"):
-        simulate(G, None, t=t, disturbance=impulse_disturbance("x"))
+        simulate_closed_loop(G, None, t=t, disturbance=impulse_disturbance("x"))
     with pytest.raises(ValueError, match="grid"):
-        simulate(G, None, t=t, disturbance=series_disturbance(t[:50], np.ones(50), ("y",)))
+        simulate_closed_loop(G, None, t=t,
+                             disturbance=series_disturbance(t[:50], np.ones(50), ("y",)))
     with pytest.raises(ValueError, match="bandwidth"):
         band_limited_noise(100, 1e-3, bandwidth=600.0)
     with pytest.raises(ValueError, match="rms"):
@@ -252,8 +255,8 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="method"):
         design_controller(G, method="magic")
     with pytest.raises(ValueError, match="integrator"):
-        simulate(G, None, t=t, disturbance=impulse_disturbance(), nonlinear=True,
-                 integrator="euler")
+        simulate_closed_loop(G, None, t=t, disturbance=impulse_disturbance(), nonlinear=True,
+                             integrator="euler")
 
 
 # ----------------------------------------------------------------------------- paper case
@@ -427,13 +430,13 @@ def test_sensor_noise_reproducible_and_scaled():
     K = _derivative_controller()
     t = np.arange(0, 0.5, 1e-3)
     dist = series_disturbance(t, np.zeros(t.size), ("y",))
-    a = simulate(Gn, K, t=t, disturbance=dist, noise_seed=3)
-    b = simulate(Gn, K, t=t, disturbance=dist, noise_seed=3)
-    c = simulate(Gn, K, t=t, disturbance=dist, noise_seed=4)
-    quiet = simulate(Gn, K, t=t, disturbance=dist)  # no seed: noise off
+    a = simulate_closed_loop(Gn, K, t=t, disturbance=dist, noise_seed=3)
+    b = simulate_closed_loop(Gn, K, t=t, disturbance=dist, noise_seed=3)
+    c = simulate_closed_loop(Gn, K, t=t, disturbance=dist, noise_seed=4)
+    quiet = simulate_closed_loop(Gn, K, t=t, disturbance=dist)  # no seed: noise off
     assert np.array_equal(a.tip, b.tip) and not np.allclose(a.tip, c.tip)
     assert np.all(quiet.tip == 0.0)
     # linear in the noise: doubling its RMS doubles the response (same seed)
     G2 = type(G)(**{**G.__dict__, "sensor": Sensor(noise_rms=2e-3)})
-    d = simulate(G2, K, t=t, disturbance=dist, noise_seed=3)
+    d = simulate_closed_loop(G2, K, t=t, disturbance=dist, noise_seed=3)
     assert np.allclose(d.tip, 2 * a.tip, rtol=1e-12, atol=1e-18)
