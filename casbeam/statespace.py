@@ -91,8 +91,8 @@ class RayleighDamping:
 
     Examples
     --------
-    >>> RayleighDamping().ratio(36.2)  # doctest: +ELLIPSIS
-    0.0181...
+    >>> round(float(RayleighDamping().ratio(36.2)), 5)
+    0.0181
     """
 
     sigma: float = 1e-5
@@ -843,8 +843,8 @@ class DesignWeights:
     Examples
     --------
     >>> w = DesignWeights()
-    >>> abs(w.frequency_response("perf", [w.perf_crossover])[0]) / w.perf_dc  # doctest: +ELLIPSIS
-    0.7071...
+    >>> round(float(abs(w.frequency_response("perf", [w.perf_crossover])[0]) / w.perf_dc), 4)
+    0.7071
     """
 
     perf_dc: float = 100.0
