@@ -17,11 +17,14 @@ from . import _validate as _v
 from .beam import Cable, TaperedBeam
 from .elastica import solve_elastica
 from .errors import CasbeamError, ConvergenceError
-from .fem import build_fe_model
+from .fem import build_fe_model, fe_matrix_derivatives
 from .modal import modal_analysis
 from .sensitivity import (
+    GAP_RTOL,
     SENSITIVITY_PARAMETERS,
     _check_fe_options,
+    _df_from_dlambda,
+    _eigen_derivatives,
     _get_parameter,
     _set_parameter,
     frequency_sensitivities,
@@ -42,7 +45,13 @@ __all__ = [
 ]
 
 _PLANES = ("in-plane", "out-of-plane")
-_NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity"}
+#: Calibration-only parameters that act on the FE model alone (not on the statics):
+#: "dynamic_tip_mass" is the FE tip mass [kg] (``build_fe_model(tip_mass=)``) while the
+#: case's ``tip_mass`` keeps loading the statics with its full weight.
+_FE_ONLY = ("dynamic_tip_mass",)
+_NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity", "dynamic_tip_mass"}
+#: Parameters that only exist with a cable; shared ones skip the cases without a cable.
+_CABLE_PARAMETERS = {"tension", "anchor_x", "anchor_y", "cable_stiffness"}
 _POSITIVE = {"E", "rho", "d_root", "d_tip"}
 
 
@@ -204,9 +213,9 @@ class CalibrationResult:
 # ---------------------------------------------------------------------------------- model
 def _parse(name: str, cases):
     m = re.fullmatch(r"([A-Za-z_]+)(?:@(.+))?", name) if isinstance(name, str) else None
-    if m is None or m.group(1) not in SENSITIVITY_PARAMETERS:
+    if m is None or m.group(1) not in SENSITIVITY_PARAMETERS + _FE_ONLY:
         raise ValueError(f"parameter names must be '<p>' or '<p>@<case name>' with p in "
-                         f"{SENSITIVITY_PARAMETERS}, got {name!r}")
+                         f"{SENSITIVITY_PARAMETERS + _FE_ONLY}, got {name!r}")
     p, case = m.group(1), m.group(2)
     if case is not None and case not in {c.name for c in cases}:
         raise ValueError(f"parameter {name!r} names an unknown case; cases: "
@@ -232,31 +241,66 @@ class _Model:
         self.fe_options = dict(fe_options)
         self.static_options = dict(static_options or {})
         self.warm: dict = {}
+        for (p, c) in self.parsed:
+            if p in _CABLE_PARAMETERS and not any(cs.cable is not None for cs in self.cases
+                                                  if c is None or cs.name == c):
+                raise ValueError(f"parameter {p!r} needs a cable, but no case it applies to "
+                                 "has one")
+
+    @staticmethod
+    def applies(case, p, c):
+        """Whether parameter ``p`` (shared if ``c`` is None) acts on ``case``."""
+        if c is not None:
+            return c == case.name
+        return not (p in _CABLE_PARAMETERS and case.cable is None)
 
     def setup(self, case, theta):
         inp, fo = _case_inputs(case), dict(self.fe_options)
         for (p, c), v in self.fixed_parsed + list(zip(self.parsed, theta)):
-            if c is None or c == case.name:
-                inp, fo = _set_parameter(inp, fo, p, v)
+            if self.applies(case, p, c):
+                if p == "dynamic_tip_mass":
+                    fo["tip_mass"] = _v.nonnegative("dynamic_tip_mass", v)
+                else:
+                    inp, fo = _set_parameter(inp, fo, p, v)
         return inp, fo
 
     def initial(self):
         vals = []
         for p, c in self.parsed:
-            case = next(cs for cs in self.cases if c is None or cs.name == c)
+            case = next(cs for cs in self.cases if self.applies(cs, p, c))
             inp, fo = self.setup(case, [])
-            vals.append(_get_parameter(inp, fo, p))
+            if p == "dynamic_tip_mass":
+                m = fo.get("tip_mass")
+                vals.append(float(inp["tip_mass"] if m is None else m))
+            else:
+                vals.append(_get_parameter(inp, fo, p))
         return np.array(vals)
+
+    def _static(self, case, inp):
+        """Static solution on the principal equilibrium branch, continuous between iterates.
+
+        A cold start uses load continuation from the unloaded rod (``continuation="always"``):
+        a direct Newton solve from the straight rod can converge to another equilibrium
+        (for config 6 at 5 N and E = 31 GPa it finds the rod axially compressed with its tip
+        at y = +0.05 m instead of bent down to y = -0.37 m), and the frequencies of the two
+        branches differ by up to 50 %.  Later iterates warm-start from the previous one,
+        which follows the same branch; if that fails, the cold path is used again.
+        """
+        warm = self.warm.get(case.name)
+        cold = {"continuation": "always", **self.static_options}
+        if warm is None:
+            return solve_elastica(**inp, **cold)
+        try:
+            return solve_elastica(**inp, initial=warm, **self.static_options)
+        except ConvergenceError:
+            return solve_elastica(**inp, **cold)
 
     def evaluate(self, theta, jacobian=True):
         """Paired model frequencies (per case, all entries) and d f / d theta (entries x n)."""
         out, jac = {}, {}
         for case in self.cases:
             inp, fo = self.setup(case, theta)
-            try:
-                st = solve_elastica(**inp, initial=self.warm.get(case.name), **self.static_options)
-            except ConvergenceError:
-                st = solve_elastica(**inp, **self.static_options)  # cold start from the unloaded rod
+            st = self._static(case, inp)
             self.warm[case.name] = st
             model = build_fe_model(st, n_elements=self.n_elements, **fo)
             modal = modal_analysis(model, n_modes=self.n_modes)
@@ -264,10 +308,18 @@ class _Model:
             out[case.name] = np.asarray(modal.frequencies_hz)[modes]
             if jacobian:
                 J = np.zeros((modes.size, len(self.names)))
-                needed = sorted({p for (p, c) in self.parsed if c is None or c == case.name})
+                needed = sorted({p for (p, c) in self.parsed if self.applies(case, p, c)
+                                 and p not in _FE_ONLY})
                 sens = frequency_sensitivities(st, needed, modal=modal, **fo) if needed else {}
+                if any(p == "dynamic_tip_mass" and self.applies(case, p, c)
+                       for p, c in self.parsed):
+                    # FE tip mass only: dK = 0, dM = unit point mass on the tip translations
+                    dK, dM = fe_matrix_derivatives(model, None, {"tip_mass": 1.0})
+                    dlam, _ = _eigen_derivatives(modal, dK, dM, GAP_RTOL)
+                    sens["dynamic_tip_mass"] = _df_from_dlambda(
+                        np.asarray(modal.frequencies_hz, float), dlam)
                 for k, (p, c) in enumerate(self.parsed):
-                    if c is None or c == case.name:
+                    if self.applies(case, p, c):
                         J[:, k] = np.asarray(sens[p])[modes]
                 jac[case.name] = J
         return out, jac
@@ -329,6 +381,9 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     parameters : sequence of str
         ``"<p>"`` shared by all cases (e.g. "E", "tip_mass", "cable_stiffness") or
         ``"<p>@<case>"`` for one case only (e.g. "tension@4" for an unknown tension).
+        ``p`` is one of :data:`casbeam.SENSITIVITY_PARAMETERS` or ``"dynamic_tip_mass"``
+        (the FE tip mass alone [kg]; the case's ``tip_mass`` keeps loading the statics).
+        Shared cable parameters (tension, anchor, cable_stiffness) skip cases without a cable.
     initial : mapping, optional
         Starting values (default: the cases' own values).
     bounds : mapping name -> (low, high), optional
@@ -350,7 +405,10 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     Notes
     -----
     The problem is non-convex (e.g. tip mass and E trade off on the cable-spring mode);
-    least_squares finds a local minimum near ``initial``.  Check ``fit.rms_percent`` and,
+    least_squares finds a local minimum near ``initial``.  Every case's statics stay on
+    the principal equilibrium branch: the first solve follows load continuation from the
+    unloaded rod and later ones warm-start from the previous iterate (a direct Newton
+    solve can land on another equilibrium with very different frequencies).  Check ``fit.rms_percent`` and,
     if in doubt, restart from several initial values.
 
     Examples
@@ -499,41 +557,64 @@ def _paper_cases(configs, target, tensions, tip_mass, beam=None):
     data = paper.TABLE3 if target == "table3" else paper.TABLE2
     out = []
     for c in configs:
+        # 0 N (config 1): no cable at all, as in paper.paper_case - the degenerate XY/XZ
+        # pairs of Table 2 and the unresolved pairs of Table 3 show no spring acted
+        cab = None if tensions[c] == 0.0 else paper.cable(c, tension=tensions[c])
         out.append(CalibrationCase(str(c), beam or paper.TABLE1_BEAM, data[:, c - 1],
-                                   paper.TABLE2_PLANES[:, c - 1],
-                                   cable=paper.cable(c, tension=tensions[c]), tip_mass=tip_mass))
+                                   paper.TABLE2_PLANES[:, c - 1], cable=cab, tip_mass=tip_mass))
     return out
 
 
 def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 3, 6),
-                    parameters: Sequence[str] = ("tip_mass", "E", "cable_stiffness"),
+                    parameters: Sequence[str] = ("dynamic_tip_mass", "E", "cable_stiffness"),
                     tensions: Mapping | None = None, prestress: bool = True,
-                    n_elements: int = 10, n_modes: int = 12, **fe_options) -> PaperCalibration:
+                    cable_ground="base", n_elements: int = 10, n_modes: int = 12,
+                    **fe_options) -> PaperCalibration:
     """Calibrate on some of the paper's configurations and predict the held-out ones.
+
+    Default model (chosen by a systematic comparison, docs/sensitivity.md): the stated
+    statics (Table 1 rod, 15 g accelerometer weight, stated anchor and tensions), stress
+    stiffening on, the cable spring grounded at the clamp (the paper's own modelling
+    assumption, :data:`casbeam.paper.REPRODUCED_CABLE_GROUND`, without which its Table 2 cannot
+    be reproduced), and three calibrated parameters: the effective *dynamic* tip mass (the
+    hanging accelerometer's weight loads the statics in full, but its inertia is only partly
+    coupled to the rod), E and the cable/sensor spring stiffness.  Config 1 (0 N) has no
+    cable.  Measured: fit on 2, 3, 6 at 9.1 % RMS, held-out 1, 4, 5 at 6.9 % RMS (the
+    paper's own Table 2: 19.0 % on the same entries).
 
     Parameters
     ----------
     target : {"table3", "table2"}
         Fit the experiments (Table 3; NaN entries skipped) or the paper's FE model (Table 2).
     fit_configs : sequence of int
-        Configurations (1-6) to fit on; at most half of them by default policy (3).
+        Configurations (1-6) to fit on; the default 2, 3, 6 are those with a stated
+        non-zero tension, so the held-out ones are the cable-free config 1 and the two
+        configs whose tension had to be inferred.
     parameters : sequence of str
-        Calibrated parameters (shared names, see :func:`calibrate`); default the effective
-        tip mass, E and the cable grounding stiffness.
+        Calibrated parameters (shared names, see :func:`calibrate`).
     tensions : mapping config -> N, optional
-        Tensions of configurations 4 and 5 (not stated in the paper).  Default: identified
-        interpolated in the paper's own Table 2 (its model was run at the true tensions;
-        median over the rows monotonic in tension).  Table 3 is not used for them, so
-        held-out configurations stay unseen.
+        Override tensions.  Default: stated ones, and for configs 4-5 (not stated)
+        :data:`casbeam.paper.INFERRED_TENSIONS`, inferred from the paper's Table 2 alone
+        (its model was run at the true tensions), so the held-out experiments stay unseen.
     prestress : bool
-        Stress stiffening (geometric stiffness of the static forces); physically part of
-        the tangent stiffness about the bent equilibrium.
+        Stress stiffening (geometric stiffness of the static forces and of the cable):
+        the tangent stiffness about the bent equilibrium.  Default on.
+    cable_ground : "base", "anchor", None or point (x, y)
+        Grounding point of the cable spring: "base" = the clamp at (0, 0) (default),
+        "anchor" = the cable origin, None = no spring (constant-tension cable only).
     n_elements, n_modes, **fe_options
-        FE settings (see :func:`casbeam.build_fe_model`).
+        FE settings (see :func:`casbeam.build_fe_model`), e.g. ``tip_rotary_inertia``.
 
     Returns
     -------
     PaperCalibration
+
+    Examples
+    --------
+    >>> import casbeam                                                       # doctest: +SKIP
+    >>> pc = casbeam.calibrate_paper()
+    >>> round(pc.held_out.rms_percent, 1), round(pc.paper_rms_percent, 1)    # doctest: +SKIP
+    (6.9, 19.0)
     """
     from . import paper
     if target not in ("table3", "table2"):
@@ -541,18 +622,18 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
     fit = tuple(int(c) for c in fit_configs)
     if not fit or any(c not in range(1, 7) for c in fit) or len(set(fit)) != len(fit):
         raise ValueError(f"fit_configs must be distinct configurations in 1..6, got {fit_configs!r}")
+    if isinstance(cable_ground, str) and cable_ground not in ("base", "anchor"):
+        raise ValueError(f"cable_ground must be 'base', 'anchor', None or a point (x, y), got "
+                         f"{cable_ground!r}")
     test = tuple(c for c in range(1, 7) if c not in fit)
-    fe = dict(prestress=prestress, **fe_options)
-    T = {c: paper.CONFIG_TENSIONS[c] for c in range(1, 7)}
-    source = "stated in the paper"
-    if tensions is not None:
-        T.update({int(k): float(v) for k, v in dict(tensions).items()})
-        source = "given"
-    if T[4] is None or T[5] is None:
-        T4, T5 = _tensions_from_table2()
-        T[4] = T4 if T[4] is None else T[4]
-        T[5] = T5 if T[5] is None else T[5]
-        source = "configs 4-5 identified from Table 2 (paper's model), others stated"
+    ground = paper.REPRODUCED_CABLE_GROUND if cable_ground == "base" else cable_ground
+    fe = dict(prestress=prestress, cable_ground=ground, **fe_options)
+    given = {int(k): float(v) for k, v in dict(tensions or {}).items()}
+    T = {c: paper.config_tension(c, given) for c in range(1, 7)}
+    source = ("configs 4-5 from paper.INFERRED_TENSIONS (least squares against Table 2, the "
+              "paper's model), others stated")
+    if given:
+        source = f"given for configs {sorted(given)}; " + source
     cases_fit = _paper_cases(fit, target, T, paper.TIP_MASS)
     res = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes, **fe)
     held = predict(_paper_cases(test, target, T, paper.TIP_MASS), res) if test else \
@@ -566,31 +647,6 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
             errs.append(paper.TABLE2[ok, c - 1] / m[ok] - 1.0)
         prms = float(100 * np.sqrt(np.mean(np.concatenate(errs) ** 2)))
     return PaperCalibration(target, fit, test, res, held, T, source, prms)
-
-
-def _tensions_from_table2():
-    """Tensions of configs 4-5 [N] from the paper's Table 2 (its model, run at the true tensions).
-
-    Each Table 2 row that is strictly monotonic over the configurations of known tension
-    (1, 2, 3, 6) defines f(T) by linear interpolation; inverting it at the config 4 / 5
-    entry gives one estimate per row, and the median over rows is returned.  Table 3 is
-    not used, so these tensions carry no information from the experiments.
-    """
-    from . import paper
-    known = (1, 2, 3, 6)
-    T = np.array([paper.CONFIG_TENSIONS[c] for c in known])
-    out = []
-    for c in (4, 5):
-        est = []
-        for row in paper.TABLE2:
-            f = row[[k - 1 for k in known]]
-            d = np.diff(f)
-            if np.all(d > 0) or np.all(d < 0):
-                order = np.argsort(f)
-                if f.min() <= row[c - 1] <= f.max():
-                    est.append(float(np.interp(row[c - 1], f[order], T[order])))
-        out.append(float(np.median(est)))
-    return out[0], out[1]
 
 
 # ---------------------------------------------------------------------------------- tension
