@@ -1125,7 +1125,12 @@ class DesignCaseResult:
     problem : DesignProblem
     synthesis : HinfResult
     responses : dict of SimulationResult
-        ``impulse_open``, ``impulse_closed``, ``random_open``, ``random_closed``.
+        ``impulse_open``, ``impulse_closed``, ``random_open``, ``random_closed``
+        (and ``random_clipped`` with ``clipped=True``).
+    extra : dict
+        With ``clipped=True``: ``rms_ratio_clipped`` and ``slack_fraction_clipped``
+        of the random test with the unilateral cable simulated (force clipped at
+        ``-pretension``, exact switching integrator).
     """
 
     name: str
@@ -1142,6 +1147,7 @@ class DesignCaseResult:
     problem: object
     synthesis: object
     responses: dict = field(repr=False, default_factory=dict)
+    extra: dict = field(default_factory=dict)
 
     def __getattr__(self, item):
         # delegate metric names (settling_time_closed_s, rms_ratio, ...) to metrics
@@ -1178,6 +1184,7 @@ class DesignCaseResult:
              "controller_order": int(np.shape(self.controller.A)[0]),
              "synthesis_time_s": float(getattr(self.synthesis, "solve_time", float("nan")))}
         d.update(self.metrics.as_dict())
+        d.update({k: float(v) for k, v in self.extra.items()})
         d["meets_targets"] = self.meets_targets
         return d
 
@@ -1260,7 +1267,8 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
                       static_correction: bool = False, n_elements: int = 10,
                       t_impulse: float = 8.0, random_duration: float = 10.0,
                       dt: float = 1e-3, random_seed: int = 0, random_bandwidth: float = 50.0,
-                      tension: float | None = None) -> DesignCaseResult:
+                      tension: float | None = None, clipped: bool = False
+                      ) -> DesignCaseResult:
     """The paper's H-infinity design case, designed on the reduced model, tested on the full one.
 
     Config 2 of the Table 1 rod (``rod="table1"``) or the 1.185 m rod of the
@@ -1269,7 +1277,8 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     ``method`` (``"lmi"`` or ``"riccati"``).  Tests: a 1 N s tip impulse along
     Y (settling of the tip-displacement norm, 2 %), and simultaneous 1 N RMS
     band-limited random forces along X and Y (``random_bandwidth`` Hz, seed
-    ``random_seed``) for ``random_duration`` s.
+    ``random_seed``) for ``random_duration`` s.  ``clipped=True`` also runs the
+    random test with the unilateral cable (tension clipped at 0; a few seconds).
 
     Returns
     -------
@@ -1291,10 +1300,20 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     metrics, resp = _tests(plant, syn.controller, t_impulse=t_impulse, dt_impulse=dt,
                            random_duration=random_duration, random_dt=dt,
                            random_seed=random_seed, random_bandwidth=random_bandwidth)
+    extra = {}
+    if clipped and metrics.stable and "random_open" in resp:
+        rnd = random_disturbance(random_duration, dt, rms=1.0, directions=("x", "y"),
+                                 bandwidth=random_bandwidth, seed=random_seed)
+        rc = simulate_closed_loop(plant, syn.controller, t=rnd.t, disturbance=rnd,
+                                  nonlinear=True, saturate=True)
+        resp["random_clipped"] = rc
+        rms_o = np.sqrt(np.mean(resp["random_open"].tip_norm ** 2))
+        extra = {"rms_ratio_clipped": float(np.sqrt(np.mean(rc.tip_norm**2)) / rms_o),
+                 "slack_fraction_clipped": rc.slack_fraction}
     name = f"{rod}-config{config}-{variant}-{method}"
     return DesignCaseResult(name, variant, method, rod, int(config), float(plant.pretension),
                             prob.design.omega.copy(), float(syn.gamma), prob.open_loop_norm,
-                            float(syn.closed_loop_norm), metrics, prob, syn, resp)
+                            float(syn.closed_loop_norm), metrics, prob, syn, resp, extra)
 
 
 def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impulse=1e-3,

@@ -440,3 +440,19 @@ def test_sensor_noise_reproducible_and_scaled():
     G2 = type(G)(**{**G.__dict__, "sensor": Sensor(noise_rms=2e-3)})
     d = simulate_closed_loop(G2, K, t=t, disturbance=dist, noise_seed=3)
     assert np.allclose(d.tip, 2 * a.tip, rtol=1e-12, atol=1e-18)
+
+
+def test_as_reproduced_clipped_cable():
+    import casbeam
+
+    if not hasattr(casbeam.paper, "paper_case"):
+        pytest.skip("the 'as_reproduced' variant is not available")
+    r = paper_design_case("as_reproduced", "riccati", random_duration=3.0, clipped=True)
+    rc = r.responses["random_clipped"]
+    # the cable can only pull: the applied force never goes below -pretension
+    assert rc.force.min() >= -r.pretension_N - 1e-12
+    assert rc.tension.min() >= -1e-12
+    assert 0.05 < r.extra["slack_fraction_clipped"] < 0.9
+    # losing the pull half of the time costs performance but the loop keeps working
+    assert r.rms_ratio < r.extra["rms_ratio_clipped"] < 1.0
+    assert {"rms_ratio_clipped", "slack_fraction_clipped"} <= set(r.as_dict())
