@@ -5,6 +5,7 @@ import pytest
 
 import casbeam as cb
 from casbeam import paper
+from casbeam._calibration import _Model
 
 CONFIGS = (2, 3, 6)
 
@@ -28,19 +29,84 @@ def _synthetic(truth, rng=None, noise=0.0):
 
 
 TRUTH = {"tip_mass": 0.021, "E": 31e9}
-# ~5 % off the truth.  Known limitation: starting from below (e.g. 19 g / 33 GPa) the
-# trust region jumps to a spurious point near 27 g where the paired model frequencies are
-# discontinuous (under investigation); the start is therefore taken on the other side
-START = {"tip_mass": 0.022, "E": 30e9}
+START = {"tip_mass": 0.022, "E": 30e9}  # ~5 % off the truth
 
 
-def test_recovers_exact_parameters():
-    res = cb.calibrate(_synthetic(TRUTH), ["tip_mass", "E"], initial=START)
+@pytest.mark.parametrize("start", [START, {"tip_mass": 0.019, "E": 33e9}])
+def test_recovers_exact_parameters(start):
+    # The second start (below the truth in mass, above in E) used to end at a spurious
+    # point near 27 g: the data had been generated on a non-principal static equilibrium
+    # of config 6 (direct Newton from the straight rod, tip at y = +0.05 m) while the
+    # iterates stayed on the principal one (y = -0.37 m).  Cold starts now follow load
+    # continuation, so both sides of the truth converge to it.
+    res = cb.calibrate(_synthetic(TRUTH), ["tip_mass", "E"], initial=start)
     # noise-free data from the same model: recovered to the solver tolerance (1e-7 relative)
     for k, v in TRUTH.items():
         assert res.parameters[k] == pytest.approx(v, rel=1e-7)
     assert res.fit.rms_percent < 1e-6 and res.success
     assert res.condition_number < 100  # both identifiable from 3 configs x 10 modes
+
+
+def test_static_branch_is_principal():
+    # Independent reference: an explicit tension sweep 0 -> 5 N (solve_elastica_sweep) stays
+    # on the branch that starts at the unloaded rod.  At these parameters a direct Newton
+    # solve from the straight rod finds another equilibrium; the calibration model must not.
+    beam = paper.TABLE1_BEAM.replace(E=TRUTH["E"])
+    sweep = cb.solve_elastica_sweep(beam, np.linspace(0.0, 5.0, 26), cable=paper.cable(6),
+                                    tip_mass=TRUTH["tip_mass"])
+    direct = cb.solve_elastica(beam, cable=paper.cable(6), tip_mass=TRUTH["tip_mass"])
+    case = cb.CalibrationCase("6", beam, np.ones(10), paper.TABLE2_PLANES[:, 5],
+                              cable=paper.cable(6), tip_mass=TRUTH["tip_mass"])
+    model = _Model([case], (), None, 10, 12, {}, None)
+    model.evaluate(np.zeros(0), jacobian=False)
+    tip = model.warm["6"].tip
+    # both converge to 1e-10 residual: positions agree far below 1e-6 m on the same branch
+    np.testing.assert_allclose(tip, sweep.tip[-1], atol=1e-6)
+    # the other equilibrium exists (if the elastica solver changes, this documents why the
+    # test matters); its tip is tens of centimetres away
+    if np.linalg.norm(direct.tip - sweep.tip[-1]) > 1e-3:
+        assert np.linalg.norm(tip - direct.tip) > 0.1
+
+
+def test_dynamic_tip_mass_jacobian_matches_fd():
+    case = cb.CalibrationCase("6", paper.TABLE1_BEAM, paper.TABLE3[:, 5], paper.TABLE2_PLANES[:, 5],
+                              cable=paper.cable(6), tip_mass=paper.TIP_MASS)
+    names = ("dynamic_tip_mass", "tip_mass", "cable_stiffness")
+    model = _Model([case], names, None, 10, 12,
+                   {"prestress": True, "cable_ground": (0.0, 0.0)}, None)
+    theta = np.array([0.008, paper.TIP_MASS, 1000.0])
+    _, J = model.evaluate(theta)
+    for k, h in enumerate((1e-5, 1e-5, 1e-1)):
+        e = np.zeros(3)
+        e[k] = h
+        fp, _ = model.evaluate(theta + e, jacobian=False)
+        fm, _ = model.evaluate(theta - e, jacobian=False)
+        fd = (fp["6"] - fm["6"]) / (2 * h)
+        # central FD truncation ~ (h/p)^2 ~ 1e-6 and the ~5e-9 eigen-solver noise / h:
+        # 1e-4 relative separates a correct Jacobian from a wrong one by orders of magnitude;
+        # the absolute floor covers modes with an exactly zero derivative (out-of-plane modes
+        # do not feel the in-plane spring) where FD leaves ~1e-12 Hz of rounding
+        np.testing.assert_allclose(J["6"][:, k], fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+    # the dynamic mass leaves the statics alone: its column differs from the static one
+    assert np.max(np.abs(J["6"][:, 0] - J["6"][:, 1])) > 0.01 * np.max(np.abs(J["6"][:, 1]))
+
+
+def test_recovers_dynamic_tip_mass():
+    truth = {"dynamic_tip_mass": 0.006, "E": 33e9}
+    cases = []
+    for c in CONFIGS:
+        probe = cb.CalibrationCase(str(c), paper.TABLE1_BEAM, np.ones(10),
+                                   paper.TABLE2_PLANES[:, c - 1], cable=paper.cable(c),
+                                   tip_mass=paper.TIP_MASS)
+        f = cb.predict([probe], truth).model_hz[str(c)].copy()
+        f[8:] = np.nan
+        cases.append(cb.CalibrationCase(str(c), paper.TABLE1_BEAM, f,
+                                        paper.TABLE2_PLANES[:, c - 1], cable=paper.cable(c),
+                                        tip_mass=paper.TIP_MASS))
+    res = cb.calibrate(cases, list(truth), initial={"dynamic_tip_mass": 0.009})
+    for k, v in truth.items():  # noise-free, same model: solver tolerance
+        assert res.parameters[k] == pytest.approx(v, rel=1e-7)
+    assert res.success
 
 
 def test_recovers_with_noise_within_uncertainty(rng):
@@ -99,12 +165,29 @@ def test_tension_for_tip_reaches_and_reports_unreachable():
         assert np.linalg.norm(st.tip - [0.5, -0.3]) >= far.distance - 1e-9
 
 
-def test_paper_calibration_improves_on_paper_model():
-    pc = cb.calibrate_paper(fit_configs=(2, 3, 6))
-    assert len(pc.fit_configs) <= 3 and pc.test_configs == (1, 4, 5)
-    # measured: held-out 9.8 % RMS vs the paper's own 19.0 % on the same entries
-    assert pc.held_out.rms_percent < 0.6 * pc.paper_rms_percent
-    assert 3.0 < pc.tensions[4] < pc.tensions[5] < 5.0  # between configs 3 and 6
+def test_paper_calibration_meets_held_out_goal():
+    pc = cb.calibrate_paper()
+    assert pc.fit_configs == (2, 3, 6) and pc.test_configs == (1, 4, 5)  # half fitted
+    # issue 4 goal: held-out Table 3 entries within 8 % RMS (measured 6.90 %), the paper's
+    # own Table 2 is 19.0 % on the same 22 entries
+    assert len(pc.held_out.table) == 22
+    assert pc.held_out.rms_percent < 8.0
+    assert pc.paper_rms_percent == pytest.approx(19.0, abs=0.05)
+    # independent recomputation of the held-out RMS from the table rows
+    e = np.array([r["model_hz"] / r["measured_hz"] - 1 for r in pc.held_out.table])
+    assert pc.held_out.rms_percent == pytest.approx(100 * np.sqrt(np.mean(e**2)), rel=1e-12)
+    # configs 4-5 use the Table 2 inference, the same numbers as the paper module
+    assert pc.tensions[4] == paper.INFERRED_TENSIONS[4]
+    assert pc.tensions[5] == paper.INFERRED_TENSIONS[5]
+    # calibrated values physically plausible: effective mass below the 15 g accelerometer,
+    # E within 10 % of Table 1's 35 GPa, spring within a factor 2 of the stated 1 kN/m
+    p = pc.result.parameters
+    assert 0.0 < p["dynamic_tip_mass"] < paper.TIP_MASS
+    assert abs(p["E"] / paper.TABLE1_BEAM.E - 1) < 0.1
+    assert 500 < p["cable_stiffness"] < 2000
+    # the previous default (spring grounded at the anchor) is clearly worse (measured 9.4 %)
+    anchor = cb.calibrate_paper(cable_ground="anchor")
+    assert anchor.held_out.rms_percent > pc.held_out.rms_percent + 1.0
 
 
 def test_bad_input():
@@ -115,5 +198,9 @@ def test_bad_input():
     case = cb.CalibrationCase("a", paper.TABLE1_BEAM, [3.0], cable=paper.cable(2))
     with pytest.raises(ValueError, match="unknown case"):
         cb.calibrate([case], ["tension@b"])
+    with pytest.raises(ValueError, match="needs a cable"):
+        cb.calibrate([cb.CalibrationCase("a", paper.TABLE1_BEAM, [3.0])], ["cable_stiffness"])
+    with pytest.raises(ValueError, match="cable_ground"):
+        cb.calibrate_paper(cable_ground="pulley")
     with pytest.raises(ValueError, match="give exactly one"):
         cb.tension_for_tip(paper.TABLE1_BEAM, paper.cable(2))
