@@ -962,9 +962,16 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         w0, p0 = prob.straight(), p.copy()
         p0[_LAM] = 0.0
     if o["continuation"] != "always":
+        if initial is None:
+            # start Newton from the linear (tangent) solution of the unloaded rod
+            w0 = w0 + prob.tangent(w0, p0, p - p0)
         w, ok, iters, res = prob.newton(w0, p)
-        if not ok:
+        # A converged Newton far from its start may have jumped to another equilibrium (at a
+        # few N the guyed rod has several): accept it only within the continuation's step bound.
+        jumped = ok and np.max(np.abs(w - w0)) > float(o["max_jump"])
+        if not ok or (jumped and o["continuation"] == "auto"):
             w = None
+            w0, p0 = (_warm_vector(prob, initial), p0) if initial is not None else (prob.straight(), p0)
     if w is None:
         if o["continuation"] == "never":
             raise ConvergenceError("Newton did not converge", residual=res,

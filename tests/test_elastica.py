@@ -278,3 +278,15 @@ def test_non_convergence_raises_with_residual_and_hint(table1_beam):
     with pytest.raises(ConvergenceError) as err:
         solve_elastica(table1_beam, cable=paper.cable(6, 5.0), continuation="never", max_iter=1)
     assert err.value.residual > 0 and "Hint" in str(err.value)
+
+
+def test_cold_solve_lands_on_the_principal_branch(table1_beam):
+    # At 31 GPa / 21 g / 5 N a plain Newton from the straight rod converged to a second,
+    # compressed equilibrium (tip above the clamp line); cold solves must instead return the
+    # equilibrium reached continuously from the unloaded rod.
+    beam = table1_beam.replace(E=31e9)
+    cold = solve_elastica(beam, cable=paper.cable(6), tip_mass=0.021)
+    sweep = solve_elastica_sweep(beam, np.linspace(0, 5.0, 26), cable=paper.cable(6),
+                                 tip_mass=0.021)
+    assert np.max(np.abs(cold.tip - sweep.tip[-1])) < 1e-10
+    assert cold.tip[1] < -0.3  # bent down towards the anchor, not compressed upwards
