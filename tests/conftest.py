@@ -1,5 +1,13 @@
 """Shared fixtures: the paper's rod and its static configurations."""
 
+import os
+
+# Small dense linear algebra dominates the suite; a threaded BLAS on a busy 2-core machine
+# made 130x130 eigenvalue problems ~70x slower.  Set before NumPy is first used.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
 import numpy as np
 import pytest
 

@@ -155,13 +155,18 @@ def _reconstruct(cp, pl: Plant, g: float, cap: float, solver: str, timing: dict,
     cpl = _sym(cp.bmat([[R, np.eye(n)], [np.eye(n), S]]))
     capk = (hat_cap or 1.0) * max(1.0, np.linalg.norm(A, 2))
     cons = [_sym(big) << -s * np.eye(k), cpl >> s * np.eye(2 * n),
-            R << cap * np.eye(n), S << cap * np.eye(n),
+            cp.trace(R) <= cap * n, cp.trace(S) <= cap * n,   # linear: cheaper than PSD caps
             cp.bmat([[capk * np.eye(n + m2), cp.bmat([[Ah, Bh], [Ch, Dh]])],
                      [cp.bmat([[Ah, Bh], [Ch, Dh]]).T, capk * np.eye(n + p2)]]) >> 0]
     if hat_cap is None:
         cons = cons[:-1]
     prob = cp.Problem(cp.Maximize(s), cons)
-    _solve(prob, solver, "controller reconstruction", timing, options)
+    opts = dict(options)
+    if solver == "CLARABEL":
+        # an interior point is all we need (the loop is verified afterwards): moderate gaps
+        opts.setdefault("tol_gap_abs", 1e-7)
+        opts.setdefault("tol_gap_rel", 1e-7)
+    _solve(prob, solver, "controller reconstruction", timing, opts)
     if not s.value > 0:
         raise SynthesisError(f"LMI controller reconstruction: no interior point at gamma = {g:.6g}")
     Rv, Sv = np.asarray(R.value), np.asarray(S.value)

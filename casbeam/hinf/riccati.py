@@ -126,12 +126,14 @@ def _partition_bound(pl: Plant) -> float:
 def _ric(H: np.ndarray, n: int):
     """Stabilising solution of the Riccati equation with Hamiltonian H, or (None, reason)."""
     try:
-        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp", overwrite_a=False,
+                               check_finite=False)
     except (np.linalg.LinAlgError, ValueError):
         # reordering fails when eigenvalues sit (numerically) on the imaginary axis
         return None, "Schur reordering failed (eigenvalues on the imaginary axis)", 0.0
-    ev = np.diag(T) if n == 0 else np.linalg.eigvals(T)
-    margin = float(np.min(np.abs(ev.real))) / max(1.0, np.linalg.norm(H, 1))
+    # LAPACK's standardised real Schur form has equal diagonal entries in each 2x2 block, so
+    # diag(T) holds the real parts of all eigenvalues: no second eigenvalue computation
+    margin = float(np.min(np.abs(np.diag(T)))) / max(1.0, np.linalg.norm(H, 1))
     if sdim != n or margin < 1e-12:
         return None, "Hamiltonian has imaginary-axis eigenvalues", margin
     Z11, Z21 = Z[:n, :n], Z[n:, :n]
