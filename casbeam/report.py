@@ -164,13 +164,10 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     # ------------------------------------------------------------------ 3 calibration
     bar.step("calibration against the measurements (Table 3), held-out prediction")
     cal = calibrate_paper()
-    fit_res = np.asarray(cal.result.fit.percent_error, float) if hasattr(
-        cal.result.fit, "percent_error") else None
-    all_err = [e for e in (fit_res, np.asarray(cal.held_out.percent_error, float)
-                           if hasattr(cal.held_out, "percent_error") else None) if e is not None]
-    all_err = np.concatenate([np.ravel(e) for e in all_err]) if all_err else np.array([np.nan])
+    # every measured entry of all six configurations with the calibrated parameters
+    all_err = np.concatenate([cal.result.fit.errors, cal.held_out.errors]) * 100.0
     all_err = all_err[np.isfinite(all_err)]
-    overall = float(np.sqrt(np.mean(all_err**2))) if all_err.size else float("nan")
+    overall = float(np.sqrt(np.mean(all_err**2)))
     res["calibration"] = {"fit_configs": list(cal.fit_configs), "test_configs": list(cal.test_configs),
                           "parameters": cal.result.parameters, "std": cal.result.std,
                           "fit_rms_percent": cal.result.fit.rms_percent,
@@ -229,12 +226,10 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     bar.step("H-infinity design of config 2 by LMI and Riccati, full-order simulations")
     control, designs = {}, {}
     for method in ("lmi", "riccati"):
-        r = simulate.paper_design_case("as_reproduced", method, clipped=True,
-                                       random_duration=4.0 if quick else 10.0)
+        r = simulate.paper_design_case("as_reproduced", method, clipped=True)
         designs[method] = r
         control[method] = r.as_dict()
-    stated = {m: simulate.paper_design_case("as_stated", m, random_duration=4.0 if quick else 10.0)
-              for m in ("riccati",)}
+    stated = {m: simulate.paper_design_case("as_stated", m) for m in ("lmi", "riccati")}
     res["control"] = control
     res["control_as_stated"] = {m: r.as_dict() for m, r in stated.items()}
     res["paper_control_claims"] = {"hinf_norm_open": paper.HINF_NORM_OPEN,
@@ -274,8 +269,7 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
 
     # ------------------------------------------------------------------ 6 pretension
     bar.step("minimum pretension that keeps the cable taut")
-    pre = simulate.min_pretension_taut("as_reproduced", "riccati", require_rms_target=True,
-                                       random_duration=4.0 if quick else 6.0)
+    pre = simulate.min_pretension_taut("as_reproduced", "riccati", require_rms_target=True)
     res["min_pretension_taut_N"] = _finite(pre.tension_N)
     res["min_pretension"] = {"tension_N": _finite(pre.tension_N), "rms_ratio": pre.rms_ratio,
                              "meets_rms_target": pre.meets_rms_target, "converged": pre.converged,
@@ -301,7 +295,19 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     except (AttributeError, TypeError):
         plt.close(fig)
     if rob_json:
-        md += ["```", json.dumps(rob_json, indent=1, default=float)[:4000], "```", ""]
+        keys = ("tensions_N", "stable", "settling_time_closed_s", "rms_ratio", "gain_margin_db",
+                "phase_margin_deg", "modulus_margin")
+        rows = [(lab, *(f"{rob_json[k][i]:.3g}" if not isinstance(rob_json[k][i], bool)
+                        else ("yes" if rob_json[k][i] else "**no**") for k in keys))
+                for i, lab in enumerate(rob_json["labels"])]
+        md += ["The controller designed at config 2, evaluated on the full-order plant of every "
+               "configuration:", "",
+               _md_table(["operating point", "tension [N]", "stable", "settling closed [s]",
+                          "RMS ratio", "gain margin [dB]", "phase margin [deg]",
+                          "modulus margin"], rows), ""]
+        if not all(rob_json["stable"]):
+            md += ["One controller does not hold the whole tension range: designs scheduled over "
+                   "tension (`casbeam.tension_schedule`) are the remedy (see notebook 3).", ""]
 
     # ------------------------------------------------------------------ write
     bar.step("writing report.md and results.json")
