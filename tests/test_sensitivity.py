@@ -35,11 +35,15 @@ def _accurate_freqs(static, fe_options, n_modes=10):
     return np.array(out)
 
 
-def _fd(static, parameter, fe_options, rel=1e-3, floor=1e-2):
-    """Richardson-extrapolated central difference (O(h^4)) of the refined frequencies."""
+def _fd(static, parameter, fe_options, rel=1e-3, zero_step=1e-4):
+    """Richardson-extrapolated central difference (O(h^4)) of the refined frequencies.
+
+    ``zero_step`` is the step of parameters whose value is zero (tip forces): 1e-4 N keeps
+    the eigenvalue round-off (~1e-11 relative) well below the 1e-6 bar; 1e-5 N did not.
+    """
     inp = _static_inputs(static)
     v0 = _get_parameter(inp, fe_options, parameter)
-    h = rel * max(abs(v0), floor)
+    h = rel * abs(v0) if v0 != 0 else zero_step
     D = []
     for hh in (h, 2 * h):
         f = []
@@ -174,7 +178,7 @@ def test_slightly_broken_symmetry_approaches_projected(straight):
                            gravity=0.0, tip_mass=paper.TIP_MASS, tol=TOL)
     d = cb.frequency_sensitivity(st, "tension", **fo)
     assert (0, 1) not in d.degenerate_groups  # split beyond gap_rtol: ordinary formula
-    fd = _fd(st, "tension", fo, rel=1e-3, floor=1e-2)
+    fd = _fd(st, "tension", fo, rel=1e-3)
     np.testing.assert_allclose(np.asarray(d)[:2], fd[:2], rtol=1e-6)
     # continuity: at P = 0.01 N the simple derivatives are within 1 % of the projected ones
     np.testing.assert_allclose(np.asarray(d)[:2], d0[:2], rtol=1e-2)
