@@ -16,6 +16,10 @@ from casbeam.errors import AssumptionError, InaccurateSolutionWarning, Synthesis
 from casbeam.hinf import hinfnorm, hinfsyn, hinfsyn_multimodel, hinfsyn_state_feedback
 from casbeam.lti import LTISystem, is_stable, lft
 
+# Near the optimum Clarabel may report "optimal_inaccurate" (surfaced as a warning by design);
+# these tests verify every closed loop independently, so the warning is expected there.
+_inaccurate_ok = pytest.mark.filterwarnings("ignore::casbeam.errors.InaccurateSolutionWarning")
+
 
 def check_certificate(r, P, nmeas, ncon):
     cl = lft(P, r.controller, nmeas, ncon)
@@ -23,6 +27,7 @@ def check_certificate(r, P, nmeas, ncon):
     assert hinfnorm(cl)[0] <= r.gamma * (1 + 1e-6)
 
 
+@_inaccurate_ok
 def test_skogestad_postlethwaite_2_11_both_methods():
     ex = sp_example_2_11()
     ric = hinfsyn(ex.plant, 1, 1, method="riccati")
@@ -57,6 +62,7 @@ def test_octave_example_zero_optimum():
     check_certificate(r, ex.plant, 1, 1)
 
 
+@_inaccurate_ok
 def test_random_plants_lmi_vs_riccati():
     for seed in range(6):
         for kw in ({}, {"d11": True, "d22": True}):
@@ -182,3 +188,19 @@ def test_flexible_structure_all_methods():
     check_certificate(lmi, P, 1, 1)
     assert abs(lmi.gamma / ric.gamma - 1) < 1e-3            # target: within 1e-3 of Riccati
     assert lmi.closed_loop_norm >= ric.diagnostics["gamma_lower"] * (1 - 1e-6)
+
+
+def test_multimodel_output_feedback_heuristic():
+    from casbeam.hinf import hinfsyn_multimodel_output
+    plants = [scalar_output_feedback(a).plant for a in (-1.0, -0.5, 0.0)]
+    r = hinfsyn_multimodel_output(plants, 1, 1)
+    worst_single = max(scalar_output_feedback(a).gamma_opt for a in (-1.0, -0.5, 0.0))
+    # one controller cannot beat the hardest plant's own optimum (sqrt(2) at a = 0) ...
+    assert r.gamma >= worst_single * (1 - 1e-6)
+    # ... and here the common-Lyapunov heuristic gets within 1 % of it (backoff 1e-2)
+    assert r.gamma <= worst_single * 1.01
+    for P, cl, nrm in zip(plants, r.closed_loops, r.closed_loop_norms):
+        assert is_stable(cl) and nrm <= r.gamma * (1 + 1e-6)
+        assert hinfnorm(lft(P, r.controller))[0] == pytest.approx(nrm, rel=1e-9)
+    with pytest.raises(ValueError, match="D22 = 0"):
+        hinfsyn_multimodel_output([random_plant(0, d22=True)], 1, 1)

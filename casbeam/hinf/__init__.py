@@ -10,7 +10,13 @@ Entry points: :func:`hinfnorm`, :func:`hinfsyn` (``method="riccati"`` or ``"lmi"
 from __future__ import annotations
 
 from ._common import HinfResult
-from .lmi import MultiModelResult, hinfsyn_lmi, hinfsyn_multimodel, hinfsyn_state_feedback
+from .lmi import (
+    MultiModelResult,
+    hinfsyn_lmi,
+    hinfsyn_multimodel,
+    hinfsyn_multimodel_output,
+    hinfsyn_state_feedback,
+)
 from .norm import hinfnorm
 from .plant import disturbance_rejection_plant, mixed_sensitivity_plant
 from .riccati import hinfsyn_riccati
@@ -25,6 +31,7 @@ __all__ = [
     "hinfsyn",
     "hinfsyn_lmi",
     "hinfsyn_multimodel",
+    "hinfsyn_multimodel_output",
     "hinfsyn_riccati",
     "hinfsyn_state_feedback",
     "lowpass_weight",

@@ -431,3 +431,116 @@ def hinfsyn_multimodel(plants: Sequence, ncon: int, *, nmeas: int = 0, solver: s
     diag = {"gamma_opt": gopt, "backoff": bo_used, "solver": solver, "nplants": len(raw), **timing}
     return MultiModelResult(float(gb), static_gain(F), tuple(cls), tuple(norms), "lmi-multimodel",
                             float(t_syn), status, diag)
+
+
+# ------------------------------------------------------------ multi-model output feedback
+
+
+def _xcl_from_rs(R: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """Closed-loop Lyapunov matrix with 11 blocks S (of X) and R (of X^-1), N M' = I - S R."""
+    n = R.shape[0]
+    U, sv, Vt = np.linalg.svd(np.eye(n) - S @ R)
+    N = U * np.sqrt(sv)[None, :]
+    M = Vt.T * np.sqrt(sv)[None, :]
+    Pi1 = np.block([[R, np.eye(n)], [M.T, np.zeros((n, n))]])
+    Pi2 = np.block([[np.eye(n), S], [np.zeros((n, n)), N.T]])
+    X = np.linalg.solve(Pi1.T, Pi2.T).T          # X Pi1 = Pi2
+    return 0.5 * (X + X.T)
+
+
+def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
+                              solver: str = "CLARABEL", backoff: float = 1e-2,
+                              solver_options: dict | None = None) -> MultiModelResult:
+    """One full-order output-feedback controller for several plants (common Lyapunov; heuristic).
+
+    Step 1 minimises gamma over *common* (R, S) satisfying every plant's projected LMIs and the
+    coupling; step 2 fixes the closed-loop Lyapunov matrix built from (R, S) at the level
+    ``(1 + backoff) gamma_1`` and solves one bounded-real LMI per plant for a *common*
+    controller ``[[AK, BK], [CK, DK]]`` (affine once the Lyapunov matrix is fixed), minimising
+    gamma again.  This is only a **sufficient, conservative heuristic** (a common K with a
+    common Lyapunov matrix; step 2 may be infeasible even when a robust controller exists) -
+    every closed loop is verified independently.  Plants must share sizes and state
+    coordinates; D22 must be zero.
+
+    Raises
+    ------
+    SynthesisError
+        If step 2 is infeasible or a closed loop fails verification.
+    """
+    cp = _cvxpy()
+    t0 = time.perf_counter()
+    solver = _check_solver(solver)
+    bo = real_scalar("backoff", backoff, low=0.0, high=1.0)
+    opts = dict(solver_options or {})
+    if isinstance(plants, (str, bytes)) or not hasattr(plants, "__len__") or len(plants) < 1:
+        raise ValueError(f"plants must be a non-empty sequence of plants, got {plants!r}")
+    parts = [as_partitioned(P, nmeas, ncon) for P in plants]
+    if len({pl.dims for _, pl in parts}) != 1:
+        raise ValueError(f"all plants must have the same sizes, got {[pl.dims for _, pl in parts]}")
+    if any(np.any(pl.D22) for _, pl in parts):
+        raise ValueError("hinfsyn_multimodel_output needs D22 = 0 in every plant")
+    # common diagonal scaling from the first plant keeps the state coordinates shared
+    _, t = balance(parts[0][0])
+    pls = [Plant(pl.A / t[:, None] * t[None, :], pl.B1 / t[:, None], pl.B2 / t[:, None],
+                 pl.C1 * t[None, :], pl.C2 * t[None, :], pl.D11, pl.D12, pl.D21, pl.D22)
+           for _, pl in parts]
+    n, m1, m2, p1, p2 = pls[0].dims
+    timing: dict = {}
+    R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
+    eps = 1e-9 * max(1.0, max(np.linalg.norm(pl.A, 2) for pl in pls))
+    cons = []
+    for pl in pls:
+        exprs, cpl = _of_lmis(cp, pl, R, S, g)
+        cons += [E << -eps * np.eye(E.shape[0]) for E in exprs]
+    cons.append(cpl >> 0)
+    status = _solve(cp.Problem(cp.Minimize(g), cons), solver, "multi-model gamma", timing, opts)
+    g1 = float(g.value)
+    gb = g1 * (1.0 + bo) + 1e-2 * bo
+    # interior (R, S) at the backed-off level, bounded so that X_cl stays well conditioned
+    cap = 1e3 * max(1.0, np.linalg.norm(R.value, 2), np.linalg.norm(S.value, 2))
+    s = cp.Variable()
+    cons2 = []
+    for pl in pls:
+        exprs, cpl = _of_lmis(cp, pl, R, S, gb)
+        cons2 += [E << -s * np.eye(E.shape[0]) for E in exprs]
+    cons2 += [cpl >> s * np.eye(2 * n), cp.trace(R) <= cap * n, cp.trace(S) <= cap * n]
+    _solve(cp.Problem(cp.Maximize(s), cons2), solver, "multi-model back-off", timing, opts)
+    X = _xcl_from_rs(np.asarray(R.value), np.asarray(S.value))
+    # common controller for the fixed Lyapunov matrix
+    Om, g2 = cp.Variable((n + m2, n + p2)), cp.Variable()
+    cons3 = []
+    for pl in pls:
+        A0 = sla.block_diag(pl.A, np.zeros((n, n)))
+        Bb = np.block([[np.zeros((n, n)), pl.B2], [np.eye(n), np.zeros((n, m2))]])
+        Cb = np.block([[np.zeros((n, n)), np.eye(n)], [pl.C2, np.zeros((p2, n))]])
+        Acl = A0 + Bb @ Om @ Cb
+        Bcl = np.vstack([pl.B1, np.zeros((n, m1))]) + Bb @ Om @ np.vstack([np.zeros((n, m1)), pl.D21])
+        D12b = np.hstack([np.zeros((p1, n)), pl.D12])
+        Ccl = np.hstack([pl.C1, np.zeros((p1, n))]) + D12b @ Om @ Cb
+        Dcl = pl.D11 + D12b @ Om @ np.vstack([np.zeros((n, m1)), pl.D21])
+        brl = cp.bmat([[Acl.T @ X + X @ Acl, X @ Bcl, Ccl.T],
+                       [Bcl.T @ X, -g2 * np.eye(m1), Dcl.T],
+                       [Ccl, Dcl, -g2 * np.eye(p1)]])
+        cons3.append(_sym(brl) << -eps * np.eye(2 * n + m1 + p1))
+    try:
+        _solve(cp.Problem(cp.Minimize(g2), cons3), solver, "multi-model controller", timing, opts)
+    except SynthesisError as exc:
+        raise SynthesisError(f"multi-model output feedback: no common controller for the fixed "
+                             f"common Lyapunov matrix ({exc}). The method is only a sufficient "
+                             "heuristic; try a larger backoff or a state-feedback / scheduled "
+                             "design") from None
+    O = np.asarray(Om.value)
+    Ks = LTISystem(O[:n, :n], O[:n, n:], O[n:, :n], O[n:, n:])
+    t_syn = time.perf_counter() - t0
+    cls, norms = [], []
+    for i, (Porig, _) in enumerate(parts):
+        ok, cl, nrm, why = verify(Porig, Ks, nmeas, ncon, np.inf)
+        if not ok:
+            raise SynthesisError(f"multi-model output feedback: plant {i}: {why}")
+        cls.append(cl)
+        norms.append(nrm)
+    gam = max(float(g2.value), max(norms))
+    diag = {"gamma_common_rs": g1, "gamma_lmi": float(g2.value), "backoff": bo, "solver": solver,
+            "nplants": len(pls), **timing}
+    return MultiModelResult(gam, Ks, tuple(cls), tuple(norms), "lmi-multimodel-output",
+                            float(t_syn), status, diag)
