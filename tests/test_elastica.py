@@ -290,3 +290,31 @@ def test_cold_solve_lands_on_the_principal_branch(table1_beam):
                                  tip_mass=0.021)
     assert np.max(np.abs(cold.tip - sweep.tip[-1])) < 1e-10
     assert cold.tip[1] < -0.3  # bent down towards the anchor, not compressed upwards
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=15, deadline=None)
+@given(P=st.floats(0.0, 4.0), ax_=st.floats(-0.3, 0.3), ay=st.floats(-0.6, -0.15),
+       m=st.floats(0.0, 0.05), fx=st.floats(-0.3, 0.3), fy=st.floats(-0.3, 0.3),
+       M=st.floats(-0.05, 0.05))
+def test_random_loads_satisfy_global_equilibrium(P, ax_, ay, m, fx, fy, M):
+    beam = paper.TABLE1_BEAM
+    sol = solve_elastica(beam, cable=Cable((ax_, ay), P), tip_mass=m, tip_force=(fx, fy),
+                         tip_moment=M)
+    g = sol.gravity
+    f_tip = P * sol.cable_direction + np.array([fx, fy - m * g])
+    weight = beam.rho * g * beam.area_integral(beam.length)
+    # force balance is exact in the formulation: round-off only
+    assert np.max(np.abs(sol.clamp_force + f_tip - [0.0, weight])) < 1e-10 * max(1.0, P)
+    # moment balance about the clamp needs the computed shape: Gauss quadrature of x rho g A
+    gx, gw = np.polynomial.legendre.leggauss(10)
+    edges = np.linspace(0, beam.length, 49)
+    wmom = 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        s = 0.5 * (a + b) + 0.5 * (b - a) * gx
+        wmom += 0.5 * (b - a) * np.sum(gw * sol.evaluate(s).x * beam.rho * g * beam.area(s))
+    tip = sol.tip
+    total = sol.clamp_moment + M + tip[0] * f_tip[1] - tip[1] * f_tip[0] - wmom
+    assert abs(total) < 1e-9 * max(1.0, P)
