@@ -495,54 +495,12 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
 
 
 # ---------------------------------------------------------------------------------- re-exports
-# studies and inverse problems live in private modules that build on the functions above
-from ._studies import (
-    StudyMap,
-    StudyResult,
-    parameter_map,
-    parameter_study,
-    plot_mode_shape_3d,
-    plot_study_frequencies,
-    plot_study_sensitivities,
-    plot_study_shapes,
-    tension_sweep,
-)
+# studies and inverse problems live in private modules that build on the functions above;
+# their public names are re-exported here (their own __all__ is the single list)
+from . import _calibration, _studies  # noqa: E402
 
-__all__ += [
-    "StudyMap",
-    "StudyResult",
-    "parameter_map",
-    "parameter_study",
-    "plot_mode_shape_3d",
-    "plot_study_frequencies",
-    "plot_study_sensitivities",
-    "plot_study_shapes",
-    "tension_sweep",
-]
-from ._calibration import (
-    CalibrationCase,
-    CalibrationResult,
-    PaperCalibration,
-    Prediction,
-    TensionEstimate,
-    TipPositioning,
-    calibrate,
-    calibrate_paper,
-    identify_tension,
-    predict,
-    tension_for_tip,
-)
-
-__all__ += [
-    "CalibrationCase",
-    "CalibrationResult",
-    "PaperCalibration",
-    "Prediction",
-    "TensionEstimate",
-    "TipPositioning",
-    "calibrate",
-    "calibrate_paper",
-    "identify_tension",
-    "predict",
-    "tension_for_tip",
-]
+for _mod in (_studies, _calibration):
+    for _name in _mod.__all__:
+        globals()[_name] = getattr(_mod, _name)
+    __all__ += list(_mod.__all__)
+del _mod, _name

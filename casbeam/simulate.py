@@ -1718,36 +1718,28 @@ def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
     return ax
 
 
-def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
-    """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm)."""
+def _plot_responses(case, ax, keys, component, **line_kw):
     ax = _axes(ax)
-    for key, lab, col in (("impulse_open", "open loop", "0.6"),
-                          ("impulse_closed", "closed loop", "k")):
+    for key, lab, col in ((keys[0], "open loop", "0.6"), (keys[1], "closed loop", "k")):
         r = case.responses.get(key)
         if r is None:
             continue
         y = r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]
-        ax.plot(r.t, y * 1e3, color=col, label=lab)
+        ax.plot(r.t, y * 1e3, color=col, label=lab, **line_kw)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"tip displacement {component} [mm]")
     ax.legend()
     return ax
+
+
+def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
+    """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm)."""
+    return _plot_responses(case, ax, ("impulse_open", "impulse_closed"), component)
 
 
 def plot_random(case: DesignCaseResult, ax=None, *, component: str = "norm"):
     """Figure 12: tip response to the random X/Y forces, open (grey) vs closed loop (black)."""
-    ax = _axes(ax)
-    for key, lab, col in (("random_open", "open loop", "0.6"),
-                          ("random_closed", "closed loop", "k")):
-        r = case.responses.get(key)
-        if r is None:
-            continue
-        y = r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]
-        ax.plot(r.t, y * 1e3, color=col, lw=0.8, label=lab)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"tip displacement {component} [mm]")
-    ax.legend()
-    return ax
+    return _plot_responses(case, ax, ("random_open", "random_closed"), component, lw=0.8)
 
 
 def plot_robustness(result: RobustnessResult, ax=None):
