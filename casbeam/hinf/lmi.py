@@ -199,7 +199,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     Porig, pl0 = as_partitioned(P, nmeas, ncon)
     D22 = pl0.D22.copy()
     pl = balanced(without_d22(pl0))
-    n, _m1, _m2, _p1, _p2 = pl.dims
+    n = pl.dims[0]
     timing: dict = {}
     eps = 1e-9 * max(1.0, np.linalg.norm(pl.A, 2))
     # stage 1: gamma_opt
@@ -216,7 +216,15 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     for bo in backoffs:
         gb = gamma_opt * (1.0 + bo) + 1e-2 * bo  # absolute part: gamma_opt may be 0
         try:
-            Kn, margin = _reconstruct(cp, pl, gb, cap, solver, timing, opts)
+            try:
+                Kn, margin = _reconstruct(cp, pl, gb, cap, solver, timing, opts)
+            except SynthesisError:
+                # fallback: interior (R, S) of the projected LMIs, then the controller for the
+                # fixed closed-loop Lyapunov matrix (another affine LMI)
+                Rb, Sb = _projected_interior(cp, [pl], gb, cap, solver, timing, opts)
+                Kn, _ = _fixed_lyapunov_controller(cp, [pl], _xcl_from_rs(Rb, Sb), eps, solver,
+                                                   timing, opts)
+                margin = float("nan")
             K = restore_d22(Kn, D22)
         except (SynthesisError, np.linalg.LinAlgError) as exc:
             last = str(exc)
@@ -448,6 +456,46 @@ def _xcl_from_rs(R: np.ndarray, S: np.ndarray) -> np.ndarray:
     return 0.5 * (X + X.T)
 
 
+def _projected_interior(cp, pls, gb, cap, solver, timing, opts):
+    """Maximal-margin (R, S) of the projected LMIs of every plant at level gb (bounded)."""
+    n = pls[0].dims[0]
+    R, S, s = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
+    cons = []
+    for pl in pls:
+        exprs, cpl = _of_lmis(cp, pl, R, S, gb)
+        cons += [E << -s * np.eye(E.shape[0]) for E in exprs]
+    cons += [cpl >> s * np.eye(2 * n), cp.trace(R) <= cap * n, cp.trace(S) <= cap * n]
+    _solve(cp.Problem(cp.Maximize(s), cons), solver, "projected back-off", timing, opts)
+    if not s.value > 0:
+        raise SynthesisError(f"LMI back-off: no interior point at gamma = {gb:.6g}")
+    return np.asarray(R.value), np.asarray(S.value)
+
+
+def _fixed_lyapunov_controller(cp, pls, X, eps, solver, timing, opts):
+    """Common controller [[AK, BK], [CK, DK]] minimising gamma with the closed-loop Lyapunov
+    matrix X fixed (the bounded-real LMI is then affine in the controller), D22 = 0."""
+    n, m1, m2, p1, p2 = pls[0].dims
+    Om, g2 = cp.Variable((n + m2, n + p2)), cp.Variable()
+    cons = []
+    for pl in pls:
+        A0 = sla.block_diag(pl.A, np.zeros((n, n)))
+        Bb = np.block([[np.zeros((n, n)), pl.B2], [np.eye(n), np.zeros((n, m2))]])
+        Cb = np.block([[np.zeros((n, n)), np.eye(n)], [pl.C2, np.zeros((p2, n))]])
+        D21b = np.vstack([np.zeros((n, m1)), pl.D21])
+        D12b = np.hstack([np.zeros((p1, n)), pl.D12])
+        Acl = A0 + Bb @ Om @ Cb
+        Bcl = np.vstack([pl.B1, np.zeros((n, m1))]) + Bb @ Om @ D21b
+        Ccl = np.hstack([pl.C1, np.zeros((p1, n))]) + D12b @ Om @ Cb
+        Dcl = pl.D11 + D12b @ Om @ D21b
+        brl = cp.bmat([[Acl.T @ X + X @ Acl, X @ Bcl, Ccl.T],
+                       [Bcl.T @ X, -g2 * np.eye(m1), Dcl.T],
+                       [Ccl, Dcl, -g2 * np.eye(p1)]])
+        cons.append(_sym(brl) << -eps * np.eye(2 * n + m1 + p1))
+    _solve(cp.Problem(cp.Minimize(g2), cons), solver, "fixed-Lyapunov controller", timing, opts)
+    O = np.asarray(Om.value)
+    return LTISystem(O[:n, :n], O[:n, n:], O[n:, :n], O[n:, n:]), float(g2.value)
+
+
 def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
                               solver: str = "CLARABEL", backoff: float = 1e-2,
                               solver_options: dict | None = None) -> MultiModelResult:
@@ -484,7 +532,7 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
     pls = [Plant(pl.A / t[:, None] * t[None, :], pl.B1 / t[:, None], pl.B2 / t[:, None],
                  pl.C1 * t[None, :], pl.C2 * t[None, :], pl.D11, pl.D12, pl.D21, pl.D22)
            for _, pl in parts]
-    n, m1, m2, p1, p2 = pls[0].dims
+    n, _m1, _m2, _p1, _p2 = pls[0].dims
     timing: dict = {}
     R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
     eps = 1e-9 * max(1.0, max(np.linalg.norm(pl.A, 2) for pl in pls))
@@ -496,41 +544,16 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
     status = _solve(cp.Problem(cp.Minimize(g), cons), solver, "multi-model gamma", timing, opts)
     g1 = float(g.value)
     gb = g1 * (1.0 + bo) + 1e-2 * bo
-    # interior (R, S) at the backed-off level, bounded so that X_cl stays well conditioned
     cap = 1e3 * max(1.0, np.linalg.norm(R.value, 2), np.linalg.norm(S.value, 2))
-    s = cp.Variable()
-    cons2 = []
-    for pl in pls:
-        exprs, cpl = _of_lmis(cp, pl, R, S, gb)
-        cons2 += [E << -s * np.eye(E.shape[0]) for E in exprs]
-    cons2 += [cpl >> s * np.eye(2 * n), cp.trace(R) <= cap * n, cp.trace(S) <= cap * n]
-    _solve(cp.Problem(cp.Maximize(s), cons2), solver, "multi-model back-off", timing, opts)
-    X = _xcl_from_rs(np.asarray(R.value), np.asarray(S.value))
-    # common controller for the fixed Lyapunov matrix
-    Om, g2 = cp.Variable((n + m2, n + p2)), cp.Variable()
-    cons3 = []
-    for pl in pls:
-        A0 = sla.block_diag(pl.A, np.zeros((n, n)))
-        Bb = np.block([[np.zeros((n, n)), pl.B2], [np.eye(n), np.zeros((n, m2))]])
-        Cb = np.block([[np.zeros((n, n)), np.eye(n)], [pl.C2, np.zeros((p2, n))]])
-        Acl = A0 + Bb @ Om @ Cb
-        Bcl = np.vstack([pl.B1, np.zeros((n, m1))]) + Bb @ Om @ np.vstack([np.zeros((n, m1)), pl.D21])
-        D12b = np.hstack([np.zeros((p1, n)), pl.D12])
-        Ccl = np.hstack([pl.C1, np.zeros((p1, n))]) + D12b @ Om @ Cb
-        Dcl = pl.D11 + D12b @ Om @ np.vstack([np.zeros((n, m1)), pl.D21])
-        brl = cp.bmat([[Acl.T @ X + X @ Acl, X @ Bcl, Ccl.T],
-                       [Bcl.T @ X, -g2 * np.eye(m1), Dcl.T],
-                       [Ccl, Dcl, -g2 * np.eye(p1)]])
-        cons3.append(_sym(brl) << -eps * np.eye(2 * n + m1 + p1))
+    Rb, Sb = _projected_interior(cp, pls, gb, cap, solver, timing, opts)
     try:
-        _solve(cp.Problem(cp.Minimize(g2), cons3), solver, "multi-model controller", timing, opts)
+        Ks, g2 = _fixed_lyapunov_controller(cp, pls, _xcl_from_rs(Rb, Sb), eps, solver, timing,
+                                            opts)
     except SynthesisError as exc:
         raise SynthesisError(f"multi-model output feedback: no common controller for the fixed "
                              f"common Lyapunov matrix ({exc}). The method is only a sufficient "
                              "heuristic; try a larger backoff or a state-feedback / scheduled "
                              "design") from None
-    O = np.asarray(Om.value)
-    Ks = LTISystem(O[:n, :n], O[:n, n:], O[n:, :n], O[n:, n:])
     t_syn = time.perf_counter() - t0
     cls, norms = [], []
     for i, (Porig, _) in enumerate(parts):
@@ -539,8 +562,8 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
             raise SynthesisError(f"multi-model output feedback: plant {i}: {why}")
         cls.append(cl)
         norms.append(nrm)
-    gam = max(float(g2.value), max(norms))
-    diag = {"gamma_common_rs": g1, "gamma_lmi": float(g2.value), "backoff": bo, "solver": solver,
+    gam = max(g2, max(norms))
+    diag = {"gamma_common_rs": g1, "gamma_lmi": g2, "backoff": bo, "solver": solver,
             "nplants": len(pls), **timing}
     return MultiModelResult(gam, Ks, tuple(cls), tuple(norms), "lmi-multimodel-output",
                             float(t_syn), status, diag)
