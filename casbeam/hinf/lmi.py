@@ -9,10 +9,12 @@ of the null space of ``[B2', D12']`` and ``N_S`` one of ``[C2, D21]``, a control
     [[R, I], [I, S]] >= 0,
 
 which are affine in (R, S, g): gamma is minimised directly.  No rank assumption on D12 or D21
-(singular problems are fine).  The controller is rebuilt from a *backed-off* solution
-(gamma_b = (1 + backoff) gamma_opt, maximal interior margin, bounded R and S) through the
-closed-loop Lyapunov matrix X_cl and a final SDP in the controller matrices (the bounded-real
-lemma is affine in them once X_cl is fixed), minimising their spectral norm for conditioning.
+(singular problems are fine).  The controller is rebuilt at a *backed-off* level
+gamma_b = (1 + backoff) gamma_opt (+ 1e-2 backoff absolute): a maximal-margin interior point of
+the linearised full LMI of Scherer, Gahinet & Chilali (1997) gives the controller in closed
+form; if that SDP has no interior point, a maximal-margin (R, S) of the projected LMIs defines
+the closed-loop Lyapunov matrix X_cl and one more LMI (affine in the controller once X_cl is
+fixed) gives the controller.  Every closed loop is verified by :func:`hinfnorm`.
 """
 
 from __future__ import annotations
