@@ -29,18 +29,26 @@ def cases():
     }
 
 
+# Baseline tolerances chosen as the loosest that still give tip errors <= 1e-8 m on both cases
+# (measured: shooting rtol 1e-8 -> 3e-10 m; solve_bvp tol 1e-7 -> 2e-10 m), so that every
+# method is timed at (at least) the same accuracy as collocation's defaults.
+SETTINGS = {"collocation": {}, "shooting": {"rtol": 1e-8}, "solve_bvp": {"tol": 1e-7}}
+
+
 def run(quick=False):
     repeat = 3 if quick else 7
     records = []
     for name, case in cases().items():
         beam, kw = case["beam"], case["kw"]
         ref = solve_elastica(beam, n_intervals=48, degree=7, **kw)
-        sol = {m: solve_elastica(beam, method=m, **kw) for m in ("collocation", "shooting", "solve_bvp")}
+        sol = {m: solve_elastica(beam, method=m, **kw, **o) for m, o in SETTINGS.items()}
         for m, s in sol.items():
+            o = SETTINGS[m]
             err = float(np.max(np.abs(s.tip - ref.tip)))
-            cold = median_time(lambda m=m: solve_elastica(beam, method=m, **kw), repeat=repeat,
-                               min_time=0.02)
-            warm = median_time(lambda m=m, s=s: solve_elastica(beam, method=m, initial=s, **kw),
+            cold = median_time(lambda m=m, o=o: solve_elastica(beam, method=m, **kw, **o),
+                               repeat=repeat, min_time=0.02)
+            warm = median_time(lambda m=m, s=s, o=o: solve_elastica(beam, method=m, initial=s,
+                                                                    **kw, **o),
                                repeat=repeat, min_time=0.02)
             records.append(dict(case=name, method=m, tip_error_m=err, cold_s=cold, warm_s=warm,
                                 n_unknowns=int(s.stats.get("n_unknowns", -1))))
@@ -51,11 +59,16 @@ def run(quick=False):
                                                          tip_mass=paper.TIP_MASS),
                             repeat=repeat, min_time=0.05)
 
+    sweep_fast = median_time(lambda: solve_elastica_sweep(beam, P, cable=paper.cable(1),
+                                                          tip_mass=paper.TIP_MASS,
+                                                          check_branch=False),
+                             repeat=repeat, min_time=0.05)
+
     def shooting_sweep():
         prev = None
         for p in P:
             prev = solve_elastica(beam, cable=paper.cable(1, p), tip_mass=paper.TIP_MASS,
-                                  method="shooting", initial=prev)
+                                  method="shooting", initial=prev, **SETTINGS["shooting"])
     sweep_sh = median_time(shooting_sweep, repeat=1, min_time=0.0)
     # one exact gradient (all parameters) vs central finite differences of tip(tension)
     kw = dict(cable=paper.cable(6), tip_mass=paper.TIP_MASS)
@@ -74,7 +87,8 @@ def run(quick=False):
     t_exact = median_time(exact, repeat=repeat)
     t_fd = median_time(fd, repeat=repeat)
     grad_err = float(np.max(np.abs(exact() - fd())) / np.max(np.abs(exact())))
-    return dict(records=records, sweep100_collocation_s=sweep_col, sweep100_shooting_s=sweep_sh,
+    return dict(records=records, sweep100_collocation_s=sweep_col,
+                sweep100_collocation_nobranch_s=sweep_fast, sweep100_shooting_s=sweep_sh,
                 gradient_exact_s=t_exact, gradient_fd_s=t_fd, gradient_rel_diff=grad_err)
 
 
@@ -92,7 +106,8 @@ def main(argv=None):
     print(table(rows, ["case", "method", "tip err [m]", "unknowns", "cold [ms]", "warm [ms]",
                        "cold/colloc", "warm/colloc"]))
     warm6 = next(r for r in res["records"] if r["case"] == "config6" and r["method"] == "collocation")
-    print(f"\n100-point tension sweep 0..5 N: collocation {res['sweep100_collocation_s'] * 1e3:.1f} ms, "
+    print(f"\n100-point tension sweep 0..5 N: collocation {res['sweep100_collocation_s'] * 1e3:.1f} ms "
+          f"({res['sweep100_collocation_nobranch_s'] * 1e3:.1f} ms without the branch check), "
           f"shooting {res['sweep100_shooting_s'] * 1e3:.0f} ms "
           f"({res['sweep100_shooting_s'] / res['sweep100_collocation_s']:.0f}x)")
     print(f"exact gradient (IFT, all 12 parameters) {res['gradient_exact_s'] * 1e3:.3f} ms = "

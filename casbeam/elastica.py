@@ -428,6 +428,8 @@ class _Collocation:
         elif solver in ("newton", "fast_newton"):
             opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
         self.rf = ca.rootfinder("rf", solver, self.g, opts)
+        # predictor-corrector steps: a corrector needing many iterations means "step too long"
+        self.rf_short = ca.rootfinder("rf_short", solver, self.g, {**opts, "max_iter": 8})
         self._maps = {}
         # pointwise field evaluation (for evaluate() and its derivatives)
         X = ca.SX.sym("X", 4)
@@ -527,10 +529,11 @@ class _Collocation:
         sign = np.prod(np.sign(fac.U.diagonal())) * _parity(fac.perm_r) * _parity(fac.perm_c)
         return fac.solve, Jp.toarray(), int(sign)
 
-    def newton(self, w0, p):
+    def newton(self, w0, p, short=False):
         """One root-finder call; returns (w, converged, iterations, residual)."""
-        w = np.asarray(self.rf(w0, p)).ravel()
-        stats = self.rf.stats()
+        rf = self.rf_short if short else self.rf
+        w = np.asarray(rf(w0, p)).ravel()
+        stats = rf.stats()
         res = self.residual_norm(w, p)
         # the residual is checked here: a failed Newton can report a stale success flag
         ok = res <= self.tol and np.all(np.isfinite(w))
@@ -541,11 +544,33 @@ class _Collocation:
         return -spla.splu(Jw).solve(Jp @ dp)
 
     def continuation(self, w_a, p_a, p_b, max_jump, min_step=1e-6, stats=None, max_steps=2000):
-        """Pseudo-arclength continuation of g(w, p_a + t (p_b - p_a)) = 0 from t = 0 to t = 1.
+        """Solution at p_b reached continuously from (w_a, p_a) along p_a + t (p_b - p_a).
 
-        Follows the solution curve through limit points (where natural continuation in t
-        fails), so the result is the equilibrium reached *continuously* from (w_a, p_a).
+        Natural continuation in t with a tangent predictor (fast: CasADi's Newton per step)
+        while its steps stay large; from where they shrink below 1/64 (a limit point ahead),
+        pseudo-arclength continuation, which follows the curve around folds.
         """
+        t, dt, w = 0.0, 1.0, w_a
+        steps = 0
+        while t < 1.0 and dt >= 1.0 / 64:
+            dt = min(dt, 1.0 - t)
+            w_pred = w + dt * self.tangent(w, p_a + t * (p_b - p_a), p_b - p_a)
+            w_new, ok, it, _ = self.newton(w_pred, p_a + (t + dt) * (p_b - p_a), short=True)
+            steps += 1
+            if ok and np.max(np.abs(w_new - w_pred)) <= max_jump:
+                t, w = t + dt, w_new
+                dt *= 2.0 if it <= 4 else 1.0
+            else:
+                dt *= 0.5
+        if stats is not None:
+            stats["continuation_steps"] = stats.get("continuation_steps", 0) + steps
+        if t >= 1.0:
+            return w
+        p_t = p_a + t * (p_b - p_a)
+        return self._arclength(w, p_t, p_b, max_jump, min_step, stats, max_steps)
+
+    def _arclength(self, w_a, p_a, p_b, max_jump, min_step, stats, max_steps):
+        """Pseudo-arclength continuation of g(w, p_a + t (p_b - p_a)) = 0 from t = 0 to t = 1."""
         dp = p_b - p_a
         n = self.n
 
@@ -965,7 +990,7 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         if initial is None:
             # start Newton from the linear (tangent) solution of the unloaded rod
             w0 = w0 + prob.tangent(w0, p0, p - p0)
-        w, ok, iters, res = prob.newton(w0, p)
+        w, ok, iters, res = prob.newton(w0, p, short=initial is None)
         # A converged Newton far from its start may have jumped to another equilibrium (at a
         # few N the guyed rod has several): accept it only within the continuation's step bound.
         jumped = ok and np.max(np.abs(w - w0)) > float(o["max_jump"])
@@ -1032,7 +1057,8 @@ def _assemble_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity, me
 
 def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass: float = 0.0,
                          tip_force: Sequence[float] = (0.0, 0.0), tip_moment: float = 0.0,
-                         gravity: float = 9.81, progress: bool = False, **options) -> ElasticaSweep:
+                         gravity: float = 9.81, progress: bool = False, check_branch: bool = True,
+                         **options) -> ElasticaSweep:
     """Solve along a sequence of cable tensions, warm-starting each from the last.
 
     The path is followed continuously from the first tension (put 0 first to stay
@@ -1050,6 +1076,9 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
         Anchor and stiffness (its own tension is ignored).
     progress : bool
         Show a tqdm progress bar.
+    check_branch : bool
+        Compute the sign of det(dg/dw) at every point (one sparse LU each, about half the
+        cost of a warm solve) to detect singular points; ``jacobian_sign`` is 0 when off.
     **options
         Collocation options of :func:`solve_elastica`.
 
@@ -1081,11 +1110,13 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
         sol = solve_elastica(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
                              tip_moment=tip_moment, gravity=gravity, initial=prev, **options)
         sols.append(sol)
-        signs.append(_jacobian_sign(sol))
+        signs.append(_jacobian_sign(sol) if check_branch else 0)
         prev = sol
     signs = np.array(signs)
     changes = np.flatnonzero(np.diff(signs) != 0)
-    if changes.size == 0:
+    if not check_branch:
+        branch = f"continued from tension {values[0]:g} N (singular points not checked)"
+    elif changes.size == 0:
         branch = f"principal branch, continued from tension {values[0]:g} N (no singular point crossed)"
     else:
         at = ", ".join(f"{values[i]:g}-{values[i + 1]:g} N" for i in changes)
