@@ -47,6 +47,8 @@ __all__ = ["MultiModelResult", "hinfsyn_lmi", "hinfsyn_multimodel", "hinfsyn_sta
 
 _SOLVERS = ("CLARABEL", "SCS")
 _BACKOFFS = (1e-4, 1e-3, 1e-2, 0.1, 0.3, 1.0)
+#: back-offs tried by the closed-form reconstruction (cheap: one hinfnorm each)
+_EXPLICIT_BACKOFFS = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 
 
 def _cvxpy():
@@ -181,6 +183,62 @@ def _reconstruct(cp, pl: Plant, g: float, cap: float, solver: str, timing: dict,
     return LTISystem(AK, BK, CK, DK), float(s.value)
 
 
+def _augmented(pl: Plant):
+    """Closed loop with a full-order controller as an affine map of ``Om = [[AK, BK], [CK, DK]]``.
+
+    Returns ``(A0, B0, C0, Bb, Cb, D12b, D21b)`` with ``Acl = A0 + Bb Om Cb``,
+    ``Bcl = B0 + Bb Om D21b``, ``Ccl = C0 + D12b Om Cb``, ``Dcl = D11 + D12b Om D21b`` (D22 = 0).
+    """
+    n, m1, m2, p1, p2 = pl.dims
+    Z = np.zeros
+    A0 = sla.block_diag(pl.A, Z((n, n)))
+    B0 = np.vstack([pl.B1, Z((n, m1))])
+    C0 = np.hstack([pl.C1, Z((p1, n))])
+    Bb = np.block([[Z((n, n)), pl.B2], [np.eye(n), Z((n, m2))]])
+    Cb = np.block([[Z((n, n)), np.eye(n)], [pl.C2, Z((p2, n))]])
+    D12b = np.hstack([Z((p1, n)), pl.D12])
+    D21b = np.vstack([Z((n, m1)), pl.D21])
+    return A0, B0, C0, Bb, Cb, D12b, D21b
+
+
+def _explicit_controller(pl: Plant, X: np.ndarray, g: float) -> LTISystem:
+    """Full-order controller for a fixed closed-loop Lyapunov matrix ``X`` in closed form.
+
+    The bounded-real LMI of the closed loop is ``Psi + U' Om V + V' Om' U < 0`` with
+    ``Om = [[AK, BK], [CK, DK]]`` (Gahinet & Apkarian 1994, eq. 3.4).  With ``U' = Q1 Ru``
+    (QR) and ``Q2`` spanning ``ker U``, the Schur complement on the ``Q2'Psi Q2 < 0`` block
+    turns it into ``L(T) = L0 + T H + H'T' + T G T' < 0`` in ``T = Ru Om`` (``G >= 0``), whose
+    matrix minimiser is ``T = -H' G^+``: no SDP is needed (the projection conditions on
+    ``(R, S)`` are what make ``L(T) < 0`` attainable).  The result is verified by the caller.
+    """
+    n, m1, m2, p1, p2 = pl.dims
+    A0, B0, C0, Bb, Cb, D12b, D21b = _augmented(pl)
+    psi = np.block([[A0.T @ X + X @ A0, X @ B0, C0.T],
+                    [B0.T @ X, -g * np.eye(m1), pl.D11.T],
+                    [C0, pl.D11, -g * np.eye(p1)]])
+    U = np.hstack([Bb.T @ X, np.zeros((n + m2, m1)), D12b.T])
+    V = np.hstack([Cb, D21b, np.zeros((n + p2, p1))])
+    r = U.shape[0]
+    Q, Ru = np.linalg.qr(U.T, mode="complete")
+    Ru = Ru[:r]
+    pt = Q.T @ psi @ Q
+    p11, p12, p22 = pt[:r, :r], pt[:r, r:], _sym(pt[r:, r:])
+    try:
+        c22 = np.linalg.cholesky(-p22)            # the ker-U projection must be negative definite
+    except np.linalg.LinAlgError:
+        raise SynthesisError("explicit controller: the projected LMI is not negative definite at "
+                             f"gamma = {g:.6g}") from None
+    V1, V2 = V @ Q[:, :r], V @ Q[:, r:]
+    W = sla.cho_solve((c22, True), np.hstack([p12.T, V2.T]))    # (-p22)^-1 [p21, V2']
+    H = V1 + V2 @ W[:, :r]
+    G = _sym(V2 @ W[:, r:])
+    T = -np.linalg.lstsq(G, H, rcond=1e-14)[0].T
+    Om = sla.solve_triangular(Ru, T)
+    if not np.all(np.isfinite(Om)):
+        raise SynthesisError(f"explicit controller: non-finite controller at gamma = {g:.6g}")
+    return LTISystem(Om[:n, :n], Om[:n, n:], Om[n:, :n], Om[n:, n:])
+
+
 def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: float | None = None,
                 solver_options: dict | None = None) -> HinfResult:
     """H-infinity output-feedback synthesis by the Gahinet-Apkarian projected LMIs.
@@ -215,18 +273,36 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     # R, S grow as gamma -> gamma_opt; the bound only keeps the interior point finite
     cap = 1e3 * max(1.0, np.linalg.norm(R1, 2), np.linalg.norm(S1, 2))
     last, best = "", None
-    for bo in backoffs:
+    # 1) closed-form controllers from the stage-1 point itself (no further SDP): (c R1, c S1)
+    # with c = 1 + bo satisfies the projected LMIs at c * gamma_opt and the coupling strictly
+    # (S - R^-1 >= (c - 1/c) R^-1), so X_cl is well defined; each candidate is verified and the
+    # best verified closed loop is kept (each costs one hinfnorm, not an SDP)
+    for bo in (_EXPLICIT_BACKOFFS if backoff is None else backoffs):
         gb = gamma_opt * (1.0 + bo) + 1e-2 * bo  # absolute part: gamma_opt may be 0
+        c = 1.0 + max(bo, 1e-9)
+        try:
+            K = restore_d22(_explicit_controller(pl, _xcl_from_rs(c * R1, c * S1), gb), D22)
+        except (SynthesisError, np.linalg.LinAlgError) as exc:
+            last = str(exc)
+            continue
+        ok, cl, nrm, last = verify(Porig, K, nmeas, ncon, gb)
+        if ok and (best is None or nrm < best[0]):
+            # certified at its own, independently computed norm (<= the LMI level gb)
+            best = (nrm, K, cl, nrm, bo, gb, "explicit", time.perf_counter() - t0)
+    # 2) fallback: maximal-margin interior points at backed-off levels (more SDPs)
+    for bo in (() if best is not None else backoffs):
+        gb = gamma_opt * (1.0 + bo) + 1e-2 * bo
         try:
             try:
-                Kn, margin = _reconstruct(cp, pl, gb, cap, solver, timing, opts)
+                Kn, _margin = _reconstruct(cp, pl, gb, cap, solver, timing, opts)
+                how = "linearised full LMI"
             except SynthesisError:
-                # fallback: interior (R, S) of the projected LMIs, then the controller for the
-                # fixed closed-loop Lyapunov matrix (another affine LMI)
+                # interior (R, S) of the projected LMIs, then the controller for the fixed
+                # closed-loop Lyapunov matrix (another affine LMI)
                 Rb, Sb = _projected_interior(cp, [pl], gb, cap, solver, timing, opts)
                 Kn, _ = _fixed_lyapunov_controller(cp, [pl], _xcl_from_rs(Rb, Sb), eps, solver,
                                                    timing, opts)
-                margin = float("nan")
+                how = "fixed Lyapunov matrix"
             K = restore_d22(Kn, D22)
         except (SynthesisError, np.linalg.LinAlgError) as exc:
             last = str(exc)
@@ -239,16 +315,16 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         # valid design: it is certified at its own, independently computed norm
         achieved = max(gb, nrm)
         if best is None or achieved < best[0]:
-            best = (achieved, K, cl, nrm, bo, gb, margin, t_syn)
+            best = (achieved, K, cl, nrm, bo, gb, how, t_syn)
         if ok:
             break
     if best is None:
         raise SynthesisError(f"LMI synthesis: the controller reconstruction failed for every "
                              f"back-off (last: {last}). gamma_opt = {gamma_opt:.6g}. Hint: try "
                              "solver='CLARABEL', a larger backoff or method='riccati'")
-    achieved, K, cl, nrm, bo, gb, margin, t_syn = best
+    achieved, K, cl, nrm, bo, gb, how, t_syn = best
     diag = {"gamma_opt": gamma_opt, "backoff": bo, "lmi_level": gb, "solver": solver, **timing,
-            "reconstruction_margin": margin}
+            "reconstruction": how}
     return result(achieved, K, cl, nrm, "lmi", t_syn, status, diag)
 
 
