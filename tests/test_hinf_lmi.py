@@ -204,3 +204,51 @@ def test_multimodel_output_feedback_heuristic():
         assert hinfnorm(lft(P, r.controller))[0] == pytest.approx(nrm, rel=1e-9)
     with pytest.raises(ValueError, match="D22 = 0"):
         hinfsyn_multimodel_output([random_plant(0, d22=True)], 1, 1)
+
+
+@_inaccurate_ok
+def test_closed_form_reconstruction_meets_the_1e3_target():
+    """The controller is rebuilt in closed form from the stage-1 (R, S) (no second SDP) and the
+    certified design is within the issue's 1e-3 of the Riccati optimum on every plant here."""
+    from hinf_examples import modal_chain_plant
+    P = modal_chain_plant(3, seed=1)
+    ric = hinfsyn(P, 1, 1, method="riccati")
+    lmi = hinfsyn(P, 1, 1, method="lmi")
+    check_certificate(lmi, P, 1, 1)
+    assert lmi.diagnostics["reconstruction"] == "explicit"
+    # lightly damped chain: the closed-form design reaches the Riccati bisection bracket
+    # [gamma_lower, gamma] (1e-6 wide) to 1e-5 (measured 4e-7; the SDP optimum is 1.5e-5 off)
+    assert ric.diagnostics["gamma_lower"] * (1 - 1e-6) <= lmi.gamma <= ric.gamma * (1 + 1e-5)
+    for seed in range(6):
+        for kw in ({}, {"d11": True, "d22": True}):
+            P = random_plant(seed, **kw)
+            ric = hinfsyn(P, 1, 1, method="riccati")
+            lmi = hinfsyn(P, 1, 1, method="lmi")
+            assert lmi.diagnostics["reconstruction"] == "explicit"
+            # issue target 1e-3 (measured worst 8e-4, seed 0 with D11/D22); gamma is the
+            # independently computed closed-loop norm, so it is a real, verified design
+            assert abs(lmi.gamma / ric.gamma - 1) < 1e-3
+            assert lmi.gamma == pytest.approx(lmi.closed_loop_norm, rel=1e-12)
+
+
+def test_explicit_controller_unit():
+    """The closed-form minimiser solves the fixed-Lyapunov bounded-real LMI it is built from."""
+    from casbeam.hinf._common import Plant
+    from casbeam.hinf.lmi import _explicit_controller, _xcl_from_rs
+    # scalar plant a = 0 (gamma_opt = sqrt 2): R = S = r with r^2 > 1 satisfies the coupling
+    # strictly and, for r = 1.5 at gamma = 2, both projected LMIs (-2 r + r^2/g + ... < 0)
+    pl = Plant(np.zeros((1, 1)), np.array([[1.0, 0.0]]), np.array([[1.0]]),
+               np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
+               np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), np.zeros((1, 1)))
+    g = 2.0
+    X = _xcl_from_rs(np.eye(1) * 1.5, np.eye(1) * 1.5)
+    K = _explicit_controller(pl, X, g)
+    P = LTISystem(pl.A, np.hstack([pl.B1, pl.B2]), np.vstack([pl.C1, pl.C2]),
+                  np.block([[pl.D11, pl.D12], [pl.D21, pl.D22]]))
+    cl = lft(P, K, 1, 1)
+    A, B, C, D = cl.matrices()
+    brl = np.block([[A.T @ X + X @ A, X @ B, C.T], [B.T @ X, -g * np.eye(2), D.T],
+                    [C, D, -g * np.eye(2)]])
+    # X certifies ||T_zw|| < g for this K: the LMI is negative definite (margin >> rounding)
+    assert np.linalg.eigvalsh(0.5 * (brl + brl.T)).max() < -1e-6
+    assert is_stable(cl) and hinfnorm(cl)[0] < g

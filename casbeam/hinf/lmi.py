@@ -8,13 +8,17 @@ of the null space of ``[B2', D12']`` and ``N_S`` one of ``[C2, D21]``, a control
     diag(N_S, I)' [[A'S + S A, S B1, C1'], [B1' S, -g I, D11'], [C1, D11, -g I]] diag(N_S, I) < 0
     [[R, I], [I, S]] >= 0,
 
-which are affine in (R, S, g): gamma is minimised directly.  No rank assumption on D12 or D21
-(singular problems are fine).  The controller is rebuilt at a *backed-off* level
-gamma_b = (1 + backoff) gamma_opt (+ 1e-2 backoff absolute): a maximal-margin interior point of
-the linearised full LMI of Scherer, Gahinet & Chilali (1997) gives the controller in closed
-form; if that SDP has no interior point, a maximal-margin (R, S) of the projected LMIs defines
-the closed-loop Lyapunov matrix X_cl and one more LMI (affine in the controller once X_cl is
-fixed) gives the controller.  Every closed loop is verified by :func:`hinfnorm`.
+which are affine in (R, S, g): gamma is minimised directly (one SDP).  No rank assumption on
+D12 or D21 (singular problems are fine).  The controller is rebuilt without a further SDP:
+(c R, c S) with c = 1 + backoff is a point of the projected LMIs at c gamma_opt with a strict
+coupling, it defines the closed-loop Lyapunov matrix X_cl, and for fixed X_cl the bounded-real
+LMI ``Psi + U' Om V + V' Om' U < 0`` has the closed-form matrix minimiser used by
+:func:`_explicit_controller`.  Several back-offs are tried (each costs one :func:`hinfnorm`) and
+the best verified closed loop is kept.  Only if none verifies, the older SDP reconstructions
+run at backed-off levels: a maximal-margin interior point of the linearised full LMI of
+Scherer, Gahinet & Chilali (1997), else a maximal-margin (R, S) of the projected LMIs and one
+more LMI in the controller for the fixed X_cl.  Every closed loop is verified by
+:func:`hinfnorm`.
 """
 
 from __future__ import annotations
@@ -73,6 +77,11 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
     """Solve a CVXPY problem, accumulate compile/solve times, map bad statuses to errors."""
     cp = _cvxpy()
     opts = dict(options)
+    if solver == "CLARABEL":
+        # the LMIs are dense (every entry depends on every R, S entry), so chordal
+        # decomposition only adds overlap variables; off, it was as fast (n = 40: 29.6 s) and
+        # more accurate on the beam design plant (gamma_opt 3.6e-5 vs 8.7e-4 off Riccati)
+        opts.setdefault("chordal_decomposition_enable", False)
     if solver == "SCS":
         opts.setdefault("eps_abs", 1e-7)
         opts.setdefault("eps_rel", 1e-7)
@@ -222,7 +231,7 @@ def _explicit_controller(pl: Plant, X: np.ndarray, g: float) -> LTISystem:
     Q, Ru = np.linalg.qr(U.T, mode="complete")
     Ru = Ru[:r]
     pt = Q.T @ psi @ Q
-    p11, p12, p22 = pt[:r, :r], pt[:r, r:], _sym(pt[r:, r:])
+    p12, p22 = pt[:r, r:], _sym(pt[r:, r:])
     try:
         c22 = np.linalg.cholesky(-p22)            # the ker-U projection must be negative definite
     except np.linalg.LinAlgError:
@@ -244,12 +253,24 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     """H-infinity output-feedback synthesis by the Gahinet-Apkarian projected LMIs.
 
     Use through :func:`casbeam.hinfsyn` (``method="lmi"``).  ``backoff`` is the relative gamma
-    back-off of the controller reconstruction (default: tried in turn 1e-4, 1e-3, 1e-2, 0.1,
-    0.3, 1 until the reconstructed closed loop verifies).  The returned ``gamma`` is the
-    larger of the LMI level used and the independently computed closed-loop norm (if solver
-    inaccuracy puts the norm slightly above the level, the controller is kept and certified
-    at its true norm; the best stable design over the back-offs tried is returned).  ``diagnostics`` holds ``gamma_opt`` (the SDP
-    optimum), the compile and solver times, the solver name and the back-off used.
+    back-off of the controller reconstruction (default: the closed-form reconstruction tries
+    1e-6, 1e-5, 1e-4, 1e-3, 1e-2 and keeps the best verified loop; if none verifies, the SDP
+    reconstructions try 1e-4, 1e-3, 1e-2, 0.1, 0.3, 1 in turn).  The returned ``gamma`` is the
+    independently computed closed-loop norm of the closed-form design (it is <= the LMI level
+    it was built for); for an SDP-reconstructed design it is the larger of the LMI level and
+    that norm (a norm slightly above the level, from solver inaccuracy, is certified at its
+    true value).  ``diagnostics`` holds ``gamma_opt`` (the SDP optimum), the compile and solver
+    times, the solver name, the back-off and LMI level used and ``reconstruction``
+    (``"explicit"``, ``"linearised full LMI"`` or ``"fixed Lyapunov matrix"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> r = hinfsyn_lmi(P, 1, 1)
+    >>> bool(abs(r.gamma - np.sqrt(2)) < 1e-4)
+    True
     """
     cp = _cvxpy()
     t0 = time.perf_counter()
