@@ -125,6 +125,34 @@ def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = T
     return records
 
 
+def beam_design_records() -> list[dict]:
+    """Riccati vs LMI (Clarabel) on the paper's beam design plant (order 7, as reproduced).
+
+    The generalized plant is ``design_controller(paper_plant("as_reproduced"), weights=
+    paper_weights("as_reproduced"))``'s ``prob.generalized`` (two in-plane modes, Figure 8
+    weights); stored under the JSON key ``"beam"`` (not in ``records``: no model order).
+    """
+    import casbeam
+    from casbeam.simulate import design_controller, paper_weights
+    prob, _ = design_controller(casbeam.paper_plant("as_reproduced"),
+                                weights=paper_weights("as_reproduced"), method="riccati")
+    P = LTISystem(*prob.generalized)
+    out = []
+    for m in ("riccati", "lmi-clarabel"):
+        t = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = hinfsyn(P, 1, 1, method=m.split("-")[0])
+        wall = time.perf_counter() - t
+        cl = lft(P, r.controller, 1, 1)
+        out.append({"plant": "beam design (as_reproduced)", "order": P.nstates, "method": m,
+                    "gamma": r.gamma, "gamma_opt": r.diagnostics.get("gamma_opt"),
+                    "gamma_lower": r.diagnostics.get("gamma_lower"), "wall_time": wall,
+                    "solver_time": r.diagnostics.get("solver_time"),
+                    "closed_loop_norm": float(hinfnorm(cl)[0]) if is_stable(cl) else float("inf")})
+    return out
+
+
 def _ratios(records: list[dict]) -> None:
     base = {r["order"]: r for r in records if r["method"] == "riccati" and r.get("closed_loop_norm")}
     for r in records:
@@ -170,13 +198,20 @@ def main(argv=None) -> list[dict]:
     recs = run(orders, tuple(a.methods), a.seed, verbose=True, scs_max_order=a.scs_max_order)
     print()
     print_table(recs)
+    try:
+        beam = beam_design_records()
+    except Exception as exc:  # noqa: BLE001 - the beam model is another stage's work
+        beam = [{"status": f"error: {type(exc).__name__}: {str(exc)[:200]}"}]
+    print("\nbeam design plant:")
+    for b in beam:
+        print("  " + ", ".join(f"{k}={_fmt(v) if isinstance(v, float) else v}" for k, v in b.items()))
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     import casbeam
     meta = {"python": platform.python_version(), "machine": platform.machine(),
             "casbeam": casbeam.__version__, "orders": list(orders), "seed": a.seed,
             "scs_max_order": a.scs_max_order}
-    out.write_text(json.dumps({"meta": meta, "records": recs}, indent=2, default=float))
+    out.write_text(json.dumps({"meta": meta, "records": recs, "beam": beam}, indent=2, default=float))
     print(f"\nwrote {out}")
     return recs
 
