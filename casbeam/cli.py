@@ -250,8 +250,27 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``casbeam`` command; returns the exit code."""
+    """Entry point of the ``casbeam`` command; returns the exit code.
+
+    casbeam's work is many small dense linear-algebra problems, which a multi-threaded BLAS
+    slows down (3.6x for ``reproduce`` on a busy 2-core machine); the command therefore runs
+    with ``CASBEAM_BLAS_THREADS`` BLAS threads (default 1).
+    """
+    import os
+
+    from threadpoolctl import threadpool_limits
+
     args = _parser().parse_args(argv)
+    threads = os.environ.get("CASBEAM_BLAS_THREADS", "1")
+    if not threads.isdigit() or int(threads) < 1:
+        print(f"casbeam: error: CASBEAM_BLAS_THREADS must be a positive integer, got {threads!r}",
+              file=sys.stderr)
+        return 2
+    with threadpool_limits(limits=int(threads), user_api="blas"):
+        return _run(args)
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except CaseError as exc:
