@@ -221,7 +221,8 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     plant partition.  The bisection is geometric on gamma and stops when
     ``gamma_upper / gamma_lower - 1 <= gamma_tol``; the central controller is built at the
     smallest feasible gamma found and independently verified (if the verification fails from
-    rounding near the optimum, gamma is backed off by factors ``1 + 10^k gamma_tol``).
+    rounding near the optimum, gamma is backed off by factors ``1 + 10^(k/2) gamma_tol``,
+    k = 1..10).
 
     Raises
     ------
@@ -289,8 +290,10 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     gamma_opt = hi
     # central controller at hi, verified against the original plant
     last = ""
-    for k in range(6):
-        g = hi if k == 0 else gamma_opt * (1.0 + gamma_tol * 10.0**k)
+    # back-off in half decades: near the optimum the central controller is ill-conditioned
+    # and may fail verification; the smallest back-off that verifies is kept
+    for k in range(11):
+        g = hi if k == 0 else gamma_opt * (1.0 + gamma_tol * 10.0 ** (k / 2))
         if k > 0:
             okk, dhi = test(g)
             if not okk:
