@@ -69,3 +69,14 @@ def test_malformed_case_gives_one_line_and_exit_code_2(tmp_path, text, field):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(path) in lines[0] and field in lines[0]
     assert "Traceback" not in proc.stderr
+
+
+def test_design_command_matches_the_library(capsys):
+    case = str(cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml"))
+    assert cli.main(["design", case, "--json", "--method", "riccati"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # the case file is the paper's config 2 with the text's parameters ("as stated")
+    ref = __import__("casbeam").simulate.paper_design_case("as_stated", "riccati")
+    assert out["stable"] and out["closed_loop_norm"] <= out["gamma"] * (1 + 1e-6)
+    assert out["settling_time_open_s"] == pytest.approx(ref.settling_time_open_s, rel=1e-6)
+    assert out["gamma"] == pytest.approx(ref.gamma, rel=1e-6)
