@@ -84,10 +84,29 @@ def run(quick=False):
         a = solve_elastica(beam, cable=paper.cable(6, 5 + h), tip_mass=paper.TIP_MASS, initial=base)
         b = solve_elastica(beam, cable=paper.cable(6, 5 - h), tip_mass=paper.TIP_MASS, initial=base)
         return (a.tip - b.tip) / (2 * h)
+    # root-finder plugins: speed (cold/warm, config 6) and robustness (direct Newton from the
+    # linear solution, no continuation, on a grid of tensions 0.5..10 N and anchors)
+    solvers = {}
+    grid = [(P, a) for P in np.linspace(0.5, 10.0, 8) for a in ((0.04, -0.233), (0.3, -0.6))]
+    for solver in ("newton", "fast_newton", "kinsol"):
+        o = dict(solver=solver)
+        s0 = solve_elastica(beam, **kw, **o)
+        cold = median_time(lambda o=o: solve_elastica(beam, **kw, **o), repeat=repeat, min_time=0.02)
+        warm = median_time(lambda o=o, s0=s0: solve_elastica(beam, initial=s0, **kw, **o),
+                           repeat=repeat, min_time=0.02)
+        ok = 0
+        for P, a in grid:
+            try:
+                solve_elastica(beam, cable=paper.cable(1, P).replace(anchor=a),
+                               tip_mass=paper.TIP_MASS, continuation="never", **o)
+                ok += 1
+            except Exception:  # noqa: BLE001 - counting failures is the point
+                pass
+        solvers[solver] = dict(cold_s=cold, warm_s=warm, direct_success=ok, cases=len(grid))
     t_exact = median_time(exact, repeat=repeat)
     t_fd = median_time(fd, repeat=repeat)
     grad_err = float(np.max(np.abs(exact() - fd())) / np.max(np.abs(exact())))
-    return dict(records=records, sweep100_collocation_s=sweep_col,
+    return dict(records=records, solvers=solvers, sweep100_collocation_s=sweep_col,
                 sweep100_collocation_nobranch_s=sweep_fast, sweep100_shooting_s=sweep_sh,
                 gradient_exact_s=t_exact, gradient_fd_s=t_fd, gradient_rel_diff=grad_err)
 
@@ -115,6 +134,10 @@ def main(argv=None):
           f"{res['gradient_exact_s'] / warm6['warm_s']:.2f}x a warm solve; "
           f"central FD (1 parameter) {res['gradient_fd_s'] * 1e3:.3f} ms; "
           f"relative difference {res['gradient_rel_diff']:.1e}")
+    print("\nroot finders (config 6; robustness = direct Newton without continuation):")
+    print(table([(k, f"{v['cold_s'] * 1e3:.2f}", f"{v['warm_s'] * 1e3:.3f}",
+                  f"{v['direct_success']}/{v['cases']}") for k, v in res["solvers"].items()],
+                ["solver", "cold [ms]", "warm [ms]", "direct success"]))
     path = write_json("bench_elastica", res)
     print(f"wrote {path}")
 

@@ -230,8 +230,10 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
         designs[method] = r
         control[method] = r.as_dict()
     stated = {m: simulate.paper_design_case("as_stated", m) for m in ("lmi", "riccati")}
+    rod2 = simulate.paper_design_case("as_reproduced", "riccati", rod="control")
     res["control"] = control
     res["control_as_stated"] = {m: r.as_dict() for m, r in stated.items()}
+    res["control_rod_1185"] = {"riccati": rod2.as_dict()}
     res["paper_control_claims"] = {"hinf_norm_open": paper.HINF_NORM_OPEN,
                                    "hinf_norm_closed": paper.HINF_NORM_CLOSED,
                                    "settling_closed_s": "< 0.5", "settling_open_s": "> 5",
@@ -251,11 +253,20 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
             plt.close(fig)
             continue
         figs[name] = _fig(out / f"control_{name}.png", fig)
+    def settle(case, key):
+        # settling_time returns the window end when the response has not settled within it
+        v = getattr(case, key)
+        window = case.responses["impulse_open"].t[-1] if "impulse_open" in case.responses else None
+        return f"> {window:.0f}" if window is not None and v >= window else f"{v:.3g}"
+
     crow = []
-    for label, d in [(f"{m} (as reproduced)", control[m]) for m in control] + \
-                    [(f"{m} (as stated)", res["control_as_stated"][m]) for m in stated]:
-        crow.append((label, f"{d['gamma']:.4g}", f"{d['settling_time_open_s']:.2f}",
-                     f"{d['settling_time_closed_s']:.3f}", f"{d['rms_ratio']:.3f}",
+    labelled = ([(f"{m} (as reproduced)", designs[m]) for m in designs]
+                + [(f"{m} (as stated)", c) for m, c in stated.items()]
+                + [("riccati, 1.185 m control rod (as reproduced)", rod2)])
+    for label, case in labelled:
+        d = case.as_dict()
+        crow.append((label, f"{d['gamma']:.4g}", settle(case, "settling_time_open_s"),
+                     settle(case, "settling_time_closed_s"), f"{d['rms_ratio']:.3f}",
                      f"{d.get('rms_ratio_clipped', float('nan')):.3f}",
                      f"{d.get('slack_fraction_clipped', float('nan')):.2f}"))
     md += ["## 5. H-infinity control (config 2, designed on 2 in-plane modes, "
