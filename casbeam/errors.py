@@ -8,13 +8,15 @@ what failed and what to try next.
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
-    "CasbeamError",
-    "ConvergenceError",
-    "SynthesisError",
     "AssumptionError",
+    "CasbeamError",
     "CasbeamWarning",
+    "ConvergenceError",
     "InaccurateSolutionWarning",
+    "SynthesisError",
 ]
 
 
@@ -37,7 +39,7 @@ class ConvergenceError(CasbeamError):
         self.residual = float(residual)
         self.hint = hint
         full = message
-        if residual == residual:  # not NaN
+        if not math.isnan(self.residual):
             full += f" (residual {residual:.3e})"
         if hint:
             full += f". Hint: {hint}"

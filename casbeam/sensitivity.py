@@ -497,7 +497,7 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
 # ---------------------------------------------------------------------------------- re-exports
 # studies and inverse problems live in private modules that build on the functions above;
 # their public names are re-exported here (their own __all__ is the single list)
-from . import _calibration, _studies  # noqa: E402
+from . import _calibration, _studies  # noqa: E402, I001
 
 for _mod in (_studies, _calibration):
     for _name in _mod.__all__:

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
@@ -291,8 +293,6 @@ def test_cold_solve_lands_on_the_principal_branch(table1_beam):
     assert np.max(np.abs(cold.tip - sweep.tip[-1])) < 1e-10
     assert cold.tip[1] < -0.3  # bent down towards the anchor, not compressed upwards
 
-
-from hypothesis import given, settings, strategies as st  # noqa: E402
 
 
 @settings(max_examples=15, deadline=None)
