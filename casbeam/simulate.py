@@ -587,6 +587,23 @@ class _Region:
         return Phi[:n, :n] @ X + Phi[:n, n:] @ Ue
 
 
+def _loop_parts(cl: ClosedLoop, saturate: bool):
+    """Pieces of a closed loop shared by the nonlinear integrators.
+
+    Returns (plant, n_disturbances, plant ABCD (first order), controller ABCD, lag time
+    constant, actuator gain, half dead-zone width, lowest cable force).
+    """
+    P = cl.plant
+    nw = P.n_disturbances
+    abcd = P.structural.first_order()
+    if np.any(abcd[3][-1, nw:] != 0):
+        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
+                           "sensor (no static correction); simulate the full-order plant")
+    fmin = -P.pretension if (saturate and P.pretension is not None) else -np.inf
+    return (P, nw, abcd, cl.controller, P.actuator.time_constant, P.actuator.gain,
+            0.5 * P.actuator.dead_zone, fmin)
+
+
 def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
     """Exact integration of the piecewise-linear loop (dead zone, slack clip, lag).
 
@@ -602,18 +619,8 @@ def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
     """
     from scipy.optimize import brentq
 
-    P = cl.plant
-    nw = P.n_disturbances
-    As, Bs, Cs, Ds = P.structural.first_order()
-    if np.any(Ds[-1, nw:] != 0):
-        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
-                           "sensor (no static correction); simulate the full-order plant")
-    Ak, Bk, Ck, Dk = cl.controller
+    P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, h, fmin = _loop_parts(cl, saturate)
     ns, nk = As.shape[0], Ak.shape[0]
-    lag = P.actuator.time_constant
-    g = P.actuator.gain
-    h = 0.5 * P.actuator.dead_zone
-    fmin = -P.pretension if (saturate and P.pretension is not None) else -np.inf
     nf = 0 if lag is None else 1
     n = ns + nf + nk
     m = nw + 2  # [w; n; 1]
@@ -803,18 +810,9 @@ def _crosses_inside(R, X, Ue, elems, key, left, taus):
 
 def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
     """Radau integration of the loop with dead zone / lag / slack clip (see module notes)."""
-    P = cl.plant
-    nw = P.n_disturbances
-    As, Bs, Cs, Ds = P.structural.first_order()  # full order (closed_loop used full_order)
-    if np.any(Ds[-1, nw:] != 0):
-        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
-                           "sensor (no static correction); simulate the full-order plant")
-    Ak, Bk, Ck, Dk = cl.controller
+    # full order (closed_loop used full_order)
+    P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, half, f_min = _loop_parts(cl, saturate)
     ns, nk = As.shape[0], Ak.shape[0]
-    lag = P.actuator.time_constant
-    g = P.actuator.gain
-    half = 0.5 * P.actuator.dead_zone
-    f_min = -P.pretension if (saturate and P.pretension is not None) else -np.inf
     nf = 0 if lag is None else 1
     # state layout: [structural (ns); lag (nf); controller (nk)] = closed-loop layout of cl
     Bw, bu = Bs[:, :nw], Bs[:, nw]
