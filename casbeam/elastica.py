@@ -543,14 +543,15 @@ class _Collocation:
         Jw, Jp = self.jacobians(w, p)
         return -spla.splu(Jw).solve(Jp @ dp)
 
-    def continuation(self, w_a, p_a, p_b, max_jump, min_step=1e-6, stats=None, max_steps=2000):
+    def continuation(self, w_a, p_a, p_b, max_jump, min_step=1e-6, stats=None, max_steps=2000,
+                     first_step=1.0):
         """Solution at p_b reached continuously from (w_a, p_a) along p_a + t (p_b - p_a).
 
         Natural continuation in t with a tangent predictor (fast: CasADi's Newton per step)
         while its steps stay large; from where they shrink below 1/64 (a limit point ahead),
         pseudo-arclength continuation, which follows the curve around folds.
         """
-        t, dt, w = 0.0, 1.0, w_a
+        t, dt, w = 0.0, first_step, w_a
         steps = 0
         while t < 1.0 and dt >= 1.0 / 64:
             dt = min(dt, 1.0 - t)
@@ -1005,7 +1006,9 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         if initial is not None and not _same_problem(initial, beam, cable):
             w0, p0 = prob.straight(), p.copy()
             p0[_LAM] = 0.0
-        w = prob.continuation(w0, p0, p, float(o["max_jump"]), stats=stats)
+        # the full step from the unloaded rod was just tried (and failed): start at half
+        first = 0.5 if (initial is None and o["continuation"] == "auto") else 1.0
+        w = prob.continuation(w0, p0, p, float(o["max_jump"]), stats=stats, first_step=first)
         res = prob.residual_norm(w, p)
     if not res <= o["tol"]:
         raise ConvergenceError("collocation solve failed", residual=res,
