@@ -156,8 +156,14 @@ class TaperedBeam:
         return np.unique(self._table[0])
 
     def diameter(self, s) -> np.ndarray | float:
-        """Diameter ``D(s)`` [m] at arc length(s) ``s`` [m] (vectorised)."""
+        """Diameter ``D(s)`` [m] at arc length(s) ``s`` [m] (vectorised).
+
+        ``s`` must be finite and lie in ``[0, length]`` (a relative round-off of 1e-9 is
+        accepted); outside the rod the linear taper would extrapolate to a zero or negative
+        diameter, so a ValueError is raised instead.
+        """
         s_arr = np.asarray(s, dtype=float)
+        self._check_s(s_arr)
         if self.profile is None:
             d = self.d_root + (self.d_tip - self.d_root) * (s_arr / self.length)
         elif self._table is not None:
@@ -165,6 +171,16 @@ class TaperedBeam:
         else:
             d = np.asarray(self.profile(s_arr), dtype=float).reshape(s_arr.shape)
         return d if d.ndim else float(d)
+
+    def _check_s(self, s_arr: np.ndarray) -> None:
+        # one min/max pass: cheap next to the interpolation, and NaN fails both comparisons
+        if s_arr.size == 0:
+            return
+        lo, hi = float(np.min(s_arr)), float(np.max(s_arr))
+        tol = 1e-9 * self.length
+        if not (lo >= -tol and hi <= self.length + tol):
+            raise ValueError(f"s must be finite and lie in [0, length={self.length}] m, got "
+                             f"values in [{lo!r}, {hi!r}]")
 
     def area(self, s):
         """Cross-section area ``pi D^2 / 4`` [m^2]."""
@@ -195,8 +211,12 @@ class TaperedBeam:
         return self.rho * self.area(s)
 
     def area_integral(self, s) -> np.ndarray | float:
-        """Integral of ``A`` from 0 to ``s`` [m^3] (exact for tables and the linear taper)."""
+        """Integral of ``A`` from 0 to ``s`` [m^3] (exact for tables and the linear taper).
+
+        ``s`` in ``[0, length]`` [m], as for :meth:`diameter`.
+        """
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        self._check_s(s_arr)
         if self.profile is None:
             d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
             u = s_arr / L
