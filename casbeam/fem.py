@@ -532,6 +532,9 @@ def build_fe_model_from_geometry(
                              f"[{s[0]}, {s[-1]}]")
         s = np.clip(s, 0.0, beam.length)
     orient = _v.finite_array("orientation", orientation, shape=(3,))
+    if not np.linalg.norm(orient) > 0.0:
+        # a zero vector defines no element frame (the parallel test below cannot catch it)
+        raise ValueError(f"orientation must be a nonzero 3-vector, got {orientation!r}")
     if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or n_gauss < 1:
         raise ValueError(f"n_gauss must be an integer >= 1, got {n_gauss!r}")
     _, _, n2 = _frames(X, orient)
@@ -695,6 +698,9 @@ def build_fe_model(
     X = np.c_[np.asarray(ev.x, float), np.asarray(ev.y, float), np.zeros(s.size)]
     cable = static.cable
     mt = static.tip_mass if tip_mass is None else _v.nonnegative("tip_mass", tip_mass)
+    if cable_stiffness is not None:
+        # validated here too: without a cable the value is unused, but a bad one is still a bug
+        cable_stiffness = _v.nonnegative("cable_stiffness", cable_stiffness)
     anchor = ground = None
     k = 0.0
     tension = 0.0

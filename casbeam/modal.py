@@ -22,6 +22,7 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
+from . import _validate as _v
 from .errors import ConvergenceError, InaccurateSolutionWarning
 from .fem import FEModel
 
@@ -143,6 +144,9 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
                          "free DOFs)")
     if method not in ("auto", "dense", "sparse"):
         raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
+    tol = _v.positive("tol", tol)
+    if sigma is not None:
+        sigma = _v.real_scalar("sigma", sigma)
     if method == "auto":
         method = "dense" if n <= DENSE_MAX_DOF else "sparse"
     if method == "sparse" and n_modes >= n:
