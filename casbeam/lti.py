@@ -209,7 +209,8 @@ def parallel(sys1, sys2) -> LTISystem:
     """Parallel connection ``y = sys1(u) + sys2(u)``."""
     g1, g2 = as_lti(sys1), as_lti(sys2)
     if g1.shape != g2.shape:
-        raise ValueError(f"parallel: shapes differ, {g1.shape} vs {g2.shape}")
+        raise ValueError(f"parallel: sys1 and sys2 must have the same (outputs, inputs) shape, "
+                         f"got {g1.shape} and {g2.shape}")
     return LTISystem(sla.block_diag(g1.A, g2.A), np.vstack([g1.B, g2.B]),
                      np.hstack([g1.C, g2.C]), g1.D + g2.D)
 
@@ -374,7 +375,10 @@ def similarity_transform(sys, T) -> LTISystem:
     """State change ``x = T x_new``: returns ``(T^{-1} A T, T^{-1} B, C T, D)``."""
     g = as_lti(sys)
     T = finite_array("T", T, shape=(g.nstates, g.nstates))
-    Ti = np.linalg.inv(T)
+    try:
+        Ti = np.linalg.inv(T)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"T must be invertible, got a singular {T.shape} matrix") from None
     return LTISystem(Ti @ g.A @ T, Ti @ g.B, g.C @ T, g.D)
 
 

@@ -16,6 +16,16 @@ def _order(order) -> int:
     return order
 
 
+def _crossover(crossover) -> tuple[float, float]:
+    """``(w_c, mag)`` from a frequency [rad/s] or a ``(frequency, magnitude)`` pair."""
+    if isinstance(crossover, (tuple, list)):
+        if len(crossover) != 2:
+            raise ValueError(f"crossover must be a frequency or (frequency, magnitude), got {crossover!r}")
+        return (positive("crossover frequency", crossover[0]),
+                positive("crossover magnitude", crossover[1]))
+    return positive("crossover", crossover), 1.0
+
+
 def _chain(section: LTISystem, order: int) -> LTISystem:
     out = section
     for _ in range(order - 1):
@@ -55,13 +65,7 @@ def makeweight(dc_gain: float, crossover, hf_gain: float, order: int = 1) -> LTI
     """
     d = positive("dc_gain", dc_gain)
     h = positive("hf_gain", hf_gain)
-    if isinstance(crossover, (tuple, list)):
-        if len(crossover) != 2:
-            raise ValueError(f"crossover must be a frequency or (frequency, magnitude), got {crossover!r}")
-        wc = positive("crossover frequency", crossover[0])
-        mag = positive("crossover magnitude", crossover[1])
-    else:
-        wc, mag = positive("crossover", crossover), 1.0
+    wc, mag = _crossover(crossover)
     N = _order(order)
     if not (d > mag > h or d < mag < h):
         raise ValueError(f"crossover magnitude {mag!r} must lie strictly between dc_gain = {d!r} "
@@ -78,6 +82,9 @@ def lowpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) ->
 
     See :func:`makeweight` for the formula; raises ValueError if ``dc_gain <= hf_gain``.
     """
+    # every argument is checked on its own first, so the error names the bad one
+    _crossover(crossover)
+    _order(order)
     if positive("dc_gain", dc_gain) <= positive("hf_gain", hf_gain):
         raise ValueError(f"a low-pass weight needs dc_gain > hf_gain, got {dc_gain!r} <= {hf_gain!r}")
     return makeweight(dc_gain, crossover, hf_gain, order)
@@ -88,6 +95,9 @@ def highpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) -
 
     See :func:`makeweight`; raises ValueError if ``dc_gain >= hf_gain``.
     """
+    # every argument is checked on its own first, so the error names the bad one
+    _crossover(crossover)
+    _order(order)
     if positive("dc_gain", dc_gain) >= positive("hf_gain", hf_gain):
         raise ValueError(f"a high-pass weight needs dc_gain < hf_gain, got {dc_gain!r} >= {hf_gain!r}")
     return makeweight(dc_gain, crossover, hf_gain, order)
