@@ -156,6 +156,21 @@ def series_disturbance(t, values, directions: Sequence[str] = ("x", "y")) -> Dis
     return Disturbance("series", t=t, values=vals, directions=dirs)
 
 
+def _count(name: str, value, low: int) -> int:
+    """``value`` as an int >= ``low``; integral floats (``100.0``) are accepted as before."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer >= {low}, got {value!r}")
+    try:
+        v = int(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be an integer >= {low}, got {value!r}") from None
+    if v != value:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if v < low:
+        raise ValueError(f"{name} must be >= {low}, got {value!r}")
+    return v
+
+
 def band_limited_noise(n_samples: int, dt: float, *, n_channels: int = 1, rms: float = 1.0,
                        bandwidth: float = 50.0, seed: int | None = 0, order: int = 4
                        ) -> np.ndarray:
@@ -191,13 +206,10 @@ def band_limited_noise(n_samples: int, dt: float, *, n_channels: int = 1, rms: f
     >>> np.allclose(np.sqrt(np.mean(w**2, axis=0)), 1.0)
     True
     """
-    n = int(n_samples)
-    if n < 16:
-        raise ValueError(f"n_samples must be >= 16, got {n_samples!r}")
+    n = _count("n_samples", n_samples, 16)
     dt = _v.positive("dt", dt)
-    k = int(n_channels)
-    if k < 1:
-        raise ValueError(f"n_channels must be >= 1, got {n_channels!r}")
+    k = _count("n_channels", n_channels, 1)
+    order = _count("order", order, 1)
     rms = _v.nonnegative("rms", rms)
     nyq = 0.5 / dt
     bw = _v.real_scalar("bandwidth", bandwidth, low=0.0, high=nyq, low_open=True, high_open=True)
@@ -944,11 +956,13 @@ def settling_time(t, y, band: float = 0.02) -> float:
     >>> round(settling_time(tt, np.exp(-tt)), 3)  # exp(-t) = 0.02 at t = ln 50
     3.912
     """
-    t = np.asarray(t, dtype=float)
-    a = np.abs(np.asarray(y, dtype=float))
+    t = _v.finite_array("t", t)
+    a = np.abs(_v.finite_array("y", y))
     band = _v.real_scalar("band", band, low=0.0, high=1.0, low_open=True, high_open=True)
     if a.shape != t.shape:
         raise ValueError(f"y must have the shape of t {t.shape}, got {a.shape}")
+    if t.ndim == 1 and np.any(np.diff(t) < 0):
+        raise ValueError("t must be non-decreasing (sample times in order)")
     peak = a.max() if a.size else 0.0
     if peak == 0.0:
         return float(t[0])

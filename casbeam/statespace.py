@@ -438,6 +438,12 @@ def structural_model(M, K, B, Cq, *, Cv=None, damping=None, input_names=None,
     n = M.shape[0]
     if M.shape != (n, n) or K.shape != (n, n):
         raise ValueError(f"M and K must be square of the same size, got {M.shape} and {K.shape}")
+    for name, a in (("M", M), ("K", K)):
+        # the eigen-solvers symmetrise; a visibly non-symmetric input is a user error, not
+        # round-off (FE assembly is symmetric to ~1e-16 relative)
+        if np.max(np.abs(a - a.T), initial=0.0) > 1e-8 * max(np.max(np.abs(a), initial=0.0), 1e-300):
+            raise ValueError(f"{name} must be symmetric, got max |{name} - {name}^T| = "
+                             f"{np.max(np.abs(a - a.T)):.3e} (max |{name}| = {np.max(np.abs(a)):.3e})")
     B = _v.finite_array("B", B)
     B = B.reshape(n, -1) if B.ndim == 1 else B
     Cq = np.atleast_2d(_v.finite_array("Cq", Cq))
@@ -558,6 +564,9 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
     if not isinstance(actuator, Actuator) or not isinstance(sensor, Sensor):
         raise TypeError("actuator must be an Actuator and sensor a Sensor")
 
+    if not all(hasattr(model, a) for a in ("M", "K", "tip_node", "cable_direction")):
+        raise TypeError(f"model must be an FEModel (from casbeam.build_fe_model), got "
+                        f"{type(model).__name__}")
     M = _dense("model.M", model.M)
     K = _dense("model.K", model.K)
     n = M.shape[0]
@@ -629,11 +638,31 @@ def plant_from_arrays(M, K, B_w, b_u, C_q, *, C_v=None, damping=None, actuator=N
     (('w_x', 'u'), ('y0', 'sensor'))
     """
     B_w = np.atleast_2d(_v.finite_array("B_w", B_w))
-    n = _dense("M", M).shape[0]
+    M_arr = _dense("M", M)
+    n = M_arr.shape[0]
+    # explicit shape checks: a bare reshape would fail with numpy's message, naming no argument
+    if M_arr.shape != (n, n):
+        raise ValueError(f"M must be a square (n, n) matrix, got shape {M_arr.shape}")
+    K_arr = _dense("K", K)
+    if K_arr.shape != (n, n):
+        raise ValueError(f"K must have the shape of M {(n, n)}, got {K_arr.shape}")
+    if B_w.size % n or (B_w.shape[0] != n and B_w.shape != (1, n)):
+        raise ValueError(f"B_w must have shape (n, nw) = ({n}, nw), got {B_w.shape}")
     B_w = B_w.reshape(n, -1)
-    b_u = _v.finite_array("b_u", b_u).reshape(n, 1)
+    b_u = _v.finite_array("b_u", b_u)
+    if b_u.size != n:
+        raise ValueError(f"b_u must have n = {n} entries, got shape {b_u.shape}")
+    b_u = b_u.reshape(n, 1)
     C_q = np.atleast_2d(_v.finite_array("C_q", C_q))
-    srow = C_q[-1] if sensor_row is None else _v.finite_array("sensor_row", sensor_row).reshape(n)
+    if C_q.shape[1] != n:
+        raise ValueError(f"C_q must have shape (p, n) = (p, {n}), got {C_q.shape}")
+    if sensor_row is None:
+        srow = C_q[-1]
+    else:
+        srow = _v.finite_array("sensor_row", sensor_row)
+        if srow.size != n:
+            raise ValueError(f"sensor_row must have n = {n} entries, got shape {srow.shape}")
+        srow = srow.reshape(n)
     Cq = np.vstack([C_q, srow])
     Cv = np.zeros_like(Cq)
     if C_v is not None:
