@@ -144,7 +144,14 @@ class LTISystem:
 
 
 def static_gain(D) -> LTISystem:
-    """A static gain ``y = D u`` as an :class:`LTISystem` with no states."""
+    """A static gain ``y = D u`` as an :class:`LTISystem` with no states.
+
+    Examples
+    --------
+    >>> from casbeam import static_gain
+    >>> static_gain([[2.0, 0.0]]).shape    # (outputs, inputs)
+    (1, 2)
+    """
     D = finite_array("D", D)
     if D.ndim == 0:
         D = D.reshape(1, 1)
@@ -155,7 +162,14 @@ def static_gain(D) -> LTISystem:
 
 
 def from_control(sys) -> LTISystem:
-    """Convert a python-control ``StateSpace`` (or ``TransferFunction``) to :class:`LTISystem`."""
+    """Convert a python-control ``StateSpace`` (or ``TransferFunction``) to :class:`LTISystem`.
+
+    Examples
+    --------
+    >>> import control
+    >>> from_control(control.tf([1.0], [1.0, 1.0])).nstates
+    1
+    """
     try:
         import control
     except ImportError as exc:  # pragma: no cover
@@ -175,6 +189,14 @@ def as_lti(obj: Any) -> LTISystem:
     Accepts an :class:`LTISystem` (returned as is), a python-control ``StateSpace`` or
     ``TransferFunction``, an ``(A, B, C, D)`` tuple/list, a 2-D array (static gain) or a real
     scalar (1x1 static gain).
+
+    Examples
+    --------
+    >>> from casbeam import as_lti
+    >>> as_lti(([[-1.0]], [[1.0]], [[1.0]], [[0.0]])).nstates
+    1
+    >>> as_lti(2.0).shape    # a scalar is a 1x1 static gain
+    (1, 1)
     """
     if isinstance(obj, LTISystem):
         return obj
@@ -194,7 +216,16 @@ def as_lti(obj: Any) -> LTISystem:
 
 
 def series(sys1, sys2) -> LTISystem:
-    """Series connection ``y = sys2(sys1(u))`` (``sys1`` first; same order as ``control.series``)."""
+    """Series connection ``y = sys2(sys1(u))`` (``sys1`` first; same order as ``control.series``).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import series, static_gain
+    >>> float(dcgain(series(g, static_gain([[3.0]])))[0, 0])
+    3.0
+    """
     g1, g2 = as_lti(sys1), as_lti(sys2)
     if g2.ninputs != g1.noutputs:
         raise ValueError(f"series: sys2 has {g2.ninputs} inputs but sys1 has {g1.noutputs} outputs")
@@ -206,7 +237,16 @@ def series(sys1, sys2) -> LTISystem:
 
 
 def parallel(sys1, sys2) -> LTISystem:
-    """Parallel connection ``y = sys1(u) + sys2(u)``."""
+    """Parallel connection ``y = sys1(u) + sys2(u)``.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import parallel
+    >>> float(dcgain(parallel(g, g))[0, 0])
+    2.0
+    """
     g1, g2 = as_lti(sys1), as_lti(sys2)
     if g1.shape != g2.shape:
         raise ValueError(f"parallel: sys1 and sys2 must have the same (outputs, inputs) shape, "
@@ -216,7 +256,16 @@ def parallel(sys1, sys2) -> LTISystem:
 
 
 def append(*systems) -> LTISystem:
-    """Block-diagonal stacking: inputs and outputs concatenated, no coupling."""
+    """Block-diagonal stacking: inputs and outputs concatenated, no coupling.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import append
+    >>> append(g, g).shape
+    (2, 2)
+    """
     gs = [as_lti(s) for s in systems]
     if not gs:
         raise ValueError("append needs at least one system")
@@ -274,7 +323,16 @@ def lft(P, K, nmeas: int | None = None, ncon: int | None = None) -> LTISystem:
 
 
 def feedback(sys1, sys2, sign: int = -1) -> LTISystem:
-    """Closed loop ``y = sys1 (r + sign * sys2 y)`` (negative feedback by default)."""
+    """Closed loop ``y = sys1 (r + sign * sys2 y)`` (negative feedback by default).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import feedback, static_gain
+    >>> float(dcgain(feedback(g, static_gain([[1.0]])))[0, 0])    # 1 / (s + 2)
+    0.5
+    """
     G, K = as_lti(sys1), as_lti(sys2)
     if sign not in (-1, 1):
         raise ValueError(f"sign must be -1 or +1, got {sign!r}")
@@ -298,7 +356,17 @@ def _check_partition(P: LTISystem, nmeas: int, ncon: int) -> None:
 
 
 def partition(P, nmeas: int, ncon: int):
-    """Split a generalized plant into ``A, B1, B2, C1, C2, D11, D12, D21, D22``."""
+    """Split a generalized plant into ``A, B1, B2, C1, C2, D11, D12, D21, D22``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import LTISystem, partition
+    >>> P = LTISystem([[-1.0]], [[1.0, 2.0]], [[3.0], [4.0]], np.zeros((2, 2)))
+    >>> A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas=1, ncon=1)
+    >>> float(B2[0, 0]), float(C2[0, 0])
+    (2.0, 4.0)
+    """
     P = as_lti(P)
     _check_partition(P, nmeas, ncon)
     m1, p1 = P.ninputs - ncon, P.noutputs - nmeas
@@ -307,19 +375,46 @@ def partition(P, nmeas: int, ncon: int):
 
 
 def poles(sys) -> np.ndarray:
-    """Eigenvalues of A (rad/s)."""
+    """Eigenvalues of A (rad/s).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import poles
+    >>> poles(g).real.tolist()
+    [-1.0]
+    """
     return np.linalg.eigvals(as_lti(sys).A)
 
 
 def is_stable(sys, margin: float = 0.0) -> bool:
-    """True if every pole has real part ``< -margin`` (``margin >= 0``, rad/s)."""
+    """True if every pole has real part ``< -margin`` (``margin >= 0``, rad/s).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import is_stable
+    >>> is_stable(g), is_stable(g, margin=2.0)
+    (True, False)
+    """
     margin = nonnegative("margin", margin)
     p = poles(sys)
     return bool(p.size == 0 or np.max(p.real) < -margin)
 
 
 def freqresp(sys, w) -> np.ndarray:
-    """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s."""
+    """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import freqresp
+    >>> round(float(abs(freqresp(g, [1.0])[0, 0, 0])), 6)    # 1 / sqrt(2) at w = 1 rad/s
+    0.707107
+    """
     g = as_lti(sys)
     w = finite_array("w", w).reshape(-1)
     n = g.nstates
@@ -337,7 +432,16 @@ def freqresp(sys, w) -> np.ndarray:
 
 
 def sigma(sys, w) -> np.ndarray:
-    """Singular values of ``G(j w)``, shape (len(w), min(p, m)), descending."""
+    """Singular values of ``G(j w)``, shape (len(w), min(p, m)), descending.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import sigma
+    >>> sigma(g, [0.0, 1e6]).round(6).tolist()
+    [[1.0], [1e-06]]
+    """
     return np.linalg.svd(freqresp(sys, w), compute_uv=False)
 
 
@@ -348,6 +452,13 @@ def dcgain(sys) -> np.ndarray:
     ------
     ValueError
         If A is singular (a pole at s = 0 makes the DC gain infinite).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> dcgain(g).tolist()
+    [[1.0]]
     """
     g = as_lti(sys)
     if g.nstates == 0:
@@ -361,6 +472,14 @@ def h2norm(sys) -> float:
     """H2 norm ``sqrt(trace(C P C'))`` with ``A P + P A' + B B' = 0``.
 
     Returns ``inf`` for an unstable system or one with ``D != 0`` (the H2 norm is infinite).
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import h2norm
+    >>> round(h2norm(g), 6)    # sqrt(1/2)
+    0.707107
     """
     g = as_lti(sys)
     if np.any(g.D != 0) or not is_stable(g):
@@ -372,7 +491,17 @@ def h2norm(sys) -> float:
 
 
 def similarity_transform(sys, T) -> LTISystem:
-    """State change ``x = T x_new``: returns ``(T^{-1} A T, T^{-1} B, C T, D)``."""
+    """State change ``x = T x_new``: returns ``(T^{-1} A T, T^{-1} B, C T, D)``.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, dcgain
+    >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
+    >>> from casbeam import similarity_transform
+    >>> h = similarity_transform(g, [[2.0]])
+    >>> float(h.B[0, 0]), float(h.C[0, 0]), float(dcgain(h)[0, 0])    # same input-output map
+    (0.5, 2.0, 1.0)
+    """
     g = as_lti(sys)
     T = finite_array("T", T, shape=(g.nstates, g.nstates))
     try:
@@ -387,6 +516,13 @@ def balance(sys) -> tuple[LTISystem, np.ndarray]:
 
     Improves the conditioning of Hamiltonian and SDP computations without changing the
     input-output map.  Returns ``(balanced_system, t)`` with ``x = diag(t) x_new``.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, balance, dcgain
+    >>> gb, t = balance(LTISystem([[-1.0]], [[1e3]], [[1e-3]], [[0.0]]))
+    >>> float(dcgain(gb)[0, 0])    # input-output map unchanged
+    1.0
     """
     g = as_lti(sys)
     n = g.nstates
