@@ -246,6 +246,15 @@ def mac(phi_a, phi_b, M=None) -> np.ndarray | float:
     Returns
     -------
     float for two vectors, else ndarray (k_a, k_b).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import mac
+    >>> float(mac(np.array([1.0, 2.0]), np.array([-2.0, -4.0])))    # same shape up to scale
+    1.0
+    >>> float(mac(np.array([1.0, 0.0]), np.array([0.0, 1.0])))     # orthogonal
+    0.0
     """
     a = np.asarray(phi_a)
     b = np.asarray(phi_b)

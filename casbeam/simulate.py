@@ -142,6 +142,14 @@ def series_disturbance(t, values, directions: Sequence[str] = ("x", "y")) -> Dis
         Uniform sample times [s], strictly increasing.
     values : array_like (N,) or (N, k)
         Forces [N]; column ``i`` acts along ``directions[i]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import series_disturbance
+    >>> d = series_disturbance(np.linspace(0.0, 1.0, 11), np.zeros((11, 2)))    # forces [N]
+    >>> d.kind, d.directions
+    ('series', ('x', 'y'))
     """
     t = _uniform_time("t", t)
     vals = _v.finite_array("values", values)
@@ -228,6 +236,13 @@ def random_disturbance(duration: float, dt: float, *, rms: float = 1.0,
 
     Each direction gets an independent channel of :func:`band_limited_noise`
     with the given RMS [N] over ``[0, duration]``; same seed, same forces.
+
+    Examples
+    --------
+    >>> from casbeam import random_disturbance
+    >>> d = random_disturbance(1.0, 1e-3, rms=0.5, seed=1)    # 1 s at 1 kHz, 0.5 N RMS
+    >>> d.values.shape
+    (1001, 2)
     """
     duration = _v.positive("duration", duration)
     dt = _v.positive("dt", dt)
@@ -975,6 +990,12 @@ def h2_norm(sys) -> float:
 
     ``||G||_2^2 = trace(C P C^T)`` with ``A P + P A^T + B B^T = 0``.  Returns
     ``inf`` for a nonzero ``D`` or an unstable ``A``.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem, h2_norm
+    >>> round(h2_norm(LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])), 6)    # sqrt(1/2)
+    0.707107
     """
     A, B, C, D = _abcd(sys)
     if A.shape[0] and np.max(np.linalg.eigvals(A).real) >= 0:

@@ -81,6 +81,13 @@ def lowpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) ->
     """Low-pass weight (``dc_gain > hf_gain``), e.g. a performance weight Wp or disturbance Wd.
 
     See :func:`makeweight` for the formula; raises ValueError if ``dc_gain <= hf_gain``.
+
+    Examples
+    --------
+    >>> from casbeam import lowpass_weight, dcgain
+    >>> W = lowpass_weight(100.0, 10.0, 0.1)    # |W(j 10 rad/s)| = 1
+    >>> float(dcgain(W)[0, 0]), float(W.D[0, 0])
+    (100.0, 0.1)
     """
     # every argument is checked on its own first, so the error names the bad one
     _crossover(crossover)
@@ -94,6 +101,13 @@ def highpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) -
     """High-pass weight (``dc_gain < hf_gain``), e.g. a control-effort weight Wu.
 
     See :func:`makeweight`; raises ValueError if ``dc_gain >= hf_gain``.
+
+    Examples
+    --------
+    >>> from casbeam import highpass_weight, dcgain
+    >>> W = highpass_weight(0.1, 100.0, 10.0)    # |W(j 100 rad/s)| = 1
+    >>> round(float(dcgain(W)[0, 0]), 12), float(W.D[0, 0])
+    (0.1, 10.0)
     """
     # every argument is checked on its own first, so the error names the bad one
     _crossover(crossover)
