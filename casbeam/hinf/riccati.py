@@ -123,61 +123,188 @@ def _partition_bound(pl: Plant) -> float:
     return float(max(na, nb))
 
 
-def _ric(H: np.ndarray, n: int):
-    """Stabilising solution of the Riccati equation with Hamiltonian H, or (None, reason)."""
-    try:
-        T, Z, sdim = sla.schur(H, output="real", sort="lhp", overwrite_a=False,
-                               check_finite=False)
-    except (np.linalg.LinAlgError, ValueError):
+def _no_sort(wr, wi):
+    return 0
+
+
+def _collision_margin(wr: np.ndarray, wi: np.ndarray, hnorm: float) -> float | None:
+    """Signed margin of a Hamiltonian with imaginary-axis eigenvalues: ``-(gap / 2)^2``.
+
+    Below the optimum an eigenvalue pair that meets on the axis at ``j w0`` (and leaves it
+    as ``+-a + j w0`` above) sits at ``j (w0 +- d)``: locally ``(lambda - j w0)^2`` is linear
+    in gamma through the collision, ``a^2`` above and ``-d^2`` below.  ``d`` is half the
+    smallest gap between axis eigenvalues; None if fewer than two are on the axis.
+    """
+    im = np.sort(wi[np.abs(wr) <= 1e-10 * hnorm])
+    if im.size < 2:
+        return None
+    return -float((0.5 * np.min(np.diff(im)) / hnorm) ** 2)
+
+
+def _ric(H: np.ndarray, n: int, gees, trsen, lwork: int):
+    """Stabilising solution of the Riccati equation with Hamiltonian H.
+
+    Returns ``(X, reason, margin, collision)``.  ``X`` is None (``reason`` says why) when H
+    has eigenvalues on the imaginary axis or its stable invariant subspace is not a graph;
+    ``margin`` is the smallest |Re(lambda)| of H relative to ``max(1, ||H||_1)`` and
+    ``collision`` the signed margin of :func:`_collision_margin` (None if not applicable).
+    The real Schur form is computed unordered (LAPACK ``gees``) and reordered (``trsen``)
+    only when H passes the eigenvalue test, which makes infeasible tests cheaper; the pair
+    is what ``scipy.linalg.schur(sort="lhp")`` does internally.
+    """
+    hnorm = max(1.0, float(np.abs(H).sum(axis=0).max()))
+    T, _sdim, wr, wi, Z, _work, info = gees(_no_sort, H, compute_v=1, sort_t=0, lwork=lwork,
+                                            overwrite_a=1)
+    if info != 0:
+        return None, f"real Schur form not found (LAPACK gees info = {info})", 0.0, None
+    margin = float(np.min(np.abs(wr))) / hnorm
+    stable = wr < 0.0
+    if int(np.count_nonzero(stable)) != n or margin < 1e-12:
+        return (None, "Hamiltonian has imaginary-axis eigenvalues", margin,
+                _collision_margin(wr, wi, hnorm))
+    T, Z, wr2, _wi2, m, _s, _sep, info = trsen(stable.astype(np.int32), T, Z, job="N",
+                                               overwrite_t=1, overwrite_q=1)
+    if info != 0 or m != n or np.any(wr2[:n] >= 0.0):
         # reordering fails when eigenvalues sit (numerically) on the imaginary axis
-        return None, "Schur reordering failed (eigenvalues on the imaginary axis)", 0.0
-    # LAPACK's standardised real Schur form has equal diagonal entries in each 2x2 block, so
-    # diag(T) holds the real parts of all eigenvalues: no second eigenvalue computation
-    margin = float(np.min(np.abs(np.diag(T)))) / max(1.0, np.linalg.norm(H, 1))
-    if sdim != n or margin < 1e-12:
-        return None, "Hamiltonian has imaginary-axis eigenvalues", margin
+        return None, "Schur reordering failed (eigenvalues on the imaginary axis)", 0.0, None
     Z11, Z21 = Z[:n, :n], Z[n:, :n]
     if np.linalg.cond(Z11) > 1e12:
-        return None, "stable invariant subspace is not a graph (Z11 singular)", margin
+        return None, "stable invariant subspace is not a graph (Z11 singular)", margin, None
     X = np.linalg.solve(Z11.T, Z21.T).T
-    return 0.5 * (X + X.T), "", margin
+    return 0.5 * (X + X.T), "", margin, None
 
 
-def _gamma_test(pl: Plant, gam: float):
-    """DGKF/Glover-Doyle existence test at gamma; returns (ok, data dict)."""
-    n, m1, m2, p1, p2 = pl.dims
-    A, B1, B2, C1, C2, D11 = pl.A, pl.B1, pl.B2, pl.C1, pl.C2, pl.D11
-    B = np.hstack([B1, B2])
-    C = np.vstack([C1, C2])
-    D1d = np.hstack([D11, pl.D12])
-    Dd1 = np.vstack([D11, pl.D21])
-    R = D1d.T @ D1d - sla.block_diag(gam**2 * np.eye(m1), np.zeros((m2, m2)))
-    Rt = Dd1 @ Dd1.T - sla.block_diag(gam**2 * np.eye(p1), np.zeros((p2, p2)))
-    Z0 = np.zeros((n, n))
-    Hx = np.block([[A, Z0], [-C1.T @ C1, -A.T]]) - np.vstack([B, -C1.T @ D1d]) @ np.linalg.solve(
-        R, np.hstack([D1d.T @ C1, B.T]))
-    Hy = np.block([[A.T, Z0], [-B1 @ B1.T, -A]]) - np.vstack([C.T, -B1 @ Dd1.T]) @ np.linalg.solve(
-        Rt, np.hstack([Dd1 @ B1.T, C]))
-    d = {"R": R, "Rt": Rt}
-    X, why, mx = _ric(Hx, n)
-    d["x_hamiltonian_margin"] = mx
-    if X is None:
-        return False, {**d, "reason": "X: " + why}
-    Y, why, my = _ric(Hy, n)
-    d["y_hamiltonian_margin"] = my
-    if Y is None:
-        return False, {**d, "reason": "Y: " + why}
-    ex, ey = np.linalg.eigvalsh(X), np.linalg.eigvalsh(Y)
-    d.update(X=X, Y=Y, x_min_eig=float(ex[0]) if n else 0.0, y_min_eig=float(ey[0]) if n else 0.0)
-    if n and ex[0] < -1e-9 * max(1.0, abs(ex[-1])):
-        return False, {**d, "reason": f"X is not positive semidefinite (min eig {ex[0]:.3g})"}
-    if n and ey[0] < -1e-9 * max(1.0, abs(ey[-1])):
-        return False, {**d, "reason": f"Y is not positive semidefinite (min eig {ey[0]:.3g})"}
-    rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) if n else 0.0
-    d["rho_XY"] = rho
-    if not rho < gam**2 * (1.0 - 1e-12):
-        return False, {**d, "reason": f"rho(XY) = {rho:.6g} >= gamma^2 = {gam**2:.6g}"}
-    return True, d
+class _GammaTest:
+    """DGKF/Glover-Doyle existence test at gamma for one (normalised) plant.
+
+    The Hamiltonians depend on gamma only through the small matrices ``R(gamma)`` and
+    ``Rt(gamma)``: ``H_X = H0_X - U_X R^-1 V_X`` (and dually for ``H_Y``), so the
+    gamma-independent pieces are formed once here and each test costs two real Schur
+    decompositions plus O(n^2 (m + p)) work.  The Riccati whose Hamiltonian failed last is
+    tried first (below the optimum the same one usually fails again), which saves a Schur
+    decomposition on most infeasible tests.
+    """
+
+    def __init__(self, pl: Plant):
+        n, m1, _m2, p1, _p2 = pl.dims
+        self.n, self.m1, self.p1 = n, m1, p1
+        A, B1, C1 = pl.A, pl.B1, pl.C1
+        B = np.hstack([B1, pl.B2])
+        C = np.vstack([C1, pl.C2])
+        D1d = np.hstack([pl.D11, pl.D12])
+        Dd1 = np.vstack([pl.D11, pl.D21])
+        Z0 = np.zeros((n, n))
+        self.Hx0 = np.block([[A, Z0], [-C1.T @ C1, -A.T]])
+        self.Ux, self.Vx = np.vstack([B, -C1.T @ D1d]), np.hstack([D1d.T @ C1, B.T])
+        self.Hy0 = np.block([[A.T, Z0], [-B1 @ B1.T, -A]])
+        self.Uy, self.Vy = np.vstack([C.T, -B1 @ Dd1.T]), np.hstack([Dd1 @ B1.T, C])
+        self.R0, self.Rt0 = D1d.T @ D1d, Dd1 @ Dd1.T
+        self.gees, self.trsen = sla.get_lapack_funcs(("gees", "trsen"), (self.Hx0,))
+        if n:
+            work = self.gees(_no_sort, self.Hx0, lwork=-1)[-2]
+            self.lwork = max(3 * 2 * n, int(work[0].real))
+        else:
+            self.lwork = 1
+        self.y_first = False
+
+    def _solve(self, name: str, gam: float, d: dict):
+        if name == "X":
+            R, k, H0, U, V = self.R0.copy(), self.m1, self.Hx0, self.Ux, self.Vx
+        else:
+            R, k, H0, U, V = self.Rt0.copy(), self.p1, self.Hy0, self.Uy, self.Vy
+        R[np.arange(k), np.arange(k)] -= gam**2
+        d["R" if name == "X" else "Rt"] = R
+        if self.n == 0:
+            d[f"{name.lower()}_hamiltonian_margin"] = np.inf
+            return np.zeros((0, 0)), ""
+        S, why, m, col = _ric(H0 - U @ np.linalg.solve(R, V), self.n, self.gees, self.trsen,
+                              self.lwork)
+        d[f"{name.lower()}_hamiltonian_margin"] = m
+        if col is not None:
+            d[f"{name.lower()}_collision_margin"] = col
+        return S, why
+
+    def __call__(self, gam: float):
+        """Return ``(ok, data)``; ``data`` holds X, Y, R, Rt and the margins, or a reason."""
+        n = self.n
+        d: dict = {}
+        sol = {}
+        for name in (("Y", "X") if self.y_first else ("X", "Y")):
+            S, why = self._solve(name, gam, d)
+            if S is None:
+                self.y_first = name == "Y"
+                return False, {**d, "reason": f"{name}: {why}"}
+            sol[name] = S
+        X, Y = sol["X"], sol["Y"]
+        ex, ey = np.linalg.eigvalsh(X), np.linalg.eigvalsh(Y)
+        d.update(X=X, Y=Y, x_min_eig=float(ex[0]) if n else 0.0, y_min_eig=float(ey[0]) if n else 0.0)
+        if n and ex[0] < -1e-9 * max(1.0, abs(ex[-1])):
+            return False, {**d, "reason": f"X is not positive semidefinite (min eig {ex[0]:.3g})"}
+        if n and ey[0] < -1e-9 * max(1.0, abs(ey[-1])):
+            return False, {**d, "reason": f"Y is not positive semidefinite (min eig {ey[0]:.3g})"}
+        rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) if n else 0.0
+        d["rho_XY"] = rho
+        if not rho < gam**2 * (1.0 - 1e-12):
+            return False, {**d, "reason": f"rho(XY) = {rho:.6g} >= gamma^2 = {gam**2:.6g}"}
+        return True, d
+
+
+def _margins(ok: bool, gam: float, d: dict) -> dict:
+    """Signed feasibility margins of one test, each ~ linear in gamma near where it vanishes.
+
+    ``"rho"``: ``1 - rho(XY) / gamma^2`` (whenever X and Y exist); ``"hx"``, ``"hy"``: the
+    squared Hamiltonian margins when the Riccati has a stabilising solution (an eigenvalue
+    pair leaving the imaginary axis has real parts ~ sqrt(gamma - gamma_c)), or the negative
+    collision margin of :func:`_collision_margin` when it has axis eigenvalues.
+    """
+    out = {}
+    if "rho_XY" in d:
+        out["rho"] = 1.0 - d["rho_XY"] / gam**2
+    for key, name in (("hx", "x"), ("hy", "y")):
+        if f"{name}_collision_margin" in d:
+            out[key] = d[f"{name}_collision_margin"]
+        elif ok:
+            out[key] = d[f"{name}_hamiltonian_margin"] ** 2
+    return out
+
+
+def _secant_root(p1, p2, key: str) -> float | None:
+    """Zero of the secant of margin ``key`` through two tests ``(gamma, ok, margins)``, if the
+    margin grows with gamma there."""
+    (g1, _o1, m1), (g2, _o2, m2) = p1, p2
+    if g1 == g2 or key not in m1 or key not in m2:
+        return None
+    f1, f2 = m1[key], m2[key]
+    slope = (f2 - f1) / (g2 - g1)
+    if not slope > 0.0:
+        return None
+    r = g1 - f1 / slope
+    return float(r) if np.isfinite(r) else None
+
+
+def _predict(points: list, lo: float, hi: float) -> float | None:
+    """Predicted optimum from the margins of the tests so far (``(gamma, ok, margins)``).
+
+    Near the optimum the margin of the binding condition is about linear through it, so the
+    secant through the bracket ends (opposite signs) is used once ``hi / lo <= 1.2``.  Farther
+    away the infeasible-side values saturate, and the secant through the two lowest feasible
+    tests is used instead: the feasible-side margins are convex in gamma, so that secant
+    predicts from above, like Newton's method on a convex function.  The largest prediction
+    over the margins is returned (the binding condition is the one that fails first as gamma
+    decreases); None if there is none below ``hi``.
+    """
+    feas = sorted((p for p in points if p[1]), key=lambda p: p[0])[:2]
+    ends = [p for p in points if (p[0] == lo and not p[1])][-1:] + feas[:1]
+    best = None
+    for key in ("rho", "hx", "hy"):
+        r = None
+        if lo > 0 and hi / lo <= 1.2 and len(ends) == 2:
+            r = _secant_root(ends[0], ends[1], key)
+        if r is None and len(feas) == 2:
+            r = _secant_root(feas[0], feas[1], key)
+        if r is not None and r < hi and (best is None or r > best):
+            best = r
+    return best
 
 
 def _central_controller(pl: Plant, gam: float, d: dict) -> LTISystem:
@@ -210,6 +337,63 @@ def _central_controller(pl: Plant, gam: float, d: dict) -> LTISystem:
     C1h = F2 + Dh11 @ np.linalg.solve(Dh21, C2h)
     Ah = A + B @ F + B1h @ np.linalg.solve(Dh21, C2h)
     return LTISystem(Ah, B1h, C1h, Dh11)
+
+
+def _search(test, points: list, lo: float, hi: float, dhi: dict, tol: float, max_iter: int,
+            floor: float, count):
+    """Shrink the bracket [lo, hi] (lo infeasible or a proven bound, hi feasible) until
+    ``hi / lo - 1 <= tol``; ``lo = 0`` means no lower bound is known yet.
+
+    Each step tests one gamma near the prediction ``r`` of :func:`_predict`, offset by
+    ``s = max(0.45 tol, 0.1 |r - r_prev| / r)`` towards the bracket end farther from ``r``:
+    a prediction good to ``s`` moves that end to within ``s`` of the optimum, so two such
+    steps close the bracket.  Without a usable prediction, or when two model steps in a row
+    did not halve the bracket (log scale), the step is a geometric bisection (``hi / 10``
+    while no lower bound is known), so the search never does much worse than bisection.
+    Returns ``(lo, hi, data of the test at hi)``.
+    """
+    r_prev = None
+    run, w0 = 0, np.inf
+
+    def width():
+        # log-width of the bracket; while no lower bound is known, the distance to the floor
+        return np.log(hi / lo) if lo > 0 else np.log(hi / floor) + 1.0
+
+    while count() < max_iter:
+        if (lo > 0 and hi / lo - 1.0 <= tol) or hi <= floor:
+            break
+        if run == 2:
+            # two model steps: go on only if they halved the bracket
+            run, w0 = (0, w0) if width() > 0.5 * w0 else (0, width())
+            force_bisection = w0 < width() * 1.0000001
+        else:
+            force_bisection = False
+        c = None
+        r = None if force_bisection else _predict(points, lo, hi)
+        if r is not None and r > 0.0:
+            if r <= lo:
+                c = None        # the model undershoots: bisect
+            else:
+                e = abs(r - r_prev) / r if r_prev is not None else 0.1
+                s = max(0.45 * tol, 0.1 * e)
+                above = lo > 0 and hi / r > r / lo
+                c = r * (1.0 + s) if above else r / (1.0 + s)
+            r_prev = r
+            if c is not None and not lo < c < hi:
+                c = None
+        if c is None:
+            c = np.sqrt(lo * hi) if lo > 0 else hi / 10.0
+            run, w0 = 0, np.inf
+        else:
+            if run == 0:
+                w0 = width()
+            run += 1
+        okc, dc = test(c)
+        if okc:
+            hi, dhi = c, dc
+        else:
+            lo = c
+    return lo, hi, dhi
 
 
 def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
@@ -252,16 +436,20 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
             raise ValueError(f"gamma_max = {gmax!r} must exceed the lower bound {lo:.6g} "
                              "(gamma_min or the D11 partition bound)")
     iters = []
+    points = []                      # (gamma, ok, margins) for the predictions
+    gtest = _GammaTest(npl)
 
     def test(g):
-        ok, d = _gamma_test(npl, g)
+        ok, d = gtest(g)
         iters.append((g, ok, d.get("reason", "")))
+        points.append((g, ok, _margins(ok, g, d)))
         return ok, d
 
-    # bracket: find a feasible upper bound
+    # bracket: find a feasible upper bound (failures on the way raise the lower bound)
     hi = min(gmax, max(2.0 * lo, 1.0) if lo > 0 else 1.0)
     ok, dhi = test(hi)
     while not ok and hi < gmax:
+        lo = max(lo, hi)
         hi = min(gmax, hi * 10.0)
         ok, dhi = test(hi)
     if not ok:
@@ -269,24 +457,8 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         raise SynthesisError(f"Riccati synthesis: no stabilising controller achieves {what} "
                              f"(last test: {dhi.get('reason', '')}). Hint: check the plant "
                              "(stabilisability/detectability) or increase gamma_max")
-    # lower end: if no positive bound is known, walk down until infeasible (or tiny)
-    if lo <= 0.0:
-        floor = 1e-10 * hi
-        lo_t = hi
-        while lo_t > floor:
-            lo_t = lo_t / 10.0
-            okl, dl = test(lo_t)
-            if not okl:
-                break
-            hi, dhi = lo_t, dl
-        lo = max(lo_t, 0.0) if lo_t > floor else 0.0
-    while hi / max(lo, 1e-300) - 1.0 > gamma_tol and len(iters) < max_iter and hi > 1e-10 * scale:
-        mid = np.sqrt(lo * hi) if lo > 0 else 0.5 * hi
-        okm, dm = test(mid)
-        if okm:
-            hi, dhi = mid, dm
-        else:
-            lo = mid
+    lo, hi, dhi = _search(test, points, lo, hi, dhi, gamma_tol, max_iter,
+                          floor=1e-10 * min(hi, scale), count=lambda: len(iters))
     gamma_opt = hi
     # central controller at hi, verified against the original plant
     last = ""
