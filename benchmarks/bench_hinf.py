@@ -111,7 +111,8 @@ def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = T
                     rec.update(gamma=r.gamma, wall_time=wall, synthesis_time=r.solve_time,
                                compile_time=r.diagnostics.get("compile_time"),
                                solver_time=r.diagnostics.get("solver_time"), status=r.status,
-                               gamma_opt=r.diagnostics.get("gamma_opt"))
+                               gamma_opt=r.diagnostics.get("gamma_opt"),
+                               gamma_iterations=r.diagnostics.get("gamma_iterations"))
                 cl = lft(P, K, 1, 1)
                 rec["closed_loop_stable"] = bool(is_stable(cl))
                 rec["closed_loop_norm"] = float(hinfnorm(cl)[0]) if rec["closed_loop_stable"] else float("inf")

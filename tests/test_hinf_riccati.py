@@ -183,3 +183,38 @@ def test_infeasible_gamma_range():
     assert r.gamma == pytest.approx(np.sqrt(2), rel=2e-6)
     with pytest.raises(ValueError, match="gamma_max"):
         hinfsyn(ex.plant, 1, 1, gamma_min=2.0, gamma_max=1.0)
+
+
+# ---------------------------------------------------------------- gamma search
+
+
+def _plain_bisection(test, lo, hi, tol):
+    """Reference: geometric bisection on the feasibility test alone (no margins)."""
+    steps = 0
+    while hi / lo - 1 > tol:
+        mid = np.sqrt(lo * hi)
+        ok, _ = test(mid)
+        hi, lo = (mid, lo) if ok else (hi, mid)
+        steps += 1
+    return lo, hi, steps
+
+
+@pytest.mark.parametrize("seed", [0, 3, 5])
+def test_margin_guided_search_matches_plain_bisection(seed):
+    from casbeam.hinf._common import as_partitioned, balanced, without_d22
+    from casbeam.hinf.riccati import _GammaTest, _normalise
+    P = random_plant(seed, d11=True)
+    r = hinfsyn(P, 1, 1)
+    lo, hi = r.diagnostics["gamma_lower"], r.diagnostics["gamma_upper"]
+    # the bracket is re-certified by a fresh existence test (not the search's own records)
+    npl, _, _ = _normalise(without_d22(as_partitioned(P, 1, 1)[1]))
+    test = _GammaTest(balanced(npl))
+    assert test(hi)[0] and hi / lo - 1 <= 1e-6
+    assert lo == r.diagnostics["partition_bound"] or not test(lo)[0]
+    # plain bisection from a bracket 10x around it lands in the same place: both brackets
+    # have relative width <= 1e-6 around the same optimum, so they overlap
+    blo, bhi, steps = _plain_bisection(test, lo / 10, hi * 10, 1e-6)
+    assert blo <= hi and lo <= bhi
+    # ... and the margin-guided search needs fewer tests than bisection from a decade
+    # bracket (~22), counting its bracketing tests
+    assert r.diagnostics["gamma_iterations"] < steps

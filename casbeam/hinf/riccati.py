@@ -362,12 +362,10 @@ def _search(test, points: list, lo: float, hi: float, dhi: dict, tol: float, max
     while count() < max_iter:
         if (lo > 0 and hi / lo - 1.0 <= tol) or hi <= floor:
             break
+        force_bisection = False
         if run == 2:
-            # two model steps: go on only if they halved the bracket
-            run, w0 = (0, w0) if width() > 0.5 * w0 else (0, width())
-            force_bisection = w0 < width() * 1.0000001
-        else:
-            force_bisection = False
+            # two model steps in a row: go on with the model only if they halved the bracket
+            force_bisection, run = width() > 0.5 * w0, 0
         c = None
         r = None if force_bisection else _predict(points, lo, hi)
         if r is not None and r > 0.0:
