@@ -397,10 +397,11 @@ def _search(test, points: list, lo: float, hi: float, dhi: dict, tol: float, max
 def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
                     gamma_min: float | None = None, gamma_max: float | None = None,
                     max_iter: int = 200) -> HinfResult:
-    """H-infinity synthesis by the two-Riccati formulas with gamma bisection.
+    """H-infinity synthesis by the two-Riccati formulas with a safeguarded gamma search.
 
     Use through :func:`casbeam.hinfsyn` (``method="riccati"``); see its docstring for the
-    plant partition.  The bisection is geometric on gamma and stops when
+    plant partition.  The search brackets the optimal gamma, steps by a secant prediction on
+    the feasibility margins (falling back to geometric bisection) and stops when
     ``gamma_upper / gamma_lower - 1 <= gamma_tol``; the central controller is built at the
     smallest feasible gamma found and independently verified (if the verification fails from
     rounding near the optimum, gamma is backed off by factors ``1 + 10^(k/2) gamma_tol``,
@@ -417,6 +418,8 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     """
     t0 = time.perf_counter()
     gamma_tol = real_scalar("gamma_tol", gamma_tol, low=1e-14, high=0.5)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
     Porig, pl0 = as_partitioned(P, nmeas, ncon)
     D22 = pl0.D22.copy()
     npl, Tu, Ty = _normalise(without_d22(pl0))
