@@ -174,9 +174,12 @@ class TaperedBeam:
 
     def _check_s(self, s_arr: np.ndarray) -> None:
         # one min/max pass: cheap next to the interpolation, and NaN fails both comparisons
-        if s_arr.size == 0:
+        if s_arr.ndim == 0:  # scalar fast path: ODE right-hand sides call this per step
+            lo = hi = float(s_arr)
+        elif s_arr.size == 0:
             return
-        lo, hi = float(np.min(s_arr)), float(np.max(s_arr))
+        else:
+            lo, hi = float(s_arr.min()), float(s_arr.max())
         tol = 1e-9 * self.length
         if not (lo >= -tol and hi <= self.length + tol):
             raise ValueError(f"s must be finite and lie in [0, length={self.length}] m, got "
