@@ -95,6 +95,18 @@ class ElasticaState:
         ``F . t`` [N], positive in tension (``t = (cos psi, sin psi)``).
     shear_force : ndarray
         ``F . n`` [N] with ``n = (-sin psi, cos psi)``.
+
+    Examples
+    --------
+    Get one from :meth:`ElasticaSolution.evaluate`:
+
+    >>> from casbeam import paper, solve_elastica
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> st = sol.evaluate([0.0, paper.TABLE1_BEAM.length])    # root and tip [m]
+    >>> st.x.shape
+    (2,)
+    >>> bool(abs(st.moment[-1]) < 1e-9)                        # no tip moment applied
+    True
     """
 
     s: np.ndarray
@@ -115,6 +127,18 @@ class ElasticaSensitivity:
     The fields have the names of :class:`ElasticaState` and hold ``d field / d p`` on
     the solution grid (``s`` itself is fixed).  ``tip`` is ``d(tip x, tip y)/dp``,
     shape (2,), in m per SI unit of the parameter.
+
+    Examples
+    --------
+    Get one from :meth:`ElasticaSolution.sensitivity`:
+
+    >>> from casbeam import paper, solve_elastica
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> d = sol.sensitivity("tension")     # d(field)/dP, P in N
+    >>> d.parameter, d.tip.shape
+    ('tension', (2,))
+    >>> bool(d.tip[1] < 0)                  # more tension pulls the tip down [m/N]
+    True
     """
 
     parameter: str
@@ -165,6 +189,15 @@ class ElasticaSolution:
     stats : dict
         ``iterations``, ``residual`` (inf-norm), ``time`` [s], ``n_unknowns``,
         ``continuation_steps``, ``solver``.
+
+    Examples
+    --------
+    >>> from casbeam import paper, solve_elastica
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> sol.converged, sol.tip.shape
+    (True, (2,))
+    >>> bool(sol.stats["residual"] < 1e-10)
+    True
     """
 
     beam: TaperedBeam
@@ -281,6 +314,19 @@ class ElasticaSweep:
         bifurcation, i.e. the path has left the principal branch's stable part.
     branch : str
         Human-readable description of the branch the sweep followed.
+
+    Examples
+    --------
+    Get one from :func:`casbeam.solve_elastica_sweep`:
+
+    >>> import numpy as np
+    >>> from casbeam import paper, solve_elastica_sweep
+    >>> sw = solve_elastica_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                           cable=paper.cable(1), tip_mass=0.015)
+    >>> sw.parameter, sw.tip.shape, len(sw.solutions)
+    ('tension', (3, 2), 3)
+    >>> bool(np.all(sw.jacobian_sign == sw.jacobian_sign[0]))   # no limit point crossed
+    True
     """
 
     parameter: str

@@ -21,7 +21,19 @@ __all__ = [
 
 
 class CasbeamError(RuntimeError):
-    """Base class of every casbeam solver failure."""
+    """Base class of every casbeam solver failure.
+
+    Examples
+    --------
+    Catch any casbeam solver failure (but not bad-input ``ValueError``) with one clause:
+
+    >>> from casbeam import CasbeamError, SynthesisError
+    >>> try:
+    ...     raise SynthesisError("gamma search found no feasible level; relax the weights")
+    ... except CasbeamError as err:
+    ...     print(type(err).__name__)
+    SynthesisError
+    """
 
 
 class ConvergenceError(CasbeamError):
@@ -33,6 +45,16 @@ class ConvergenceError(CasbeamError):
         Infinity norm of the residual at the last iterate (NaN if unknown).
     hint : str
         What to try next (continuation, more intervals, a warm start, ...).
+
+    Examples
+    --------
+    >>> from casbeam import ConvergenceError
+    >>> err = ConvergenceError("Newton did not converge", residual=1e-3,
+    ...                        hint="use tension continuation")
+    >>> str(err)
+    'Newton did not converge (residual 1.000e-03). Hint: use tension continuation'
+    >>> err.residual, err.hint
+    (0.001, 'use tension continuation')
     """
 
     def __init__(self, message: str, *, residual: float = float("nan"), hint: str = ""):
@@ -47,16 +69,62 @@ class ConvergenceError(CasbeamError):
 
 
 class SynthesisError(CasbeamError):
-    """A controller synthesis failed (infeasible, numerically broken, ...)."""
+    """A controller synthesis failed (infeasible, numerically broken, ...).
+
+    Examples
+    --------
+    >>> from casbeam import CasbeamError, SynthesisError
+    >>> issubclass(SynthesisError, CasbeamError)
+    True
+    """
 
 
 class AssumptionError(SynthesisError, ValueError):
-    """A structural assumption of a synthesis method is violated (rank, stabilisability, ...)."""
+    """A structural assumption of a synthesis method is violated (rank, stabilisability, ...).
+
+    It is both a :class:`SynthesisError` and a :class:`ValueError` (the plant given is
+    unsuitable for the method).
+
+    Examples
+    --------
+    >>> from casbeam import AssumptionError
+    >>> try:
+    ...     raise AssumptionError("D12 has rank 0 < 1 (ncon); add a control weight")
+    ... except ValueError as err:
+    ...     print(err)
+    D12 has rank 0 < 1 (ncon); add a control weight
+    """
 
 
 class CasbeamWarning(UserWarning):
-    """Base class of casbeam warnings."""
+    """Base class of casbeam warnings.
+
+    Examples
+    --------
+    Silence every casbeam warning (not recommended) or turn them into errors:
+
+    >>> import warnings
+    >>> from casbeam import CasbeamWarning
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", CasbeamWarning)
+    ...     try:
+    ...         warnings.warn("check the residual", CasbeamWarning)
+    ...     except CasbeamWarning as w:
+    ...         print(w)
+    check the residual
+    """
 
 
 class InaccurateSolutionWarning(CasbeamWarning):
-    """A solver reported an inaccurate solution; the result was kept but check its residual."""
+    """A solver reported an inaccurate solution; the result was kept but check its residual.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from casbeam import InaccurateSolutionWarning
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warnings.warn("SDP status optimal_inaccurate", InaccurateSolutionWarning)
+    >>> caught[0].category.__name__
+    'InaccurateSolutionWarning'
+    """

@@ -67,6 +67,16 @@ class StaticNotConvergedError(ConvergenceError, ValueError):
 
     Subclass of both :class:`~casbeam.errors.ConvergenceError` (a solver
     failed) and :class:`ValueError` (it is a bad input to this stage).
+
+    Examples
+    --------
+    >>> from casbeam import ConvergenceError
+    >>> from casbeam.fem import StaticNotConvergedError
+    >>> try:
+    ...     raise StaticNotConvergedError("static solution did not converge", residual=0.1)
+    ... except ValueError as err:           # also a ConvergenceError
+    ...     print(isinstance(err, ConvergenceError), err.residual)
+    True 0.1
     """
 
 
@@ -510,6 +520,21 @@ def build_fe_model_from_geometry(
     Returns
     -------
     FEModel
+
+    Examples
+    --------
+    A straight uniform cantilever (1 m long, 10 mm aluminium rod) against the
+    Euler-Bernoulli first frequency ``(1.8751^2 / 2 pi) sqrt(EI / (rho A L^4))``:
+
+    >>> import numpy as np
+    >>> from casbeam import TaperedBeam, build_fe_model_from_geometry, modal_analysis
+    >>> rod = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
+    >>> xyz = np.c_[np.linspace(0, 1, 11), np.zeros(11), np.zeros(11)]    # nodes [m]
+    >>> model = build_fe_model_from_geometry(rod, xyz)
+    >>> f1 = modal_analysis(model, n_modes=2).frequencies_hz[0]
+    >>> f_ref = 1.8751**2 / (2 * np.pi) * np.sqrt(rod.EI(0.0) / rod.mass_per_length(0.0))
+    >>> bool(abs(f1 / f_ref - 1) < 1e-4)
+    True
     """
     if not isinstance(beam, TaperedBeam):
         raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
@@ -668,8 +693,10 @@ def build_fe_model(
     Examples
     --------
     >>> import casbeam
-    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, tip_mass=0.015)  # doctest: +SKIP
-    >>> model = casbeam.build_fe_model(sol, n_elements=10)                       # doctest: +SKIP
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, tip_mass=0.015)
+    >>> model = casbeam.build_fe_model(sol, n_elements=10)
+    >>> model.n_dof                    # 10 elements x 6 DOFs, root clamped
+    60
     """
     for attr in ("beam", "evaluate", "converged"):
         if not hasattr(static, attr):
@@ -757,6 +784,21 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
     Computed with the complex step ``Im f(x + i h dx) / h`` (h = 1e-30) through
     the assembly itself: exact to rounding since all operations are analytic.
     The arc lengths of the nodes are held fixed.
+
+    Examples
+    --------
+    ``K`` is linear in Young's modulus and ``M`` does not depend on it, so
+    ``dK/dE = K / E`` and ``dM/dE = 0``:
+
+    >>> import numpy as np
+    >>> from casbeam import TaperedBeam, build_fe_model_from_geometry, fe_matrix_derivatives
+    >>> rod = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
+    >>> model = build_fe_model_from_geometry(rod, np.c_[np.linspace(0, 1, 6), np.zeros((6, 2))])
+    >>> dK, dM = fe_matrix_derivatives(model, d_params={"E": 1.0})    # per Pa
+    >>> bool(abs(dK - model.K / rod.E).max() <= 1e-12 * abs(model.K / rod.E).max())
+    True
+    >>> bool(abs(dM).max() == 0.0)
+    True
     """
     if not isinstance(model, FEModel):
         raise TypeError(f"model must be an FEModel, got {type(model).__name__}")

@@ -64,6 +64,21 @@ class ModalResult:
     method : str
         "dense" or "sparse".
     model : FEModel
+
+    Examples
+    --------
+    Get one from :func:`casbeam.modal_analysis`:
+
+    >>> import numpy as np
+    >>> from casbeam import paper, solve_elastica, build_fe_model, modal_analysis
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> res = modal_analysis(build_fe_model(sol), n_modes=4)
+    >>> res.frequencies_hz.round(2)                       # [Hz]
+    array([ 2.69,  7.79, 15.14, 24.65])
+    >>> res.planes[:2].tolist()
+    ['out-of-plane', 'in-plane']
+    >>> bool(res.residual.max() < 1e-12)                  # backward error, recomputed
+    True
     """
 
     frequencies_hz: np.ndarray
@@ -291,6 +306,20 @@ class ModeTracks:
         Index of the branch's mode in each step's ModalResult.
     mac : ndarray (n_steps, n_branches)
         MAC between the branch's shape at a step and at the previous step (1 at step 0).
+
+    Examples
+    --------
+    Get one from :func:`track_modes`:
+
+    >>> from casbeam import paper, solve_elastica, build_fe_model, modal_analysis, track_modes
+    >>> runs = [modal_analysis(build_fe_model(solve_elastica(
+    ...     paper.TABLE1_BEAM, cable=paper.cable(2, P), tip_mass=0.015)), n_modes=4)
+    ...     for P in (0.5, 1.0, 1.5)]                     # tensions [N]
+    >>> tr = track_modes(runs)
+    >>> tr.frequencies_hz.shape                           # (steps, branches) [Hz]
+    (3, 4)
+    >>> bool(tr.mac.min() > 0.9)                          # shapes change little per step
+    True
     """
 
     frequencies_hz: np.ndarray
@@ -317,6 +346,18 @@ def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> Mod
     Returns
     -------
     ModeTracks
+
+    Examples
+    --------
+    >>> from casbeam import paper, solve_elastica, build_fe_model, modal_analysis, track_modes
+    >>> runs = [modal_analysis(build_fe_model(solve_elastica(
+    ...     paper.TABLE1_BEAM, cable=paper.cable(2, P), tip_mass=0.015)), n_modes=4)
+    ...     for P in (0.5, 1.0, 1.5)]                     # tensions [N]
+    >>> tr = track_modes(runs)
+    >>> tr.index[0].tolist()                              # branches numbered as at step 0
+    [0, 1, 2, 3]
+    >>> str(tr.planes[-1, 1])
+    'in-plane'
     """
     results = list(results)
     if not results:

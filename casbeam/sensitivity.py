@@ -96,6 +96,19 @@ class FrequencySensitivity:
         Threshold used for the clusters.
     modal : ModalResult
         The modal analysis the derivatives refer to.
+
+    Examples
+    --------
+    Get one from :func:`frequency_sensitivity`; it behaves as the array ``dfdp``:
+
+    >>> import numpy as np, casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> d = casbeam.frequency_sensitivity(sol, "tip_mass", n_modes=4)    # [Hz/kg]
+    >>> len(d), bool(np.all(np.asarray(d) < 0))                          # heavier tip, lower f
+    (4, True)
+    >>> d.frequencies_hz.shape, d.degenerate_groups
+    ((4,), ())
     """
 
     parameter: str
@@ -142,6 +155,17 @@ class ModeShapeSensitivity:
     dfdp : ndarray (k,)
         ``d f_i / d p`` of the same modes [Hz per unit].
     modal : ModalResult
+
+    Examples
+    --------
+    Get one from :func:`mode_shape_sensitivity`:
+
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> ds = casbeam.mode_shape_sensitivity(sol, "tension", [0, 1], n_modes=4)    # per N
+    >>> ds.dphi.shape, ds.modes.tolist()
+    ((60, 2), [0, 1])
     """
 
     parameter: str
@@ -271,10 +295,45 @@ def frequency_sensitivities(static, parameters: Sequence[str], *, n_elements: in
                             ) -> dict[str, FrequencySensitivity]:
     """:func:`frequency_sensitivity` for several parameters sharing one FE model and modal analysis.
 
+    Parameters
+    ----------
+    static : ElasticaSolution
+        Converged collocation solution.
+    parameters : sequence of str
+        Names from :data:`SENSITIVITY_PARAMETERS` (units as in
+        :func:`frequency_sensitivity`: "tension" [N], "tip_mass" [kg], "E" [Pa], ...).
+    n_elements, n_modes : int
+        FE mesh size and number of modes.
+    gap_rtol : float
+        Relative width of a degenerate eigenvalue cluster (see :func:`frequency_sensitivity`).
+    modal : ModalResult, optional
+        A modal analysis of an FE model built on ``static`` (reused, not recomputed).
+    **fe_options
+        Passed to :func:`casbeam.build_fe_model`.
+
     Returns
     -------
     dict
         ``{parameter: FrequencySensitivity}``.
+
+    Examples
+    --------
+    The exact derivative against a central finite difference in the tension
+    (step 1e-4 N; the FD error is O(h^2), far below the 1e-6 check):
+
+    >>> import numpy as np
+    >>> from casbeam import (paper, solve_elastica, build_fe_model, modal_analysis,
+    ...                      frequency_sensitivities)
+    >>> def freqs(P):
+    ...     s = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2, P), tip_mass=0.015)
+    ...     return modal_analysis(build_fe_model(s), n_modes=4).frequencies_hz
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> d = frequency_sensitivities(sol, ["tension", "tip_mass"], n_modes=4)
+    >>> sorted(d)
+    ['tension', 'tip_mass']
+    >>> fd = (freqs(0.98 + 1e-4) - freqs(0.98 - 1e-4)) / 2e-4       # [Hz/N]
+    >>> bool(np.allclose(d["tension"].dfdp, fd, rtol=1e-6))
+    True
     """
     _check_fe_options(fe_options)
     if isinstance(parameters, str):
