@@ -97,6 +97,20 @@ class StudyResult:
         ``M``, ``dof_map``, ``node_coords``, ``s_nodes``).
     time : float
         Wall time [s].
+
+    Examples
+    --------
+    Get one from :func:`parameter_study` or :func:`tension_sweep`:
+
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015, n_modes=4)
+    >>> st.frequencies_hz.shape, st.tip.shape          # [Hz], [m]
+    ((3, 4), (3, 2))
+    >>> st.planes[0].tolist()
+    ['out-of-plane', 'in-plane', 'out-of-plane', 'in-plane']
+    >>> bool(st.frequencies_hz[-1, 1] < st.frequencies_hz[0, 1])   # 1st in-plane softens [Hz]
+    True
     """
 
     parameter: Any
@@ -165,13 +179,29 @@ class StudyMap:
     ----------
     parameters : (str, str)
     values : (ndarray (n1,), ndarray (n2,))
+        Grid values [SI units of each parameter].
     frequencies_hz : ndarray (n1, n2, n_branches)
         Tracked branches on the grid [Hz].
     planes : ndarray of str (n1, n2, n_branches)
     dfdp : dict of str -> ndarray (n1, n2, n_branches)
+        ``d f / d p`` [Hz per SI unit of ``p``].
     tip : ndarray (n1, n2, 2)
+        Static tip position [m].
     path : StudyResult
         The underlying path study (serpentine order).
+
+    Examples
+    --------
+    Get one from :func:`parameter_map`:
+
+    >>> import numpy as np, casbeam
+    >>> mp = casbeam.parameter_map(casbeam.paper.TABLE1_BEAM, ("tension", "tip_mass"),
+    ...                            (np.linspace(0.0, 2.0, 3), np.array([0.01, 0.02])),
+    ...                            cable=casbeam.paper.cable(2), n_modes=4)
+    >>> mp.parameters, mp.tip.shape
+    (('tension', 'tip_mass'), (3, 2, 2))
+    >>> len(mp.path)                        # grid points visited
+    6
     """
 
     parameters: tuple
@@ -413,12 +443,32 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
 
     Parameters
     ----------
+    beam : TaperedBeam
     parameters : (str, str)
+        Two distinct names of :data:`casbeam.PARAMETERS` (e.g. "tension" [N],
+        "tip_mass" [kg]).
     values : (array_like (n1,), array_like (n2,))
+        Grid values of each parameter [SI units of the parameter].
+    cable, tip_mass, tip_force, tip_moment, gravity, n_elements, n_modes, with_sensitivity
+        As in :func:`parameter_study` (``tip_mass`` [kg], ``tip_force`` [N],
+        ``tip_moment`` [N m], ``gravity`` [m/s^2]).
+    executor, progress, chunk_size, static_options, fe_tip_mass, **fe_options
+        As in :func:`parameter_study` (``fe_tip_mass`` [kg]).
 
     Returns
     -------
     StudyMap
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> mp = casbeam.parameter_map(casbeam.paper.TABLE1_BEAM, ("tension", "tip_mass"),
+    ...                            (np.linspace(0.0, 2.0, 3), np.array([0.01, 0.02])),
+    ...                            cable=casbeam.paper.cable(2), n_modes=4)
+    >>> mp.frequencies_hz.shape             # (n_tension, n_tip_mass, branches) [Hz]
+    (3, 2, 4)
+    >>> mp.dfdp["tip_mass"].shape           # [Hz/kg]
+    (3, 2, 4)
     """
     fe_options = _with_fe_tip_mass(fe_options, fe_tip_mass)
     if not (isinstance(parameters, (tuple, list)) and len(parameters) == 2):
@@ -477,7 +527,31 @@ def _label(name):
 
 
 def plot_study_frequencies(study: StudyResult, ax=None, *, branches=None):
-    """Frequency branches versus the swept parameter, coloured by plane (majority per branch)."""
+    """Frequency branches versus the swept parameter, coloured by plane (majority per branch).
+
+    Parameters
+    ----------
+    study : StudyResult
+        A 1D study (:func:`parameter_study`, :func:`tension_sweep`).
+    ax : matplotlib Axes, optional
+        Created when missing.
+    branches : sequence of int, optional
+        Branches to draw (default all).
+
+    Returns
+    -------
+    matplotlib Axes
+        x: the swept parameter [SI unit], y: frequency [Hz].
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015, n_modes=4)
+    >>> ax = casbeam.plot_study_frequencies(st)
+    >>> ax.get_ylabel()
+    'frequency [Hz]'
+    """
     x = _xvalues(study)
     ax = _axes(ax)
     bp = study.branch_planes
@@ -493,7 +567,33 @@ def plot_study_frequencies(study: StudyResult, ax=None, *, branches=None):
 
 
 def plot_study_sensitivities(study: StudyResult, ax=None, *, parameter=None, branches=None):
-    """``d f / d p`` of each branch versus the swept parameter, coloured by plane."""
+    """``d f / d p`` of each branch versus the swept parameter, coloured by plane.
+
+    Parameters
+    ----------
+    study : StudyResult
+        A 1D study computed with ``with_sensitivity=True``.
+    ax : matplotlib Axes, optional
+        Created when missing.
+    parameter : str, optional
+        Which ``dfdp`` entry (default the first).
+    branches : sequence of int, optional
+        Branches to draw (default all).
+
+    Returns
+    -------
+    matplotlib Axes
+        y: ``d f / d p`` [Hz per SI unit of ``p``].
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015, n_modes=4)
+    >>> ax = casbeam.plot_study_sensitivities(st)
+    >>> ax.get_ylabel()
+    'df/dtension [Hz per N]'
+    """
     x = _xvalues(study)
     if not study.dfdp:
         raise ValueError("the study has no sensitivities (with_sensitivity=False)")
@@ -510,7 +610,30 @@ def plot_study_sensitivities(study: StudyResult, ax=None, *, parameter=None, bra
 
 
 def plot_study_shapes(study: StudyResult, ax=None, *, every: int | None = None):
-    """Static deformed shapes (x, y) along the study (every ``every``-th point)."""
+    """Static deformed shapes (x, y) along the study (every ``every``-th point).
+
+    Parameters
+    ----------
+    study : StudyResult
+    ax : matplotlib Axes, optional
+        Created when missing.
+    every : int, optional
+        Draw every ``every``-th point (default: about 10 shapes).
+
+    Returns
+    -------
+    matplotlib Axes
+        Shapes in metres, equal axes.
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015, n_modes=4)
+    >>> ax = casbeam.plot_study_shapes(st)
+    >>> len(ax.lines)
+    3
+    """
     if not isinstance(study, StudyResult):
         raise TypeError(f"study must be a StudyResult, got {type(study).__name__}")
     ax = _axes(ax)
@@ -525,7 +648,34 @@ def plot_study_shapes(study: StudyResult, ax=None, *, every: int | None = None):
 
 
 def plot_mode_shape_3d(modal: ModalResult, mode: int, ax=None, *, scale: float | None = None):
-    """A mode shape in 3D over the static shape (nodes displaced by ``scale * phi``)."""
+    """A mode shape in 3D over the static shape (nodes displaced by ``scale * phi``).
+
+    Parameters
+    ----------
+    modal : ModalResult
+        With its FE model (as returned by :func:`casbeam.modal_analysis`).
+    mode : int
+        0-based mode index.
+    ax : matplotlib 3D Axes, optional
+        Created when missing.
+    scale : float, optional
+        Displacement scale [m per unit of the mass-normalised shape]; default: the
+        largest displacement drawn is 20 % of the model's span.
+
+    Returns
+    -------
+    matplotlib Axes (3D)
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> res = casbeam.modal_analysis(casbeam.build_fe_model(sol), n_modes=2)
+    >>> ax = casbeam.plot_mode_shape_3d(res, 1)
+    >>> ax.get_zlabel()
+    'z [m]'
+    """
     if not isinstance(modal, ModalResult) or modal.model is None:
         raise TypeError("modal must be a ModalResult with its model")
     if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not (

@@ -64,7 +64,32 @@ def plot_shape(solution, ax=None, *, n_points: int = 200, show_cable: bool = Tru
 
 
 def plot_shapes(solutions: Sequence, labels: Sequence[str] | None = None, ax=None, **kw):
-    """Several static shapes on one axes (e.g. the paper's configurations 1-6)."""
+    """Several static shapes on one axes (e.g. the paper's configurations 1-6).
+
+    Parameters
+    ----------
+    solutions : sequence of ElasticaSolution
+    labels : sequence of str, optional
+        Legend entries (one per solution).
+    ax : matplotlib Axes, optional
+        Created when missing.
+    **kw
+        Passed to :func:`plot_shape`.
+
+    Returns
+    -------
+    matplotlib Axes
+        Shapes in metres, equal axes.
+
+    Examples
+    --------
+    >>> from casbeam import paper, solve_elastica, plot_shapes
+    >>> sols = [solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(k), tip_mass=0.015)
+    ...         for k in (1, 2)]
+    >>> ax = plot_shapes(sols, ["config 1", "config 2"])
+    >>> ax.get_xlabel()
+    'x [m]'
+    """
     ax = _axes(ax)
     labels = labels or [None] * len(solutions)
     for sol, lab in zip(solutions, labels):
@@ -79,6 +104,29 @@ def plot_tip_path(sweep, ax=None, *, which: str = "xy", **line_kw):
 
     ``which="xy"`` draws the tip path in the plane; ``"tension"`` draws tip x and y
     [m] and the tip angle [rad] against the swept tension [N].
+
+    Parameters
+    ----------
+    sweep : ElasticaSweep
+    ax : matplotlib Axes, optional
+        Created when missing.
+    which : {"xy", "tension"}
+    **line_kw
+        Passed to ``ax.plot``.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import paper, solve_elastica_sweep, plot_tip_path
+    >>> sw = solve_elastica_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                           cable=paper.cable(1), tip_mass=0.015)
+    >>> ax = plot_tip_path(sw, which="tension")
+    >>> ax.get_xlabel()
+    'tension [N]'
     """
     ax = _axes(ax)
     if which == "xy":
