@@ -76,6 +76,15 @@ class CalibrationCase:
     sigma_hz : array_like (k,), optional
         1-sigma measurement errors [Hz]; residuals are then ``(f - f_meas) / sigma``
         (default: relative residuals ``(f - f_meas) / f_meas``).
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],   # [Hz]
+    ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
+    ...                                tip_mass=0.015)
+    >>> case.name, case.measured_hz.tolist()
+    ('2', [2.8, 6.0])
     """
 
     name: str
@@ -141,6 +150,20 @@ class Prediction:
         RMS of the relative errors [%].
     model_hz : dict of str -> ndarray
         Paired model frequency of every entry (also unmeasured ones) per case.
+
+    Examples
+    --------
+    Get one from :func:`predict` (or ``CalibrationResult.fit``):
+
+    >>> import casbeam
+    >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],
+    ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
+    ...                                tip_mass=0.015)
+    >>> pr = casbeam.predict([case], {"tip_mass": 0.015})
+    >>> len(pr.table), str(pr.table[0]["plane"])
+    (2, 'out-of-plane')
+    >>> round(pr.table[0]["model_hz"], 2), round(pr.rms_percent, 1)      # [Hz], [%]
+    (2.69, 21.3)
     """
 
     table: tuple
@@ -178,6 +201,20 @@ class CalibrationResult:
         Parameters that were held at given values (``fixed=``).
     settings : dict
         Model settings (n_elements, n_modes, FE options) used.
+
+    Examples
+    --------
+    Get one from :func:`calibrate`:
+
+    >>> import casbeam
+    >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],
+    ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
+    ...                                tip_mass=0.015)
+    >>> res = casbeam.calibrate([case], ["tip_mass", "tension@2"])     # 2 unknowns, 2 data
+    >>> bool(res.fit.rms_percent < 1e-6)                                # exact fit
+    True
+    >>> round(res.parameters["tip_mass"], 4), round(res.parameters["tension@2"], 2)  # [kg], [N]
+    (0.015, 2.11)
     """
 
     parameters: dict
@@ -413,11 +450,15 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
 
     Examples
     --------
-    >>> import casbeam                                                       # doctest: +SKIP
+    >>> import casbeam
     >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],
     ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
     ...                                tip_mass=0.015)
-    >>> casbeam.calibrate([case], ["tip_mass"]).parameters                   # doctest: +SKIP
+    >>> res = casbeam.calibrate([case], ["tip_mass"])
+    >>> res.names, res.success
+    (('tip_mass',), True)
+    >>> round(res.parameters["tip_mass"], 3)                                 # [kg]
+    0.021
     """
     cases = _check_cases(cases)
     _check_fe_options(fe_options)
@@ -501,6 +542,31 @@ def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationR
 
     Parameters given for a case name not in ``cases`` are ignored; shared parameters apply
     to all.  With a :class:`CalibrationResult`, its values, fixed values and settings are used.
+
+    Parameters
+    ----------
+    cases : sequence of CalibrationCase
+    parameters : mapping or CalibrationResult, optional
+        Parameter values [SI] by name (as in :func:`calibrate`: ``"E"`` [Pa],
+        ``"tip_mass"`` [kg], ``"tension@<case>"`` [N], ...); None: the cases' own inputs.
+    n_elements, n_modes : int, optional
+        FE mesh size and number of modes (default: the result's settings, else 10 and 12).
+    **fe_options
+        Passed to :func:`casbeam.build_fe_model`.
+
+    Returns
+    -------
+    Prediction
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> case = casbeam.CalibrationCase("2", casbeam.paper.TABLE1_BEAM, [2.8, 6.0],
+    ...                                ["out-of-plane", "in-plane"], cable=casbeam.paper.cable(2),
+    ...                                tip_mass=0.015)
+    >>> pr = casbeam.predict([case], {"tip_mass": 0.02})                # heavier tip [kg]
+    >>> pr.model_hz["2"].shape
+    (2,)
     """
     cases = _check_cases(cases)
     settings = {"n_elements": 10, "n_modes": 12, "fe_options": {}, "static_options": {}}
@@ -540,6 +606,17 @@ class PaperCalibration:
     paper_rms_percent : float
         RMS of the paper's own Table 2 against the same held-out Table 3 entries (for
         comparison; only for target "table3").
+
+    Examples
+    --------
+    Get one from :func:`calibrate_paper`:
+
+    >>> import casbeam
+    >>> pc = casbeam.calibrate_paper()
+    >>> pc.fit_configs, pc.test_configs
+    ((2, 3, 6), (1, 4, 5))
+    >>> round(pc.result.parameters["E"] / 1e9, 1)                       # [GPa]
+    34.1
     """
 
     target: str
@@ -611,9 +688,9 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
 
     Examples
     --------
-    >>> import casbeam                                                       # doctest: +SKIP
+    >>> import casbeam
     >>> pc = casbeam.calibrate_paper()
-    >>> round(pc.held_out.rms_percent, 1), round(pc.paper_rms_percent, 1)    # doctest: +SKIP
+    >>> round(pc.held_out.rms_percent, 1), round(pc.paper_rms_percent, 1)
     (6.9, 19.0)
     """
     from . import paper
@@ -666,6 +743,16 @@ class TensionEstimate:
     dfdP : ndarray
         Sensitivities of the paired modes [Hz/N] at the estimate.
     result : CalibrationResult
+
+    Examples
+    --------
+    Get one from :func:`identify_tension`:
+
+    >>> import casbeam
+    >>> est = casbeam.identify_tension(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2, 1.5),
+    ...                                [6.04], planes=["in-plane"], sigma_hz=0.05, tip_mass=0.015)
+    >>> bool(abs(est.residuals_hz[0]) < 1e-6), bool(est.dfdP[0] < 0)   # fit; f falls with P
+    (True, True)
     """
 
     tension: float
@@ -703,9 +790,11 @@ def identify_tension(beam: TaperedBeam, cable: Cable, measured_hz, *, planes=Non
 
     Examples
     --------
-    >>> import casbeam                                                         # doctest: +SKIP
+    >>> import casbeam
     >>> est = casbeam.identify_tension(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2, 1.5),
     ...                                [6.04], planes=["in-plane"], sigma_hz=0.05, tip_mass=0.015)
+    >>> round(est.tension, 2), round(est.std, 2)                               # [N]
+    (2.06, 0.06)
     """
     f = np.array(measured_hz, dtype=float).ravel()
     if sigma_hz is not None and np.ndim(sigma_hz) == 0:
@@ -745,6 +834,16 @@ class TipPositioning:
     reached : bool
         ``distance <= tol``; False means ``tip`` is the nearest reachable point within the bounds.
     static : ElasticaSolution
+
+    Examples
+    --------
+    Get one from :func:`tension_for_tip`:
+
+    >>> import casbeam
+    >>> out = casbeam.tension_for_tip(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2),
+    ...                               target_y=-0.3, tip_mass=0.015)
+    >>> round(out.tension, 2), bool(out.distance < 1e-9)                # [N], [m]
+    (2.64, True)
     """
 
     tension: float
@@ -792,9 +891,11 @@ def tension_for_tip(beam: TaperedBeam, cable: Cable, *, target_xy=None, target_y
 
     Examples
     --------
-    >>> import casbeam                                                         # doctest: +SKIP
+    >>> import casbeam
     >>> out = casbeam.tension_for_tip(casbeam.paper.TABLE1_BEAM, casbeam.paper.cable(2),
     ...                               target_y=-0.3, tip_mass=0.015)
+    >>> out.reached, round(float(out.tip[1]), 3)                               # [m]
+    (True, -0.3)
     """
     if not isinstance(cable, Cable):
         raise TypeError(f"cable must be a Cable, got {type(cable).__name__}")
