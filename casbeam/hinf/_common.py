@@ -35,7 +35,8 @@ class HinfResult:
     closed_loop_norm : float
         ``||T_zw||_inf`` computed independently by :func:`hinfnorm`.
     method : str
-        ``"riccati"``, ``"lmi"``, ``"lmi-state-feedback"`` or ``"lmi-multimodel"``.
+        ``"riccati"``, ``"lmi"``, ``"lmi-state-feedback"``, ``"lmi-multimodel"`` or
+        ``"lmi-multimodel-output"``.
     solve_time : float
         Wall time of the synthesis in s (excluding the final verification).
     status : str
@@ -43,6 +44,19 @@ class HinfResult:
     diagnostics : dict
         Method-specific numbers (gamma iterations and bounds, Riccati margins, SDP solver name,
         compile/solve times, ...).
+
+    Examples
+    --------
+    Get one from :func:`casbeam.hinfsyn`:
+
+    >>> from casbeam import hinfsyn
+    >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> r = hinfsyn(P, 1, 1)
+    >>> r.method, r.status
+    ('riccati', 'optimal')
+    >>> bool(r.closed_loop_norm <= r.gamma * (1 + 1e-6))       # independently verified
+    True
     """
 
     gamma: float

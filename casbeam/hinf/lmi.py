@@ -476,6 +476,17 @@ class MultiModelResult:
         Their H-infinity norms, computed by :func:`hinfnorm`.
     method, solve_time, status, diagnostics
         As in :class:`HinfResult`.
+
+    Examples
+    --------
+    Get one from :func:`hinfsyn_multimodel` (state feedback) or
+    :func:`hinfsyn_multimodel_output`:
+
+    >>> from casbeam.hinf import hinfsyn_multimodel
+    >>> pl = [([[a]], [[1.0, 1.0]], [[1.0], [0.0]], [[0, 0], [0, 1.0]]) for a in (-1.0, -2.0)]
+    >>> r = hinfsyn_multimodel(pl, 1)
+    >>> len(r.closed_loops), r.controller.D.shape          # one static gain u = F x
+    (2, (1, 1))
     """
 
     gamma: float
@@ -609,10 +620,39 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
     every closed loop is verified independently.  Plants must share sizes and state
     coordinates; D22 must be zero.
 
+    Parameters
+    ----------
+    plants : sequence of LTISystem, StateSpace or (A, B, C, D)
+        Generalized plants, inputs ``[w; u]``, outputs ``[z; y]``.
+    nmeas, ncon : int
+        Number of measurements (last outputs) and controls (last inputs).
+    solver : str
+        cvxpy SDP solver ("CLARABEL" or "SCS").
+    backoff : float
+        Relative gamma back-off of step 2 (dimensionless, in [0, 1]).
+    solver_options : dict, optional
+        Passed to the cvxpy solver.
+
+    Returns
+    -------
+    MultiModelResult
+
     Raises
     ------
     SynthesisError
         If step 2 is infeasible or a closed loop fails verification.
+
+    Examples
+    --------
+    One controller for ``x' = a x + w1 + u`` with ``a = 0`` and ``a = -1``
+    (the optimum for ``a = 0`` alone is ``sqrt(2)``):
+
+    >>> from casbeam.hinf import hinfsyn_multimodel_output
+    >>> mk = lambda a: ([[a]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                 [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> r = hinfsyn_multimodel_output([mk(0.0), mk(-1.0)], 1, 1)
+    >>> bool(r.gamma >= max(r.closed_loop_norms) >= 2**0.5 - 1e-6)
+    True
     """
     cp = _cvxpy()
     t0 = time.perf_counter()

@@ -407,6 +407,36 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     rounding near the optimum, gamma is backed off by factors ``1 + 10^(k/2) gamma_tol``,
     k = 1..10).
 
+    Parameters
+    ----------
+    P : LTISystem, StateSpace or (A, B, C, D)
+        Generalized plant, inputs ``[w; u]``, outputs ``[z; y]`` (any consistent units).
+    nmeas, ncon : int
+        Number of measurements ``y`` (last outputs) and controls ``u`` (last inputs).
+    gamma_tol : float
+        Relative tolerance of the gamma search, in [1e-14, 0.5].
+    gamma_min, gamma_max : float, optional
+        Bracket of the search (default: a lower bound from the plant partition and 1e8
+        times the plant's scale).
+    max_iter : int
+        Maximum gamma iterations.
+
+    Returns
+    -------
+    HinfResult
+
+    Examples
+    --------
+    The optimum of this first-order problem is ``sqrt(2)``:
+
+    >>> import numpy as np
+    >>> from casbeam.hinf import hinfsyn_riccati
+    >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],    # x' = w1 + u
+    ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])  # z = [x; u], y = x + w2
+    >>> r = hinfsyn_riccati(P, 1, 1)
+    >>> bool(abs(r.gamma - np.sqrt(2)) < 1e-5), r.controller.nstates
+    (True, 1)
+
     Raises
     ------
     AssumptionError
