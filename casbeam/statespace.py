@@ -183,6 +183,13 @@ class Sensor:
         Sensor gain [V/m or 1], nonzero.  The sensor signal is ``gain * output``.
     noise_rms : float
         RMS of additive measurement noise in sensor units, >= 0 (simulation only).
+
+    Examples
+    --------
+    >>> from casbeam import Sensor
+    >>> s = Sensor("tip_y", gain=100.0, noise_rms=1e-3)     # 100 V/m, 1 mV RMS noise
+    >>> s.output, s.gain
+    ('tip_y', 100.0)
     """
 
     output: str = "cable"
@@ -219,6 +226,15 @@ class SecondOrderModel:
     input_names, output_names : tuple of str
     omega : ndarray or None
         Undamped natural frequencies [rad/s] of the coordinates when modal.
+
+    Examples
+    --------
+    Build one with :func:`structural_model` (here 1 kg on a 4 N/m spring):
+
+    >>> from casbeam import structural_model
+    >>> m = structural_model([[1.0]], [[4.0]], [[1.0]], [[1.0]])
+    >>> type(m).__name__, float(m.static_gain()[0, 0])      # [m/N]
+    ('SecondOrderModel', 0.25)
     """
 
     M: np.ndarray
@@ -295,6 +311,17 @@ class BeamPlant:
     pretension : float or None
         Static cable tension [N] (the cable goes slack when ``pretension + f_a < 0``).
     static_correction : bool
+
+    Examples
+    --------
+    Get one from :func:`beam_plant` or :func:`paper_plant`:
+
+    >>> from casbeam import paper_plant
+    >>> G = paper_plant()
+    >>> G.input_names, G.output_names[-1]
+    (('w_x', 'w_y', 'u'), 'sensor')
+    >>> G.n_disturbances, G.pretension                      # static tension [N]
+    (2, 0.98)
     """
 
     A: np.ndarray
@@ -481,6 +508,19 @@ def modal_reduce(model: SecondOrderModel, phi: np.ndarray | None, modes,
         computed when None.
     modes : sequence of int
         Indices of the modes to keep.
+
+    Examples
+    --------
+    Truncating the stiff mode loses its static response; the static correction
+    restores the full DC gain ``K^-1 B = (1, 0.25)`` [m/N]:
+
+    >>> import numpy as np
+    >>> from casbeam import structural_model, modal_reduce
+    >>> m = structural_model(np.eye(2), np.diag([1.0, 4.0]), [[1.0], [1.0]], np.eye(2))
+    >>> modal_reduce(m, None, [0]).static_gain().ravel()
+    array([1., 0.])
+    >>> modal_reduce(m, None, [0], static_correction=True).static_gain().ravel()
+    array([1.  , 0.25])
     """
     if phi is None:
         _, phi = _eig(model.M, model.K)
@@ -543,10 +583,16 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
 
     Examples
     --------
-    The paper's design model, config 2, two in-plane modes::
+    The paper's design model, config 2 (0.98 N), two in-plane modes:
 
-        fe = casbeam.build_fe_model(casbeam.solve_elastica(rod, cable=c, tip_mass=0.015))
-        G = beam_plant(fe, planes="in-plane", n_modes=2)
+    >>> import casbeam
+    >>> from casbeam import paper
+    >>> sol = casbeam.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+    >>> G = beam_plant(casbeam.build_fe_model(sol), planes="in-plane", n_modes=2)
+    >>> G.A.shape, G.input_names
+    ((4, 4), ('w_x', 'w_y', 'u'))
+    >>> G.structural.omega.round(1)              # kept modes [rad/s]
+    array([ 49. , 154.9])
     """
     dist = tuple(disturbances)
     for d in dist:
@@ -691,6 +737,31 @@ def append_actuator(A, B, C, D, actuator: Actuator, *, control_column: int = -1)
     The command ``u`` drives ``T f' = -f + g u``; the plant sees ``f``.  With
     no lag (``time_constant=None``) only the gain ``g`` is applied.  Returns
     new ``(A, B, C, D)``; the actuator state (if any) is the last state.
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        State-space matrices of the plant (inputs in force units [N]).
+    actuator : Actuator
+        ``time_constant`` [s] (or None) and ``gain`` [N per unit command].
+    control_column : int
+        Index of the input column the actuator drives (default the last).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` of the plant with the actuator in series (inputs unchanged).
+
+    Examples
+    --------
+    A 10 ms lag in front of ``1 / (s + 1)`` adds the pole at -100 rad/s:
+
+    >>> import numpy as np
+    >>> from casbeam import Actuator, append_actuator
+    >>> A, B, C, D = append_actuator([[-1.0]], [[1.0]], [[1.0]], [[0.0]],
+    ...                              Actuator(time_constant=0.01))
+    >>> np.sort(np.linalg.eigvals(A))
+    array([-100.,   -1.])
     """
     A, B, C, D = (np.array(a, dtype=float) for a in (A, B, C, D))
     j = control_column % B.shape[1]
@@ -716,7 +787,23 @@ def append_actuator(A, B, C, D, actuator: Actuator, *, control_column: int = -1)
 
 
 def plant_to_control(plant):
-    """python-control ``StateSpace`` of a BeamPlant / LTISystem / (A, B, C, D)."""
+    """python-control ``StateSpace`` of a BeamPlant / LTISystem / (A, B, C, D).
+
+    Parameters
+    ----------
+    plant : BeamPlant, LTISystem or (A, B, C, D)
+
+    Returns
+    -------
+    control.StateSpace
+
+    Examples
+    --------
+    >>> from casbeam import plant_to_control
+    >>> sys = plant_to_control(([[-1.0]], [[1.0]], [[2.0]], [[0.0]]))    # 2 / (s + 1)
+    >>> sys.nstates, float(sys.dcgain())
+    (1, 2.0)
+    """
     import control  # optional dependency, imported only here
 
     A, B, C, D = _abcd(plant)
@@ -724,7 +811,25 @@ def plant_to_control(plant):
 
 
 def plant_from_control(sys) -> tuple:
-    """Plain ``(A, B, C, D)`` arrays of a python-control ``StateSpace`` (copies)."""
+    """Plain ``(A, B, C, D)`` arrays of a python-control ``StateSpace`` (copies).
+
+    Parameters
+    ----------
+    sys : control.StateSpace (or anything :func:`plant_to_control` accepts)
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)``.
+
+    Examples
+    --------
+    >>> import control
+    >>> from casbeam import plant_from_control
+    >>> A, B, C, D = plant_from_control(control.ss([[-1.0]], [[1.0]], [[2.0]], [[0.0]]))
+    >>> A.shape, float(C[0, 0])
+    ((1, 1), 2.0)
+    """
     return _abcd(sys)
 
 
@@ -956,6 +1061,19 @@ class DesignProblem:
     open_loop_norm : float
         Weighted H-infinity norm from ``[d; n]`` to ``[z_p; z_u]`` with ``u = 0``
         (the paper's "without control" 3.8326, with its own weights).
+
+    Examples
+    --------
+    Get one from :func:`design_plant` (or :func:`casbeam.design_controller`):
+
+    >>> from casbeam import paper_plant, design_plant, hinfsyn
+    >>> G = paper_plant()
+    >>> prob = design_plant(G.reduced(planes="in-plane", n_modes=2))
+    >>> prob.input_names, prob.output_names
+    (('d_x', 'd_y', 'n', 'u'), ('z_tip_x', 'z_tip_y', 'z_u', 'y'))
+    >>> r = hinfsyn(prob.generalized, 1, 1)                 # nmeas = ncon = 1
+    >>> bool(r.gamma < prob.open_loop_norm)
+    True
     """
 
     plant: BeamPlant
@@ -992,6 +1110,14 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
     Returns
     -------
     DesignProblem
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_plant
+    >>> G = paper_plant()
+    >>> prob = design_plant(G.reduced(planes="in-plane", n_modes=2))   # default weights
+    >>> prob.design.A.shape, prob.plant.A.shape              # design vs full order
+    ((4, 4), (120, 120))
     """
     if not isinstance(G, BeamPlant):
         raise TypeError(f"G must be a BeamPlant, got {type(G).__name__}")
@@ -1056,6 +1182,13 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
         we use the same anchor and the tension of ``config``).
     tension : float, optional
         Cable tension [N] overriding the configuration's.
+
+    Examples
+    --------
+    >>> from casbeam import paper_fe_model
+    >>> fe = paper_fe_model("as_reproduced", config=2)
+    >>> fe.n_dof, fe.static.cable.tension                    # 10 elements x 6 DOFs; [N]
+    (60, 0.98)
     """
     import dataclasses
 
@@ -1087,7 +1220,32 @@ def paper_plant(variant: str = "as_reproduced", *, config: int = 2, rod: str = "
 
     Damping defaults to the paper's Rayleigh values (eq. 28).  Reduce with
     ``.reduced(planes="in-plane", n_modes=2)`` for the paper's design model.
-    See :func:`paper_fe_model` for the arguments.
+
+    Parameters
+    ----------
+    variant, config, rod, tension, n_elements
+        As in :func:`paper_fe_model` (``tension`` [N]).
+    outputs : sequence of str
+        Physical outputs (see :func:`beam_plant`; displacements [m], velocities [m/s]).
+    actuator : Actuator, optional
+        Default ideal (no lag, unit gain [N/N]).
+    sensor : Sensor, optional
+        Default the in-line cable sensor, unit gain.
+    damping : RayleighDamping or ModalDamping, optional
+        Default the paper's Rayleigh damping (eq. 28).
+
+    Returns
+    -------
+    BeamPlant
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant
+    >>> G = paper_plant("as_reproduced", config=2)           # full order, 10 elements
+    >>> G.A.shape, G.pretension                              # 2 x 60 states; [N]
+    ((120, 120), 0.98)
+    >>> G.reduced(planes="in-plane", n_modes=2).A.shape      # the design model
+    (4, 4)
     """
     fe = paper_fe_model(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
     return beam_plant(fe, disturbances=("x", "y"), outputs=outputs, actuator=actuator,
