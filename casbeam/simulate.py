@@ -109,6 +109,16 @@ class Disturbance:
         held constant over each sample (zero-order hold).
     directions : tuple of str
         Which plant disturbance inputs the series columns drive (``"x"``...).
+
+    Examples
+    --------
+    Build one with :func:`impulse_disturbance`, :func:`random_disturbance` or
+    :func:`series_disturbance`:
+
+    >>> from casbeam import impulse_disturbance
+    >>> d = impulse_disturbance("y", magnitude=0.5)       # 0.5 N s along global Y
+    >>> d.kind, d.direction, d.magnitude
+    ('impulse', 'y', 0.5)
     """
 
     kind: str
@@ -262,6 +272,17 @@ class ClosedLoop:
     measurement), ``"u"`` (controller command) and ``"force"`` (actuator force
     ``f_a`` acting on the cable, after the lag).  States: plant first
     (``n_plant`` of them), then the controller.
+
+    Examples
+    --------
+    Get one from :func:`closed_loop`:
+
+    >>> from casbeam import paper_plant, design_controller, closed_loop
+    >>> G = paper_plant()
+    >>> prob, res = design_controller(G)
+    >>> cl = closed_loop(G, res.controller)
+    >>> cl.output_names[-3:], cl.n_plant                  # command u [N], force f_a [N]
+    (('sensor', 'u', 'force'), 120)
     """
 
     A: np.ndarray
@@ -313,6 +334,19 @@ def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -
     ------
     CasbeamError
         If the loop is algebraically ill-posed (``1 - Dk Dyu = 0``).
+
+    Returns
+    -------
+    ClosedLoop
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> cl = closed_loop(G, res.controller)
+    >>> cl.input_names, cl.is_stable()
+    (('w_x', 'w_y', 'noise'), True)
     """
     if not isinstance(plant, BeamPlant):
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
@@ -372,7 +406,19 @@ def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -
 # ============================================================================ linear path
 @dataclass(frozen=True, eq=False)
 class TimeResponse:
-    """Sampled response of a linear system: ``t`` (N,), ``y`` (N, p), ``x`` (N, n)."""
+    """Sampled response of a linear system: ``t`` (N,), ``y`` (N, p), ``x`` (N, n).
+
+    Examples
+    --------
+    Get one from :func:`simulate_linear`; here the step response of ``1 / (s + 1)``:
+
+    >>> import numpy as np
+    >>> from casbeam import simulate_linear
+    >>> r = simulate_linear(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), np.linspace(0.0, 1.0, 11),
+    ...                     np.ones((11, 1)))
+    >>> r.y.shape, bool(abs(r.y[-1, 0] - (1 - np.exp(-1.0))) < 1e-12)    # t = 1 s
+    ((11, 1), True)
+    """
 
     t: np.ndarray
     y: np.ndarray
@@ -469,6 +515,18 @@ class SimulationResult:
         Disturbance force samples [N] (zeros for an impulse).
     nonlinear : bool
     stats : dict
+
+    Examples
+    --------
+    Get one from :func:`simulate_closed_loop`:
+
+    >>> import numpy as np
+    >>> from casbeam import paper_plant, simulate_closed_loop, impulse_disturbance
+    >>> G = paper_plant()
+    >>> r = simulate_closed_loop(G, None, t=np.arange(0.0, 0.5, 1e-3),      # open loop
+    ...                          disturbance=impulse_disturbance("y"))
+    >>> r.tip.shape, r.nonlinear, float(r.tension[0])                      # [m], [N]
+    ((500, 3), False, 0.98)
     """
 
     t: np.ndarray
@@ -527,6 +585,25 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
     Returns
     -------
     SimulationResult
+
+    Examples
+    --------
+    A 1 N s tip impulse; the controller damps the tip motion within 1.5 s:
+
+    >>> import numpy as np
+    >>> from casbeam import (paper_plant, design_controller, simulate_closed_loop,
+    ...                      impulse_disturbance)
+    >>> G = paper_plant()
+    >>> prob, res = design_controller(G)
+    >>> t = np.arange(0.0, 2.0, 1e-3)                                      # [s]
+    >>> imp = impulse_disturbance("y")
+    >>> op = simulate_closed_loop(G, None, t=t, disturbance=imp)
+    >>> cl = simulate_closed_loop(G, res.controller, t=t, disturbance=imp)
+    >>> late = t > 1.5
+    >>> bool(np.abs(cl.tip[late]).max() < 1e-3 * np.abs(op.tip[late]).max())
+    True
+    >>> cl.force.shape                                                      # f_a [N]
+    (2000,)
     """
     cl = closed_loop(plant, controller, full_order=full_order)
     t = _uniform_time("t", t)
@@ -1036,6 +1113,19 @@ class ResponseMetrics:
         displacements [m/N].
     stable : bool
         Full-order closed loop stable.
+
+    Examples
+    --------
+    Get one from :func:`response_metrics` (or ``DesignCaseResult.metrics``):
+
+    >>> from casbeam import paper_plant, design_controller, response_metrics
+    >>> G = paper_plant()
+    >>> prob, res = design_controller(G)
+    >>> m = response_metrics(G, res.controller, t_impulse=2.0, random_duration=2.0)
+    >>> m.stable, bool(m.hinf_norm < m.hinf_norm_open)
+    (True, True)
+    >>> bool(m.settling_time_closed_s < m.settling_time_open_s)          # [s]
+    True
     """
 
     settling_time_open_s: float
@@ -1072,6 +1162,38 @@ def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "
     The impulse [1 N s] acts at the tip along ``impulse_direction``; the random
     test (default) applies independent 1 N RMS band-limited forces along every
     disturbance input of the plant (the paper's X and Y).
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        Its full-order model is simulated.
+    controller : LTISystem, StateSpace, (A, B, C, D) or None
+        ``u = K y`` (command in N per sensor unit); None gives the open loop twice.
+    impulse_direction : {"x", "y", "z"}
+        Axis of the 1 N s tip impulse.
+    t_impulse, dt_impulse : float
+        Duration and step of the impulse test [s].
+    random : Disturbance, optional
+        A series disturbance replacing the default random test.
+    random_duration, random_dt : float
+        Duration and step of the random test [s].
+    random_seed : int
+        Seed of the random forces.
+    random_bandwidth : float
+        Bandwidth of the random forces [Hz].
+
+    Returns
+    -------
+    ResponseMetrics
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> m = response_metrics(G, res.controller, t_impulse=2.0, random_duration=2.0)
+    >>> m.stable, bool(m.rms_ratio < 0.22)          # the issue's RMS target
+    (True, True)
     """
     return _tests(plant, controller, impulse_direction=impulse_direction, t_impulse=t_impulse,
                   dt_impulse=dt_impulse, random=random, random_duration=random_duration,
@@ -1164,6 +1286,17 @@ class DesignCaseResult:
         With ``clipped=True``: ``rms_ratio_clipped`` and ``slack_fraction_clipped``
         of the random test with the unilateral cable simulated (force clipped at
         ``-pretension``, exact switching integrator).
+
+    Examples
+    --------
+    Get one from :func:`paper_design_case`:
+
+    >>> from casbeam import paper_design_case
+    >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
+    >>> case.config, case.pretension_N                                     # [N]
+    (2, 0.98)
+    >>> case.metrics.stable, case.design_modes_rad_s.shape                 # [rad/s]
+    (True, (2,))
     """
 
     name: str
@@ -1240,6 +1373,22 @@ def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
     Chosen by a coarse search for a full-order-stable design with good margins
     that meets the issue's targets with the least cable force (as reproduced:
     GM 10 dB, PM 72 deg, modulus margin 0.81 at config 2).
+
+    Parameters
+    ----------
+    variant : {"as_reproduced", "as_stated"}
+    rod : {"table1", "control"}
+
+    Returns
+    -------
+    DesignWeights
+
+    Examples
+    --------
+    >>> from casbeam import paper_weights
+    >>> w = paper_weights("as_reproduced", "table1")
+    >>> w.perf_dc, w.control_dc                    # [1/m], [1/N]
+    (30.0, 0.3)
     """
     from .statespace import DesignWeights
 
@@ -1277,6 +1426,36 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
 
     The design model keeps the lowest ``n_modes`` modes of ``planes`` (the
     paper: 2 in-plane modes); the controller is returned in ``result.controller``.
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        Full-order plant (e.g. :func:`casbeam.paper_plant`).
+    weights : DesignWeights, optional
+        Default ``DesignWeights()``; see :func:`paper_weights`.
+    n_modes : int
+        Modes kept in the design model.
+    planes : {"in-plane", "out-of-plane"} or None
+        Plane of the kept modes (None: the lowest modes of any plane).
+    static_correction : bool
+        Keep the truncated modes' static response (see :func:`casbeam.modal_reduce`).
+    method : {"riccati", "lmi"}
+        Synthesis method of :func:`casbeam.hinfsyn`.
+
+    Returns
+    -------
+    (DesignProblem, HinfResult)
+        The controller maps the sensor signal to the command ``u`` [N].
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> res.method, res.controller.shape           # (outputs, inputs)
+    ('riccati', (1, 1))
+    >>> bool(res.gamma < prob.open_loop_norm)
+    True
     """
     from .statespace import design_plant
 
@@ -1290,7 +1469,19 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
 def evaluate_design(plant: BeamPlant, controller, **kw):
     """:class:`ResponseMetrics` and the four responses of a controller on the full plant.
 
-    Returns ``(metrics, responses)``; keyword arguments as :func:`response_metrics`.
+    Returns ``(metrics, responses)``; keyword arguments as :func:`response_metrics`
+    (durations and steps in s).
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> m, resp = evaluate_design(G, res.controller, t_impulse=2.0, random_duration=2.0)
+    >>> sorted(resp)
+    ['impulse_closed', 'impulse_open', 'random_closed', 'random_open']
+    >>> resp["impulse_closed"].tip.shape           # 0..2 s at 1 ms; tip (x, y, z) [m]
+    (2001, 3)
     """
     return _tests(plant, controller, **kw)
 
@@ -1401,6 +1592,18 @@ class RobustnessResult:
     that reaches the -180 deg crossing, ``phase_margin_deg`` the smallest phase
     margin at a unit-gain crossing, ``modulus_margin = 1 / ||S||_inf`` (the
     distance of the Nyquist curve to -1, exact via the H-infinity norm).
+
+    Examples
+    --------
+    Get one from :func:`robustness_sweep`:
+
+    >>> from casbeam import paper_plant, design_controller, robustness_sweep
+    >>> prob, res = design_controller(paper_plant())
+    >>> rs = robustness_sweep(res.controller, configs=(2,), t_impulse=1.0, random_duration=1.0)
+    >>> rs.labels, rs.stable.tolist()
+    (('config 2',), [True])
+    >>> bool(rs.gain_margin_db[0] > 0.0)                                   # [dB]
+    True
     """
 
     labels: tuple
@@ -1447,6 +1650,29 @@ def loop_margins(plant: BeamPlant, controller, *, omega=None) -> tuple:
     dense grid (default 6000 log-spaced points in [1e-1, 1e5] rad/s plus the
     plant's natural frequencies) with linear interpolation at the crossings;
     ``inf`` when there is no crossing.  The modulus margin is exact.
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        Its full-order model is used.
+    controller : LTISystem, StateSpace or (A, B, C, D)
+        ``u = K y``.
+    omega : array_like, optional
+        Frequency grid [rad/s].
+
+    Returns
+    -------
+    (float, float, float)
+        Gain margin [dB], phase margin [deg], modulus margin ``1 / ||S||_inf`` [-].
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> gm, pm, mm = loop_margins(G, res.controller)
+    >>> bool(gm > 3.0 and pm > 30.0 and 0.0 < mm <= 1.0)
+    True
     """
     P = plant.full_order()
     A, B, C, D = P.abcd
@@ -1489,6 +1715,36 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "
     geometry changes with tension) and runs the impulse and random tests on
     the full-order closed loop (see :func:`paper_design_case`).  Configs 4 and
     5 use the tensions inferred by ``casbeam.paper`` (``INFERRED_TENSIONS``).
+
+    Parameters
+    ----------
+    controller : LTISystem, StateSpace or (A, B, C, D)
+        ``u = K y`` (e.g. ``design_controller(...)[1].controller``).
+    variant, rod : str
+        As in :func:`casbeam.paper_plant`.
+    configs : sequence of int
+        Paper configurations 1-6 (their cable tensions).
+    tensions : sequence of float
+        Extra operating points: config 2's geometry at these tensions [N].
+    n_elements : int
+        FE elements.
+    t_impulse, random_duration, dt : float
+        Impulse and random test durations and time step [s].
+    random_seed : int
+
+    Returns
+    -------
+    RobustnessResult
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> rs = robustness_sweep(res.controller, configs=(2,), tensions=(2.0,),
+    ...                       t_impulse=1.0, random_duration=1.0)
+    >>> rs.labels, rs.tensions_N.tolist()          # [N]
+    (('config 2', 'P=2 N'), [0.98, 2.0])
     """
     from . import paper as _paper
     from .statespace import paper_plant
@@ -1539,6 +1795,15 @@ class PretensionResult:
     converged : bool
     history : tuple of (tension, required_tension, rms_ratio, stable)
         Every tension tried, in order.
+
+    Examples
+    --------
+    Get one from :func:`min_pretension_taut` (about ten designs, ~2 s):
+
+    >>> from casbeam import min_pretension_taut
+    >>> pr = min_pretension_taut(random_duration=1.0)          # doctest: +SKIP
+    >>> pr.converged, len(pr.history) > 1                      # doctest: +SKIP
+    (True, True)
     """
 
     tension_N: float
@@ -1574,10 +1839,39 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
     on the search path, not a certified global minimum; ``history`` lists
     every evaluation.
 
+    Parameters
+    ----------
+    variant, method, rod, weights, n_modes
+        As in :func:`paper_design_case`.
+    rms_target : float
+        Target RMS ratio closed/open [-].
+    require_rms_target : bool
+        Also require ``rms_ratio <= rms_target`` for "taut".
+    effort_scales : sequence of float
+        Multipliers of the control weight ``Wu`` [-] tried at each tension.
+    start : float, optional
+        First tension tried [N] (default config 2's 0.98 N).
+    p_max : float
+        Largest tension tried [N].
+    rtol : float
+        Relative tolerance of the bisection [-].
+    random_duration, dt : float
+        Random test duration and time step [s].
+    random_seed, n_elements : int
+
     Returns
     -------
     PretensionResult
         ``converged`` is False if no taut tension was found below ``p_max``.
+
+    Examples
+    --------
+    One design per tried tension (about ten designs and random tests, ~2 s):
+
+    >>> from casbeam import min_pretension_taut
+    >>> pr = min_pretension_taut(random_duration=1.0)          # doctest: +SKIP
+    >>> pr.converged, pr.tension_N >= pr.history[-1][1]        # doctest: +SKIP
+    (True, True)
     """
     from . import paper as _paper
     from .statespace import paper_plant
@@ -1649,6 +1943,15 @@ class ScheduleResult:
     ``metrics[i]`` is its :class:`ResponseMetrics` on the full-order plant there.
     Between grid points, pick the nearest design (or interpolate the
     measured tension); the sweep shows how far each design holds.
+
+    Examples
+    --------
+    Get one from :func:`tension_schedule`:
+
+    >>> from casbeam import tension_schedule
+    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)            # [N]
+    >>> len(sc.controllers), sc.metrics[1].stable
+    (2, True)
     """
 
     tensions_N: np.ndarray
@@ -1676,6 +1979,29 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
     cannot hold the tension range (see :func:`robustness_sweep`) the natural
     output-feedback remedy is a schedule of designs over the measured static
     tension (the servo's torque gives it).
+
+    Parameters
+    ----------
+    tensions : sequence of float
+        Static cable tensions [N], >= 0 (config 2's geometry).
+    variant, method, rod, weights, n_modes, n_elements
+        As in :func:`paper_design_case`.
+    random_duration, dt : float
+        Random test duration and time step [s].
+    random_seed : int
+
+    Returns
+    -------
+    ScheduleResult
+
+    Examples
+    --------
+    >>> from casbeam import tension_schedule
+    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)
+    >>> sc.tensions_N.tolist(), len(sc.controllers)            # [N]
+    ([0.98, 2.0], 2)
+    >>> all(m.stable for m in sc.metrics)
+    True
     """
     from .statespace import paper_plant
 
@@ -1716,7 +2042,29 @@ def _axes(ax):
 
 
 def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None):
-    """Figure 9: |Wp|, |Wu| (and optionally the plant's |G_yu|) versus frequency."""
+    """Figure 9: |Wp|, |Wu| (and optionally the plant's |G_yu|) versus frequency.
+
+    Parameters
+    ----------
+    weights : DesignWeights
+    ax : matplotlib Axes, optional
+        Created when missing.
+    plant : BeamPlant, optional
+        Also draw its ``|u -> sensor|`` [sensor units per N].
+    omega : array_like, optional
+        Frequency grid [rad/s] (default 1 .. 1e4).
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> from casbeam import paper_weights, plot_weights
+    >>> ax = plot_weights(paper_weights())
+    >>> ax.get_xlabel()
+    'frequency [rad/s]'
+    """
     ax = _axes(ax)
     w = np.logspace(0, 4, 800) if omega is None else np.asarray(omega, float)
     ax.loglog(w, np.abs(weights.frequency_response("perf", w)), label="Wp (performance)")
@@ -1733,7 +2081,30 @@ def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None
 
 
 def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
-    """Figure 10: largest singular value, disturbance -> tip, open and closed loop (full order)."""
+    """Figure 10: largest singular value, disturbance -> tip, open and closed loop (full order).
+
+    Parameters
+    ----------
+    case : DesignCaseResult
+        From :func:`paper_design_case`.
+    ax : matplotlib Axes, optional
+        Created when missing.
+    omega : array_like, optional
+        Frequency grid [rad/s] (default 1 .. 1e4).
+
+    Returns
+    -------
+    matplotlib Axes
+        Singular values in m/N.
+
+    Examples
+    --------
+    >>> from casbeam import paper_design_case
+    >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
+    >>> ax = plot_singular_values(case)
+    >>> ax.get_ylabel()
+    'max singular value [m/N]'
+    """
     ax = _axes(ax)
     w = np.logspace(0, 4, 1500) if omega is None else np.asarray(omega, float)
     plant = case.problem.plant
@@ -1766,17 +2137,85 @@ def _plot_responses(case, ax, keys, component, **line_kw):
 
 
 def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
-    """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm)."""
+    """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm).
+
+    Parameters
+    ----------
+    case : DesignCaseResult
+        From :func:`paper_design_case`.
+    ax : matplotlib Axes, optional
+        Created when missing.
+    component : {"norm", "x", "y", "z"}
+
+    Returns
+    -------
+    matplotlib Axes
+        Time [s] against tip displacement [mm].
+
+    Examples
+    --------
+    >>> from casbeam import paper_design_case
+    >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
+    >>> ax = plot_impulse(case, component="y")
+    >>> ax.get_ylabel()
+    'tip displacement y [mm]'
+    """
     return _plot_responses(case, ax, ("impulse_open", "impulse_closed"), component)
 
 
 def plot_random(case: DesignCaseResult, ax=None, *, component: str = "norm"):
-    """Figure 12: tip response to the random X/Y forces, open (grey) vs closed loop (black)."""
+    """Figure 12: tip response to the random X/Y forces, open (grey) vs closed loop (black).
+
+    Parameters
+    ----------
+    case : DesignCaseResult
+        From :func:`paper_design_case`.
+    ax : matplotlib Axes, optional
+        Created when missing.
+    component : {"norm", "x", "y", "z"}
+
+    Returns
+    -------
+    matplotlib Axes
+        Time [s] against tip displacement [mm].
+
+    Examples
+    --------
+    >>> from casbeam import paper_design_case
+    >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
+    >>> ax = plot_random(case)
+    >>> len(ax.lines)                              # open and closed loop
+    2
+    """
     return _plot_responses(case, ax, ("random_open", "random_closed"), component, lw=0.8)
 
 
 def plot_robustness(result: RobustnessResult, ax=None):
-    """Settling time and RMS ratio across the sweep (one controller)."""
+    """Settling time and RMS ratio across the sweep (one controller).
+
+    Parameters
+    ----------
+    result : RobustnessResult
+    ax : matplotlib Axes, optional
+        Created when missing.
+
+    Returns
+    -------
+    matplotlib Axes
+        Closed-loop settling time [s] and RMS ratio [-] per operating point.
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> from casbeam import robustness_sweep
+    >>> rs = robustness_sweep(res.controller, configs=(2, 3), t_impulse=1.0,
+    ...                       random_duration=1.0)
+    >>> ax = plot_robustness(rs)
+    >>> [t.get_text() for t in ax.get_xticklabels()]
+    ['config 2', 'config 3']
+    """
     ax = _axes(ax)
     x = np.arange(len(result.labels))
     ax.plot(x, result.settling_time_closed_s, "o-", label="settling closed [s]")
