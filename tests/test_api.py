@@ -9,6 +9,7 @@ arrays.
 from __future__ import annotations
 
 import inspect
+import re
 
 import numpy as np
 import pytest
@@ -155,6 +156,18 @@ def test_public_callable_has_docstring(name, obj):
     assert doc and doc.strip(), f"{name} has no docstring"
     # @dataclass fills a missing class docstring with the bare signature "Name(field: ...)"
     assert not doc.startswith(f"{obj.__name__}("), f"{name} has only the dataclass signature"
+
+
+@pytest.mark.parametrize("name, obj", list(_public_callables()))
+def test_public_callable_has_examples_section(name, obj):
+    # issue 7: numpydoc docstrings "with units and examples" on every public function and
+    # class; the section header (title + dashes) is required, not just the word
+    doc = obj.__doc__ if inspect.isclass(obj) else inspect.getdoc(obj)
+    assert doc and re.search(r"^\s*Examples\n\s*-{8,}\n", doc, flags=re.M), (
+        f"{name} has no numpydoc 'Examples' section")
+    # the section must hold runnable code (a doctest prompt), not only prose
+    section = re.split(r"^\s*Examples\n\s*-{8,}\n", doc, flags=re.M)[1]
+    assert ">>> " in section, f"{name}'s Examples section has no >>> example"
 
 
 def test_public_list_is_not_empty():
