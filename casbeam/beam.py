@@ -218,8 +218,9 @@ class TaperedBeam:
 
         ``s`` in ``[0, length]`` [m], as for :meth:`diameter`.
         """
-        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        s_arr = np.asarray(s, dtype=float)
         self._check_s(s_arr)
+        s_arr = np.atleast_1d(s_arr)
         if self.profile is None:
             d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
             u = s_arr / L
