@@ -53,3 +53,33 @@ def table(rows, headers):
     for r in rows:
         out.append("  ".join(f"{c:>{w}}" for c, w in zip(r, widths)))
     return "\n".join(out)
+
+
+def plot(name, series, *, xlabel, ylabel, logx=False, logy=True, title=None, kind="line"):
+    """Write ``results/<name>.png``: ``series`` maps a label to (x, y) (lines) or to a value (bars)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    if kind == "bar":
+        labels = list(series)
+        ax.bar(range(len(labels)), [series[k] for k in labels])
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right")
+    else:
+        for label, (x, y) in series.items():
+            ax.plot(x, y, "o-", label=label)
+        ax.legend()
+    ax.set_xscale("log" if logx else "linear")
+    ax.set_yscale("log" if logy else "linear")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    if title:
+        ax.set_title(title)
+    RESULTS.mkdir(exist_ok=True)
+    path = RESULTS / f"{name}.png"
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path

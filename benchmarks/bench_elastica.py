@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
-from _common import median_time, table, write_json  # noqa: E402
+from _common import median_time, plot, table, write_json  # noqa: E402
 
 from casbeam import TaperedBeam, paper, solve_elastica, solve_elastica_sweep  # noqa: E402
 
@@ -139,6 +139,11 @@ def main(argv=None):
                   f"{v['direct_success']}/{v['cases']}") for k, v in res["solvers"].items()],
                 ["solver", "cold [ms]", "warm [ms]", "direct success"]))
     path = write_json("bench_elastica", res)
+    fig = plot("bench_elastica", {f"{r['case']}\n{r['method']}, {w}": r[f"{w}_s"] * 1e3
+                                  for r in res["records"] for w in ("cold", "warm")},
+               xlabel="", ylabel="time per solve [ms]", kind="bar",
+               title="elastica solvers at equal accuracy (<= 1e-8 m)")
+    print(f"wrote {fig}")
     print(f"wrote {path}")
 
 

@@ -214,7 +214,25 @@ def main(argv=None) -> list[dict]:
             "scs_max_order": a.scs_max_order}
     out.write_text(json.dumps({"meta": meta, "records": recs, "beam": beam}, indent=2, default=float))
     print(f"\nwrote {out}")
+    print(f"wrote {plot_records(recs)}")
     return recs
+
+
+def plot_records(recs):
+    """Synthesis time vs plant order per method -> results/bench_hinf.png."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import plot
+
+    series = {}
+    for m in dict.fromkeys(r["method"] for r in recs):
+        pts = sorted((r["order"], r["wall_time"]) for r in recs
+                     if r["method"] == m and r.get("wall_time") is not None)
+        if pts:
+            series[m] = ([p[0] for p in pts], [p[1] for p in pts])
+    return plot("bench_hinf", series, xlabel="plant order", ylabel="wall time [s]", logx=True,
+                title="H-infinity synthesis: time vs plant order")
 
 
 if __name__ == "__main__":

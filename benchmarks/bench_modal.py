@@ -126,7 +126,22 @@ def main(quick: bool = False) -> dict:
     res_dir = Path(__file__).resolve().parent / "results"
     res_dir.mkdir(exist_ok=True)
     (res_dir / "bench_modal.json").write_text(json.dumps(out, indent=2))
+    plot_results(out)
     return out
+
+
+def plot_results(out):
+    """Assembly + 10 modes time vs number of elements -> results/bench_modal.png."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import plot
+
+    rows = out["scaling"]
+    n = [r["n_elements"] for r in rows]
+    return plot("bench_modal", {"assembly": (n, [r["assembly_s"] for r in rows]),
+                                "10 modes": (n, [r["eig_s"] for r in rows]),
+                                "total": (n, [r["total_s"] for r in rows])},
+                xlabel="elements", ylabel="time [s]", logx=True,
+                title="FE assembly and modal analysis scaling")
 
 
 if __name__ == "__main__":

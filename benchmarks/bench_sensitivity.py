@@ -11,7 +11,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from _common import median_time, table, write_json
+from _common import median_time, plot, table, write_json
 
 import casbeam as cb
 from casbeam import paper
@@ -74,6 +74,12 @@ def main(quick: bool):
         "study_points": n, "study_serial_s": t_serial, "study_2proc_s": t_par,
         "study_speedup": t_serial / t_par, "study_identical": same})
     print(f"\nwrote {path}")
+    fig = plot("bench_sensitivity", {"forward\n(statics+FE+modes)": t_fwd,
+                                     "forward + 10 exact df/dP": t_exact,
+                                     "central FD\n(1 parameter)": t_fd},
+               xlabel="", ylabel="time [s]", kind="bar", logy=False,
+               title="cost of frequency sensitivities (config 2)")
+    print(f"wrote {fig}")
 
 
 if __name__ == "__main__":

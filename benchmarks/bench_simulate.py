@@ -95,7 +95,23 @@ def main() -> dict:
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "bench_simulate.json").write_text(json.dumps(rows, indent=2))
+    plot_results(rows)
     return rows
+
+
+def plot_results(rows):
+    """Linear vs exact switching vs Radau time for 0.2 s of the loop -> results/bench_simulate.png."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import plot
+
+    r = rows["random_0.2s"]
+    bars = {"linear (ZOH)": r["linear_s"], "exact switching": r["exact_switching_s"]}
+    if "radau_s" in r:
+        bars["Radau + events"] = r["radau_s"]
+    return plot("bench_simulate", bars, xlabel="", ylabel="time [s]", kind="bar",
+                title=f"0.2 s of the {r['n_states']}-state closed loop")
 
 
 if __name__ == "__main__":
