@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import _validate as _v
+from ._plot import axes as _axes
 from .beam import Cable, TaperedBeam
 from .elastica import solve_elastica
 from .fem import build_fe_model
@@ -502,14 +503,6 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
 _PLANE_COLOURS = {"in-plane": "tab:blue", "out-of-plane": "tab:orange"}
 
 
-def _axes(ax, projection=None):
-    if ax is None:
-        import matplotlib.pyplot as plt
-        fig = plt.figure()
-        ax = fig.add_subplot(111, projection=projection)
-    return ax
-
-
 def _xvalues(study: StudyResult):
     if not isinstance(study, StudyResult):
         raise TypeError(f"study must be a StudyResult, got {type(study).__name__}")
@@ -681,7 +674,7 @@ def plot_mode_shape_3d(modal: ModalResult, mode: int, ax=None, *, scale: float |
     if isinstance(mode, bool) or not isinstance(mode, (int, np.integer)) or not (
             0 <= mode < modal.n_modes):
         raise ValueError(f"mode = {mode!r} out of range (allowed: 0..{modal.n_modes - 1})")
-    ax = _axes(ax, "3d")
+    ax = _axes(ax, projection="3d")
     X = np.asarray(modal.model.node_coords)
     dm = modal.model.dof_map
     U = np.zeros_like(X)

@@ -12,15 +12,9 @@ from typing import Sequence
 
 import numpy as np
 
+from ._plot import axes as _axes
+
 __all__ = ["plot_shape", "plot_shapes", "plot_tip_path"]
-
-
-def _axes(ax, **subplot_kw):
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(**subplot_kw)
-    return ax
 
 
 def plot_shape(solution, ax=None, *, n_points: int = 200, show_cable: bool = True,

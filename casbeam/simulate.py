@@ -50,6 +50,7 @@ from scipy import signal as _sig
 from scipy.integrate import solve_ivp
 
 from . import _validate as _v
+from ._plot import axes as _axes
 from .errors import CasbeamError
 from .statespace import BeamPlant, _abcd
 
@@ -2033,14 +2034,6 @@ def _freq_eig(A, B, C, D, w):
 
 # ============================================================================ plots
 # Figures 9-12 of the paper; each takes ax=None (new figure) and returns the axes.
-def _axes(ax):
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(6.4, 4.0))
-    return ax
-
-
 def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None):
     """Figure 9: |Wp|, |Wu| (and optionally the plant's |G_yu|) versus frequency.
 
@@ -2065,7 +2058,7 @@ def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None
     >>> ax.get_xlabel()
     'frequency [rad/s]'
     """
-    ax = _axes(ax)
+    ax = _axes(ax, figsize=(6.4, 4.0))
     w = np.logspace(0, 4, 800) if omega is None else np.asarray(omega, float)
     ax.loglog(w, np.abs(weights.frequency_response("perf", w)), label="Wp (performance)")
     ax.loglog(w, np.abs(weights.frequency_response("control", w)), label="Wu (control)")
@@ -2105,7 +2098,7 @@ def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
     >>> ax.get_ylabel()
     'max singular value [m/N]'
     """
-    ax = _axes(ax)
+    ax = _axes(ax, figsize=(6.4, 4.0))
     w = np.logspace(0, 4, 1500) if omega is None else np.asarray(omega, float)
     plant = case.problem.plant
     for K, lab, sty in ((None, "open loop", "-"), (case.controller, "closed loop", "-")):
@@ -2123,7 +2116,7 @@ def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
 
 
 def _plot_responses(case, ax, keys, component, **line_kw):
-    ax = _axes(ax)
+    ax = _axes(ax, figsize=(6.4, 4.0))
     for key, lab, col in ((keys[0], "open loop", "0.6"), (keys[1], "closed loop", "k")):
         r = case.responses.get(key)
         if r is None:
@@ -2216,7 +2209,7 @@ def plot_robustness(result: RobustnessResult, ax=None):
     >>> [t.get_text() for t in ax.get_xticklabels()]
     ['config 2', 'config 3']
     """
-    ax = _axes(ax)
+    ax = _axes(ax, figsize=(6.4, 4.0))
     x = np.arange(len(result.labels))
     ax.plot(x, result.settling_time_closed_s, "o-", label="settling closed [s]")
     ax.plot(x, result.rms_ratio, "s-", label="RMS ratio")
