@@ -16,7 +16,6 @@ Run: ``python benchmarks/bench_modal.py [--quick]``.
 
 from __future__ import annotations
 
-import json
 import platform
 import sys
 import time
@@ -123,9 +122,10 @@ def main(quick: bool = False) -> dict:
         print(f"\n10000 elements: {big[0]['total_s']:.2f} s (target 2 s, ratio "
               f"{big[0]['total_s'] / 2.0:.2f}); bytes/element 1000 -> 10000: "
               f"{rows[2]['bytes_per_element']:.0f} -> {big[0]['bytes_per_element']:.0f}")
-    res_dir = Path(__file__).resolve().parent / "results"
-    res_dir.mkdir(exist_ok=True)
-    (res_dir / "bench_modal.json").write_text(json.dumps(out, indent=2))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import write_json
+
+    write_json("bench_modal", out)
     plot_results(out)
     return out
 

@@ -9,8 +9,8 @@ Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_simulate.py
 
 from __future__ import annotations
 
-import json
 import os
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -92,17 +92,16 @@ def main() -> dict:
                 print(f"    {kk:32s} {vv:.4g}" if isinstance(vv, float) else f"    {kk:32s} {vv}")
         else:
             print(f"{k:36s} {v:.4g}" if isinstance(v, float) else f"{k:36s} {v}")
-    out = Path(__file__).parent / "results"
-    out.mkdir(exist_ok=True)
-    (out / "bench_simulate.json").write_text(json.dumps(rows, indent=2))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _common import write_json
+
+    write_json("bench_simulate", rows)
     plot_results(rows)
     return rows
 
 
 def plot_results(rows):
     """Linear vs exact switching vs Radau time for 0.2 s of the loop -> results/bench_simulate.png."""
-    import sys
-
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from _common import plot
 
