@@ -456,7 +456,7 @@ class _Collocation:
         # numeric profile data for a general profile (constants w.r.t. the parameters)
         if not self.linear:
             s_grid = self.u_grid * self.L
-            self._d_num = beam.diameter(_interior(s_grid, self.bounds * self.L, tau))
+            self._d_num = beam.diameter(_interior(s_grid, self.bounds * self.L))
             self._aint_num = beam.area_integral(s_grid)
             self._aint_L = beam.area_integral(self.L)
             self._beam_profile = beam
@@ -776,7 +776,7 @@ def _to_csc(M):
     return sp.csc_matrix((np.asarray(M.nonzeros(), float), row, colind), shape=M.shape)
 
 
-def _interior(s_grid, bounds_s, tau):
+def _interior(s_grid, bounds_s):
     """Points nudged inside their interval so stepped profiles take the interval's side."""
     s = s_grid.copy()
     eps = 1e-12 * bounds_s[-1]
@@ -1014,7 +1014,7 @@ def _collocation_options(options):
 
 
 def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *, initial=None,
-                       _p_initial=None, **options):
+                       **options):
     o = _collocation_options(options)
     t0 = time.perf_counter()
     prob = _problem(beam, cable is not None, int(o["n_intervals"]), int(o["degree"]), o["scheme"],

@@ -240,19 +240,15 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
                                    "rms_ratio": "about 0.2"}
     r = designs["riccati"]
     figs = {}
-    for name, fn in (("weights", lambda ax: simulate.plot_weights(r.problem.weights, ax=ax,
-                                                                  plant=r.problem.plant)
-                      if hasattr(r.problem, "weights") else None),
-                     ("singular_values", lambda ax: simulate.plot_singular_values(r, ax=ax)),
-                     ("impulse", lambda ax: simulate.plot_impulse(r, ax=ax)),
-                     ("random", lambda ax: simulate.plot_random(r, ax=ax))):
+    for name, draw in (("weights", lambda ax: simulate.plot_weights(r.problem.weights, ax=ax,
+                                                                    plant=r.problem.plant)),
+                       ("singular_values", lambda ax: simulate.plot_singular_values(r, ax=ax)),
+                       ("impulse", lambda ax: simulate.plot_impulse(r, ax=ax)),
+                       ("random", lambda ax: simulate.plot_random(r, ax=ax))):
         fig, ax = plt.subplots(figsize=(7, 3.6))
-        try:
-            fn(ax)
-        except (AttributeError, TypeError):  # a plot this result cannot feed: skip the figure
-            plt.close(fig)
-            continue
+        draw(ax)
         figs[name] = _fig(out / f"control_{name}.png", fig)
+
     def settle(case, key):
         # settling_time returns the window end when the response has not settled within it
         v = getattr(case, key)
@@ -296,15 +292,12 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     bar.step("robustness of the config-2 controller across configurations")
     rob = simulate.robustness_sweep(designs["riccati"].controller, configs=(1, 2, 3, 4, 5, 6),
                                     random_duration=3.0 if quick else 6.0)
-    rob_json = rob.as_dict() if hasattr(rob, "as_dict") else {}
+    rob_json = rob.as_dict()
     res["robustness"] = rob_json
     fig, ax = plt.subplots(figsize=(7, 3.6))
-    try:
-        simulate.plot_robustness(rob, ax=ax)
-        f_rob = _fig(out / "robustness.png", fig)
-        md += ["## 7. Robustness across tensions", "", f"![robustness]({f_rob})", ""]
-    except (AttributeError, TypeError):
-        plt.close(fig)
+    simulate.plot_robustness(rob, ax=ax)
+    f_rob = _fig(out / "robustness.png", fig)
+    md += ["## 7. Robustness across tensions", "", f"![robustness]({f_rob})", ""]
     if rob_json:
         keys = ("tensions_N", "stable", "settling_time_closed_s", "rms_ratio", "gain_margin_db",
                 "phase_margin_deg", "modulus_margin")
