@@ -19,7 +19,7 @@ from importlib import import_module as _imp
 __version__ = "0.1.0"
 
 _STAGES = (
-    "errors", "beam", "elastica", "fem", "modal", "sensitivity", "lti", "hinf",
+    "_threads", "errors", "beam", "elastica", "fem", "modal", "sensitivity", "lti", "hinf",
     "statespace", "simulate", "plotting",
 )
 

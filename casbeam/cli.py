@@ -256,17 +256,15 @@ def main(argv=None) -> int:
     slows down (3.6x for ``reproduce`` on a busy 2-core machine); the command therefore runs
     with ``CASBEAM_BLAS_THREADS`` BLAS threads (default 1).
     """
-    import os
-
-    from threadpoolctl import threadpool_limits
+    from ._threads import blas_threads, get_threads
 
     args = _parser().parse_args(argv)
-    threads = os.environ.get("CASBEAM_BLAS_THREADS", "1")
-    if not threads.isdigit() or int(threads) < 1:
-        print(f"casbeam: error: CASBEAM_BLAS_THREADS must be a positive integer, got {threads!r}",
-              file=sys.stderr)
+    try:
+        threads = get_threads()
+    except (TypeError, ValueError) as exc:
+        print(f"casbeam: error: {exc}", file=sys.stderr)
         return 2
-    with threadpool_limits(limits=int(threads), user_api="blas"):
+    with blas_threads(threads):
         return _run(args)
 
 
