@@ -9,8 +9,9 @@ The pipeline, one module per stage (lower stages never import higher ones):
 ``sensitivity`` exact frequency sensitivities, parameter studies, calibration
 ``lti``         a small state-space container, python-control conversion
 ``hinf``        H-infinity norm, Riccati and LMI synthesis, weights
-``statespace``  the beam plant (damping, actuator, sensors, modal reduction)
-``simulate``    closed-loop time simulation and metrics
+``control``     the beam plant, design weights, controller design for any rod, simulation,
+                metrics, robustness, controller export (``statespace`` and ``simulate``
+                are its compatibility aliases)
 ``paper``       the reference paper's data and its reproduction
 """
 
@@ -20,7 +21,7 @@ __version__ = "0.1.0"
 
 _STAGES = (
     "_threads", "errors", "beam", "elastica", "fem", "modal", "sensitivity", "lti", "hinf",
-    "statespace", "simulate", "plotting",
+    "control", "plotting",
 )
 
 __all__ = ["__version__", "paper"]
@@ -31,5 +32,6 @@ for _name in _STAGES:
         __all__.append(_sym)
 
 from . import paper  # noqa: E402  (data module, imported after the stages it uses)
+from . import simulate, statespace  # noqa: E402,F401  (compatibility aliases of control)
 
 del _imp, _name, _mod, _sym

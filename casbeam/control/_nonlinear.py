@@ -1,0 +1,397 @@
+"""The two nonlinear closed-loop integrators (exact piecewise-linear switching, Radau).
+
+See :mod:`casbeam.control.simulation` for the method notes; the public entry point is
+:func:`casbeam.simulate_closed_loop` with ``nonlinear=True``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.integrate import solve_ivp
+
+from ..errors import CasbeamError
+
+if TYPE_CHECKING:  # annotations only: simulation imports this module
+    from .simulation import ClosedLoop
+
+
+class _Region:
+    """Affine closed-loop dynamics ``X' = A X + B [w; n; 1]`` on one piece of the nonlinearity."""
+
+    def __init__(self, A, B, dt):
+        n, m = B.shape
+        big = np.zeros((n + m, n + m))
+        big[:n, :n] = A
+        big[:n, n:] = B
+        Phi = sla.expm(big * dt)
+        self.Ad, self.Bd = Phi[:n, :n], Phi[:n, n:]
+        self.A, self.B = A, B
+        lam, V = np.linalg.eig(A)
+        self.ok_eig = bool(np.linalg.cond(V) < 1e8)
+        self.lam, self.V = lam, V
+        self.Vinv = np.linalg.inv(V) if self.ok_eig else None
+
+    def modal(self, X, Ue):
+        """Modal coordinates of the state and of the (constant) forcing."""
+        return self.Vinv @ X, self.Vinv @ (self.B @ Ue)
+
+    def flow(self, z0, gz, tau):
+        """State after ``tau`` from modal data (exact for constant forcing)."""
+        lt = self.lam * tau
+        e = np.exp(lt)
+        small = np.abs(lt) < 1e-8
+        phi = np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, self.lam))
+        return (self.V @ (e * z0 + phi * gz)).real
+
+    def flow_expm(self, X, Ue, tau):
+        n, m = self.B.shape
+        big = np.zeros((n + m, n + m))
+        big[:n, :n] = self.A
+        big[:n, n:] = self.B
+        Phi = sla.expm(big * tau)
+        return Phi[:n, :n] @ X + Phi[:n, n:] @ Ue
+
+
+def _loop_parts(cl: ClosedLoop, saturate: bool):
+    """Pieces of a closed loop shared by the nonlinear integrators.
+
+    Returns (plant, n_disturbances, plant ABCD (first order), controller ABCD, lag time
+    constant, actuator gain, half dead-zone width, lowest cable force).
+    """
+    P = cl.plant
+    nw = P.n_disturbances
+    abcd = P.structural.first_order()
+    if np.any(abcd[3][-1, nw:] != 0):
+        raise CasbeamError("the nonlinear path needs a plant without actuator feedthrough to the "
+                           "sensor (no static correction); simulate the full-order plant")
+    fmin = -P.pretension if (saturate and P.pretension is not None) else -np.inf
+    return (P, nw, abcd, cl.controller, P.actuator.time_constant, P.actuator.gain,
+            0.5 * P.actuator.dead_zone, fmin)
+
+
+def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
+    """Exact integration of the piecewise-linear loop (dead zone, slack clip, lag).
+
+    The dead zone and the clip are continuous piecewise-linear functions, so on
+    each piece the closed loop is an affine LTI system, integrated exactly by a
+    matrix exponential over the zero-order-hold sample.  The switching
+    function (distance of the element's input to its breakpoints) is sampled
+    at 16 points of each step in closed form (eigen-decomposition of the
+    piece's matrix); the first crossing is located by Brent's method, the
+    integration switches to the next piece there and continues.  Crossings
+    that enter and leave a piece between two of the 16 points are missed (the
+    time scale of such a visit is below dt/16).
+    """
+    from scipy.optimize import brentq
+
+    P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, h, fmin = _loop_parts(cl, saturate)
+    ns, nk = As.shape[0], Ak.shape[0]
+    nf = 0 if lag is None else 1
+    n = ns + nf + nk
+    m = nw + 2  # [w; n; 1]
+    Bw, bu = Bs[:, :nw], Bs[:, nw]
+    Cy, Dyw = Cs[-1], Ds[-1, :nw]
+    # command u_c = cu . X + du . [w; n; 1]
+    cu = np.zeros(n)
+    cu[:ns] = Dk[0, 0] * Cy
+    if nk:
+        cu[ns + nf:] = Ck[0]
+    du = np.concatenate([Dk[0, 0] * Dyw, [Dk[0, 0]], [0.0]])
+    # A0, B0: linear part with the nonlinear paths removed
+    A0 = np.zeros((n, n))
+    B0 = np.zeros((n, m))
+    A0[:ns, :ns] = As
+    B0[:ns, :nw] = Bw
+    if nk:
+        A0[ns + nf:, :ns] = np.outer(Bk[:, 0], Cy)
+        A0[ns + nf:, ns + nf:] = Ak
+        B0[ns + nf:, :nw] = np.outer(Bk[:, 0], Dyw)
+        B0[ns + nf:, nw] = Bk[:, 0]
+    # scalar piecewise-linear elements: (input row c, input feed d, breakpoints, pieces
+    # [(slope, offset)], output column b)
+    elems = []
+
+    def pieces_dead_clip(scale, clip):
+        """``clip(scale * dz(s))`` as ordered breakpoints and (slope, offset) pieces."""
+        bps, pcs = [], []
+        if np.isfinite(clip):
+            s_clip = clip / scale - h  # scale*(s + h) = clip
+            bps.append(s_clip)
+            pcs.append((0.0, clip))
+        pcs.append((scale, scale * h))  # s in (s_clip, -h]: scale (s + h)
+        if h > 0:
+            bps.append(-h)
+            pcs.append((0.0, 0.0))
+            bps.append(h)
+            pcs.append((scale, -scale * h))
+        else:
+            pcs[-1] = (scale, 0.0)
+        return np.array(bps), pcs
+
+    if lag is None:
+        bps, pcs = pieces_dead_clip(g, fmin)
+        b = np.zeros(n)
+        b[:ns] = bu
+        elems.append((cu, du, bps, pcs, b))
+    else:
+        A0[ns, ns] = -1.0 / lag
+        bps, pcs = pieces_dead_clip(g, -np.inf)
+        b = np.zeros(n)
+        b[ns] = 1.0 / lag
+        elems.append((cu, du, bps, pcs, b))
+        cf = np.zeros(n)
+        cf[ns] = 1.0
+        if np.isfinite(fmin):
+            bps2, pcs2 = np.array([fmin]), [(0.0, fmin), (1.0, 0.0)]
+        else:
+            bps2, pcs2 = np.zeros(0), [(1.0, 0.0)]
+        b2 = np.zeros(n)
+        b2[:ns] = bu
+        elems.append((cf, np.zeros(m), bps2, pcs2, b2))
+
+    dt = t[1] - t[0] if t.size > 1 else 1.0
+    regions = {}
+
+    def region(key):
+        if key not in regions:
+            A = A0.copy()
+            B = B0.copy()
+            for (c, d, _bp, pcs, b), k in zip(elems, key):
+                a, off = pcs[k]
+                A += a * np.outer(b, c)
+                B += a * np.outer(b, d)
+                B[:, -1] += off * b
+            regions[key] = _Region(A, B, dt)
+        return regions[key]
+
+    def piece_of(val, bps):
+        return int(np.searchsorted(bps, val, side="left"))
+
+    def key_of(X, Ue):
+        return tuple(piece_of(c @ X + d @ Ue, bp) for c, d, bp, _p, _b in elems)
+
+    def outputs(X, Ue):
+        uc = cu @ X + du @ Ue
+        vals = [pcs[piece_of(c @ X + d @ Ue, bp)] for c, d, bp, pcs, _b in elems]
+        s_vals = [c @ X + d @ Ue for c, d, _bp, _pcs, _b in elems]
+        if lag is None:
+            a, off = vals[0]
+            force = a * s_vals[0] + off
+            requested = g * np.sign(uc) * max(abs(uc) - h, 0.0)
+        else:
+            a, off = vals[1]
+            force = a * s_vals[1] + off
+            requested = X[ns]
+        return uc, force, requested
+
+    N = t.size
+    out = np.empty((N, cl.C.shape[0]))
+    requested = np.empty(N)
+    X = x0.astype(float).copy()
+    taus = np.linspace(0.0, dt, 17)[1:]
+    n_switch = 0
+    for k in range(N):
+        Ue = np.concatenate([U[k, :nw], [U[k, nw]], [1.0]])
+        uc, force, req = outputs(X, Ue)
+        z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ U[k, :nw]
+        out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ U[k, :nw]], [uc], [force]])
+        requested[k] = req
+        if k == N - 1:
+            break
+        left = dt
+        guard = 0
+        while left > 0:
+            key = key_of(X, Ue)
+            R = region(key)
+            if left == dt:
+                X_end = R.Ad @ X + R.Bd @ Ue
+            elif R.ok_eig:
+                z0, gz = R.modal(X, Ue)
+                X_end = R.flow(z0, gz, left)
+            else:
+                X_end = R.flow_expm(X, Ue, left)
+            if key_of(X_end, Ue) == key and not _crosses_inside(R, X, Ue, elems, key, left,
+                                                                 taus * (left / dt)):
+                X = X_end
+                break
+            # locate the first crossing of a breakpoint inside [0, left]
+            z0, gz = R.modal(X, Ue) if R.ok_eig else (None, None)
+
+            def state(tau, X=X, Ue=Ue, R=R, z0=z0, gz=gz):
+                return R.flow(z0, gz, tau) if R.ok_eig else R.flow_expm(X, Ue, tau)
+
+            grid = np.concatenate([taus * (left / dt)])
+            prev = 0.0
+            hit = None
+            for tau in grid:
+                if key_of(state(tau), Ue) != key:
+                    hit = (prev, tau)
+                    break
+                prev = tau
+            if hit is None:  # only the end point changed by round-off: accept it
+                X = X_end
+                break
+            # which element and breakpoint: the first that changed at hit[1]
+            Xh = state(hit[1])
+            for ei, (c, d, bp, _p, _b) in enumerate(elems):
+                k_old, k_new = key[ei], piece_of(c @ Xh + d @ Ue, bp)
+                if k_new != k_old:
+                    edge = bp[min(k_old, k_new)]
+                    fn = (lambda tau, c=c, d=d, edge=edge, Ue=Ue: c @ state(tau) + d @ Ue - edge)
+                    break
+            a_, b_ = hit
+            try:
+                tau_s = brentq(fn, a_, b_, xtol=1e-14 * dt, rtol=1e-12)
+            except ValueError:
+                tau_s = b_
+            # step just past the crossing so the new piece is seen
+            tau_s = min(left, tau_s + 1e-12 * dt)
+            X = state(tau_s)
+            left -= tau_s
+            n_switch += 1
+            guard += 1
+            if guard > 1000:
+                raise CasbeamError("too many switchings of the dead zone / slack cable within "
+                                   "one sample; reduce dt")
+            if left <= 1e-15 * dt:
+                break
+    stats = {"method": "exact-switching", "n_switches": n_switch, "n_regions": len(regions),
+             "requested": requested}
+    return out, stats
+
+
+def _crosses_inside(R, X, Ue, elems, key, left, taus):
+    """True if some element's input leaves its piece at one of the interior sample times."""
+    if not R.ok_eig:
+        return False
+    z0, gz = R.modal(X, Ue)
+    for tau in taus[:-1]:
+        Xt = R.flow(z0, gz, tau)
+        for (c, d, bp, _p, _b), k in zip(elems, key):
+            if int(np.searchsorted(bp, c @ Xt + d @ Ue, side="left")) != k:
+                return True
+    return False
+
+
+def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
+    """Radau integration of the loop with dead zone / lag / slack clip (see module notes)."""
+    # full order (closed_loop used full_order)
+    P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, half, f_min = _loop_parts(cl, saturate)
+    ns, nk = As.shape[0], Ak.shape[0]
+    nf = 0 if lag is None else 1
+    # state layout: [structural (ns); lag (nf); controller (nk)] = closed-loop layout of cl
+    Bw, bu = Bs[:, :nw], Bs[:, nw]
+    Cy, Dyw = Cs[-1], Ds[-1, :nw]
+
+    def command(X, w, nse):
+        y = Cy @ X[:ns] + Dyw @ w + nse
+        return float(Ck[0] @ X[ns + nf:]) + Dk[0, 0] * y, y
+
+    def dead(uc):
+        return np.sign(uc) * max(abs(uc) - half, 0.0)
+
+    def forces(X, w, nse):
+        uc, y = command(X, w, nse)
+        fd = g * dead(uc)
+        f_req = X[ns] if lag is not None else fd
+        return uc, y, fd, f_req, max(f_req, f_min)
+
+    def jac_matrix(X, w, nse):
+        uc, _, _, f_req, _ = forces(X, w, nse)
+        J = np.zeros((ns + nf + nk, ns + nf + nk))
+        J[:ns, :ns] = As
+        J[ns + nf:, :ns] = np.outer(Bk[:, 0], Cy) if nk else 0.0
+        if nk:
+            J[ns + nf:, ns + nf:] = Ak
+        du_dX = np.zeros(ns + nf + nk)
+        du_dX[:ns] = Dk[0, 0] * Cy
+        if nk:
+            du_dX[ns + nf:] = Ck[0]
+        active_dz = abs(uc) > half
+        if lag is None:
+            if active_dz and f_req > f_min:
+                J[:ns] += np.outer(bu, g * du_dX)
+        else:
+            if f_req > f_min:
+                J[:ns, ns] = bu
+            J[ns, ns] = -1.0 / lag
+            if active_dz:
+                J[ns] += g * du_dX / lag
+        return J
+
+    def rhs(_t, X, w, nse):
+        _uc, y, fd, _f_req, f = forces(X, w, nse)
+        dX = np.empty_like(X)
+        dX[:ns] = As @ X[:ns] + Bw @ w + bu * f
+        if lag is not None:
+            dX[ns] = (fd - X[ns]) / lag
+        if nk:
+            dX[ns + nf:] = Ak @ X[ns + nf:] + Bk[:, 0] * y
+        return dX
+
+    def make_events():
+        evs = []
+        if half > 0:
+            for s in (half, -half):
+                ev = (lambda _t, X, w, nse, s=s: command(X, w, nse)[0] - s)
+                ev.terminal = True
+                evs.append(ev)
+        if np.isfinite(f_min):
+            if lag is None:
+                ev = (lambda _t, X, w, nse: forces(X, w, nse)[3] - f_min)
+            else:
+                ev = (lambda _t, X, w, nse: X[ns] - f_min)
+            ev.terminal = True
+            evs.append(ev)
+        return evs
+
+    events = make_events() or None
+    X = x0.copy()
+    N = t.size
+    out = np.empty((N, cl.C.shape[0]))
+    requested = np.empty(N)
+    n_events = 0
+    n_fev = 0
+
+    def record(k, X, w, nse):
+        uc, _y, _fd, f_req, f = forces(X, w, nse)
+        z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ w
+        out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ w], [uc], [f]])
+        requested[k] = f_req
+
+    for k in range(N):
+        w, nse = U[k, :nw], U[k, nw]
+        record(k, X, w, nse)
+        if k == N - 1:
+            break
+        t0, t1 = t[k], t[k + 1]
+        guard = 0
+        while t0 < t1 - 1e-15 * max(1.0, t1):
+            sol = solve_ivp(rhs, (t0, t1), X, method="Radau", args=(w, nse), rtol=rtol,
+                            atol=atol, jac=lambda _t, X, w, nse: jac_matrix(X, w, nse),
+                            events=events)
+            n_fev += sol.nfev
+            if sol.status < 0:
+                raise CasbeamError(f"Radau integration failed at t = {t0:.6g} s: {sol.message}; "
+                                   "try a smaller sample time or looser tolerances")
+            X = sol.y[:, -1]
+            if sol.status == 1:  # stopped at a kink: step a hair past it and restart
+                n_events += 1
+                t_ev = sol.t[-1]
+                nudge = min(1e-9 * max(1.0, t1), t1 - t_ev)
+                X = X + nudge * rhs(t_ev, X, w, nse)
+                t0 = t_ev + nudge
+                guard += 1
+                if guard > 10_000:
+                    raise CasbeamError("too many dead-zone/slack switchings in one sample "
+                                       "(chattering); increase the dead zone or the actuator lag")
+            else:
+                t0 = t1
+    # the cl output order: physical..., sensor, u, force
+    stats = {"method": "radau-events", "n_events": n_events, "nfev": n_fev,
+             "requested": requested}
+    return out, stats
+

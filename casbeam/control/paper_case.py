@@ -1,0 +1,339 @@
+"""The paper's design case: its plant variants, our documented weights and the test protocol.
+
+One caller of the generic API (:func:`casbeam.design_controller`,
+:func:`casbeam.evaluate_design`); nothing here is needed to design for another rod.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from .components import Actuator, Sensor
+from .design import design_controller
+from .disturbances import random_disturbance
+from .metrics import ResponseMetrics, _tests
+from .plant import BeamPlant, beam_plant
+from .simulation import simulate_closed_loop
+
+__all__ = [
+    "DesignCaseResult",
+    "PAPER_TARGETS",
+    "paper_design_case",
+    "paper_fe_model",
+    "paper_plant",
+    "paper_weights",
+]
+
+
+_VARIANTS = ("as_stated", "as_reproduced")
+
+
+_RODS = ("table1", "control")
+
+
+def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
+                   tension: float | None = None, n_elements: int = 10):
+    """FE model of the paper's guyed rod (static shape + FE), for one named variant.
+
+    Parameters
+    ----------
+    variant : {"as_stated", "as_reproduced"}
+        The assumption sets of :func:`casbeam.paper.paper_case`:
+        ``"as_stated"`` the paper's data verbatim (15 g tip mass, 1 kN/m cable
+        spring grounded at the anchor, 10 elements, no prestress);
+        ``"as_reproduced"`` the variant that matches Table 2 (5.1 g dynamic tip
+        mass, spring grounded at the base).  A 0 N configuration keeps a
+        zero-tension cable so that the actuator exists.
+    config : int
+        Configuration 1-6 (cable tension, see ``casbeam.paper.CONFIG_TENSIONS``).
+    rod : {"table1", "control"}
+        The Table 1 rod (0.965 m) or the rod of the control experiment
+        (1.185 m, E = 4.4 GPa; the paper does not state that experiment's cable,
+        we use the same anchor and the tension of ``config``).
+    tension : float, optional
+        Cable tension [N] overriding the configuration's.
+
+    Examples
+    --------
+    >>> from casbeam import paper_fe_model
+    >>> fe = paper_fe_model("as_reproduced", config=2)
+    >>> fe.n_dof, fe.static.cable.tension                    # 10 elements x 6 DOFs; [N]
+    (60, 0.98)
+    """
+    import dataclasses
+
+    from .. import paper as _paper  # data module (imports beam only)
+
+    if variant not in _VARIANTS:
+        raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
+    if rod not in _RODS:
+        raise ValueError(f"rod must be one of {_RODS}, got {rod!r}")
+    tensions = None
+    if tension is not None:
+        tensions = {int(config): _v.nonnegative("tension", tension)}
+    case = _paper.paper_case(config, variant, n_elements=n_elements, tensions=tensions)
+    if rod == "control":
+        case = dataclasses.replace(case, beam=_paper.CONTROL_BEAM)
+    if case.cable is None:
+        # 0 N (config 1): keep the cable line (and its spring) so the actuator exists;
+        # it can only pull, so the slack fraction will be about one half
+        case = dataclasses.replace(case, cable=_paper.cable(2, 0.0))
+    return case.fe_model(case.solve())
+
+
+def paper_plant(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
+                tension: float | None = None, n_elements: int = 10,
+                outputs: Sequence[str] = ("tip_x", "tip_y", "tip_z", "cable"),
+                actuator: Actuator | None = None, sensor: Sensor | None = None,
+                damping=None) -> BeamPlant:
+    """Full-order beam plant of the paper's case (tip forces X, Y; cable sensor).
+
+    Damping defaults to the paper's Rayleigh values (eq. 28).  Reduce with
+    ``.reduced(planes="in-plane", n_modes=2)`` for the paper's design model.
+
+    Parameters
+    ----------
+    variant, config, rod, tension, n_elements
+        As in :func:`paper_fe_model` (``tension`` [N]).
+    outputs : sequence of str
+        Physical outputs (see :func:`beam_plant`; displacements [m], velocities [m/s]).
+    actuator : Actuator, optional
+        Default ideal (no lag, unit gain [N/N]).
+    sensor : Sensor, optional
+        Default the in-line cable sensor, unit gain.
+    damping : RayleighDamping or ModalDamping, optional
+        Default the paper's Rayleigh damping (eq. 28).
+
+    Returns
+    -------
+    BeamPlant
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant
+    >>> G = paper_plant("as_reproduced", config=2)           # full order, 10 elements
+    >>> G.A.shape, G.pretension                              # 2 x 60 states; [N]
+    ((120, 120), 0.98)
+    >>> G.reduced(planes="in-plane", n_modes=2).A.shape      # the design model
+    (4, 4)
+    """
+    fe = paper_fe_model(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
+    return beam_plant(fe, disturbances=("x", "y"), outputs=outputs, actuator=actuator,
+                      sensor=sensor, damping=damping)
+
+
+#: Targets of the issue for the "as reproduced" model (full-order closed loop).
+PAPER_TARGETS = {"settling_time_closed_s_max": 0.5, "settling_time_open_s_min": 5.0,
+                 "rms_ratio_max": 0.22}
+
+
+@dataclass(frozen=True, eq=False)
+class DesignCaseResult:
+    """Everything measured on one design of the paper's case.
+
+    The numbers are in :attr:`metrics` (a :class:`ResponseMetrics`); its
+    fields are also readable directly on this object
+    (``result.settling_time_closed_s``).  :meth:`as_dict` gives a flat dict of
+    plain numbers for ``results.json``.
+
+    Attributes
+    ----------
+    name, variant, method, rod : str
+    config : int
+    pretension_N : float
+        Static cable tension of the case [N].
+    design_modes_rad_s : ndarray
+        Natural frequencies of the modes kept in the design model [rad/s].
+    gamma : float
+        H-infinity level certified by the synthesis (weighted, design model).
+    open_loop_weighted_norm : float
+        ``||T_zw||_inf`` of the weighted design plant with ``u = 0``.
+    closed_loop_weighted_norm : float
+        Independently computed ``||F_l(P, K)||_inf`` (design model).
+    metrics : ResponseMetrics
+        Full-order closed-loop numbers (impulse and random tests).
+    problem : DesignProblem
+    synthesis : HinfResult
+    responses : dict of SimulationResult
+        ``impulse_open``, ``impulse_closed``, ``random_open``, ``random_closed``
+        (and ``random_clipped`` with ``clipped=True``).
+    extra : dict
+        With ``clipped=True``: ``rms_ratio_clipped`` and ``slack_fraction_clipped``
+        of the random test with the unilateral cable simulated (force clipped at
+        ``-pretension``, exact switching integrator).
+
+    Examples
+    --------
+    Get one from :func:`paper_design_case`:
+
+    >>> from casbeam import paper_design_case
+    >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
+    >>> case.config, case.pretension_N                                     # [N]
+    (2, 0.98)
+    >>> case.metrics.stable, case.design_modes_rad_s.shape                 # [rad/s]
+    (True, (2,))
+    """
+
+    name: str
+    variant: str
+    method: str
+    rod: str
+    config: int
+    pretension_N: float
+    design_modes_rad_s: np.ndarray
+    gamma: float
+    open_loop_weighted_norm: float
+    closed_loop_weighted_norm: float
+    metrics: ResponseMetrics
+    problem: object
+    synthesis: object
+    responses: dict = field(repr=False, default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    def __getattr__(self, item):
+        # delegate metric names (settling_time_closed_s, rms_ratio, ...) to metrics
+        if item.startswith("_") or item == "metrics":
+            raise AttributeError(item)
+        m = self.__dict__.get("metrics")
+        if m is not None and hasattr(m, item):
+            return getattr(m, item)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {item!r}")
+
+    @property
+    def controller(self):
+        """The controller ``u = K y`` (LTISystem)."""
+        return self.synthesis.controller
+
+    @property
+    def meets_targets(self) -> dict:
+        """Each issue target (:data:`PAPER_TARGETS`) -> True/False."""
+        m = self.metrics
+        return {"settling_closed": bool(m.stable and m.settling_time_closed_s
+                                        <= PAPER_TARGETS["settling_time_closed_s_max"]),
+                "settling_open": bool(m.settling_time_open_s
+                                      > PAPER_TARGETS["settling_time_open_s_min"]),
+                "rms_ratio": bool(m.stable and m.rms_ratio <= PAPER_TARGETS["rms_ratio_max"]),
+                "stable_full_order": bool(m.stable)}
+
+    def as_dict(self) -> dict:
+        d = {"name": self.name, "variant": self.variant, "method": self.method,
+             "rod": self.rod, "config": int(self.config), "pretension_N": float(self.pretension_N),
+             "design_modes_rad_s": [float(w) for w in self.design_modes_rad_s],
+             "gamma": float(self.gamma),
+             "open_loop_weighted_norm": float(self.open_loop_weighted_norm),
+             "closed_loop_weighted_norm": float(self.closed_loop_weighted_norm),
+             "controller_order": int(np.shape(self.controller.A)[0]),
+             "synthesis_time_s": float(getattr(self.synthesis, "solve_time", float("nan")))}
+        d.update(self.metrics.as_dict())
+        d.update({k: float(v) for k, v in self.extra.items()})
+        d["meets_targets"] = self.meets_targets
+        return d
+
+
+def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
+    """Our documented weights for the paper's design case (see ``docs/control.md``).
+
+    The paper shows its weights only as a plot (Figure 9), so these are ours
+    (:class:`casbeam.DesignWeights`; unit static disturbance weight, 1e-4 m
+    sensor noise, first-order weights):
+
+    ============== ===== ============================== ==================================
+    variant        rod   Wp (on tip x, y) [1/m]         Wu (on u) [1/N]
+    ============== ===== ============================== ==================================
+    as_reproduced  table DC 30, 21.2 at 200 rad/s, 0.03  DC 0.3, 0.9 at 100 rad/s, HF 3
+    as_reproduced  ctrl  DC 100, 70.7 at 50 rad/s, 0.1   DC 0.3, 0.9 at 30 rad/s, HF 3
+    as_stated      both  DC 100, 70.7 at 200 rad/s, 0.1  DC 0.1, 0.3 at 100 rad/s, HF 1
+    ============== ===== ============================== ==================================
+
+    Chosen by a coarse search for a full-order-stable design with good margins
+    that meets the issue's targets with the least cable force (as reproduced:
+    GM 10 dB, PM 72 deg, modulus margin 0.81 at config 2).
+
+    Parameters
+    ----------
+    variant : {"as_reproduced", "as_stated"}
+    rod : {"table1", "control"}
+
+    Returns
+    -------
+    DesignWeights
+
+    Examples
+    --------
+    >>> from casbeam import paper_weights
+    >>> w = paper_weights("as_reproduced", "table1")
+    >>> w.perf_dc, w.control_dc                    # [1/m], [1/N]
+    (30.0, 0.3)
+    """
+    from .weights import DesignWeights
+
+    if variant not in ("as_stated", "as_reproduced"):
+        raise ValueError(f"variant must be 'as_stated' or 'as_reproduced', got {variant!r}")
+    if rod not in ("table1", "control"):
+        raise ValueError(f"rod must be 'table1' or 'control', got {rod!r}")
+    if variant == "as_reproduced" and rod == "table1":
+        return DesignWeights(perf_dc=30.0, perf_hf=0.03, control_dc=0.3, control_hf=3.0)
+    if variant == "as_reproduced":
+        return DesignWeights(perf_dc=100.0, perf_hf=0.1, perf_crossover=50.0, control_dc=0.3,
+                             control_hf=3.0, control_crossover=30.0)
+    return DesignWeights()
+
+
+def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
+                      rod: str = "table1", config: int = 2, weights=None, n_modes: int = 2,
+                      static_correction: bool = False, n_elements: int = 10,
+                      t_impulse: float = 8.0, random_duration: float = 10.0,
+                      dt: float = 1e-3, random_seed: int = 0, random_bandwidth: float = 50.0,
+                      tension: float | None = None, clipped: bool = False
+                      ) -> DesignCaseResult:
+    """The paper's H-infinity design case, designed on the reduced model, tested on the full one.
+
+    Config 2 of the Table 1 rod (``rod="table1"``) or the 1.185 m rod of the
+    control experiment (``rod="control"``), reduced to ``n_modes`` in-plane
+    modes, weights :func:`paper_weights` (or ``weights``), synthesised by
+    ``method`` (``"lmi"`` or ``"riccati"``).  Tests: a 1 N s tip impulse along
+    Y (settling of the tip-displacement norm, 2 %), and simultaneous 1 N RMS
+    band-limited random forces along X and Y (``random_bandwidth`` Hz, seed
+    ``random_seed``) for ``random_duration`` s.  ``clipped=True`` also runs the
+    random test with the unilateral cable (tension clipped at 0; a few seconds).
+
+    Returns
+    -------
+    DesignCaseResult
+        ``gamma``, ``settling_time_open_s``, ``settling_time_closed_s``,
+        ``rms_ratio``, ``min_pretension_taut_N``, ``slack_fraction``, ... .
+
+    Examples
+    --------
+    >>> r = paper_design_case("as_stated", "riccati")            # doctest: +SKIP
+    >>> r.settling_time_open_s, r.rms_ratio                      # doctest: +SKIP
+    """
+
+    plant = paper_plant(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
+    W = paper_weights(variant, rod) if weights is None else weights
+    prob, syn = design_controller(plant, weights=W, n_modes=n_modes,
+                                  static_correction=static_correction, method=method)
+    metrics, resp = _tests(plant, syn.controller, t_impulse=t_impulse, dt_impulse=dt,
+                           random_duration=random_duration, random_dt=dt,
+                           random_seed=random_seed, random_bandwidth=random_bandwidth)
+    extra = {}
+    if clipped and metrics.stable and "random_open" in resp:
+        rnd = random_disturbance(random_duration, dt, rms=1.0, directions=("x", "y"),
+                                 bandwidth=random_bandwidth, seed=random_seed)
+        rc = simulate_closed_loop(plant, syn.controller, t=rnd.t, disturbance=rnd,
+                                  nonlinear=True, saturate=True)
+        resp["random_clipped"] = rc
+        rms_o = np.sqrt(np.mean(resp["random_open"].tip_norm ** 2))
+        extra = {"rms_ratio_clipped": float(np.sqrt(np.mean(rc.tip_norm**2)) / rms_o),
+                 "slack_fraction_clipped": rc.slack_fraction}
+    name = f"{rod}-config{config}-{variant}-{method}"
+    return DesignCaseResult(name, variant, method, rod, int(config), float(plant.pretension),
+                            prob.design.omega.copy(), float(syn.gamma), prob.open_loop_norm,
+                            float(syn.closed_loop_norm), metrics, prob, syn, resp, extra)
+

@@ -1,0 +1,401 @@
+"""One controller across operating points, the taut-cable pretension, and tension schedules."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..errors import CasbeamError
+from .design import design_controller
+from .metrics import _tests, loop_margins
+from .paper_case import paper_plant, paper_weights
+from .simulation import closed_loop
+
+__all__ = [
+    "PretensionResult",
+    "RobustnessResult",
+    "ScheduleResult",
+    "min_pretension_taut",
+    "robustness_sweep",
+    "tension_schedule",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class RobustnessResult:
+    """One controller evaluated on several operating points (configs, tensions).
+
+    Arrays are indexed like ``labels``.  Margins are of the loop
+    ``L = -K G_yu`` (negative-feedback convention of the ``u = K y`` loop) on
+    the full-order plant: ``gain_margin_db`` the smallest |gain change| [dB]
+    that reaches the -180 deg crossing, ``phase_margin_deg`` the smallest phase
+    margin at a unit-gain crossing, ``modulus_margin = 1 / ||S||_inf`` (the
+    distance of the Nyquist curve to -1, exact via the H-infinity norm).
+
+    Examples
+    --------
+    Get one from :func:`robustness_sweep`:
+
+    >>> from casbeam import paper_plant, design_controller, robustness_sweep
+    >>> prob, res = design_controller(paper_plant())
+    >>> rs = robustness_sweep(res.controller, configs=(2,), t_impulse=1.0, random_duration=1.0)
+    >>> rs.labels, rs.stable.tolist()
+    (('config 2',), [True])
+    >>> bool(rs.gain_margin_db[0] > 0.0)                                   # [dB]
+    True
+    """
+
+    labels: tuple
+    tensions_N: np.ndarray
+    stable: np.ndarray
+    max_pole_real: np.ndarray
+    settling_time_open_s: np.ndarray
+    settling_time_closed_s: np.ndarray
+    rms_ratio: np.ndarray
+    gain_margin_db: np.ndarray
+    phase_margin_deg: np.ndarray
+    modulus_margin: np.ndarray
+    min_pretension_taut_N: np.ndarray
+
+    @property
+    def all_stable(self) -> bool:
+        return bool(np.all(self.stable))
+
+    def table(self) -> str:
+        """Plain-text table of the sweep."""
+        head = (f"{'case':>14} {'P [N]':>7} {'stable':>6} {'ts_open':>8} {'ts_cl':>7} "
+                f"{'rms':>6} {'GM dB':>7} {'PM deg':>7} {'mod.m':>6} {'P_taut':>7}")
+        rows = [head]
+        for i, lab in enumerate(self.labels):
+            rows.append(f"{lab:>14} {self.tensions_N[i]:7.3f} {bool(self.stable[i])!s:>6} "
+                        f"{self.settling_time_open_s[i]:8.3f} {self.settling_time_closed_s[i]:7.3f}"
+                        f" {self.rms_ratio[i]:6.3f} {self.gain_margin_db[i]:7.2f} "
+                        f"{self.phase_margin_deg[i]:7.1f} {self.modulus_margin[i]:6.3f} "
+                        f"{self.min_pretension_taut_N[i]:7.3f}")
+        return "\n".join(rows)
+
+    def as_dict(self) -> dict:
+        out = {"labels": list(self.labels)}
+        for k, v in self.__dict__.items():
+            if k != "labels":
+                out[k] = [bool(x) if v.dtype == bool else float(x) for x in v]
+        return out
+
+
+def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "table1",
+                     configs: Sequence[int] = (1, 2, 3, 6), tensions: Sequence[float] = (),
+                     n_elements: int = 10, t_impulse: float = 6.0, random_duration: float = 6.0,
+                     dt: float = 1e-3, random_seed: int = 0) -> RobustnessResult:
+    """Evaluate one controller across configurations and/or cable tensions.
+
+    Each operating point rebuilds the static shape and the FE model (the
+    geometry changes with tension) and runs the impulse and random tests on
+    the full-order closed loop (see :func:`paper_design_case`).  Configs 4 and
+    5 use the tensions inferred by ``casbeam.paper`` (``INFERRED_TENSIONS``).
+
+    Parameters
+    ----------
+    controller : LTISystem, StateSpace or (A, B, C, D)
+        ``u = K y`` (e.g. ``design_controller(...)[1].controller``).
+    variant, rod : str
+        As in :func:`casbeam.paper_plant`.
+    configs : sequence of int
+        Paper configurations 1-6 (their cable tensions).
+    tensions : sequence of float
+        Extra operating points: config 2's geometry at these tensions [N].
+    n_elements : int
+        FE elements.
+    t_impulse, random_duration, dt : float
+        Impulse and random test durations and time step [s].
+    random_seed : int
+
+    Returns
+    -------
+    RobustnessResult
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> rs = robustness_sweep(res.controller, configs=(2,), tensions=(2.0,),
+    ...                       t_impulse=1.0, random_duration=1.0)
+    >>> rs.labels, rs.tensions_N.tolist()          # [N]
+    (('config 2', 'P=2 N'), [0.98, 2.0])
+    """
+    from .. import paper as _paper
+
+    points = []
+    for c in configs:
+        if c not in _paper.CONFIG_TENSIONS:
+            raise ValueError(f"configs must be among 1..6, got {c!r}")
+        points.append((f"config {c}", c, None))
+    for p in tensions:
+        p = _v.nonnegative("tension", p)
+        points.append((f"P={p:.3g} N", 2, p))
+    if not points:
+        raise ValueError("robustness_sweep needs at least one config with a stated tension or "
+                         "one tension")
+    cols = {k: [] for k in ("P", "stable", "pole", "tso", "tsc", "rms", "gm", "pm", "mm", "taut")}
+    for _lab, c, p in points:
+        G = paper_plant(variant, config=c, rod=rod, tension=p, n_elements=n_elements)
+        m, _ = _tests(G, controller, t_impulse=t_impulse, dt_impulse=dt,
+                      random_duration=random_duration, random_dt=dt, random_seed=random_seed)
+        cl = closed_loop(G, controller)
+        gm, pm, mm = loop_margins(G, controller)
+        for key, val in (("P", G.pretension), ("stable", m.stable),
+                         ("pole", np.max(np.linalg.eigvals(cl.A).real)),
+                         ("tso", m.settling_time_open_s), ("tsc", m.settling_time_closed_s),
+                         ("rms", m.rms_ratio), ("gm", gm), ("pm", pm), ("mm", mm),
+                         ("taut", m.min_pretension_taut_N)):
+            cols[key].append(val)
+    arr = {k: np.asarray(v, dtype=bool if k == "stable" else float) for k, v in cols.items()}
+    return RobustnessResult(tuple(p[0] for p in points), arr["P"], arr["stable"], arr["pole"],
+                            arr["tso"], arr["tsc"], arr["rms"], arr["gm"], arr["pm"], arr["mm"],
+                            arr["taut"])
+
+
+@dataclass(frozen=True)
+class PretensionResult:
+    """Self-consistent minimum pretension that keeps the cable taut.
+
+    Attributes
+    ----------
+    tension_N : float
+        Smallest static tension ``P`` found (to ``rtol``) with
+        ``P >= max(-f_a)`` for the design made at ``P`` (the cable never goes
+        slack in the random test); NaN if none below ``p_max``.
+    rms_ratio : float
+        RMS ratio of that design at that tension (compare with the target).
+    meets_rms_target : bool
+    converged : bool
+    history : tuple of (tension, required_tension, rms_ratio, stable)
+        Every tension tried, in order.
+
+    Examples
+    --------
+    Get one from :func:`min_pretension_taut` (about ten designs, ~2 s):
+
+    >>> from casbeam import min_pretension_taut
+    >>> pr = min_pretension_taut(random_duration=1.0)          # doctest: +SKIP
+    >>> pr.converged, len(pr.history) > 1                      # doctest: +SKIP
+    (True, True)
+    """
+
+    tension_N: float
+    rms_ratio: float
+    meets_rms_target: bool
+    converged: bool
+    history: tuple
+
+
+def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
+                        rod: str = "table1", weights=None, n_modes: int = 2,
+                        rms_target: float = 0.22, require_rms_target: bool = False,
+                        effort_scales: Sequence[float] = (1.0,),
+                        start: float | None = None, p_max: float = 64.0, rtol: float = 0.01,
+                        random_duration: float = 6.0, dt: float = 1e-3, random_seed: int = 0,
+                        n_elements: int = 10) -> PretensionResult:
+    """Minimum pretension [N] that keeps the cable taut under the paper's random test.
+
+    The design is redone at each tension ``P`` (the static shape, the FE model
+    and the plant change with it).  ``P`` is *taut* when its design is stable
+    on the full-order plant and the random test needs at most ``P`` of
+    negative cable force (``max(-f_a) <= P``; with ``require_rms_target``
+    also ``rms_ratio <= rms_target``).  From ``start`` (config 2's 0.98 N) the
+    tension is doubled until taut (up to ``p_max``), then bisected between the
+    last non-taut and the first taut tension to ``rtol``.
+
+    ``effort_scales`` multiplies the control weight ``Wu`` (DC and HF gains):
+    at each tension the designs are tried from the largest scale (least cable
+    force) down, and the first one meeting ``rms_target`` is used, so the
+    answer is the pretension of the *least forceful* design meeting the
+    target.  The required force is not monotonic in the tension (each
+    tension gets a new design), so the result is the smallest taut tension
+    on the search path, not a certified global minimum; ``history`` lists
+    every evaluation.
+
+    Parameters
+    ----------
+    variant, method, rod, weights, n_modes
+        As in :func:`paper_design_case`.
+    rms_target : float
+        Target RMS ratio closed/open [-].
+    require_rms_target : bool
+        Also require ``rms_ratio <= rms_target`` for "taut".
+    effort_scales : sequence of float
+        Multipliers of the control weight ``Wu`` [-] tried at each tension.
+    start : float, optional
+        First tension tried [N] (default config 2's 0.98 N).
+    p_max : float
+        Largest tension tried [N].
+    rtol : float
+        Relative tolerance of the bisection [-].
+    random_duration, dt : float
+        Random test duration and time step [s].
+    random_seed, n_elements : int
+
+    Returns
+    -------
+    PretensionResult
+        ``converged`` is False if no taut tension was found below ``p_max``.
+
+    Examples
+    --------
+    One design per tried tension (about ten designs and random tests, ~2 s):
+
+    >>> from casbeam import min_pretension_taut
+    >>> pr = min_pretension_taut(random_duration=1.0)          # doctest: +SKIP
+    >>> pr.converged, pr.tension_N >= pr.history[-1][1]        # doctest: +SKIP
+    (True, True)
+    """
+    from .. import paper as _paper
+
+    P = _paper.CONFIG_TENSIONS[2] if start is None else _v.positive("start", start)
+    p_max = _v.positive("p_max", p_max)
+    rtol = _v.positive("rtol", rtol)
+    hist = []
+    cache = {}
+
+    W0 = paper_weights(variant, rod) if weights is None else weights
+    scales = sorted((_v.positive("effort_scales", x) for x in effort_scales), reverse=True)
+    if not scales:
+        raise ValueError("effort_scales must not be empty")
+
+    def design_at(p):
+        G = paper_plant(variant, tension=p, rod=rod, n_elements=n_elements)
+        m = None
+        for lam in scales:
+            W = dataclasses.replace(W0, control_dc=W0.control_dc * lam,
+                                    control_hf=W0.control_hf * lam)
+            try:
+                _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+            except CasbeamError:
+                continue
+            m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
+                          random_dt=dt, random_seed=random_seed)
+            if m.stable and m.rms_ratio <= rms_target:
+                break
+        if m is None:
+            raise CasbeamError("no synthesis succeeded")
+        return m
+
+    def taut(p):
+        try:  # no static equilibrium (tip pulled onto the anchor) counts as not taut
+            m = design_at(p)
+        except CasbeamError:
+            hist.append((float(p), float("inf"), float("inf"), False))
+            return False
+        hist.append((float(p), float(m.min_pretension_taut_N), float(m.rms_ratio),
+                     bool(m.stable)))
+        cache[p] = m
+        ok = m.stable and m.min_pretension_taut_N <= p
+        return bool(ok and (m.rms_ratio <= rms_target or not require_rms_target))
+
+    lo = 0.0
+    while not taut(P):
+        lo = P
+        P *= 2.0
+        if P > p_max:
+            return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
+    hi = P
+    while lo > 0 and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if taut(mid):
+            hi = mid
+        else:
+            lo = mid
+    m = cache[hi]
+    return PretensionResult(float(hi), float(m.rms_ratio), bool(m.rms_ratio <= rms_target), True,
+                            tuple(hist))
+
+
+@dataclass(frozen=True, eq=False)
+class ScheduleResult:
+    """Controllers designed at several cable tensions (gain scheduling over tension).
+
+    ``controllers[i]`` is designed and evaluated at ``tensions_N[i]``;
+    ``metrics[i]`` is its :class:`ResponseMetrics` on the full-order plant there.
+    Between grid points, pick the nearest design (or interpolate the
+    measured tension); the sweep shows how far each design holds.
+
+    Examples
+    --------
+    Get one from :func:`tension_schedule`:
+
+    >>> from casbeam import tension_schedule
+    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)            # [N]
+    >>> len(sc.controllers), sc.metrics[1].stable
+    (2, True)
+    """
+
+    tensions_N: np.ndarray
+    controllers: tuple
+    metrics: tuple
+
+    @property
+    def all_stable(self) -> bool:
+        return all(m.stable for m in self.metrics)
+
+    def nearest(self, tension: float):
+        """Controller designed at the tension closest to ``tension`` [N]."""
+        i = int(np.argmin(np.abs(self.tensions_N - _v.nonnegative("tension", tension))))
+        return self.controllers[i]
+
+
+def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced",
+                     method: str = "riccati", rod: str = "table1", weights=None,
+                     n_modes: int = 2, random_duration: float = 6.0, dt: float = 1e-3,
+                     random_seed: int = 0, n_elements: int = 10) -> ScheduleResult:
+    """Gain-scheduling remedy: one H-infinity design per cable tension [N].
+
+    The multi-model LMI of :mod:`casbeam.hinf` is a state-feedback design and
+    does not apply to the single in-line sensor, so when one controller
+    cannot hold the tension range (see :func:`robustness_sweep`) the natural
+    output-feedback remedy is a schedule of designs over the measured static
+    tension (the servo's torque gives it).
+
+    Parameters
+    ----------
+    tensions : sequence of float
+        Static cable tensions [N], >= 0 (config 2's geometry).
+    variant, method, rod, weights, n_modes, n_elements
+        As in :func:`paper_design_case`.
+    random_duration, dt : float
+        Random test duration and time step [s].
+    random_seed : int
+
+    Returns
+    -------
+    ScheduleResult
+
+    Examples
+    --------
+    >>> from casbeam import tension_schedule
+    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)
+    >>> sc.tensions_N.tolist(), len(sc.controllers)            # [N]
+    ([0.98, 2.0], 2)
+    >>> all(m.stable for m in sc.metrics)
+    True
+    """
+
+    Ps = np.array([_v.nonnegative("tension", p) for p in tensions], dtype=float)
+    if Ps.size == 0:
+        raise ValueError("tensions must not be empty")
+    ctrls, mets = [], []
+    for p in Ps:
+        G = paper_plant(variant, tension=float(p), rod=rod, n_elements=n_elements)
+        W = paper_weights(variant, rod) if weights is None else weights
+        _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+        m, _ = _tests(G, syn.controller, random_duration=random_duration, random_dt=dt,
+                      random_seed=random_seed, dt_impulse=dt)
+        ctrls.append(syn.controller)
+        mets.append(m)
+    return ScheduleResult(Ps, tuple(ctrls), tuple(mets))
+

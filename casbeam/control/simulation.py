@@ -1,0 +1,457 @@
+"""Closed-loop time simulation of the guyed rod.
+
+The controller is designed on a reduced plant but always simulated against the
+**full-order** finite-element plant (:meth:`BeamPlant.full_order`), so any
+spillover into unmodelled modes shows up in the response.
+
+Two integrators:
+
+* :func:`simulate_linear` - exact zero-order-hold discretisation.  The input is
+  held constant over each sample ``dt``; the block matrix exponential
+  ``expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]`` gives the state transition
+  without truncation error, so the only errors are round-off (used for the
+  impulse and random responses of the linear closed loop).
+* :func:`simulate_closed_loop` with ``nonlinear=True`` - the servo dead zone, the actuator
+  lag and the unilateral cable (tension ``P0 + f_a >= 0``, clipped) in the loop.
+  Default ``integrator="exact"``: the dead zone and the clip are *continuous
+  piecewise-linear* functions, so on each piece the loop is an affine LTI system
+  that the matrix exponential integrates exactly; switching times are located
+  by Brent's method on the closed-form flow (eigen-decomposition), and the
+  integration continues on the next piece.  It is exact to root-finding
+  precision and >100x faster than Radau on the full FE plant (see
+  ``benchmarks/bench_simulate.py``).  Reference ``integrator="radau"``:
+  scipy's ``solve_ivp`` with the implicit Radau IIA method (order 5).  Why
+  Radau: the full-order FE plant is stiff (with Rayleigh damping the highest
+  FE modes have real poles near ``-tau w^2 ~ -1e7 1/s``), so an explicit method
+  would need steps below 1e-7 s; Radau is L-stable and uses the exact (piecewise
+  constant) Jacobian we pass.  The right-hand side is only piecewise linear
+  (kinks at the dead-zone edges and at the slack limit); terminal events locate
+  each kink and the integration restarts there, so the error control never
+  steps across a non-smooth point, and it also restarts at every input sample
+  (zero-order-hold disturbances are discontinuous there).  With zero dead zone
+  and no saturation both reproduce :func:`simulate_linear` to the integrator
+  tolerance, and with the nonlinearities active they agree with each other to
+  ~1e-9 (tested).
+
+Sign conventions follow :mod:`casbeam.control.plant`: the controller is ``u = K y``
+(positive feedback convention of :func:`casbeam.hinfsyn`) with ``y`` the sensor
+signal; ``f_a`` > 0 increases the cable tension.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..errors import CasbeamError
+from ._linalg import _abcd, _uniform_time
+from ._nonlinear import _simulate_nonlinear, _simulate_switching
+from .disturbances import Disturbance
+from .plant import BeamPlant
+
+__all__ = [
+    "ClosedLoop",
+    "SimulationResult",
+    "TimeResponse",
+    "closed_loop",
+    "simulate_closed_loop",
+    "simulate_linear",
+]
+
+
+_TIP = ("tip_x", "tip_y", "tip_z")
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoop:
+    """Plant in feedback with ``u = K (y + n)``; inputs ``[w; n]``.
+
+    Outputs: the plant's physical outputs, then ``"sensor"`` (noise-free
+    measurement), ``"u"`` (controller command) and ``"force"`` (actuator force
+    ``f_a`` acting on the cable, after the lag).  States: plant first
+    (``n_plant`` of them), then the controller.
+
+    Examples
+    --------
+    Get one from :func:`closed_loop`:
+
+    >>> from casbeam import paper_plant, design_controller, closed_loop
+    >>> G = paper_plant()
+    >>> prob, res = design_controller(G)
+    >>> cl = closed_loop(G, res.controller)
+    >>> cl.output_names[-3:], cl.n_plant                  # command u [N], force f_a [N]
+    (('sensor', 'u', 'force'), 120)
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    input_names: tuple
+    output_names: tuple
+    n_plant: int
+    plant: BeamPlant
+    controller: tuple
+
+    @property
+    def abcd(self):
+        return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
+
+    def is_stable(self) -> bool:
+        """All closed-loop poles in the open left half plane."""
+        return bool(np.max(np.linalg.eigvals(self.A).real) < 0.0)
+
+    def output_index(self, name: str) -> int:
+        try:
+            return self.output_names.index(name)
+        except ValueError:
+            raise ValueError(f"output {name!r} not in {self.output_names}") from None
+
+    def subsystem(self, inputs: Sequence[str], outputs: Sequence[str]) -> tuple:
+        """``(A, B, C, D)`` restricted to named inputs and outputs."""
+        ii = [self.input_names.index(i) for i in inputs]
+        oo = [self.output_index(o) for o in outputs]
+        return self.A, self.B[:, ii], self.C[oo], self.D[np.ix_(oo, ii)]
+
+
+def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -> ClosedLoop:
+    """Interconnect a beam plant with a controller ``u = K y`` (None: open loop).
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        From :func:`casbeam.beam_plant`.  Inputs ``[w; u]``, last output the sensor.
+    controller : LTISystem, StateSpace, (A, B, C, D) or None
+        One input (the sensor signal), one output (the command ``u`` [N]).
+        E.g. ``hinfsyn(...).controller``.
+    full_order : bool
+        Close the loop around the full-order FE plant (default), not the
+        reduced design model.
+
+    Raises
+    ------
+    CasbeamError
+        If the loop is algebraically ill-posed (``1 - Dk Dyu = 0``).
+
+    Returns
+    -------
+    ClosedLoop
+
+    Examples
+    --------
+    >>> from casbeam import paper_plant, design_controller
+    >>> G = paper_plant()                          # config 2 (0.98 N), full order
+    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
+    >>> cl = closed_loop(G, res.controller)
+    >>> cl.input_names, cl.is_stable()
+    (('w_x', 'w_y', 'noise'), True)
+    """
+    if not isinstance(plant, BeamPlant):
+        raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
+    P = plant.full_order() if full_order else plant
+    A, B, C, D = P.abcd
+    nw = P.n_disturbances
+    n = A.shape[0]
+    if controller is None:
+        Ak, Bk, Ck, Dk = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))
+    else:
+        Ak, Bk, Ck, Dk = _abcd(controller)
+        if Bk.shape[1] != 1 or Ck.shape[0] != 1:
+            raise ValueError(f"controller must have 1 input and 1 output, got "
+                             f"{Bk.shape[1]} inputs and {Ck.shape[0]} outputs")
+    nk = Ak.shape[0]
+    Bw, Bu = B[:, :nw], B[:, nw:]
+    Cz, Cy = C[:-1], C[-1:]
+    Dzw, Dzu = D[:-1, :nw], D[:-1, nw:]
+    Dyw, Dyu = D[-1:, :nw], D[-1:, nw:]
+    E = 1.0 - float((Dk @ Dyu)[0, 0])
+    if abs(E) < 1e-12:
+        raise CasbeamError("closed loop is ill-posed: 1 - Dk*Dyu = 0; the controller "
+                           "feedthrough cancels the plant feedthrough, use a strictly proper "
+                           "controller or a model without static correction")
+    # u = Ux [x; xk] + Uw [w; n]  (solve the algebraic loop once)
+    Ux = np.hstack([Dk @ Cy, Ck]) / E
+    Uw = np.hstack([Dk @ Dyw, Dk]) / E
+    Yx = np.hstack([Cy, np.zeros((1, nk))]) + Dyu @ Ux
+    Yw = np.hstack([Dyw, np.ones((1, 1))]) + Dyu @ Uw
+    Acl = np.zeros((n + nk, n + nk))
+    Acl[:n, :n] = A
+    Acl[:n] += Bu @ Ux
+    Acl[n:, n:] = Ak
+    Acl[n:] += Bk @ Yx
+    Bcl = np.zeros((n + nk, nw + 1))
+    Bcl[:n, :nw] = Bw
+    Bcl[:n] += Bu @ Uw
+    Bcl[n:] += Bk @ Yw
+    Cz_cl = np.hstack([Cz, np.zeros((Cz.shape[0], nk))]) + Dzu @ Ux
+    Dz_cl = np.hstack([Dzw, np.zeros((Cz.shape[0], 1))]) + Dzu @ Uw
+    Cy_cl = np.hstack([Cy, np.zeros((1, nk))]) + Dyu @ Ux
+    Dy_cl = np.hstack([Dyw, np.zeros((1, 1))]) + Dyu @ Uw
+    # actuator force: the lag state (last plant state) or gain * command
+    if P.actuator.time_constant is None:
+        Cf, Df = P.actuator.gain * Ux, P.actuator.gain * Uw
+    else:
+        Cf = np.zeros((1, n + nk))
+        Cf[0, n - 1] = 1.0
+        Df = np.zeros((1, nw + 1))
+    Ccl = np.vstack([Cz_cl, Cy_cl, Ux, Cf])
+    Dcl = np.vstack([Dz_cl, Dy_cl, Uw, Df])
+    outs = tuple(P.output_names[:-1]) + ("sensor", "u", "force")
+    ins = tuple(P.input_names[:nw]) + ("noise",)
+    return ClosedLoop(Acl, Bcl, Ccl, Dcl, ins, outs, n, P, (Ak, Bk, Ck, Dk))
+
+
+@dataclass(frozen=True, eq=False)
+class TimeResponse:
+    """Sampled response of a linear system: ``t`` (N,), ``y`` (N, p), ``x`` (N, n).
+
+    Examples
+    --------
+    Get one from :func:`simulate_linear`; here the step response of ``1 / (s + 1)``:
+
+    >>> import numpy as np
+    >>> from casbeam import simulate_linear
+    >>> r = simulate_linear(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), np.linspace(0.0, 1.0, 11),
+    ...                     np.ones((11, 1)))
+    >>> r.y.shape, bool(abs(r.y[-1, 0] - (1 - np.exp(-1.0))) < 1e-12)    # t = 1 s
+    ((11, 1), True)
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    x: np.ndarray
+
+
+def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
+    """Exact zero-order-hold simulation of ``x' = A x + B u, y = C x + D u``.
+
+    Parameters
+    ----------
+    sys : (A, B, C, D), LTISystem, StateSpace or ClosedLoop
+    t : array_like (N,)
+        Uniform time grid [s] starting anywhere.
+    u : array_like (N, m) or None
+        Input samples, held constant on ``[t_k, t_k+1)``; None = zero input.
+    x0 : array_like (n,) or None
+        Initial state (an impulse ``B e_j`` gives the impulse response).
+
+    Returns
+    -------
+    TimeResponse
+
+    Notes
+    -----
+    ``expm([[A, B], [0, 0]] dt)`` yields ``Ad = e^{A dt}`` and
+    ``Bd = int_0^dt e^{A s} ds B`` in one call; the recursion
+    ``x_{k+1} = Ad x_k + Bd u_k`` is then exact for piecewise-constant input.
+
+    Examples
+    --------
+    >>> r = simulate_linear(([[-1.0]], [[0.0]], [[1.0]], [[0.0]]), [0.0, 1.0], x0=[1.0])
+    >>> bool(abs(r.y[1, 0] - np.exp(-1.0)) < 1e-14)
+    True
+    """
+    A, B, C, D = _abcd(sys)
+    t = _uniform_time("t", t)
+    n, m = B.shape
+    N = t.size
+    if u is None:
+        U = np.zeros((N, m))
+    else:
+        U = _v.finite_array("u", u)
+        U = U.reshape(N, -1) if U.ndim == 1 else U
+        if U.shape != (N, m):
+            raise ValueError(f"u must have shape ({N}, {m}), got {U.shape}")
+    x = np.zeros(n) if x0 is None else _v.finite_array("x0", x0).reshape(-1)
+    if x.size != n:
+        raise ValueError(f"x0 must have {n} entries, got {x.size}")
+    dt = t[1] - t[0] if N > 1 else 0.0
+    big = np.zeros((n + m, n + m))
+    big[:n, :n] = A
+    big[:n, n:] = B
+    Phi = sla.expm(big * dt)
+    Ad, Bd = Phi[:n, :n], Phi[:n, n:]
+    X = np.empty((N, n))
+    X[0] = x
+    # the recursion is a sequential dependence; Bd u precomputed as one matrix product
+    BU = U @ Bd.T
+    AdT = Ad.T
+    with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+        for k in range(N - 1):
+            X[k + 1] = X[k] @ AdT + BU[k]
+        Y = X @ C.T + U @ D.T
+    if not np.all(np.isfinite(Y)):
+        raise CasbeamError("linear simulation overflowed (unstable system or huge dt); "
+                           "check the closed-loop poles")
+    return TimeResponse(t, Y, X)
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Closed-loop (or open-loop) time response of the beam.
+
+    Attributes
+    ----------
+    t : ndarray (N,) [s]
+    tip : ndarray (N, 3)
+        Tip displacement (x, y, z) from the static shape [m] (zeros for
+        components the plant does not output).
+    sensor : ndarray (N,)
+        Measured signal (noise-free) [sensor units].
+    command : ndarray (N,)
+        Controller command ``u`` [N].
+    force : ndarray (N,)
+        Actuator force ``f_a`` actually applied to the cable (after dead zone,
+        lag and the slack clip) [N].
+    tension : ndarray (N,) or None
+        Cable tension ``P0 + f_a`` [N] (None if the plant has no pretension).
+    slack : ndarray of bool (N,)
+        Where the requested tension ``P0 + f_a`` is < 0 (cable slack).
+    disturbance : ndarray (N, n_w)
+        Disturbance force samples [N] (zeros for an impulse).
+    nonlinear : bool
+    stats : dict
+
+    Examples
+    --------
+    Get one from :func:`simulate_closed_loop`:
+
+    >>> import numpy as np
+    >>> from casbeam import paper_plant, simulate_closed_loop, impulse_disturbance
+    >>> G = paper_plant()
+    >>> r = simulate_closed_loop(G, None, t=np.arange(0.0, 0.5, 1e-3),      # open loop
+    ...                          disturbance=impulse_disturbance("y"))
+    >>> r.tip.shape, r.nonlinear, float(r.tension[0])                      # [m], [N]
+    ((500, 3), False, 0.98)
+    """
+
+    t: np.ndarray
+    tip: np.ndarray
+    sensor: np.ndarray
+    command: np.ndarray
+    force: np.ndarray
+    tension: np.ndarray | None
+    slack: np.ndarray
+    disturbance: np.ndarray
+    nonlinear: bool
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def tip_norm(self) -> np.ndarray:
+        """Euclidean norm of the tip displacement [m]."""
+        return np.linalg.norm(self.tip, axis=1)
+
+    @property
+    def slack_fraction(self) -> float:
+        return float(np.mean(self.slack))
+
+
+def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
+             nonlinear: bool = False, saturate: bool = True, noise_seed: int | None = None,
+             integrator: str = "exact", rtol: float = 1e-8, atol: float = 1e-12,
+             full_order: bool = True) -> SimulationResult:
+    """Time simulation of the (full-order) beam plant with an optional controller.
+
+    Parameters
+    ----------
+    plant : BeamPlant
+    controller : LTISystem, StateSpace, (A, B, C, D) or None (open loop)
+    t : array_like
+        Uniform time grid [s] starting at 0; a series disturbance must be
+        sampled on the same grid.
+    disturbance : Disturbance
+        :func:`impulse_disturbance`, :func:`random_disturbance` or
+        :func:`series_disturbance`.
+    nonlinear : bool
+        Include the actuator dead zone (``plant.actuator.dead_zone``) and,
+        with ``saturate``, the unilateral cable (tension clipped at 0).
+    integrator : {"exact", "radau"}
+        Nonlinear path only.  ``"exact"`` (default): piecewise-linear exact
+        integration with located switching times (fast); ``"radau"``: scipy
+        ``solve_ivp`` Radau with events (reference, slow on the full FE plant).
+        See the module notes.
+    saturate : bool
+        Clip the cable force at ``-P0`` (nonlinear path only; the linear path
+        reports ``slack`` without clipping).
+    noise_seed : int or None
+        If given and ``plant.sensor.noise_rms > 0``, add white measurement noise.
+    rtol, atol : float
+        Radau tolerances (``integrator="radau"``).
+
+    Returns
+    -------
+    SimulationResult
+
+    Examples
+    --------
+    A 1 N s tip impulse; the controller damps the tip motion within 1.5 s:
+
+    >>> import numpy as np
+    >>> from casbeam import (paper_plant, design_controller, simulate_closed_loop,
+    ...                      impulse_disturbance)
+    >>> G = paper_plant()
+    >>> prob, res = design_controller(G)
+    >>> t = np.arange(0.0, 2.0, 1e-3)                                      # [s]
+    >>> imp = impulse_disturbance("y")
+    >>> op = simulate_closed_loop(G, None, t=t, disturbance=imp)
+    >>> cl = simulate_closed_loop(G, res.controller, t=t, disturbance=imp)
+    >>> late = t > 1.5
+    >>> bool(np.abs(cl.tip[late]).max() < 1e-3 * np.abs(op.tip[late]).max())
+    True
+    >>> cl.force.shape                                                      # f_a [N]
+    (2000,)
+    """
+    cl = closed_loop(plant, controller, full_order=full_order)
+    t = _uniform_time("t", t)
+    P = cl.plant
+    nw = P.n_disturbances
+    dist_names = [n[2:] for n in P.input_names[:nw]]
+    W = np.zeros((t.size, nw))
+    x0 = np.zeros(cl.A.shape[0])
+    if not isinstance(disturbance, Disturbance):
+        raise TypeError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
+    if disturbance.kind == "impulse":
+        if disturbance.direction not in dist_names:
+            raise ValueError(f"impulse direction {disturbance.direction!r} is not a disturbance "
+                             f"input of this plant ({dist_names})")
+        j = dist_names.index(disturbance.direction)
+        x0 = cl.B[:, j] * disturbance.magnitude
+    else:
+        if disturbance.t.size != t.size or not np.allclose(disturbance.t, t, rtol=0,
+                                                           atol=1e-9 * max(1.0, t[-1])):
+            raise ValueError("the series disturbance must be sampled on the simulation grid t")
+        for c, d in enumerate(disturbance.directions):
+            if d not in dist_names:
+                raise ValueError(f"series direction {d!r} is not a disturbance input of this "
+                                 f"plant ({dist_names})")
+            W[:, dist_names.index(d)] += disturbance.values[:, c]
+    noise = np.zeros(t.size)
+    if noise_seed is not None and P.sensor.noise_rms > 0:
+        noise = np.random.default_rng(noise_seed).standard_normal(t.size) * P.sensor.noise_rms
+    U = np.column_stack([W, noise])
+    if integrator not in ("exact", "radau"):
+        raise ValueError(f"integrator must be 'exact' or 'radau', got {integrator!r}")
+    if nonlinear and integrator == "radau":
+        Y, stats = _simulate_nonlinear(cl, t, U, x0, saturate, rtol, atol)
+    elif nonlinear:
+        Y, stats = _simulate_switching(cl, t, U, x0, saturate)
+    else:
+        Y = simulate_linear(cl, t, U, x0).y
+        stats = {"method": "zoh-expm"}
+    tip = np.zeros((t.size, 3))
+    for k, name in enumerate(_TIP):
+        if name in cl.output_names:
+            tip[:, k] = Y[:, cl.output_index(name)]
+    force = Y[:, cl.output_index("force")]
+    pre = P.pretension
+    tension = None if pre is None else pre + force
+    slack = np.zeros(t.size, bool) if pre is None else (pre + stats.pop("requested", force)) < 0
+    return SimulationResult(t, tip, Y[:, cl.output_index("sensor")], Y[:, cl.output_index("u")],
+                            force, tension, slack, W, nonlinear, stats)
+
