@@ -48,6 +48,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import _validate as _v
+from ._display import SummaryMixin
 from .beam import Cable, TaperedBeam
 from .errors import ConvergenceError
 
@@ -160,8 +161,8 @@ class ElasticaSensitivity:
         return self._solution._eval_derivative(np.atleast_1d(np.asarray(s, float)), self.parameter)
 
 
-@dataclass(frozen=True, eq=False)
-class ElasticaSolution:
+@dataclass(frozen=True, eq=False, repr=False)
+class ElasticaSolution(SummaryMixin):
     """Static equilibrium of the guyed tapered rod.
 
     Attributes
@@ -241,10 +242,7 @@ class ElasticaSolution:
         >>> bool(abs(st.y[1] - sol.tip[1]) < 1e-12)
         True
         """
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        if np.any(~np.isfinite(s)) or np.any(s < -1e-12) or np.any(s > self.beam.length * (1 + 1e-12)):
-            raise ValueError(f"s must lie in [0, length={self.beam.length}], got {s}")
-        return self._impl.evaluate(self, np.clip(s, 0.0, self.beam.length))
+        return self._impl.evaluate(self, self._arc_lengths(s))
 
     @property
     def parameters(self) -> dict:
@@ -276,26 +274,76 @@ class ElasticaSolution:
         >>> d.tip.shape
         (2,)
         """
+        self._check_parameter(parameter)
+        if parameter not in self._cache:
+            self._cache[parameter] = self._impl.sensitivity(self, parameter)
+        return self._cache[parameter]
+
+    def derivative_at(self, parameter: str, s) -> ElasticaState:
+        """Derivative of every field with respect to ``parameter`` at arc lengths ``s`` [m].
+
+        The same numbers as ``sensitivity(parameter).evaluate(s)``, computed for this one
+        parameter only: one back-substitution with the cached LU factorisation of the
+        collocation Jacobian and a cached interpolation matrix for repeated ``s`` (the FE
+        nodes of a study), so repeated calls cost tens of microseconds.
+
+        Parameters
+        ----------
+        parameter : str
+            One of :data:`PARAMETERS` (see :meth:`sensitivity` for units).
+        s : array_like
+            Arc lengths in [0, length] [m].
+
+        Returns
+        -------
+        ElasticaState
+            Fields holding ``d field / d parameter`` (``s`` is the input arc length).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from casbeam import paper, solve_elastica
+        >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=0.015)
+        >>> s = np.linspace(0.0, paper.TABLE1_BEAM.length, 11)
+        >>> d = sol.derivative_at("tension", s)       # m/N, rad/N, N m/N, N/N
+        >>> bool(np.allclose(d.y, sol.sensitivity("tension").evaluate(s).y, rtol=1e-12, atol=0))
+        True
+        """
+        self._check_parameter(parameter)
+        return self._impl.evaluate_derivative(self, self._arc_lengths(s), parameter)
+
+    def _arc_lengths(self, s):
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        L = self.beam.length
+        if s.ndim != 1 or np.any(~np.isfinite(s)) or np.any(s < -1e-12 * L) or \
+                np.any(s > L * (1 + 1e-12)):
+            raise ValueError(f"s must lie in [0, length={L}] (1-D, finite), got {s}")
+        return np.clip(s, 0.0, L)
+
+    def _check_parameter(self, parameter):
         if not isinstance(parameter, str) or parameter not in _IDX:
             raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
         if self.method != "collocation":
-            raise ValueError("sensitivity() needs method='collocation' (exact AD); this "
+            raise ValueError("derivatives need method='collocation' (exact AD); this "
                              f"solution was computed with method={self.method!r}")
         if parameter in ("d_root", "d_tip") and not self.beam.is_linear_taper:
             raise ValueError(f"sensitivity to {parameter!r} is defined for the linear taper only; "
                              "this beam has a general diameter profile")
         if parameter in ("anchor_x", "anchor_y", "tension") and self.cable is None:
             raise ValueError(f"sensitivity to {parameter!r} needs a cable")
-        if parameter not in self._cache:
-            self._cache[parameter] = self._impl.sensitivity(self, parameter)
-        return self._cache[parameter]
 
     def _eval_derivative(self, s, parameter):
-        return self._impl.evaluate_derivative(self, s, parameter)
+        return self._impl.evaluate_derivative(self, self._arc_lengths(s), parameter)
+
+    def _summary(self):
+        out = [("tip x [m]", float(self.tip[0])), ("tip y [m]", float(self.tip[1])),
+               ("tip angle [rad]", self.tip_angle), ("method", self.method),
+               ("converged", self.converged), ("residual", self.stats.get("residual"))]
+        return out
 
 
-@dataclass(frozen=True)
-class ElasticaSweep:
+@dataclass(frozen=True, repr=False)
+class ElasticaSweep(SummaryMixin):
     """Solutions along a parameter path, continued from the first value.
 
     Attributes
@@ -340,6 +388,11 @@ class ElasticaSweep:
 
     def __len__(self):
         return len(self.solutions)
+
+    def _summary(self):
+        return [("parameter", self.parameter), ("points", len(self.values)),
+                ("from", float(self.values[0])), ("to", float(self.values[-1])),
+                ("branch", self.branch), ("time [s]", self.time)]
 
     def __getitem__(self, i):
         return self.solutions[i]
@@ -477,6 +530,7 @@ class _Collocation:
         # predictor-corrector steps: a corrector needing many iterations means "step too long"
         self.rf_short = ca.rootfinder("rf_short", solver, self.g, {**opts, "max_iter": 8})
         self._maps = {}
+        self._interp = {}
         # pointwise field evaluation (for evaluate() and its derivatives)
         X = ca.SX.sym("X", 4)
         rL = ca.SX.sym("rL", 2)
@@ -727,6 +781,25 @@ class _Collocation:
         cols = (k[:, None] * d1 + np.arange(d1)[None, :]).ravel()
         return sp.csr_matrix((basis.ravel(), (rows, cols)), shape=(len(u), len(self.u_grid)))
 
+    def interpolation_cached(self, s):
+        """Interpolation matrix at arc lengths s [m] (None on the grid itself), cached by s.
+
+        Dense for small sets (the FE nodes): a dense product beats sparse for tens of rows.
+        """
+        key = s.tobytes()
+        E = self._interp.get(key, False)
+        if E is False:
+            if len(s) == len(self.u_grid) and np.array_equal(s, self.u_grid * self.L):
+                E = None
+            else:
+                E = self.interpolation(s / self.L)
+                if E.shape[0] <= 512:
+                    E = E.toarray()
+            if len(self._interp) > 64:
+                self._interp.clear()
+            self._interp[key] = E
+        return E
+
     def _mapped(self, fun, n):
         key = (fun.name(), n)
         if key not in self._maps:
@@ -827,17 +900,16 @@ class _CollocationImpl:
 
     def __init__(self, prob: _Collocation, w: np.ndarray, p: np.ndarray):
         self.prob, self.w, self.p = prob, w, p
-        self._dw = None
+        self._fac = None
+        self._dw = {}
 
     def X(self):
         return self.w.reshape(-1, 4)
 
     def evaluate(self, sol, s):
         prob = self.prob
-        if s is sol.s or (len(s) == len(prob.u_grid) and np.array_equal(s, prob.u_grid * prob.L)):
-            X = self.X()
-        else:
-            X = prob.interpolation(s / prob.L) @ self.X()
+        E = prob.interpolation_cached(s)
+        X = self.X() if E is None else E @ self.X()
         # numeric forces (same model as the symbolic residual; cheaper than a CasADi call)
         tip_force_at, fy_profile, _ = _numeric_model(sol.beam, sol.cable, sol.tip_mass,
                                                      sol.tip_force, sol.tip_moment, sol.gravity)
@@ -845,33 +917,104 @@ class _CollocationImpl:
         fy = np.asarray(fy_profile(s, fyL, 1.0), float).reshape(s.shape)
         return _state(s, X.T, np.full_like(s, fx), fy)
 
-    def _dw_all(self):
-        if self._dw is None:
-            solve, Jp, _ = self.prob.factorized(self.w, self.p)
-            self._dw = -solve(Jp)  # (n, _NP)
-        return self._dw
+    def factor(self):
+        """Sparse LU of dg/dw and dense dg/dp at the solution (cached: one per solution)."""
+        if self._fac is None:
+            Jw, Jp = self.prob.jacobians(self.w, self.p)
+            self._fac = (spla.splu(Jw), Jp.toarray())
+        return self._fac
+
+    def dw(self, j):
+        """dw/dp_j by the implicit function theorem (cached per parameter)."""
+        if j not in self._dw:
+            lu, Jp = self.factor()
+            self._dw[j] = -lu.solve(Jp[:, j])
+        return self._dw[j]
+
+    def __getstate__(self):
+        # SuperLU objects do not pickle; the factorisation is rebuilt on demand
+        return {"prob": self.prob, "w": self.w, "p": self.p}
+
+    def __setstate__(self, state):
+        self.__init__(state["prob"], state["w"], state["p"])
 
     def sensitivity(self, sol, parameter):
-        st = self.evaluate_derivative(sol, sol.s, parameter, on_grid=True)
+        st = self.evaluate_derivative(sol, sol.s, parameter)
         tip = np.array([st.x[-1], st.y[-1]])
         return ElasticaSensitivity(parameter, sol.s, st.x, st.y, st.psi, st.moment, st.force_x,
                                    st.force_y, st.axial_force, st.shear_force, tip,
                                    float(st.psi[-1]), sol)
 
-    def evaluate_derivative(self, sol, s, parameter, on_grid=False):
+    def evaluate_derivative(self, sol, s, parameter):
+        """d(fields)/d(parameter) at arc lengths s: one back-substitution, analytic loads."""
         prob = self.prob
         j = _IDX[parameter]
-        dX_pts = self._dw_all()[:, j].reshape(-1, 4)
-        if on_grid:
-            X, dX = self.X(), dX_pts
-        else:
-            E = prob.interpolation(s / prob.L)
-            X, dX = E @ self.X(), E @ dX_pts
-        dp = np.zeros(_NP)
-        dp[j] = 1.0
-        d = prob.field_derivatives(X, self.X()[-1, :2], self.p, s / prob.L,
-                                   prob.aint_at(sol.beam, s), dX, dX_pts[-1, :2], dp)
-        return ElasticaState(s, *d)
+        dX_pts = self.dw(j).reshape(-1, 4)
+        Xp = self.X()
+        E = prob.interpolation_cached(s)
+        X, dX = (Xp, dX_pts) if E is None else (E @ Xp, E @ dX_pts)
+        rL, drL = Xp[-1, :2], dX_pts[-1, :2]
+        f, df_dr, df_dp = _tip_force_jacobian(rL, self.p, prob.has_cable)
+        aint, daint = _area_integral_and_gradient(sol.beam, self.p, s, prob.linear)
+        aint_L, daint_L = _area_integral_and_gradient(sol.beam, self.p, np.array([prob.L]),
+                                                      prob.linear)
+        lam, rho, g = self.p[_LAM], self.p[_IDX["rho"]], self.p[_IDX["gravity"]]
+        span = aint_L[0] - aint
+        fx = np.full_like(s, f[0])
+        fy = f[1] - lam * rho * g * span
+        dfx = df_dr[0] @ drL + df_dp[0, j]
+        dW = lam * rho * g * (daint_L[j][0] - daint[j])
+        if parameter == "rho":
+            dW = dW + lam * g * span
+        elif parameter == "gravity":
+            dW = dW + lam * rho * span
+        dfy = df_dr[1] @ drL + df_dp[1, j] - dW
+        psi, dpsi = X[:, 2], dX[:, 2]
+        c, sn = np.cos(psi), np.sin(psi)
+        dfx = np.full_like(s, dfx)
+        d_axial = dfx * c + dfy * sn + (-fx * sn + fy * c) * dpsi
+        d_shear = -dfx * sn + dfy * c - (fx * c + fy * sn) * dpsi
+        return ElasticaState(s, dX[:, 0], dX[:, 1], dpsi, dX[:, 3], dfx, dfy, d_axial, d_shear)
+
+
+def _tip_force_jacobian(rL, p, has_cable):
+    """Tip force (fx, fy(L)) and its derivatives by the tip position and by p (NumPy)."""
+    lam, g, m = p[_LAM], p[_IDX["gravity"]], p[_IDX["tip_mass"]]
+    f = np.array([p[_IDX["tip_force_x"]], p[_IDX["tip_force_y"]] - m * g])
+    df_dr = np.zeros((2, 2))
+    df_dp = np.zeros((2, _NP))
+    df_dp[0, _IDX["tip_force_x"]] = df_dp[1, _IDX["tip_force_y"]] = lam
+    df_dp[1, _IDX["tip_mass"]] = -lam * g
+    df_dp[1, _IDX["gravity"]] = -lam * m
+    if has_cable:
+        P = p[_IDX["tension"]]
+        vec = np.array([p[_IDX["anchor_x"]], p[_IDX["anchor_y"]]]) - rL
+        dist = float(np.hypot(*vec))
+        e = vec / dist
+        proj = (np.eye(2) - np.outer(e, e)) / dist   # de/d(anchor) = -de/d(tip)
+        f = f + P * e
+        df_dr = -lam * P * proj
+        df_dp[:, _IDX["tension"]] = lam * e
+        df_dp[:, _IDX["anchor_x"]] = lam * P * proj[:, 0]
+        df_dp[:, _IDX["anchor_y"]] = lam * P * proj[:, 1]
+    return lam * f, df_dr, df_dp
+
+
+def _area_integral_and_gradient(beam, p, s, linear):
+    """int_0^s A and its gradient by (d_root, d_tip) (linear taper), keyed by parameter index."""
+    zero = np.zeros_like(s)
+    grad = {j: zero for j in range(_NP)}
+    if not linear:
+        return np.asarray(beam.area_integral(s), float).reshape(s.shape), grad
+    L = beam.length
+    u = s / L
+    d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
+    dd = d1 - d0
+    k = np.pi / 4 * L
+    aint = k * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3)
+    grad[_IDX["d_root"]] = k * (2 * d0 * u + (dd - d0) * u**2 - 2 * dd * u**3 / 3)
+    grad[_IDX["d_tip"]] = k * (d0 * u**2 + 2 * dd * u**3 / 3)
+    return aint, grad
 
 
 class _DenseImpl:
