@@ -1,39 +1,8 @@
-"""3D Euler-Bernoulli beam finite elements on the deformed (static) shape.
-
-Second stage of the pipeline (paper, section "Finite Elements Model", eq. 16-25).
-The static elastica gives the deformed centre line; the nodes of a coarse beam
-mesh are placed *exactly* on it (``static.evaluate(s_nodes)``, z = 0) and every
-element is a straight 12-DOF 3D beam between two nodes:
-
-* axial bar and torsion bar with linear shape functions (eq. 19, 20),
-* two bending planes with cubic Hermite shape functions (eq. 21),
-* consistent mass including the torsional (polar) inertia ``rho J``,
-* the taper integrated by Gauss quadrature of ``EA, EI, GJ, rho A, rho J``
-  against the shape-function products (exact for the linear taper with the
-  default 5 points: the mass integrand ``rho A H_i H_j`` is a polynomial of
-  degree 8 in the element coordinate),
-* the element frame (R, Q, O of the paper's Figure 3) from the node coordinates
-  and an orientation vector, ``K_e = T^T k_e T`` (eq. 23-25).
-
-The guy cable is an axial spring (truss element, eq. 16) between the tip and a
-grounding point; the accelerometer is a tip point mass.  With
-``prestress=True`` the geometric stiffness of the static internal forces and
-the lateral stiffness ``T / L_c`` of the constant-tension cable are added, so
-that ``K`` is the tangent stiffness of the geometrically exact (Simo-Reissner
-with the Euler-Bernoulli constraint) problem about the static equilibrium.
-
-Global DOFs are 6 per node in the global frame: ``ux, uy, uz`` [m] and the
-(small) rotation vector components ``rx, ry, rz`` [rad].  The root node is
-clamped by default (its 6 DOFs removed); matrices are over the free DOFs.
-
-Derivatives of ``K`` and ``M`` (for frequency sensitivities) are obtained by
-the complex-step method through the very same assembly code: every operation
-is complex-analytic, so the derivative is exact to rounding (no subtractive
-cancellation, unlike finite differences).
-"""
+"""FE model container, builders and matrix derivatives (see :mod:`casbeam.fem`)."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,12 +10,17 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from . import _validate as _v
-from .beam import TaperedBeam
-from .errors import ConvergenceError
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..beam import TaperedBeam
+from ..errors import ConvergenceError, InaccurateSolutionWarning
+from . import _elements as _el
 
 __all__ = [
     "DOF_COMPONENTS",
+    "MAX_ELEMENTS",
+    "MAX_ELEMENT_TURN",
     "FEModel",
     "StaticNotConvergedError",
     "build_fe_model",
@@ -57,6 +31,10 @@ __all__ = [
 #: Names of the 6 global DOFs of a node, in storage order.
 DOF_COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
 _COMP_INDEX = {c: i for i, c in enumerate(DOF_COMPONENTS)}
+
+#: Largest accepted mesh (elements): refused before anything is allocated (about 10 kB of
+#: working memory per element; 1e5 elements converge every frequency to rounding).
+MAX_ELEMENTS = 100_000
 
 # complex-step size: derivative = Im(f(x + i h dx)) / h, exact to rounding for analytic f
 _CS_H = 1e-30
@@ -81,8 +59,8 @@ class StaticNotConvergedError(ConvergenceError, ValueError):
 
 
 # ---------------------------------------------------------------------------------- model
-@dataclass(frozen=True, eq=False)
-class FEModel:
+@dataclass(frozen=True, eq=False, repr=False)
+class FEModel(SummaryMixin):
     """Assembled linear FE model (free DOFs only).
 
     Attributes
@@ -123,6 +101,9 @@ class FEModel:
         Gauss points per element.
     static : object or None
         The ElasticaSolution the model was built on (None for a purely geometric model).
+    frequency_error : ndarray (k,) or None
+        With ``build_fe_model(n_elements="auto")``: the Richardson estimate of the relative
+        error of the lowest ``k`` frequencies of this mesh [-]; None otherwise.
 
     Examples
     --------
@@ -155,9 +136,19 @@ class FEModel:
     prestress: bool
     n_gauss: int
     static: Any = field(default=None, repr=False)
+    frequency_error: np.ndarray | None = None
     _ground_is_anchor: bool = field(default=False, repr=False)
     _gauss_forces: np.ndarray | None = field(default=None, repr=False)
     _internal_forces: Callable | None = field(default=None, repr=False)
+    _D_g: np.ndarray | None = field(default=None, repr=False)
+    _dense: tuple | None = field(default=None, repr=False)
+    _options: dict | None = field(default=None, repr=False)
+    _clamp: bool = field(default=True, repr=False)
+
+    def _summary(self):
+        return [("n_elements", self.n_elements), ("n_dof", self.n_dof),
+                ("prestress", self.prestress), ("tip_mass_kg", self.tip_mass),
+                ("cable_tension_N", self.cable_tension)]
 
     @property
     def n_dof(self) -> int:
@@ -214,7 +205,7 @@ class FEModel:
 
     def element_frames(self) -> np.ndarray:
         """Element rotation matrices, shape (n_elements, 3, 3); columns = local axes in global."""
-        return np.real(_frames(self.node_coords, self.orientation)[0])
+        return np.real(_el.frames(self.node_coords, self.orientation)[0])
 
     @property
     def mass_total(self) -> float:
@@ -224,8 +215,7 @@ class FEModel:
 
 def _rod_volume(model: FEModel) -> float:
     # volume integrated on the mesh, for checks against r^T M r
-    xi, w = np.polynomial.legendre.leggauss(model.n_gauss)
-    xi, w = 0.5 * (xi + 1.0), 0.5 * w
+    xi, w = _el.gauss(model.n_gauss)
     sa, sb = model.s_nodes[:-1], model.s_nodes[1:]
     sg = sa[:, None] + xi[None, :] * (sb - sa)[:, None]
     L = np.linalg.norm(np.diff(model.node_coords, axis=0), axis=1)
@@ -233,214 +223,7 @@ def _rod_volume(model: FEModel) -> float:
     return float(np.sum(w[None, :] * L[:, None] * A))
 
 
-# ---------------------------------------------------------------------------------- element core
-def _gauss(n: int):
-    xi, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (xi + 1.0), 0.5 * w
-
-
-def _frames(coords, orientation):
-    """Element lengths and frames R (ne, 3, 3), columns e1 (axis), e2, e3; complex-safe."""
-    d = coords[1:] - coords[:-1]
-    L = np.sqrt(np.sum(d * d, axis=1))
-    e1 = d / L[:, None]
-    v = np.broadcast_to(orientation, e1.shape)
-    e2 = np.cross(v, e1)
-    n2 = np.sqrt(np.sum(e2 * e2, axis=1))
-    with np.errstate(invalid="ignore", divide="ignore"):  # parallel case is reported by caller
-        e2 = e2 / n2[:, None]
-    e3 = np.cross(e1, e2)
-    R = np.stack([e1, e2, e3], axis=2)
-    return R, L, n2
-
-
-def _shape_ops(L, xi):
-    """Interpolation operators at Gauss points, each (ne, ng, 12) acting on local element DOFs.
-
-    Local DOF order per node: u1 (axial), u2, u3, th1 (torsion), th2, th3; bending in
-    the 1-2 plane uses (u2, th3), in the 1-3 plane (u3, th2) with th2 = -du3/dx.
-    """
-    ne, ng = L.shape[0], xi.shape[0]
-    Lg = L[:, None] * np.ones((1, ng))
-    x = np.ones_like(Lg) * xi[None, :]
-    H1, H2, H3, H4 = 1 - 3 * x**2 + 2 * x**3, Lg * (x - 2 * x**2 + x**3), 3 * x**2 - 2 * x**3, \
-        Lg * (-(x**2) + x**3)
-    d1, d2, d3, d4 = (-6 * x + 6 * x**2) / Lg, 1 - 4 * x + 3 * x**2, (6 * x - 6 * x**2) / Lg, \
-        -2 * x + 3 * x**2
-    c1, c2 = (-6 + 12 * x) / Lg**2, (-4 + 6 * x) / Lg
-    c3, c4 = (6 - 12 * x) / Lg**2, (-2 + 6 * x) / Lg
-    dt = np.result_type(L, float)
-
-    def op(entries):
-        o = np.zeros((ne, ng, 12), dtype=dt)
-        for k, val in entries:
-            o[:, :, k] = val
-        return o
-
-    one = np.ones_like(Lg)
-    return {
-        "u1": op([(0, 1 - x), (6, x)]),
-        "du1": op([(0, -one / Lg), (6, one / Lg)]),
-        "t1": op([(3, 1 - x), (9, x)]),
-        "dt1": op([(3, -one / Lg), (9, one / Lg)]),
-        "u2": op([(1, H1), (5, H2), (7, H3), (11, H4)]),
-        "du2": op([(1, d1), (5, d2), (7, d3), (11, d4)]),
-        "ddu2": op([(1, c1), (5, c2), (7, c3), (11, c4)]),
-        "u3": op([(2, H1), (4, -H2), (8, H3), (10, -H4)]),
-        "du3": op([(2, d1), (4, -d2), (8, d3), (10, -d4)]),
-        "ddu3": op([(2, c1), (4, -c2), (8, c3), (10, -c4)]),
-    }
-
-
-def _quad_form(ops, names, coef, wL):
-    """sum_g wL * sum_r coef_r B_r^T B_r for diagonal constitutive coefficients."""
-    B = np.stack([ops[n] for n in names], axis=2)          # (ne, ng, r, 12)
-    CB = B * (coef * wL[:, :, None])[..., None]
-    return np.einsum("egri,egrj->eij", CB, B)
-
-
-def _geometric_local(ops, fl, wL):
-    """Local geometric stiffness from the local stress resultants at Gauss points.
-
-    ``fl`` (ne, ng, 6) = (N, V2, V3, Mt, M2, M3) in the element frame.  The
-    quadratic form is twice the stress-weighted second-order strains of the
-    Simo-Reissner beam with th3 = u2', th2 = -u3' (derivation in docs/fem.md):
-    N (u2'^2 + u3'^2) - 2 V2 u1' u2' - 2 V3 u1' u3' + V2 th1 u3' - V3 th1 u2'
-    - Mt (u2' u3'' - u3' u2'') - M2 (u2' th1' - th1 u2'') - M3 (u3' th1' - th1 u3'').
-    """
-    B = np.stack([ops[n] for n in ("du1", "du2", "du3", "t1", "ddu2", "ddu3", "dt1")], axis=2)
-    N, V2, V3, Mt, M2, M3 = (fl[..., k] for k in range(6))
-    S = np.zeros(fl.shape[:2] + (7, 7), dtype=fl.dtype)
-
-    def put(i, j, val):
-        S[..., i, j] += val / 2.0
-        S[..., j, i] += val / 2.0
-
-    put(1, 1, N)
-    put(2, 2, N)
-    put(0, 1, -2 * V2)
-    put(0, 2, -2 * V3)
-    put(3, 2, V2)
-    put(3, 1, -V3)
-    put(1, 5, -Mt)
-    put(2, 4, Mt)
-    put(1, 6, -M2)
-    put(3, 4, M2)
-    put(2, 6, -M3)
-    put(3, 5, M3)
-    SB = np.einsum("egrs,egsj->egrj", S * wL[:, :, None, None], B)
-    return np.einsum("egri,egrj->eij", B, SB)
-
-
-def _to_global(k_loc, R):
-    """K_e = T^T k_e T with T = blockdiag(R^T, R^T, R^T, R^T) (eq. 24, 25), batched matmuls."""
-    ne = k_loc.shape[0]
-    Tt = np.zeros((ne, 12, 12), dtype=np.result_type(k_loc, R))
-    for b in range(4):
-        Tt[:, 3 * b:3 * b + 3, 3 * b:3 * b + 3] = R
-    return Tt @ k_loc @ np.swapaxes(Tt, 1, 2)
-
-
-@dataclass(frozen=True)
-class _Params:
-    """Everything the assembly depends on (may be complex for the complex step)."""
-
-    coords: np.ndarray          # (n_nodes, 3)
-    D_g: np.ndarray             # (ne, ng) diameters at Gauss points
-    E: Any
-    rho: Any
-    nu: Any
-    tip_mass: Any
-    tip_rot: np.ndarray         # (3,)
-    k_cable: Any
-    tension: Any
-    anchor: np.ndarray | None   # (3,)
-    ground: np.ndarray | None   # (3,)
-    forces_g: np.ndarray | None  # (ne, ng, 6) global n (3) and m (3)
-
-
-def _element_values(p: _Params, orientation, xi, w, prestress: bool):
-    coords = p.coords
-    R, L, _ = _frames(coords, orientation)
-    ops = _shape_ops(L, xi)
-    wL = w[None, :] * L[:, None]
-    D = p.D_g
-    A = np.pi * D**2 / 4.0
-    I2 = np.pi * D**4 / 64.0
-    J = np.pi * D**4 / 32.0
-    G = p.E / (2.0 * (1.0 + p.nu))
-    ck = np.stack([p.E * A, G * J, p.E * I2, p.E * I2], axis=2)
-    k_loc = _quad_form(ops, ("du1", "dt1", "ddu2", "ddu3"), ck, wL)
-    cm = np.stack([p.rho * A, p.rho * A, p.rho * A, p.rho * J], axis=2)
-    m_loc = _quad_form(ops, ("u1", "u2", "u3", "t1"), cm, wL)
-    if prestress and p.forces_g is not None:
-        f = p.forces_g
-        nl = np.einsum("eip,egi->egp", R, f[..., :3])
-        ml = np.einsum("eip,egi->egp", R, f[..., 3:])
-        k_loc = k_loc + _geometric_local(ops, np.concatenate([nl, ml], axis=2), wL)
-    return _to_global(k_loc, R), _to_global(m_loc, R)
-
-
-def _tip_values(p: _Params, prestress: bool):
-    """3x3 tip translational stiffness (cable spring and cable prestress) and mass."""
-    tip = p.coords[-1]
-    Kt = np.zeros((3, 3), dtype=np.result_type(tip, p.k_cable, p.tension, float))
-    if p.ground is not None:
-        d = p.ground - tip
-        e = d / np.sqrt(np.sum(d * d))
-        Kt = Kt + p.k_cable * np.outer(e, e)
-    if prestress and p.anchor is not None:
-        d = p.anchor - tip
-        Lc = np.sqrt(np.sum(d * d))
-        e = d / Lc
-        # constant-magnitude force T e towards a fixed point: dF/dx = -(T/Lc)(I - e e^T)
-        Kt = Kt + (p.tension / Lc) * (np.eye(3) - np.outer(e, e))
-    return Kt
-
-
-@dataclass(frozen=True)
-class _Pattern:
-    rows: np.ndarray
-    cols: np.ndarray
-    keep: np.ndarray
-    n: int
-
-
-def _pattern(dof_map, tip_node):
-    ne = dof_map.shape[0] - 1
-    gd = np.concatenate([dof_map[:-1], dof_map[1:]], axis=1)  # (ne, 12)
-    r = np.repeat(gd[:, :, None], 12, axis=2).ravel()
-    c = np.repeat(gd[:, None, :], 12, axis=1).ravel()
-    td = dof_map[tip_node, :3]
-    rt = np.repeat(td[:, None], 3, axis=1).ravel()
-    ct = np.repeat(td[None, :], 3, axis=0).ravel()
-    rd = dof_map[tip_node]
-    rows = np.concatenate([r, rt, rd])
-    cols = np.concatenate([c, ct, rd])
-    keep = (rows >= 0) & (cols >= 0)
-    n = int(dof_map.max()) + 1
-    del ne
-    return _Pattern(rows[keep], cols[keep], keep, n)
-
-
-def _values(p: _Params, orientation, xi, w, prestress):
-    ke, me = _element_values(p, orientation, xi, w, prestress)
-    kt = _tip_values(p, prestress)
-    dt = np.result_type(ke, kt)
-    zero3 = np.zeros(3, dtype=dt)
-    mdiag = np.concatenate([np.ones(3) * p.tip_mass, p.tip_rot]).astype(np.result_type(me, float))
-    kv = np.concatenate([ke.ravel(), kt.ravel(), np.zeros(6, dtype=dt)])
-    mv = np.concatenate([me.ravel(), np.zeros(9, dtype=me.dtype), mdiag])
-    del zero3
-    return kv, mv
-
-
-def _to_csr(vals, pat: _Pattern):
-    v = vals[pat.keep]
-    mat = sp.coo_matrix((v, (pat.rows, pat.cols)), shape=(pat.n, pat.n)).tocsr()
-    mat.sum_duplicates()
-    return mat
-
+# element core: casbeam/fem/_elements.py
 
 # ---------------------------------------------------------------------------------- builders
 def _as_point(name, value):
@@ -462,6 +245,7 @@ def _rot3(name, value):
     return a
 
 
+@_threads.limited
 def build_fe_model_from_geometry(
     beam: TaperedBeam,
     node_coords,
@@ -480,6 +264,7 @@ def build_fe_model_from_geometry(
     n_gauss: int = 5,
     _static=None,
     _ground_is_anchor: bool = False,
+    _options: dict | None = None,
 ) -> FEModel:
     """Assemble the FE model for an arbitrary 3D node layout (lower-level entry point).
 
@@ -538,10 +323,15 @@ def build_fe_model_from_geometry(
     """
     if not isinstance(beam, TaperedBeam):
         raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
+    prestress = _flag("prestress", prestress)
+    clamp = _flag("clamp", clamp)
     X = _v.finite_array("node_coords", node_coords, shape=(None, 3))
     n_nodes = X.shape[0]
     if n_nodes < 2:
         raise ValueError(f"node_coords must hold at least 2 nodes (1 element), got {n_nodes}")
+    if n_nodes - 1 > MAX_ELEMENTS:
+        raise ValueError(f"node_coords holds {n_nodes - 1} elements, out of range (allowed: "
+                         f"1..{MAX_ELEMENTS} elements)")
     chord = np.linalg.norm(np.diff(X, axis=0), axis=1)
     if np.any(chord <= 1e-12 * beam.length):
         raise ValueError("node_coords has coincident consecutive nodes (zero-length element)")
@@ -560,9 +350,10 @@ def build_fe_model_from_geometry(
     if not np.linalg.norm(orient) > 0.0:
         # a zero vector defines no element frame (the parallel test below cannot catch it)
         raise ValueError(f"orientation must be a nonzero 3-vector, got {orientation!r}")
-    if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or n_gauss < 1:
-        raise ValueError(f"n_gauss must be an integer >= 1, got {n_gauss!r}")
-    _, _, n2 = _frames(X, orient)
+    if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or \
+            not 1 <= n_gauss <= 20:
+        raise ValueError(f"n_gauss must be an integer in 1..20, got {n_gauss!r}")
+    _, _, n2 = _el.frames(X, orient)
     bad = np.flatnonzero(n2 < 1e-8 * np.linalg.norm(orient))
     if bad.size:
         raise ValueError(f"orientation {orient} is parallel to element(s) {bad[:5].tolist()}; "
@@ -583,27 +374,32 @@ def build_fe_model_from_geometry(
     if internal_forces is not None and not callable(internal_forces):
         raise TypeError("internal_forces must be a callable s -> (n (k, 3), m (k, 3))")
 
-    xi, w = _gauss(int(n_gauss))
+    xi, _w = _el.gauss(int(n_gauss))
     sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
     D_g = np.asarray(beam.diameter(sg), dtype=float).reshape(sg.shape)
     forces_g = None
-    if internal_forces is not None:
+    if internal_forces is not None and prestress:
+        # only the geometric stiffness uses them: without prestress they are never needed
         forces_g = _eval_forces(internal_forces, sg)
 
     dof_map = np.arange(6 * n_nodes).reshape(n_nodes, 6)
     if clamp:
         dof_map = dof_map - 6
         dof_map[0] = -1
-    p = _Params(X, D_g, beam.E, beam.rho, beam.nu, tip_mass, rot, k_cable, tension, anc, ground,
-                forces_g)
-    pat = _pattern(dof_map, n_nodes - 1)
-    kv, mv = _values(p, orient, xi, w, bool(prestress))
-    K = _to_csr(kv, pat)
-    M = _to_csr(mv, pat)
+    p = _el.Params(X, D_g, beam.E, beam.rho, beam.nu, tip_mass, rot, k_cable, tension, anc,
+                   ground, forces_g)
+    pat = _el.pattern(n_nodes, clamp)
+    kv, mv = _el.values(p, orient, int(n_gauss), prestress)
+    dense = pat.n <= _el.DENSE_MAX_DOF
+    K, Kd = _el.scatter(kv, pat, dense)
+    M, Md = _el.scatter(mv, pat, dense)
+    if dense:
+        Kd.setflags(write=False)
+        Md.setflags(write=False)
 
     def unit(pt):
         return None if pt is None else (pt - X[-1]) / np.linalg.norm(pt - X[-1])
-    for arr in (X, s, orient, rot, dof_map):
+    for arr in (X, s, orient, rot, dof_map, D_g):
         arr.setflags(write=False)
     cdir, sdir = unit(anc), unit(ground)
     for arr in (cdir, sdir, anc, ground):
@@ -617,7 +413,8 @@ def build_fe_model_from_geometry(
         cable_length=float(np.linalg.norm(anc - X[-1])) if anc is not None else float("nan"),
         anchor=anc, prestress=bool(prestress), n_gauss=int(n_gauss), static=_static,
         _ground_is_anchor=_ground_is_anchor, _gauss_forces=forces_g,
-        _internal_forces=internal_forces,
+        _internal_forces=internal_forces, _D_g=D_g, _dense=(Kd, Md) if dense else None,
+        _options=_options, _clamp=clamp,
     )
 
 
@@ -630,20 +427,40 @@ def _eval_forces(fn, sg):
     return np.concatenate([n, m], axis=1).reshape(sg.shape + (6,))
 
 
-def _static_forces(static):
-    def fn(s):
-        ev = static.evaluate(np.asarray(s, dtype=float))
+class _StaticForces:
+    """Internal forces ``s -> (n (k, 3), m (k, 3))`` of a planar static field.
+
+    A module-level class rather than a closure so FE models (and the modal results that hold
+    them) pickle.  ``field`` is an ElasticaSolution or its sensitivity (``evaluate(s)``
+    returning ``force_x, force_y, moment``).
+    """
+
+    def __init__(self, field):
+        self.field = field
+
+    def __call__(self, s):
+        ev = self.field.evaluate(np.asarray(s, dtype=float))
         z = np.zeros(np.shape(ev.force_x))
         n = np.stack([np.asarray(ev.force_x, float), np.asarray(ev.force_y, float), z], axis=-1)
         m = np.stack([z, z, np.asarray(ev.moment, float)], axis=-1)
         return n, m
-    return fn
 
 
+def _static_forces(static):
+    return _StaticForces(static)
+
+
+def _flag(name, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
+
+
+@_threads.limited
 def build_fe_model(
     static,
     *,
-    n_elements: int = 10,
+    n_elements: int | str = 10,
     tip_mass: float | None = None,
     prestress: bool = False,
     cable_ground="anchor",
@@ -652,6 +469,8 @@ def build_fe_model(
     s_nodes=None,
     orientation=(0.0, 0.0, 1.0),
     n_gauss: int = 5,
+    frequency_rtol: float = 1e-3,
+    n_modes_checked: int = 10,
 ) -> FEModel:
     """FE model of the rod meshed on its static deformed shape (paper, eq. 16-25).
 
@@ -660,8 +479,13 @@ def build_fe_model(
     static : ElasticaSolution
         Converged static solution (:func:`casbeam.solve_elastica`); its beam,
         cable and tip mass are the defaults.
-    n_elements : int
-        Number of elements, uniform in arc length (paper: 10); ignored if ``s_nodes`` is given.
+    n_elements : int or "auto"
+        Number of elements, uniform in arc length (paper: 10, at most
+        :data:`MAX_ELEMENTS`); ignored if ``s_nodes`` is given.  ``"auto"`` picks the
+        mesh by mesh doubling from 10 elements until the Richardson estimate (two meshes,
+        the elements' measured h^4 rate) of the relative error of the lowest
+        ``n_modes_checked`` frequencies is at most ``frequency_rtol``; the estimate is
+        stored in :attr:`FEModel.frequency_error`.
     tip_mass : float, optional
         Dynamic tip mass [kg]; default ``static.tip_mass``.
     prestress : bool
@@ -679,7 +503,11 @@ def build_fe_model(
     orientation : array_like (3,)
         Element orientation vector (default global Z: local axis 3 = Z, out of plane).
     n_gauss : int
-        Gauss points per element.
+        Gauss points per element (1..20; 5 integrates the linear taper exactly).
+    frequency_rtol : float
+        Relative frequency tolerance of ``n_elements="auto"`` (1e-8 .. 0.1).
+    n_modes_checked : int
+        How many of the lowest frequencies ``"auto"`` checks (1..100).
 
     Returns
     -------
@@ -690,6 +518,14 @@ def build_fe_model(
     StaticNotConvergedError
         If ``static.converged`` is False.
 
+    Warns
+    -----
+    InaccurateSolutionWarning
+        With a fixed mesh, when an element spans more than :data:`MAX_ELEMENT_TURN` rad of
+        the static shape's rotation (a looped or heavily bent rod): straight elements then
+        miss the curvature and the frequencies can be off by percent (27 % was seen on a
+        full loop with 10 elements).  Use ``n_elements="auto"``.
+
     Examples
     --------
     >>> import casbeam
@@ -697,6 +533,9 @@ def build_fe_model(
     >>> model = casbeam.build_fe_model(sol, n_elements=10)
     >>> model.n_dof                    # 10 elements x 6 DOFs, root clamped
     60
+    >>> auto = casbeam.build_fe_model(sol, n_elements="auto", frequency_rtol=1e-4)
+    >>> bool(auto.frequency_error.max() <= 1e-4), auto.n_elements >= 10
+    (True, True)
     """
     for attr in ("beam", "evaluate", "converged"):
         if not hasattr(static, attr):
@@ -708,19 +547,76 @@ def build_fe_model(
             "the static solution passed as 'static' did not converge; the FE model would be "
             "meshed on a wrong shape", residual=res,
             hint="re-solve the elastica with more intervals or load continuation")
-    beam = static.beam
-    L = beam.length
+    options = {"tip_mass": tip_mass, "prestress": _flag("prestress", prestress),
+               "cable_ground": cable_ground, "cable_stiffness": cable_stiffness,
+               "tip_rotary_inertia": tip_rotary_inertia, "orientation": orientation,
+               "n_gauss": n_gauss}
+    L = static.beam.length
     if s_nodes is None:
-        if isinstance(n_elements, bool) or not isinstance(n_elements, (int, np.integer)):
-            raise TypeError(f"n_elements must be an integer, got {type(n_elements).__name__}")
-        if n_elements < 1:
-            raise ValueError(f"n_elements = {n_elements} is out of range (allowed: >= 1)")
+        if isinstance(n_elements, str):
+            if n_elements != "auto":
+                raise ValueError(f"n_elements must be an integer or 'auto', got {n_elements!r}")
+            rtol = _v.real_scalar("frequency_rtol", frequency_rtol, low=1e-8, high=0.1)
+            if isinstance(n_modes_checked, bool) or not isinstance(
+                    n_modes_checked, (int, np.integer)) or not 1 <= n_modes_checked <= 100:
+                raise ValueError(f"n_modes_checked must be an integer in 1..100, got "
+                                 f"{n_modes_checked!r}")
+            from ._accuracy import auto_model  # noqa: PLC0415  (sibling module, same stage)
+            return auto_model(static, options, rtol, int(n_modes_checked))
+        _check_n_elements(n_elements)
         s = np.linspace(0.0, L, int(n_elements) + 1)
-    else:
-        s = _v.finite_array("s_nodes", s_nodes, ndim=1)
-        if s.size < 2 or abs(s[0]) > 1e-12 * L or abs(s[-1] - L) > 1e-9 * L:
-            raise ValueError(f"s_nodes must run from 0 to the beam length {L}, got {s_nodes!r}")
-        s[0], s[-1] = 0.0, L
+        model = _build_on_static(static, s, options)
+        _warn_turning(model)
+        return model
+    s = _v.finite_array("s_nodes", s_nodes, ndim=1)
+    if s.size < 2 or abs(s[0]) > 1e-12 * L or abs(s[-1] - L) > 1e-9 * L:
+        raise ValueError(f"s_nodes must run from 0 to the beam length {L}, got {s_nodes!r}")
+    s[0], s[-1] = 0.0, L
+    model = _build_on_static(static, s, options)
+    _warn_turning(model)
+    return model
+
+
+def _check_n_elements(n):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"n_elements must be an integer or 'auto', got {type(n).__name__} "
+                        f"{n!r}")
+    if not 1 <= n <= MAX_ELEMENTS:
+        raise ValueError(f"n_elements = {n} is out of range (allowed: 1..{MAX_ELEMENTS})")
+
+
+#: Largest rotation of the static shape across one element [rad] accepted without a warning
+#: on a fixed mesh (calibrated in tests/test_fem.py: below it the 10 lowest frequencies are
+#: within 1 % of the converged mesh on the random rods tested).
+MAX_ELEMENT_TURN = 1.0
+
+
+def _element_turn(model) -> float:
+    """Largest angle between consecutive element chords [rad] (static shape per element)."""
+    d = np.diff(model.node_coords, axis=0)
+    d = d / np.linalg.norm(d, axis=1)[:, None]
+    if d.shape[0] < 2:
+        return 0.0
+    c = np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0)
+    return float(np.max(np.arccos(c)))
+
+
+def _warn_turning(model):
+    turn = _element_turn(model)
+    if turn > MAX_ELEMENT_TURN:
+        warnings.warn(
+            f"the static shape turns by {turn:.2f} rad across one element (> "
+            f"MAX_ELEMENT_TURN = {MAX_ELEMENT_TURN} rad with {model.n_elements} elements): "
+            "straight elements miss that curvature and the frequencies may be off by "
+            "percent; use n_elements='auto' (error-controlled mesh) or more elements",
+            InaccurateSolutionWarning, stacklevel=3)
+
+
+def _build_on_static(static, s, options):
+    """FE model on nodes at arc lengths ``s`` of ``static`` with the build ``options``."""
+    beam = static.beam
+    tip_mass, cable_stiffness = options["tip_mass"], options["cable_stiffness"]
+    cable_ground = options["cable_ground"]
     ev = static.evaluate(s)
     X = np.c_[np.asarray(ev.x, float), np.asarray(ev.y, float), np.zeros(s.size)]
     cable = static.cable
@@ -744,10 +640,12 @@ def build_fe_model(
         elif cable_ground is not None:
             ground = cable_ground
     return build_fe_model_from_geometry(
-        beam, X, s, clamp=True, orientation=orientation, tip_mass=mt,
-        tip_rotary_inertia=tip_rotary_inertia, cable_ground=ground, cable_stiffness=k,
-        anchor=anchor, cable_tension=tension, internal_forces=_static_forces(static),
-        prestress=prestress, n_gauss=n_gauss, _static=static, _ground_is_anchor=is_anchor)
+        beam, X, s, clamp=True, orientation=options["orientation"], tip_mass=mt,
+        tip_rotary_inertia=options["tip_rotary_inertia"], cable_ground=ground,
+        cable_stiffness=k, anchor=anchor, cable_tension=tension,
+        internal_forces=_static_forces(static), prestress=options["prestress"],
+        n_gauss=options["n_gauss"], _static=static, _ground_is_anchor=is_anchor,
+        _options=dict(options))
 
 
 # ---------------------------------------------------------------------------------- derivatives
@@ -755,6 +653,7 @@ _SCALAR_KEYS = ("E", "rho", "nu", "d_root", "d_tip", "tip_mass", "cable_stiffnes
                 "cable_tension", "anchor_x", "anchor_y")
 
 
+@_threads.limited
 def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping | None = None
                           ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Exact directional derivative (dK, dM) of the model's matrices.
@@ -802,6 +701,22 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
     """
     if not isinstance(model, FEModel):
         raise TypeError(f"model must be an FEModel, got {type(model).__name__}")
+    kv, mv = _derivative_values(model, d_node_coords, d_params)
+    pat = _el.pattern(model.n_nodes, model._clamp)
+    return _el.scatter(kv, pat, False)[0], _el.scatter(mv, pat, False)[0]
+
+
+def _dense_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping | None = None):
+    """(dK, dM) as dense arrays for small models, CSR above ``DENSE_MAX_DOF`` (private)."""
+    kv, mv = _derivative_values(model, d_node_coords, d_params)
+    pat = _el.pattern(model.n_nodes, model._clamp)
+    if pat.n <= _el.DENSE_MAX_DOF:
+        return _el.dense_only(kv, pat), _el.dense_only(mv, pat)
+    return _el.scatter(kv, pat, False)[0], _el.scatter(mv, pat, False)[0]
+
+
+def _derivative_values(model: FEModel, d_node_coords, d_params):
+    """Complex-step derivative of the scatter-order value vectors of K and M."""
     d_params = dict(d_params or {})
     unknown = set(d_params) - set(_SCALAR_KEYS) - {"internal_forces", "tip_rotary_inertia"}
     if unknown:
@@ -813,10 +728,12 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
     beam = model.beam
     h = _CS_H
     j = 1j * h
-    xi, w = _gauss(model.n_gauss)
+    xi, _w = _el.gauss(model.n_gauss)
     s = model.s_nodes
     sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
-    D_g = np.asarray(beam.diameter(sg), dtype=float).reshape(sg.shape).astype(complex)
+    D_g = model._D_g if model._D_g is not None else np.asarray(
+        beam.diameter(sg), dtype=float).reshape(sg.shape)
+    D_g = D_g.astype(complex)
     if sc["d_root"] or sc["d_tip"]:
         if not beam.is_linear_taper:
             raise ValueError("d_root/d_tip derivatives need a linear-taper beam (no profile)")
@@ -840,11 +757,10 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
     drot = d_params.get("tip_rotary_inertia", 0.0)
     drot = np.full(3, float(drot)) if np.ndim(drot) == 0 else _v.finite_array(
         "d_params['tip_rotary_inertia']", drot, shape=(3,))
-    p = _Params(model.node_coords + j * dX, D_g, beam.E + j * sc["E"], beam.rho + j * sc["rho"],
+    p = _el.Params(model.node_coords + j * dX, D_g, beam.E + j * sc["E"], beam.rho + j * sc["rho"],
                 beam.nu + j * sc["nu"], model.tip_mass + j * sc["tip_mass"],
                 model.tip_rotary_inertia + j * drot,
                 model.cable_stiffness + j * sc["cable_stiffness"],
                 model.cable_tension + j * sc["cable_tension"], anchor, ground, forces)
-    pat = _pattern(model.dof_map, model.tip_node)
-    kv, mv = _values(p, model.orientation.astype(complex), xi, w, model.prestress)
-    return _to_csr(np.imag(kv) / h, pat), _to_csr(np.imag(mv) / h, pat)
+    kv, mv = _el.values(p, model.orientation.astype(complex), model.n_gauss, model.prestress)
+    return np.imag(kv) / h, np.imag(mv) / h
