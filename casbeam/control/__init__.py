@@ -18,7 +18,7 @@ Modules (lower ones never import higher ones):
 from importlib import import_module as _imp
 
 _MODULES = ("components", "plant", "weights", "disturbances", "simulation", "metrics",
-            "design", "paper_case", "robustness", "plots")
+            "design", "paper_case", "robustness", "export", "plots")
 
 __all__ = []
 for _name in _MODULES:

@@ -1,0 +1,665 @@
+"""Controller export: save and load a controller (.npz, .mat, .json), and discretise it.
+
+A saved controller holds the state-space matrices of ``u = K y`` (the sensor signal in, the
+actuator command [N] out, positive-feedback convention of :func:`casbeam.hinfsyn`), the sample
+time (continuous controllers: none), a sample of its frequency response, the closed loop of
+the synthesis when there is one, and design metadata (gamma, method, weights, the plant it was
+designed on, the casbeam version).  The three formats hold the same content:
+
+``.npz``   NumPy archive (loads without pickle);
+``.mat``   MATLAB/Octave file (scipy.io); ``ss(A, B, C, D)`` (or ``ss(A, B, C, D, dt)``) in
+           MATLAB rebuilds it, ``metadata_json`` is the metadata as JSON text;
+``.json``  plain text (``{"A": [[...]], ..., "metadata": {...}}``) for any language.
+
+Loading recomputes the frequency response from the stored matrices and compares it with the
+stored sample, so a file whose matrices were edited or truncated is refused.
+
+:func:`discretize_controller` gives the controller for a real-time loop at a sample time
+``dt`` [s] (zero-order hold or Tustin, :func:`scipy.signal.cont2discrete`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import pathlib
+import warnings
+from dataclasses import asdict, dataclass, field, is_dataclass
+
+import numpy as np
+
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..errors import CasbeamWarning
+from ..lti import LTISystem
+
+__all__ = [
+    "DiscreteController",
+    "StoredController",
+    "discretize_controller",
+    "load_controller",
+    "save_controller",
+]
+
+_FORMAT = "casbeam-controller"
+_FORMAT_VERSION = 1
+_SUFFIXES = (".npz", ".mat", ".json")
+#: relative mismatch allowed between the stored frequency-response sample and the one
+#: recomputed on load: both are the same formula on the same float64 matrices, so only
+#: round-off of the (balanced) solves differs, ~1e-12 for well-conditioned controllers;
+#: 1e-6 leaves room for ill-conditioned ones and still catches any edited digit that matters
+_RESPONSE_RTOL = 1e-6
+_CONVENTION = ("u = K y: input the sensor signal y [sensor units], output the actuator "
+               "command u [N] (positive feedback, as casbeam.hinfsyn)")
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class DiscreteController(SummaryMixin):
+    """Discrete-time controller ``x[k+1] = A x[k] + B y[k]``, ``u[k] = C x[k] + D y[k]``.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        Discrete state-space matrices (read-only copies).
+    dt : float
+        Sample time [s].
+    method : str
+        ``"zoh"`` or ``"tustin"`` (how it was obtained from the continuous controller).
+    n_residualized : int
+        Controller modes faster than the Nyquist frequency that were residualised (replaced
+        by their static gain) before the discretisation; see :func:`discretize_controller`.
+
+    Examples
+    --------
+    Get one from :func:`discretize_controller`:
+
+    >>> from casbeam import discretize_controller
+    >>> Kd = discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-3)
+    >>> Kd.dt, Kd.method, round(float(Kd.dc_gain()[0, 0]), 12)          # 10/(s+10): DC 1
+    (0.001, 'zoh', 1.0)
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt: float
+    method: str
+    n_residualized: int = 0
+
+    def __post_init__(self):
+        for k in "ABCD":
+            a = np.array(getattr(self, k), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, k, a)
+
+    @property
+    def nstates(self) -> int:
+        """Number of controller states."""
+        return self.A.shape[0]
+
+    def matrices(self) -> tuple:
+        """Writable copies of ``(A, B, C, D)``."""
+        return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
+
+    def frequency_response(self, omega) -> np.ndarray:
+        """``C (e^{j w dt} I - A)^-1 B + D`` at ``omega`` [rad/s], shape ``(len, p, m)``."""
+        w = _v.finite_array("omega", omega).reshape(-1)
+        return _freq(self.A, self.B, self.C, self.D, np.exp(1j * w * self.dt))
+
+    def dc_gain(self) -> np.ndarray:
+        """Static gain ``C (I - A)^-1 B + D`` (the value at ``z = 1``)."""
+        n = self.nstates
+        if n == 0:
+            return self.D.copy()
+        return self.C @ np.linalg.solve(np.eye(n) - self.A, self.B) + self.D
+
+    def to_control(self):
+        """python-control ``StateSpace`` with sample time ``dt`` (optional dependency)."""
+        import control
+
+        return control.ss(*self.matrices(), self.dt)
+
+    def _summary(self):
+        return [("states", self.nstates), ("dt [s]", self.dt),
+                ("sample rate [Hz]", 1.0 / self.dt), ("method", self.method),
+                ("residualized modes", self.n_residualized)]
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class StoredController(SummaryMixin):
+    """A controller read back by :func:`load_controller`.
+
+    Attributes
+    ----------
+    controller : LTISystem or DiscreteController
+        Continuous (``dt`` None) or discrete controller ``u = K y``.
+    metadata : dict
+        Design metadata (``gamma``, ``method``, ``weights``, ``plant``, ``casbeam_version``,
+        ``created_utc``, ``convention`` and whatever the caller added).
+    omega : ndarray
+        Frequencies [rad/s] of the stored response sample.
+    response : ndarray (len(omega), 1, 1) complex
+        The controller's frequency response at ``omega`` (checked against the matrices).
+    closed_loop : LTISystem or None
+        The weighted closed loop of the synthesis, when saved from an ``HinfResult``.
+    path : str
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from casbeam import save_controller, load_controller
+    >>> path = os.path.join(tempfile.mkdtemp(), "K.json")
+    >>> _ = save_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), path,
+    ...                     metadata={"note": "first-order roll-off"})
+    >>> s = load_controller(path)
+    >>> s.dt, s.metadata["note"], s.controller.nstates
+    (None, 'first-order roll-off', 1)
+    """
+
+    controller: object
+    metadata: dict
+    omega: np.ndarray
+    response: np.ndarray
+    closed_loop: LTISystem | None = None
+    path: str = ""
+    _extra: dict = field(default_factory=dict)
+
+    @property
+    def dt(self) -> float | None:
+        """Sample time [s], None for a continuous controller."""
+        return getattr(self.controller, "dt", None)
+
+    @property
+    def A(self):
+        return self.controller.A
+
+    @property
+    def B(self):
+        return self.controller.B
+
+    @property
+    def C(self):
+        return self.controller.C
+
+    @property
+    def D(self):
+        return self.controller.D
+
+    def _summary(self):
+        out = [("states", self.controller.A.shape[0]),
+               ("dt [s]", "continuous" if self.dt is None else self.dt)]
+        for k in ("gamma", "method", "weights_source"):
+            if k in self.metadata:
+                out.append((k, self.metadata[k]))
+        out.append(("path", self.path))
+        return out
+
+
+# ---------------------------------------------------------------------------- public
+def discretize_controller(K, dt: float, method: str = "zoh", *,
+                          fast_modes: str = "residualize") -> DiscreteController:
+    """Discrete controller for a real-time loop at sample time ``dt`` [s].
+
+    Parameters
+    ----------
+    K : LTISystem, HinfResult, DesignCaseResult, (A, B, C, D) or control.StateSpace
+        Continuous controller ``u = K y``.
+    dt : float
+        Sample time [s], > 0.
+    method : {"zoh", "tustin"}
+        ``"zoh"``: zero-order hold on the input (the step response is reproduced exactly at
+        the samples); ``"tustin"``: bilinear transform (``s = 2 (z - 1) / (dt (z + 1))``;
+        the response at ``w`` equals the continuous one at ``(2/dt) tan(w dt / 2)``, stable
+        maps to stable for any ``dt``).
+    fast_modes : {"residualize", "keep"}
+        What to do with controller modes faster than the Nyquist frequency ``pi / dt``
+        (H-infinity controllers often have one far above the loop bandwidth, e.g. the paper's
+        Riccati design: a real pole at -2e5 rad/s).  ``"residualize"`` (default) replaces
+        them by their static gain (singular perturbation: the DC gain and the response well
+        below ``pi / dt`` are kept) before discretising; a sampled loop cannot act at those
+        frequencies anyway, and ZOH-sampling such a mode can destabilise the loop (the
+        paper's design at 1 kHz: ZOH with the mode kept gives a closed-loop eigenvalue of
+        modulus 1.004, residualised 0.9996).  ``"keep"`` discretises them as they are and
+        warns.
+
+    Returns
+    -------
+    DiscreteController
+
+    Warns
+    -----
+    CasbeamWarning
+        With ``fast_modes="keep"``, when a controller pole lies above the Nyquist frequency
+        ``pi / dt``: the sampled controller cannot reproduce the designed loop there.
+
+    Examples
+    --------
+    A ZOH-discretised first-order lag has the pole ``exp(-a dt)``:
+
+    >>> import numpy as np
+    >>> from casbeam import discretize_controller
+    >>> Kd = discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-2)
+    >>> bool(np.isclose(Kd.A[0, 0], np.exp(-0.1)))
+    True
+    >>> discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-2, "tustin").method
+    'tustin'
+
+    A mode at 1e4 rad/s is above the Nyquist frequency of 1 kHz sampling (3142 rad/s): it is
+    residualised, keeping the static gain 1 of ``1e4 / (s + 1e4)``:
+
+    >>> Kd = discretize_controller(([[-1e4]], [[1.0]], [[1e4]], [[0.0]]), 1e-3)
+    >>> Kd.nstates, Kd.n_residualized, float(Kd.D[0, 0])
+    (0, 1, 1.0)
+    """
+    from scipy.signal import cont2discrete
+
+    A, B, C, D, _ = _controller_abcd(K, "K")
+    if _ is not None:
+        raise ValueError(f"K is already discrete (dt = {_} s); discretise the continuous "
+                         "controller")
+    dt = _v.positive("dt", dt)
+    if method not in ("zoh", "tustin"):
+        raise ValueError(f"method must be 'zoh' or 'tustin', got {method!r}")
+    if fast_modes not in ("residualize", "keep"):
+        raise ValueError(f"fast_modes must be 'residualize' or 'keep', got {fast_modes!r}")
+    nyquist = math.pi / dt
+    n0 = A.shape[0]
+    if n0 and fast_modes == "residualize":
+        A, B, C, D = _residualize(A, B, C, D, nyquist)
+    elif n0:
+        fastest = float(np.max(np.abs(np.linalg.eigvals(A))))
+        if fastest > nyquist:
+            warnings.warn(f"the controller has a pole at {fastest:.4g} rad/s, above the "
+                          f"Nyquist frequency pi/dt = {nyquist:.4g} rad/s of dt = {dt:.4g}"
+                          " s; the sampled loop will differ from the design there (use "
+                          f"dt < {math.pi / fastest:.3g} s or fast_modes='residualize')",
+                          CasbeamWarning, stacklevel=2)
+    if A.shape[0]:
+        Ad, Bd, Cd, Dd, _dt_out = cont2discrete((A, B, C, D), dt,
+                                                method="zoh" if method == "zoh" else "bilinear")
+    else:  # a static gain is the same at any sample time
+        Ad, Bd, Cd, Dd = A, B, C, D
+    return DiscreteController(Ad, Bd, Cd, Dd, dt, method, n0 - A.shape[0])
+
+
+def save_controller(K_or_result, path, *, metadata: dict | None = None, omega=None,
+                    overwrite: bool = True) -> pathlib.Path:
+    """Write a controller, its frequency response and the design metadata to a file.
+
+    Parameters
+    ----------
+    K_or_result : HinfResult, (DesignProblem, HinfResult), DesignCaseResult, DesignResult,
+        LTISystem, DiscreteController, (A, B, C, D) or control.StateSpace
+        The controller ``u = K y``.  Design results contribute their metadata (gamma,
+        method, the independently verified closed-loop norm, weights and where they came
+        from, the design plant).
+    path : str or path-like
+        Ends in ``.npz``, ``.mat`` or ``.json`` (the format).
+    metadata : dict, optional
+        Extra JSON-serialisable items (e.g. ``{"rod": "carbon 2 m"}``); they override the
+        collected ones of the same key.
+    omega : array_like, optional
+        Frequencies [rad/s] of the stored response sample (default 241 log-spaced points
+        from 0.1 rad/s to 1e5 rad/s, or to the Nyquist frequency of a discrete controller).
+    overwrite : bool
+        Replace an existing file (default True, like ``numpy.save``); False raises
+        ``FileExistsError``.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from casbeam import hinfsyn, save_controller, load_controller
+    >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> r = hinfsyn(P, 1, 1)
+    >>> path = save_controller(r, os.path.join(tempfile.mkdtemp(), "K.npz"))
+    >>> s = load_controller(path)
+    >>> bool(abs(s.metadata["gamma"] - r.gamma) == 0.0), s.metadata["method"]
+    (True, 'riccati')
+    """
+    p = pathlib.Path(path)
+    if p.suffix.lower() not in _SUFFIXES:
+        raise ValueError(f"path must end in one of {_SUFFIXES} (the file format), got {str(path)!r}")
+    if not isinstance(overwrite, bool):
+        raise TypeError(f"overwrite must be True or False, got {overwrite!r}")
+    if p.exists() and not overwrite:
+        raise FileExistsError(f"{p} exists (pass overwrite=True to replace it)")
+    if metadata is not None and not isinstance(metadata, dict):
+        raise TypeError(f"metadata must be a dict, got {type(metadata).__name__}")
+    A, B, C, D, dt = _controller_abcd(K_or_result, "K_or_result")
+    meta = _collect_metadata(K_or_result)
+    meta.update(_jsonable(metadata or {}, "metadata"))
+    meta.update({"format": _FORMAT, "format_version": _FORMAT_VERSION,
+                 "convention": _CONVENTION, "time": "continuous" if dt is None else "discrete"})
+    if omega is None:
+        top = 5.0 if dt is None else math.log10(math.pi / dt)
+        w = np.logspace(-1.0, top, 241)
+    else:
+        w = _v.finite_array("omega", omega).reshape(-1)
+        if w.size == 0 or np.any(w < 0):
+            raise ValueError(f"omega must be non-empty frequencies >= 0 [rad/s], got {omega!r}")
+    H = _response(A, B, C, D, dt, w)
+    cl = _closed_loop_of(K_or_result)
+    content = {"A": A, "B": B, "C": C, "D": D, "dt": dt, "omega": w, "response": H,
+               "closed_loop": cl, "metadata": meta}
+    writer = {".npz": _write_npz, ".mat": _write_mat, ".json": _write_json}[p.suffix.lower()]
+    writer(p, content)
+    return p
+
+
+def load_controller(path) -> StoredController:
+    """Read a controller written by :func:`save_controller` (.npz, .mat or .json).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    StoredController
+        ``.controller`` (``LTISystem``, or ``DiscreteController`` with ``dt``), ``.metadata``,
+        the stored frequency response and the synthesis closed loop when saved.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a casbeam controller or its matrices do not reproduce the
+        stored frequency response (edited or damaged file).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from casbeam import discretize_controller, save_controller, load_controller
+    >>> Kd = discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-3, "tustin")
+    >>> s = load_controller(save_controller(Kd, os.path.join(tempfile.mkdtemp(), "Kd.mat")))
+    >>> s.dt, s.controller.method, s.metadata["time"]
+    (0.001, 'tustin', 'discrete')
+    """
+    p = pathlib.Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in _SUFFIXES:
+        raise ValueError(f"path must end in one of {_SUFFIXES}, got {str(path)!r}")
+    reader = {".npz": _read_npz, ".mat": _read_mat, ".json": _read_json}[suffix]
+    try:
+        c = reader(p)
+    except (KeyError, TypeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{p}: not a casbeam controller file ({exc})") from None
+    meta = c["metadata"]
+    if meta.get("format") != _FORMAT:
+        raise ValueError(f"{p}: not a casbeam controller file (format {meta.get('format')!r})")
+    A, B, C, D = (np.atleast_2d(np.asarray(c[k], dtype=float)) for k in "ABCD")
+    n = A.shape[0] if A.size else 0
+    A = A.reshape(n, n)
+    D = D.reshape(1, 1) if D.size == 1 else D
+    B = B.reshape(n, D.shape[1])
+    C = C.reshape(D.shape[0], n)
+    dt = c["dt"]
+    w = np.asarray(c["omega"], dtype=float).reshape(-1)
+    H = np.asarray(c["response"], dtype=complex).reshape(w.size, D.shape[0], D.shape[1])
+    H2 = _response(A, B, C, D, dt, w)
+    err = np.max(np.abs(H2 - H)) / max(np.max(np.abs(H)), 1e-300) if H.size else 0.0
+    if not err <= _RESPONSE_RTOL:
+        raise ValueError(f"{p}: the stored matrices do not reproduce the stored frequency "
+                         f"response (relative mismatch {err:.2e} > {_RESPONSE_RTOL:g}); the "
+                         "file was edited or damaged")
+    if dt is None:
+        K = LTISystem(A, B, C, D)
+    else:
+        K = DiscreteController(A, B, C, D, float(dt), str(meta.get("discretization", "unknown")))
+    cl = c.get("closed_loop")
+    cl = None if cl is None else LTISystem(*cl)
+    return StoredController(K, meta, w, H, cl, str(p))
+
+
+# ---------------------------------------------------------------------------- private
+def _controller_abcd(obj, name):
+    """(A, B, C, D, dt) of anything that holds a controller; dt None when continuous."""
+    if isinstance(obj, tuple) and len(obj) == 2 and hasattr(obj[1], "controller"):
+        obj = obj[1]  # (DesignProblem, HinfResult) from design_controller
+    for attr in ("synthesis",):  # DesignCaseResult, DesignResult
+        if hasattr(obj, attr) and hasattr(getattr(obj, attr), "controller"):
+            obj = getattr(obj, attr)
+    if isinstance(obj, StoredController):
+        obj = obj.controller
+    if hasattr(obj, "controller") and not all(hasattr(obj, k) for k in "ABCD"):
+        obj = obj.controller
+    dt = None
+    if isinstance(obj, DiscreteController):
+        dt = obj.dt
+    elif all(hasattr(obj, k) for k in "ABCD") and getattr(obj, "dt", 0) not in (0, None):
+        d = getattr(obj, "dt")  # python-control discrete StateSpace (dt True: unspecified)
+        if d is True:
+            raise ValueError(f"{name} is discrete with an unspecified sample time (dt=True)")
+        dt = float(d)
+    if isinstance(obj, (tuple, list)) and len(obj) == 4:
+        mats = obj
+    elif all(hasattr(obj, k) for k in "ABCD"):
+        mats = (obj.A, obj.B, obj.C, obj.D)
+    else:
+        raise TypeError(f"{name} must be a controller (LTISystem, (A, B, C, D), StateSpace, "
+                        f"DiscreteController) or a design result holding one, got "
+                        f"{type(obj).__name__}")
+    try:
+        K = LTISystem(*(np.asarray(m, dtype=float) for m in mats))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: {exc}") from None
+    return K.A.copy(), K.B.copy(), K.C.copy(), K.D.copy(), dt
+
+
+def _residualize(A, B, C, D, wc):
+    """Replace the modes with ``|lambda| > wc`` by their static gain (singular perturbation).
+
+    An ordered real Schur form puts the slow modes first, ``[[A11, A12], [0, A22]]``; the
+    Sylvester equation ``A11 X - X A22 + A12 = 0`` decouples the blocks exactly (they share
+    no eigenvalue), and the fast block's ``x2' = 0`` gives ``D - C2 A22^-1 B2``.
+    """
+    lam = np.linalg.eigvals(A)
+    if np.all(np.abs(lam) <= wc):
+        return A, B, C, D
+    if np.any(lam[np.abs(lam) > wc].real >= 0):
+        raise ValueError(f"the controller has an unstable or marginal mode faster than the "
+                         f"Nyquist frequency {wc:.4g} rad/s; it cannot be residualised "
+                         "(choose a smaller dt)")
+    import scipy.linalg as sla
+
+    T, Z, k = sla.schur(A, output="real", sort=lambda re, im: np.hypot(re, im) <= wc)
+    A11, A12, A22 = T[:k, :k], T[:k, k:], T[k:, k:]
+    X = sla.solve_sylvester(A11, -A22, -A12)
+    Bz, Cz = Z.T @ B, C @ Z
+    B1, B2 = Bz[:k] - X @ Bz[k:], Bz[k:]
+    C1, C2 = Cz[:, :k], Cz[:, :k] @ X + Cz[:, k:]
+    return A11, B1, C1, D - C2 @ np.linalg.solve(A22, B2)
+
+
+def _closed_loop_of(obj):
+    if isinstance(obj, tuple) and len(obj) == 2:
+        obj = obj[1]
+    obj = getattr(obj, "synthesis", obj)
+    cl = getattr(obj, "closed_loop", None)
+    if cl is None or not all(hasattr(cl, k) for k in "ABCD"):
+        return None
+    return tuple(np.array(getattr(cl, k), dtype=float) for k in "ABCD")
+
+
+def _collect_metadata(obj) -> dict:
+    from .. import __version__
+
+    meta = {"casbeam_version": __version__,
+            "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "input_names": ["sensor"], "output_names": ["u"]}
+    problem = None
+    if isinstance(obj, tuple) and len(obj) == 2:
+        problem, obj = obj
+    if hasattr(obj, "problem"):
+        problem = obj.problem
+    if isinstance(obj, DiscreteController):
+        meta["discretization"] = obj.method
+        meta["dt_s"] = obj.dt
+    syn = getattr(obj, "synthesis", obj)
+    for k in ("gamma", "closed_loop_norm", "method", "solve_time", "status"):
+        v = getattr(syn, k, None)
+        if isinstance(v, (int, float, str)) and not isinstance(v, bool):
+            meta[k] = v
+    if problem is not None:
+        W = getattr(problem, "weights", None)
+        if W is not None and is_dataclass(W):
+            meta["weights"] = asdict(W)
+        meta["weights_source"] = getattr(problem, "weights_source", "given")
+        meta["open_loop_weighted_norm"] = getattr(problem, "open_loop_norm", None)
+        G = getattr(problem, "design", None)
+        full = getattr(problem, "plant", None)
+        if G is not None:
+            meta["plant"] = {
+                "design_states": int(G.n_states),
+                "design_modes_rad_s": [float(x) for x in G.omega],
+                "full_order_states": None if full is None else int(full.n_states),
+                "pretension_N": G.pretension,
+                "input_names": list(G.input_names), "output_names": list(G.output_names),
+                "sensor_output": G.sensor.output, "sensor_gain": G.sensor.gain,
+                "actuator_time_constant_s": G.actuator.time_constant}
+    for k in ("name", "variant", "rod", "config"):
+        v = getattr(obj, k, None)
+        if isinstance(v, (int, str)) and not isinstance(v, bool):
+            meta[k] = v
+    return _jsonable(meta, "metadata")
+
+
+def _jsonable(obj, name):
+    """A JSON-safe deep copy (tuples -> lists, numpy scalars -> Python, non-finite -> None)."""
+    if isinstance(obj, dict):
+        out = {}
+        for k, v in obj.items():
+            if not isinstance(k, str):
+                raise TypeError(f"{name} keys must be strings, got {k!r}")
+            out[k] = _jsonable(v, f"{name}[{k!r}]")
+        return out
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v, name) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist(), name)
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if obj is None or isinstance(obj, str):
+        return obj
+    raise TypeError(f"{name} must hold only JSON values (numbers, strings, lists, dicts), got "
+                    f"{type(obj).__name__}")
+
+
+def _freq(A, B, C, D, s):
+    n = A.shape[0]
+    out = np.empty((s.size, D.shape[0], D.shape[1]), dtype=complex)
+    if n == 0:
+        out[:] = D
+        return out
+    eye = np.eye(n)
+    for i, si in enumerate(s):
+        out[i] = C @ np.linalg.solve(si * eye - A, B) + D
+    return out
+
+
+def _response(A, B, C, D, dt, w):
+    return _freq(A, B, C, D, 1j * w if dt is None else np.exp(1j * w * dt))
+
+
+def _write_npz(p, c):
+    arrays = {k: c[k] for k in ("A", "B", "C", "D", "omega", "response")}
+    arrays["dt"] = np.array(np.nan if c["dt"] is None else c["dt"])
+    arrays["metadata_json"] = np.array(json.dumps(c["metadata"]))
+    if c["closed_loop"] is not None:
+        for k, m in zip("ABCD", c["closed_loop"]):
+            arrays[f"closed_loop_{k}"] = m
+    with open(p, "wb") as fh:  # np.savez(path) would append .npz to other suffixes
+        np.savez(fh, **arrays)
+
+
+def _read_npz(p):
+    with np.load(p, allow_pickle=False) as z:
+        dt = float(z["dt"])
+        c = {k: z[k] for k in ("A", "B", "C", "D", "omega", "response")}
+        c["dt"] = None if math.isnan(dt) else dt
+        c["metadata"] = json.loads(str(z["metadata_json"]))
+        if "closed_loop_A" in z:
+            c["closed_loop"] = tuple(z[f"closed_loop_{k}"] for k in "ABCD")
+    return c
+
+
+def _write_mat(p, c):
+    from scipy.io import savemat
+
+    d = {k: c[k] for k in ("A", "B", "C", "D", "omega", "response")}
+    d["dt"] = np.nan if c["dt"] is None else c["dt"]
+    d["metadata_json"] = json.dumps(c["metadata"])
+    for k in ("gamma", "method"):
+        if k in c["metadata"] and c["metadata"][k] is not None:
+            d[k] = c["metadata"][k]  # plain MATLAB variables for the common items
+    if c["closed_loop"] is not None:
+        for k, m in zip("ABCD", c["closed_loop"]):
+            d[f"closed_loop_{k}"] = m
+    savemat(p, d, do_compression=True)
+
+
+def _read_mat(p):
+    from scipy.io import loadmat
+
+    z = loadmat(p)
+    dt = float(np.asarray(z["dt"]).reshape(-1)[0])
+    c = {k: z[k] for k in ("A", "B", "C", "D", "omega", "response")}
+    c["dt"] = None if math.isnan(dt) else dt
+    c["metadata"] = json.loads(str(np.asarray(z["metadata_json"]).reshape(-1)[0]))
+    if "closed_loop_A" in z:
+        c["closed_loop"] = _mat_system(z)
+    return c
+
+
+def _mat_system(z):
+    D = np.atleast_2d(z["closed_loop_D"])
+    A = np.asarray(z["closed_loop_A"], dtype=float)
+    n = A.shape[0] if A.size else 0
+    return (A.reshape(n, n), np.asarray(z["closed_loop_B"]).reshape(n, D.shape[1]),
+            np.asarray(z["closed_loop_C"]).reshape(D.shape[0], n), D)
+
+
+def _write_json(p, c):
+    doc = {"format": _FORMAT, "format_version": _FORMAT_VERSION,
+           **{k: np.asarray(c[k]).tolist() for k in "ABCD"},
+           "dt": c["dt"],
+           "frequency_response": {"omega_rad_s": c["omega"].tolist(),
+                                  "real": c["response"].real.tolist(),
+                                  "imag": c["response"].imag.tolist()},
+           "closed_loop": (None if c["closed_loop"] is None else
+                           {k: m.tolist() for k, m in zip("ABCD", c["closed_loop"])}),
+           "metadata": c["metadata"]}
+    # repr-exact floats: json writes the shortest string that reads back to the same double
+    p.write_text(json.dumps(doc, indent=1, allow_nan=False))
+
+
+def _read_json(p):
+    doc = json.loads(p.read_text())
+    fr = doc["frequency_response"]
+    D = np.atleast_2d(np.asarray(doc["D"], dtype=float))
+    c = {k: np.asarray(doc[k], dtype=float) for k in "ABC"}
+    c["D"] = D
+    c["dt"] = doc["dt"]
+    c["omega"] = np.asarray(fr["omega_rad_s"], dtype=float)
+    c["response"] = np.asarray(fr["real"], dtype=float) + 1j * np.asarray(fr["imag"], dtype=float)
+    c["metadata"] = doc["metadata"]
+    cl = doc.get("closed_loop")
+    if cl is not None:
+        Dc = np.atleast_2d(np.asarray(cl["D"], dtype=float))
+        Ac = np.asarray(cl["A"], dtype=float)
+        n = Ac.shape[0] if Ac.size else 0
+        c["closed_loop"] = (Ac.reshape(n, n), np.asarray(cl["B"], float).reshape(n, Dc.shape[1]),
+                            np.asarray(cl["C"], float).reshape(Dc.shape[0], n), Dc)
+    return c
