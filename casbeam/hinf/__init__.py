@@ -20,11 +20,14 @@ from .lmi import (
 from .norm import hinfnorm
 from .plant import disturbance_rejection_plant, mixed_sensitivity_plant
 from .riccati import hinfsyn_riccati
+from .structured import StructuredResult, balanced_truncation, hinfstruct
 from .weights import highpass_weight, lowpass_weight, makeweight, performance_weight
 
 __all__ = [
     "HinfResult",
     "MultiModelResult",
+    "StructuredResult",
+    "balanced_truncation",
     "disturbance_rejection_plant",
     "highpass_weight",
     "hinfnorm",
@@ -34,6 +37,7 @@ __all__ = [
     "hinfsyn_multimodel_output",
     "hinfsyn_riccati",
     "hinfsyn_state_feedback",
+    "hinfstruct",
     "lowpass_weight",
     "makeweight",
     "mixed_sensitivity_plant",
