@@ -21,7 +21,7 @@ __version__ = "0.1.0"
 
 _STAGES = (
     "_threads", "errors", "beam", "elastica", "fem", "modal", "sensitivity", "lti", "hinf",
-    "control", "plotting",
+    "control", "plotting", "io",
 )
 
 __all__ = ["__version__", "paper"]

@@ -14,7 +14,7 @@ import numpy as np
 
 from ._plot import axes as _axes
 
-__all__ = ["plot_shape", "plot_shapes", "plot_tip_path"]
+__all__ = ["plot_frequency_branches", "plot_shape", "plot_shapes", "plot_tip_path"]
 
 
 def plot_shape(solution, ax=None, *, n_points: int = 200, show_cable: bool = True,
@@ -137,4 +137,97 @@ def plot_tip_path(sweep, ax=None, *, which: str = "xy", **line_kw):
     else:
         raise ValueError(f"which must be 'xy' or 'tension', got {which!r}")
     ax.grid(alpha=0.3)
+    return ax
+
+
+_UNITS = {"tension": "N", "tip_mass": "kg", "E": "Pa", "rho": "kg/m^3", "anchor_x": "m",
+          "anchor_y": "m", "d_root": "m", "d_tip": "m", "gravity": "m/s^2",
+          "cable_stiffness": "N/m", "tip_moment": "N m", "tip_force_x": "N", "tip_force_y": "N",
+          "nu": "-"}
+
+
+def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: bool = False,
+                            legend: bool = True, label_ends: bool = True):
+    """Frequency branches of a 1D study with a legend by mode and plane, and mode labels.
+
+    Branch ``b`` is drawn as "mode b+1" (its number at the first point of the path): solid
+    blue shades for in-plane branches, dashed orange shades for out-of-plane ones (the
+    majority plane along the path), each labelled at its right end ("1 op", "2 ip", ...).
+    The legend sits outside the axes so it never hides a branch.
+
+    Parameters
+    ----------
+    study : StudyResult
+        A 1D study (:func:`casbeam.parameter_study`, :func:`casbeam.tension_sweep`).
+    ax : matplotlib Axes, optional
+        Created when missing.
+    values : ndarray (n, n_branches), optional
+        What to draw instead of ``study.frequencies_hz`` (e.g. ``study.dfdp["tension"]``);
+        the y label is then left to the caller.
+    branches : sequence of int, optional
+        Branches to draw (default all).
+    log : bool
+        Logarithmic frequency axis.
+    legend, label_ends : bool
+        Draw the legend / the labels at the right ends of the branches.
+
+    Returns
+    -------
+    matplotlib Axes
+        x: the swept parameter [its SI unit], y: frequency [Hz].
+
+    Examples
+    --------
+    >>> import numpy as np, casbeam
+    >>> st = casbeam.tension_sweep(casbeam.paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3),
+    ...                            cable=casbeam.paper.cable(2), tip_mass=0.015, n_modes=4)
+    >>> ax = casbeam.plot_frequency_branches(st)
+    >>> [t.get_text() for t in ax.get_legend().get_texts()][:2]
+    ['mode 1 (out-of-plane)', 'mode 2 (in-plane)']
+    >>> ax.get_ylabel()
+    'frequency [Hz]'
+    """
+    import matplotlib as mpl
+
+    vals = np.asarray(study.values)
+    if vals.ndim != 1:
+        raise ValueError("plot_frequency_branches needs a 1D study (for a StudyMap plot "
+                         "its arrays or its path)")
+    y = np.asarray(study.frequencies_hz if values is None else values, dtype=float)
+    if y.shape != np.shape(study.frequencies_hz):
+        raise ValueError(f"values must have shape {np.shape(study.frequencies_hz)}, "
+                         f"got {y.shape}")
+    nb = y.shape[1]
+    idx = list(range(nb)) if branches is None else [int(b) for b in branches]
+    for b in idx:
+        if not 0 <= b < nb:
+            raise ValueError(f"branches must lie in [0, {nb - 1}], got {b}")
+    ax = _axes(ax)
+    planes = np.asarray(study.branch_planes)
+    n_ip = max(1, int(np.sum(planes[idx] == "in-plane")))
+    n_op = max(1, len(idx) - n_ip)
+    cmaps = {"in-plane": mpl.colormaps["Blues"], "out-of-plane": mpl.colormaps["Oranges"]}
+    count = {"in-plane": 0, "out-of-plane": 0}
+    for b in idx:
+        pl = planes[b]
+        k, n = count[pl], (n_ip if pl == "in-plane" else n_op)
+        count[pl] += 1
+        colour = cmaps[pl](0.45 + 0.5 * (k / max(1, n - 1)))  # light to dark, never white
+        ls = "-" if pl == "in-plane" else "--"
+        ax.plot(vals, y[:, b], color=colour, ls=ls, lw=1.6, label=f"mode {b + 1} ({pl})")
+        if label_ends:
+            tag = "ip" if pl == "in-plane" else "op"
+            ax.annotate(f"{b + 1} {tag}", (vals[-1], y[-1, b]), xytext=(3, 0),
+                        textcoords="offset points", va="center", fontsize="x-small",
+                        color=colour, annotation_clip=False)
+    name = study.parameter if isinstance(study.parameter, str) else "parameter"
+    ax.set_xlabel(f"{name} [{_UNITS.get(name, '-')}]")
+    if values is None:
+        ax.set_ylabel("frequency [Hz]")
+    if log:
+        ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.06, 1.0),
+                  title="solid: in-plane, dashed: out-of-plane", title_fontsize="x-small")
     return ax

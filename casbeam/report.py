@@ -79,9 +79,8 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
 
     from . import paper, simulate
     from .elastica import solve_elastica
-    from .plotting import plot_shapes
-    from .sensitivity import (calibrate_paper, frequency_sensitivity, plot_study_frequencies,
-                              plot_study_sensitivities, tension_sweep)
+    from .plotting import plot_frequency_branches, plot_shapes
+    from .sensitivity import calibrate_paper, frequency_sensitivity, tension_sweep
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -137,14 +136,17 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     res["paper_table2_vs_table3_rms_percent"] = paper_vs_exp.rms_percent
     res["inferred_tensions_N"] = {str(k): v for k, v in paper.INFERRED_TENSIONS.items()}
     res["reproduced_dynamic_tip_mass_kg"] = paper.REPRODUCED_TIP_MASS
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.4), sharey=True, layout="constrained")
     for ax, v in zip(axs, paper.VARIANTS):
         err = np.array(tab[v]["percent_error_vs_table2"], dtype=float)
         im = ax.imshow(err, cmap="RdBu_r", vmin=-25, vmax=25, aspect="auto")
         ax.set_xticks(range(6), [f"cfg {c}" for c in range(1, 7)])
         ax.set_yticks(range(10), [f"mode {i + 1}" for i in range(10)])
-        ax.set_title(f"{v}: % error vs Table 2 (RMS {tab[v]['vs_table2_rms_percent']:.2f} %)")
-    fig.colorbar(im, ax=axs, shrink=0.8)
+        # two short lines per panel: one long line ran into the neighbouring title
+        ax.set_title(f"{v.replace('_', ' ')}\nRMS {tab[v]['vs_table2_rms_percent']:.2f} % "
+                     "vs Table 2", fontsize="medium")
+    cb = fig.colorbar(im, ax=axs, shrink=0.85)
+    cb.set_label("frequency error vs Table 2 [%]\n(casbeam - paper) / paper")
     f_t2 = _fig(out / "table2_errors.png", fig)
     md += ["## 2. Natural frequencies: Table 2 and Table 3", "",
            "*As stated*: the text's parameters (15 g tip mass, cable spring to the anchor). "
@@ -199,12 +201,12 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
     P = np.linspace(0.0, 5.0, 11 if quick else 51)
     study = tension_sweep(case2.beam, P, cable=case2.cable, tip_mass=case2.static_tip_mass,
                           fe_tip_mass=case2.fe_options["tip_mass"], n_modes=10, **fe)
-    fig, axs = plt.subplots(1, 2, figsize=(12, 4.2))
-    plot_study_frequencies(study, ax=axs[0])
-    axs[0].set_yscale("log")
+    fig, axs = plt.subplots(1, 2, figsize=(13, 4.6), layout="constrained")
+    plot_frequency_branches(study, ax=axs[0], log=True, legend=False)
     axs[0].set_title("frequencies vs cable tension (as reproduced)")
-    plot_study_sensitivities(study, ax=axs[1])
-    axs[1].set_title("exact d f / d P")
+    plot_frequency_branches(study, ax=axs[1], values=study.dfdp["tension"])
+    axs[1].set_ylabel("exact d f / d P [Hz/N]")
+    axs[1].set_title("exact sensitivity d f / d P")
     f_study = _fig(out / "frequency_tension.png", fig)
     sens_rows, sens_json = [], {}
     for c in (2, 3, 6):
@@ -334,38 +336,84 @@ def _json_default(o):
     return str(o)
 
 
-def design_case(case, *, method: str = "riccati") -> dict:
+def design_case(case, *, method: str = "riccati", out=None) -> dict:
     """H-infinity design for a user's case (``casbeam design``): numbers as a dict.
 
-    Uses the case's ``[control]`` table (``modes`` number of in-plane design modes,
-    ``planes``, Rayleigh ``sigma``/``tau``, ``actuator_time_constant`` [s], weights
-    ``wp_dc``, ``wp_crossover`` [rad/s], ``wu_hf``, ``wu_crossover`` [rad/s],
-    ``noise_gain`` [m], ``disturbances`` list of "x"/"y"/"z").
+    Uses the case's ``[control]`` table (``modes`` number of design modes, ``planes``,
+    Rayleigh ``sigma`` [1/s] / ``tau`` [s], ``actuator_time_constant`` [s], weights
+    ``wp_dc`` [1/m], ``wp_crossover`` [rad/s], ``wu_hf`` [1/N], ``wu_crossover`` [rad/s],
+    ``noise_gain`` [m], ``disturbances`` list of "x"/"y"/"z").  Weights not given in the
+    case are left to :func:`casbeam.design_controller`'s default, and the ``weights`` entry
+    of the result says where they came from.
+
+    Parameters
+    ----------
+    case : casbeam.cli.Case
+        From :func:`casbeam.cli.load_case`.
+    method : {"riccati", "lmi"}
+    out : str or Path, optional
+        Write the controller with :func:`casbeam.save_controller` (``.npz``, ``.mat`` or
+        ``.json``).
+
+    Returns
+    -------
+    dict
+        ``gamma``, ``closed_loop_norm``, ``controller_order``, ``weights`` (their source)
+        and the :class:`~casbeam.ResponseMetrics` entries (SI units in the key names).
+
+    Examples
+    --------
+    >>> from importlib import resources
+    >>> from casbeam.cli import load_case
+    >>> from casbeam.report import design_case
+    >>> case = load_case(resources.files("casbeam").joinpath("cases", "paper_config2.toml"))
+    >>> d = design_case(case)                                   # doctest: +SKIP
+    >>> d["stable"], d["weights"]                               # doctest: +SKIP
+    (True, 'from the case file ([control] wp_dc, wp_crossover, wu_hf, wu_crossover, noise_gain)')
     """
-    from . import simulate
-    from .statespace import Actuator, DesignWeights, RayleighDamping, beam_plant
+    import casbeam
 
     ctl = dict(case.control)
     static = case.solve_statics()
     if static.cable is None:
         raise ValueError(f"{case.path}: [cable] is required for a cable-actuated design")
     model = case.fe_model(static)
-    damping = RayleighDamping(ctl.get("sigma", 1e-5), ctl.get("tau", 1e-3))
-    act = Actuator(time_constant=ctl.get("actuator_time_constant"))
+    damping = casbeam.RayleighDamping(ctl.get("sigma", 1e-5), ctl.get("tau", 1e-3))
+    act = casbeam.Actuator(time_constant=ctl.get("actuator_time_constant"))
     dist = tuple(ctl.get("disturbances", ("x", "y")))
-    plant = beam_plant(model, disturbances=dist, damping=damping, actuator=act)
-    wkw = {}
-    for src, dst in (("wp_dc", "perf_dc"), ("wp_crossover", "perf_crossover"),
-                     ("wu_hf", "control_hf"), ("wu_crossover", "control_crossover"),
-                     ("noise_gain", "noise")):
-        if src in ctl:
-            wkw[dst] = ctl[src]
-    weights = DesignWeights(**wkw)
-    prob, syn = simulate.design_controller(plant, weights=weights, n_modes=int(ctl.get("modes", 2)),
-                                           planes=ctl.get("planes", "in-plane"), method=method)
-    metrics, _ = simulate.evaluate_design(plant, syn.controller)
-    out = {"case": case.path, "method": method, "gamma": float(syn.gamma),
+    plant = casbeam.beam_plant(model, disturbances=dist, damping=damping, actuator=act)
+    given = [k for k in ("wp_dc", "wp_crossover", "wu_hf", "wu_crossover", "noise_gain")
+             if k in ctl]
+    wkw = {dst: ctl[src] for src, dst in (("wp_dc", "perf_dc"), ("wp_crossover", "perf_crossover"),
+                                          ("wu_hf", "control_hf"),
+                                          ("wu_crossover", "control_crossover"),
+                                          ("noise_gain", "noise")) if src in ctl}
+    weights = casbeam.DesignWeights(**wkw) if wkw else None
+    planes = ctl.get("planes", "in-plane")
+    prob, syn = casbeam.design_controller(plant, weights=weights,
+                                          n_modes=int(ctl.get("modes", 2)),
+                                          planes=None if planes == "any" else planes,
+                                          method=method)
+    metrics = casbeam.evaluate_design(plant, syn.controller)[0]
+    if given:
+        source = f"from the case file ([control] {', '.join(given)}"
+        source += "; the others: casbeam's defaults)" if len(given) < 5 else ")"
+    else:
+        source = _default_weights_note(prob)
+    res = {"case": case.path, "method": method, "weights": source, "gamma": float(syn.gamma),
            "closed_loop_norm": float(syn.closed_loop_norm),
            "controller_order": int(np.shape(syn.controller.A)[0])}
-    out.update(metrics.as_dict())
-    return out
+    res.update(metrics.as_dict())
+    if out is not None:
+        casbeam.save_controller((prob, syn), out, overwrite=True,
+                                metadata={"case": str(case.path), "weights_source": source})
+        res["controller_file"] = str(out)
+    return res
+
+
+def _default_weights_note(prob) -> str:
+    origin = getattr(prob.weights, "origin", None) or getattr(prob, "weights_source", None)
+    if origin:
+        return str(origin)
+    return ("casbeam's default DesignWeights() (chosen for the paper's 0.965 m rod, not "
+            "derived from this rod): add wp_dc, wp_crossover, wu_hf, wu_crossover to [control]")
