@@ -404,8 +404,64 @@ def is_stable(sys, margin: float = 0.0) -> bool:
     return bool(p.size == 0 or np.max(p.real) < -margin)
 
 
+class _Response:
+    """Frequency response evaluator of one system (private; used by :func:`freqresp` and
+    :func:`casbeam.hinf.hinfnorm`).
+
+    The state is first scaled by the exact (powers of two) diagonal similarity of
+    :func:`balance`, which equalises the rows and columns of ``[[A, B], [C, 0]]``: a badly
+    scaled realisation (a state similarity 10^+-6, say) otherwise loses digits in any
+    orthogonal reduction or pivoted solve, because rounding errors are relative to the
+    largest entries.  Each frequency is then one LU solve of ``(j w I - A) X = B`` with
+    partial pivoting, batched over frequencies.
+    """
+
+    __slots__ = ("A", "B", "C", "D", "n")
+
+    #: complex entries per batch of (j w I - A) matrices (16 bytes each: 32 MB)
+    _BATCH = 2_000_000
+
+    def __init__(self, g: "LTISystem"):
+        gb = balance(g)[0] if g.nstates else g
+        self.A, self.B, self.C, self.D = gb.A, gb.B, gb.C, gb.D
+        self.n = g.nstates
+
+    def __call__(self, w: np.ndarray) -> np.ndarray:
+        p, m = self.D.shape
+        out = np.empty((w.size, p, m), dtype=complex)
+        n = self.n
+        if n == 0 or out.size == 0:
+            out[:] = self.D
+            return out
+        step = max(1, self._BATCH // (n * n))
+        eye = np.eye(n)
+        for i in range(0, w.size, step):
+            wk = w[i:i + step]
+            M = (1j * wk)[:, None, None] * eye - self.A
+            X = np.linalg.solve(M, np.broadcast_to(self.B, (wk.size, n, m)))
+            out[i:i + step] = self.C @ X + self.D
+        return out
+
+    def sigma_max(self, w) -> np.ndarray:
+        """Largest singular value of ``G(j w)`` at each frequency of ``w`` (rad/s)."""
+        w = np.asarray(w, dtype=float).reshape(-1)
+        G = self(w)
+        if G.shape[1] == 1 or G.shape[2] == 1:
+            return np.sqrt(np.sum(np.abs(G) ** 2, axis=(1, 2)))
+        return np.linalg.svd(G, compute_uv=False)[:, 0]
+
+
 def freqresp(sys, w) -> np.ndarray:
     """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s.
+
+    Accurate on badly scaled realisations: the state is balanced by an exact diagonal
+    similarity before the pivoted solves ``(j w I - A) X = B`` (see :func:`balance`), so the
+    result does not depend on the state coordinates beyond rounding.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``j w`` is exactly a pole (``j w I - A`` singular).
 
     Examples
     --------
@@ -417,18 +473,7 @@ def freqresp(sys, w) -> np.ndarray:
     """
     g = as_lti(sys)
     w = finite_array("w", w).reshape(-1)
-    n = g.nstates
-    out = np.empty((w.size, g.noutputs, g.ninputs), dtype=complex)
-    if n == 0:
-        out[:] = g.D
-        return out
-    # Hessenberg form once: each frequency then costs one O(n^2)-structured solve on a small matrix
-    H, Q = sla.hessenberg(g.A, calc_q=True)
-    Bq, Cq = Q.T @ g.B, g.C @ Q
-    eye = np.eye(n)
-    for k, wk in enumerate(w):
-        out[k] = Cq @ np.linalg.solve(1j * wk * eye - H, Bq) + g.D
-    return out
+    return _Response(g)(w)
 
 
 def sigma(sys, w) -> np.ndarray:

@@ -1,13 +1,18 @@
-"""hinfnorm against analytic peaks, slycot ab13dd (via control.linfnorm) and dense sweeps."""
+"""hinfnorm against analytic peaks, slycot ab13dd (via control.linfnorm), dense sweeps and an
+independent reference (tests/_hinf_reference.py) on a seeded campaign off the happy path."""
 
+import pickle
 import warnings
 
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+from _hinf_reference import Reference
+from casbeam.errors import InaccurateSolutionWarning
 from casbeam.hinf import hinfnorm
-from casbeam.lti import LTISystem, sigma, static_gain
+from casbeam.hinf.norm import NormBracket, hinfnorm_bracket
+from casbeam.lti import LTISystem, sigma, similarity_transform, static_gain
 
 
 def rand_stable(rng, n, p, m, feedthrough=True, damping=None):
@@ -70,17 +75,27 @@ def test_against_slycot_ab13dd(feedthrough):
     control = pytest.importorskip("control")
     pytest.importorskip("slycot")
     rng = np.random.default_rng(1234 + feedthrough)
-    worst = 0.0
+    worst, slycot_misses = 0.0, 0
     for k in range(30):
         n, p, m = int(rng.integers(1, 12)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
         g = rand_stable(rng, n, p, m, feedthrough, damping=1e-3 if k % 3 == 0 else None)
-        ours, _ = hinfnorm(g)
+        ours, wpk = hinfnorm(g)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             ref = control.linfnorm(g.to_control(), tol=1e-13)[0]
+        # ab13dd misses peaks on some systems (seed 1235, system 14: it returns ||D|| = 2.6153
+        # while the gain at 6.24 rad/s is 2.6356).  Such a miss is proven by an independent
+        # evaluation (a plain numpy solve) of a gain above slycot's answer; it is counted, not
+        # compared, and must stay rare.
+        if ref < ours * (1 - 1e-8) and np.isfinite(wpk):
+            G = g.C @ np.linalg.solve(1j * wpk * np.eye(g.nstates) - g.A, g.B) + g.D
+            if np.linalg.svd(G, compute_uv=False)[0] > ref * (1 + 1e-8):
+                slycot_misses += 1
+                continue
         worst = max(worst, abs(ours - ref) / ref)
     # both are level-set methods with ~1e-10 relative accuracy: 1e-8 is the required agreement
     assert worst < 1e-8
+    assert slycot_misses <= 2
 
 
 def test_against_dense_sweep_with_refinement():
@@ -107,3 +122,122 @@ def test_against_dense_sweep_with_refinement():
         # the reported frequency really attains the norm (to the 1e-10 tolerance used)
         val = sigma(g, [wpk])[0, 0] if np.isfinite(wpk) else np.linalg.norm(g.D, 2)
         assert val == pytest.approx(ours, rel=1e-9)
+
+
+# ----------------------------------------------------------------------------------------------
+# seeded campaign off the happy path, against the independent reference of _hinf_reference.py
+
+
+def _modal(rng, k, zetas, p, m, feedthrough):
+    """k lightly damped modes in real modal form with random (dense) B, C."""
+    wn = np.sort(rng.uniform(1.0, 100.0, k))
+    A = np.zeros((2 * k, 2 * k))
+    for i, (w, z) in enumerate(zip(wn, zetas)):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[-z * w, w * np.sqrt(1 - z * z)],
+                                              [-w * np.sqrt(1 - z * z), -z * w]]
+    D = rng.standard_normal((p, m)) if feedthrough else np.zeros((p, m))
+    return LTISystem(A, rng.standard_normal((2 * k, m)), rng.standard_normal((p, 2 * k)), D)
+
+
+def _nonminimal(rng, g):
+    """Append 2 uncontrollable and 2 unobservable stable states, then mix all the states by a
+    random orthogonal similarity (the transfer function is that of ``g``)."""
+    n, m, p = g.nstates, g.ninputs, g.noutputs
+    u, o = slice(n, n + 2), slice(n + 2, n + 4)           # uncontrollable, unobservable
+    A = np.zeros((n + 4, n + 4))
+    A[:n, :n] = g.A
+    A[n:, n:] = np.diag(-rng.uniform(0.5, 50.0, 4))
+    A[:n, u] = rng.standard_normal((n, 2))    # x_u drives x but nothing drives x_u
+    A[o, :n] = rng.standard_normal((2, n))    # x drives x_o but x_o drives nothing seen
+    B = np.vstack([g.B, np.zeros((2, m)), rng.standard_normal((2, m))])
+    C = np.hstack([g.C, rng.standard_normal((p, 2)), np.zeros((p, 2))])
+    Q, _ = np.linalg.qr(rng.standard_normal((n + 4, n + 4)))
+    return similarity_transform(LTISystem(A, B, C, g.D), Q)
+
+
+def _scaled(rng, g, decades=6.0):
+    """Diagonal state similarity 10^+-decades: same transfer function, badly scaled."""
+    return similarity_transform(g, np.diag(10.0 ** rng.uniform(-decades, decades, g.nstates)))
+
+
+def _campaign(seed):
+    rng = np.random.default_rng(seed)
+    cases = []
+    for k in range(6):   # dense random MIMO, D != 0 on half
+        n, p, m = int(rng.integers(2, 10)), int(rng.integers(1, 4)), int(rng.integers(1, 4))
+        cases.append(("random", rand_stable(rng, n, p, m, bool(k % 2))))
+    for z in (1e-6, 1e-4, 1e-2):  # lightly damped modal chains
+        k = int(rng.integers(1, 5))
+        cases.append((f"zeta={z:g}", _modal(rng, k, [z] * k, int(rng.integers(1, 3)),
+                                            int(rng.integers(1, 3)), bool(rng.integers(2)))))
+    # a pole 1e-9 (relative) from the imaginary axis: norm ~ 1e9, still finite
+    cases.append(("near-axis", _modal(rng, 2, [1e-9, 0.05], 1, 1, False)))
+    base = list(cases)
+    for name, g in base:
+        cases.append((name + ", scaled 1e+-6", _scaled(rng, g)))
+    for name, g in base[:4] + base[6:8]:
+        cases.append((name + ", non-minimal", _nonminimal(rng, g)))
+    return cases
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+def test_campaign_against_independent_reference(seed):
+    for name, g in _campaign(seed):
+        ref, _wref = Reference(g.A, g.B, g.C, g.D).norm()
+        b = hinfnorm_bracket(g)
+        assert b.certified, name
+        # 1e-8 relative (the issue's target): both sides evaluate gains by backward-stable
+        # solves, whose rounding is ~ eps / zeta <= 1e-10 relative here even at zeta = 1e-6
+        # (1e-7 at the 1e-9 near-axis pole, where the reference's golden section also only
+        # resolves the peak to ~1e-9); the refinements converge to ~1e-12.
+        rtol = 1e-6 if name.startswith("near-axis") else 1e-8
+        assert b.lower == pytest.approx(ref, rel=rtol), name
+        # the certified upper bound really is one (the reference's gains never exceed it) ...
+        assert ref <= b.upper * (1 + rtol), name
+        # ... and the bracket is as narrow as asked (2 tol, tol = 1e-10)
+        assert b.relative_width <= 2e-10 * (1 + 1e-6), name
+        # the reference's own Hamiltonian (a different formula) finds no crossing just above
+        assert Reference(g.A, g.B, g.C, g.D).crossings(b.upper * (1 + 1e-8)).size == 0, name
+
+
+def test_nonminimal_realisation_has_the_minimal_norm():
+    # hidden (uncontrollable / unobservable) stable modes do not change the transfer function
+    rng = np.random.default_rng(8)
+    for k in range(6):
+        g = rand_stable(rng, int(rng.integers(2, 8)), 2, 2, feedthrough=bool(k % 2))
+        # 1e-9: each value is certified to 2e-10; the mixing similarity costs a few eps * cond
+        assert hinfnorm(_nonminimal(rng, g))[0] == pytest.approx(hinfnorm(g)[0], rel=1e-9)
+
+
+def test_scaling_does_not_change_the_norm():
+    # the issue's failure: a 10^+-6 diagonal similarity changed the norm by up to 30x
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        g = rand_stable(rng, 6, 2, 2, feedthrough=False)
+        h = _scaled(rng, g)
+        assert hinfnorm(h)[0] == pytest.approx(hinfnorm(g)[0], rel=1e-9)
+
+
+def test_bracket_result_and_validation():
+    g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    b = hinfnorm_bracket(g)
+    assert isinstance(b, NormBracket) and b.certified
+    assert b.lower == pytest.approx(1.0, rel=1e-14) and 1.0 <= b.upper
+    assert repr(b).startswith("NormBracket(lower=1") and "<table>" in b._repr_html_()
+    assert pickle.loads(pickle.dumps(b)) == b
+    with pytest.raises(ValueError, match="tol"):
+        hinfnorm_bracket(g, tol=1.0)
+    unstable = hinfnorm_bracket(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    assert unstable.lower == np.inf and np.isnan(unstable.peak_frequency)
+
+
+def test_sharp_peaks_are_certified():
+    # zeta = 1e-6: the nearly defective Hamiltonian pair at the peak is decided by the local
+    # gain maximisation, so the 2 tol bracket is proven, without a warning
+    rng = np.random.default_rng(3)
+    g = _modal(rng, 3, [1e-6] * 3, 2, 2, True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", InaccurateSolutionWarning)
+        hinfnorm(g)
+    b = hinfnorm_bracket(g)
+    assert b.certified and b.relative_width <= 2e-10 * (1 + 1e-6)

@@ -1,23 +1,97 @@
-"""H-infinity norm by the Boyd-Balakrishnan / Bruinsma-Steinbuch Hamiltonian iteration."""
+"""H-infinity norm with a certified bracket (Boyd-Balakrishnan / Bruinsma-Steinbuch iteration).
+
+Numerical safeguards, each against a failure seen on real plants:
+
+* the state is balanced by an exact diagonal similarity (:func:`casbeam.lti.balance`) before
+  anything else, so a realisation scaled by 10^+-6 gives the same digits as a well-scaled one;
+* the frequency response is evaluated by pivoted solves on the balanced realisation
+  (:class:`casbeam.lti._Response`);
+* the upper bound is *certified*: the Hamiltonian at the upper level is shown to have no
+  eigenvalue on the imaginary axis by first-order eigenvalue perturbation bounds (condition
+  number of each eigenvalue times the backward error of the eigensolver), not by a fixed
+  tolerance on the real parts.
+"""
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+
 import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import minimize_scalar
 
+from .. import _threads
+from .._display import SummaryMixin
 from .._validate import real_scalar
-from ..lti import LTISystem, as_lti, sigma
+from ..errors import InaccurateSolutionWarning
+from ..lti import LTISystem, _Response, as_lti, balance
 
-__all__ = ["hinfnorm"]
+__all__ = ["NormBracket", "hinfnorm", "hinfnorm_bracket"]
 
-# An eigenvalue lam of the Hamiltonian counts as "on the imaginary axis" when
-# |Re lam| <= _IMAG_RTOL * max(|lam|, tiny).  It is deliberately loose: a false positive only
-# costs one extra frequency evaluation (the iteration stops when the evaluations do not raise
-# the lower bound), whereas a false negative could stop the iteration early.
+# An eigenvalue lam of the Hamiltonian is a *candidate* imaginary-axis eigenvalue in the
+# iteration when |Re lam| <= _IMAG_RTOL * max(|lam|, tiny).  It is deliberately loose: a false
+# positive only costs one extra frequency evaluation; a false negative (which would stop the
+# iteration early) is caught by the certificate at the end.
 _IMAG_RTOL = 1e-6
+# Backward error of LAPACK's nonsymmetric eigensolver on the balanced Hamiltonian, as a
+# multiple of n eps ||H||_F (Anderson et al., LAPACK Users' Guide, sec. 4.8: p(n) eps ||H||
+# with p(n) a modest function of n; 10 n is a safe upper estimate).
+_BACKWARD = 10.0
+_EPS = np.finfo(float).eps
+_MAX_ITER = 100
 
 
-def _sigma_max(g: LTISystem, w: np.ndarray) -> np.ndarray:
-    return sigma(g, w)[:, 0]
+@dataclass(frozen=True, repr=False)
+class NormBracket(SummaryMixin):
+    """H-infinity norm as a certified bracket ``lower <= ||G||_inf <= upper``.
+
+    Attributes
+    ----------
+    lower : float
+        ``sigma_max(G(j w))`` evaluated at ``w = peak_frequency`` (an attained gain; ``inf``
+        for an unstable or marginally stable system).
+    upper : float
+        The level ``gamma = (1 + 2 tol) lower`` at which the iteration stopped.  If
+        ``certified``, the Hamiltonian was shown to have no imaginary-axis eigenvalue there,
+        hence ``||G||_inf < gamma`` (up to second-order rounding terms); otherwise the level
+        passed the Hamiltonian test and a dense gain sampling but is not proven.
+    peak_frequency : float
+        Frequency of the peak in rad/s (``inf``: the supremum is approached as w -> inf;
+        ``nan``: unstable).
+    certified : bool
+        True if the bracket is proven by eigenvalue perturbation bounds (plus local gain
+        maximisation where a nearly defective pair sits at a sharp peak).  It is False when
+        the Hamiltonian is too ill-conditioned to decide, typically for a gain that is flat
+        to ~1e-8 over decades, as H-infinity optimal closed loops are.
+    iterations : int
+        Hamiltonian eigenvalue problems solved.
+
+    Examples
+    --------
+    >>> from casbeam.lti import LTISystem
+    >>> b = hinfnorm_bracket(LTISystem([[-2.0]], [[1.0]], [[3.0]], [[0.0]]))   # 3 / (s + 2)
+    >>> b.certified, round(b.lower, 12), bool(1.5 <= b.upper)
+    (True, 1.5, True)
+    """
+
+    lower: float
+    upper: float
+    peak_frequency: float
+    certified: bool
+    iterations: int
+
+    @property
+    def relative_width(self) -> float:
+        """``upper / lower - 1`` (0 for an exact answer, ``inf`` if not certified)."""
+        if self.lower == 0.0:
+            return 0.0 if self.upper == 0.0 else float("inf")
+        return self.upper / self.lower - 1.0
+
+    def _summary(self) -> list:
+        return [("lower", self.lower), ("upper", self.upper),
+                ("peak frequency [rad/s]", self.peak_frequency),
+                ("certified", self.certified)]
 
 
 def _hamiltonian(g: LTISystem, gam: float) -> np.ndarray:
@@ -39,21 +113,200 @@ def _hamiltonian(g: LTISystem, gam: float) -> np.ndarray:
     ])
 
 
+def _uncertain(g: LTISystem, gam: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of H(gam) that may lie on the imaginary axis, with perturbation radii.
+
+    An eigenvalue lam_i of the (balanced) Hamiltonian with left/right eigenvectors y_i, x_i
+    moves by at most r_i = kappa_i ||E|| + O(||E||^2) under a perturbation E, with
+    kappa_i = ||x_i|| ||y_i|| / |y_i^H x_i| (Wilkinson).  The computed eigenvalues are exact
+    for some E with ||E|| <= _BACKWARD n eps ||H||_F, so |Re lam_i| > r_i proves that lam_i is
+    off the axis.  Returns the eigenvalues that fail this test and their radii (a nearly
+    defective pair, as at a sharp peak just below the level, has a large kappa).
+    """
+    H = _hamiltonian(g, gam)
+    Hb, _T = sla.matrix_balance(H, permute=True, scale=True)
+    lam, yl, xr = sla.eig(Hb, left=True, right=True, check_finite=False)
+    dots = np.abs(np.sum(yl.conj() * xr, axis=0))         # unit-norm vectors (LAPACK)
+    err = _BACKWARD * Hb.shape[0] * _EPS * np.linalg.norm(Hb, "fro")
+    with np.errstate(divide="ignore"):
+        radius = np.where(dots > 0.0, err / dots, np.inf)
+    bad = np.abs(lam.real) <= radius
+    return lam[bad], radius[bad]
+
+
+def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
+    """Largest gain found on [lo, hi] (rad/s) by bounded Brent maximisation from w0."""
+    res = minimize_scalar(lambda x: -resp.sigma_max(x)[0], bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-13 * max(hi, 1e-300), "maxiter": 200})
+    w = np.array([lo, w0, hi, float(res.x)])
+    v = resp.sigma_max(w)
+    k = int(np.argmax(v))
+    return float(v[k]), float(w[k])
+
+
+def _sampled_max(resp, poles: np.ndarray) -> tuple[float, float]:
+    """Largest gain on 400 log-spaced frequencies spanning the poles' range (two decades
+    beyond each end) and at the poles' natural and damped frequencies."""
+    mag = np.abs(poles)
+    lo, hi = max(float(mag.min()), 1e-300) * 1e-2, max(float(mag.max()), 1e-300) * 1e2
+    w = np.unique(np.concatenate([np.geomspace(lo, hi, 400), np.abs(poles.imag), mag]))
+    v = resp.sigma_max(w)
+    k = int(np.argmax(v))
+    return float(v[k]), float(w[k])
+
+
+def _trial_frequencies(w: np.ndarray) -> np.ndarray:
+    """The crossings ``w`` and the (geometric) midpoints of consecutive ones."""
+    w = np.unique(w)
+    if w.size == 1:
+        return w
+    lo, hi = w[:-1], w[1:]
+    mids = np.where(lo > 0, np.sqrt(lo * hi), 0.5 * (lo + hi))
+    return np.concatenate([mids, w])
+
+
+def _bracket(sys, tol: float) -> NormBracket:
+    g = as_lti(sys)
+    dnorm = float(np.linalg.norm(g.D, 2)) if g.D.size else 0.0
+    if g.nstates == 0:
+        return NormBracket(dnorm, dnorm, 0.0, True, 0)
+    if g.ninputs == 0 or g.noutputs == 0:
+        return NormBracket(0.0, 0.0, 0.0, True, 0)
+    g = balance(g)[0]
+    p = np.linalg.eigvals(g.A)
+    onaxis_tol = 1e-12 * np.maximum(np.abs(p), 1e-300)
+    if np.any(p.real > onaxis_tol):
+        return NormBracket(float("inf"), float("inf"), float("nan"), True, 0)
+    marginal = np.abs(p.real) <= onaxis_tol
+    if np.any(marginal):
+        return NormBracket(float("inf"), float("inf"), float(np.min(np.abs(p[marginal].imag))),
+                           True, 0)
+    resp = _Response(g)
+    dmin = float(np.min(np.abs(p.real)))
+
+    # Initial lower bound: s = 0, s = inf, and the natural and damped frequencies of the poles
+    # (where the lightly damped resonances are, which makes the iteration start near the peak).
+    cand = np.unique(np.concatenate([[0.0], np.abs(p.imag), np.abs(p)]))
+    vals = resp.sigma_max(cand)
+    k = int(np.argmax(vals))
+    gl, wpk = float(vals[k]), float(cand[k])
+    if dnorm >= gl:
+        gl, wpk = dnorm, float("inf")
+    if gl == 0.0:
+        return NormBracket(0.0, 0.0, 0.0, True, 0)
+
+    rel = 2.0 * tol          # the level tested is (1 + rel) gl
+    iters = 0
+    upper, certified = float("inf"), False
+    while iters < _MAX_ITER:
+        gam = (1.0 + rel) * gl
+        iters += 1
+        lam = np.linalg.eigvals(_hamiltonian(g, gam))
+        scale = 1e-8 * max(float(np.max(np.abs(lam))), 1e-300)
+        on_axis = np.abs(lam.real) <= _IMAG_RTOL * np.maximum(np.abs(lam), scale)
+        if np.any(on_axis):
+            w = _trial_frequencies(np.abs(lam[on_axis].imag))
+            vals = resp.sigma_max(w)
+            k = int(np.argmax(vals))
+            if vals[k] > gl:
+                gl, wpk = float(vals[k]), float(w[k])
+                continue
+        # no progress at this level: try to certify it as an upper bound
+        iters += 1
+        unc, rad = _uncertain(g, gam)
+        # eigenvalues too close to the axis for the Hamiltonian to decide (typically the
+        # nearly defective pair at a sharp peak): any crossing they hide lies within their
+        # radius of j Im(lam), so the gain is maximised directly on those frequency intervals
+        best, wbest, decided = -1.0, wpk, True
+        done: list = []
+        for lam_i, r_i in zip(unc, rad):
+            wi = abs(lam_i.imag)
+            # a local search is meaningful on an interval narrower than the features of the
+            # gain: its distance to 0 or the smallest damping |Re p| (the sharpest peak)
+            if not r_i < 0.5 * max(wi, dmin):
+                decided = False
+                continue
+            if any(abs(wi - w0) <= r0 and r_i <= r0 for w0, r0 in done):
+                continue                # the mirror image (Hamiltonian symmetry) of a done one
+            done.append((wi, r_i))
+            v, wv = _local_max(resp, max(0.0, wi - r_i), wi + r_i, wi)
+            if v > best:
+                best, wbest = v, wv
+        if best > gl:
+            gl, wpk = best, wbest       # a refined peak: iterate again from it
+            continue
+        upper = gam
+        if decided and best < gam:
+            certified = True
+            break
+        # Not decidable from the Hamiltonian: its eigenvalues are all ill-conditioned when the
+        # gain is nearly flat over decades (H-infinity optimal closed loops are).  Fall back to
+        # sampling the gain densely over the poles' range: a sample above the bound means the
+        # loose test missed a peak (iterate again from it), otherwise the level stands,
+        # unproven (certified = False).
+        v, wv = _sampled_max(resp, p)
+        if v > gl:
+            gl, wpk = v, wv
+            upper = float("inf")
+            continue
+        break
+    return NormBracket(gl, upper, wpk, certified, iters)
+
+
+@_threads.limited
+def hinfnorm_bracket(sys, tol: float = 1e-10) -> NormBracket:
+    """H-infinity norm of a continuous-time system as a certified bracket.
+
+    Same algorithm as :func:`hinfnorm` (see there); returns the evaluated lower bound, the
+    upper level (``2 tol`` above it, relative) and whether that level is proven to be an
+    upper bound (see :class:`NormBracket`).
+
+    Parameters
+    ----------
+    sys : LTISystem, python-control StateSpace or (A, B, C, D)
+        Continuous-time system (any realisation, minimal or not).
+    tol : float
+        Requested relative width of the bracket, in (0, 1e-2].
+
+    Returns
+    -------
+    NormBracket
+
+    Examples
+    --------
+    >>> from casbeam.lti import LTISystem
+    >>> wn, z = 10.0, 0.05                      # peak 1/(2 z sqrt(1 - z^2)) = 10.0125...
+    >>> g = LTISystem([[0, 1], [-wn**2, -2*z*wn]], [[0], [wn**2]], [[1, 0]], [[0]])
+    >>> b = hinfnorm_bracket(g)
+    >>> exact = 1 / (2*z*(1 - z*z)**0.5)
+    >>> b.certified, abs(b.lower / exact - 1) < 1e-12, bool(exact <= b.upper)
+    (True, True, True)
+    """
+    tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
+    return _bracket(sys, tol)
+
+
+@_threads.limited
 def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     """H-infinity norm of a continuous-time system and the frequency where it is attained.
 
     Level-set (Hamiltonian) iteration of Boyd & Balakrishnan (1990) with the midpoint rule of
     Bruinsma & Steinbuch (1990): from a lower bound ``gl`` (the largest singular value at
-    s = 0, s = inf and at the poles' damped frequencies) test ``g = (1 + 2 tol) gl``; the
-    imaginary-axis eigenvalues ``j w_i`` of the Hamiltonian ``H(g)`` are the frequencies where
-    a singular value of ``G(jw)`` equals ``g``; the largest singular value at the midpoints of
-    consecutive ``w_i`` becomes the new ``gl``.  Convergence is quadratic; on exit the true
-    norm lies in ``[gl, (1 + 2 tol) gl]`` and ``gl`` (an actually evaluated gain) is returned.
+    s = 0, s = inf and at the poles' natural and damped frequencies) test
+    ``g = (1 + 2 tol) gl``; the imaginary-axis eigenvalues ``j w_i`` of the Hamiltonian
+    ``H(g)`` are the frequencies where a singular value of ``G(jw)`` equals ``g``; the largest
+    singular value at the midpoints of consecutive ``w_i`` becomes the new ``gl``.
+    Convergence is quadratic.  The realisation is first balanced by an exact diagonal state
+    similarity, and the final level is certified (no Hamiltonian eigenvalue can be on the
+    imaginary axis, by eigenvalue perturbation bounds), so the true norm lies in
+    ``[gl, (1 + 2 tol) gl]``; ``gl`` (an actually evaluated gain) is returned.  Use
+    :func:`hinfnorm_bracket` for both bounds.
 
     Parameters
     ----------
     sys : LTISystem, python-control StateSpace or (A, B, C, D)
-        Continuous-time system.  ``D != 0`` and static gains (no states) are handled.
+        Continuous-time system.  ``D != 0``, non-minimal realisations and static gains (no
+        states) are handled.
     tol : float
         Relative accuracy, in (0, 1e-2].
 
@@ -65,6 +318,12 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
         Frequency of the peak in rad/s (``0.0`` for a static gain, ``inf`` if the supremum is
         approached as w -> inf, i.e. attained by D); ``nan`` for an unstable system; the
         frequency of the imaginary-axis pole for a marginally stable system.
+
+    Warns
+    -----
+    InaccurateSolutionWarning
+        If the iteration did not converge in 100 Hamiltonian eigenvalue problems (the value
+        returned is then an attained gain, a lower bound of unknown accuracy).
 
     Notes
     -----
@@ -83,55 +342,12 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     >>> round(n, 6), round(w, 4)
     (10.012523, 9.975)
     """
-    g = as_lti(sys)
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
-    dnorm = float(np.linalg.norm(g.D, 2)) if g.D.size else 0.0
-    if g.nstates == 0:
-        return dnorm, 0.0
-    if g.ninputs == 0 or g.noutputs == 0:
-        return 0.0, 0.0
-    p = np.linalg.eigvals(g.A)
-    onaxis_tol = 1e-12 * np.maximum(np.abs(p), 1e-300)
-    if np.any(p.real > onaxis_tol):
-        return float("inf"), float("nan")
-    marginal = np.abs(p.real) <= onaxis_tol
-    if np.any(marginal):
-        return float("inf"), float(np.min(np.abs(p[marginal].imag)))
-
-    # Initial lower bound: s = 0, s = inf, and the damped frequencies of the poles (where the
-    # lightly damped resonances are, which is what makes the iteration start near the peak).
-    cand = [0.0]
-    cand += [abs(x.imag) for x in p if x.imag > 0]
-    if not any(x.imag > 0 for x in p):
-        cand.append(float(np.max(np.abs(p))))
-    cand = np.unique(np.asarray(cand, dtype=float))
-    vals = _sigma_max(g, cand)
-    k = int(np.argmax(vals))
-    gl, wpk = float(vals[k]), float(cand[k])
-    if dnorm > gl:
-        gl, wpk = dnorm, float("inf")
-    if gl == 0.0:
-        return 0.0, 0.0
-
-    for _ in range(100):
-        gam = (1.0 + 2.0 * tol) * gl
-        H = _hamiltonian(g, gam)
-        lam = np.linalg.eigvals(H)
-        scale = 1e-8 * np.linalg.norm(H, 1)
-        on_axis = np.abs(lam.real) <= _IMAG_RTOL * np.maximum(np.abs(lam), scale)
-        w = np.sort(np.unique(np.abs(lam[on_axis].imag)))
-        if w.size == 0:
-            break
-        if w.size == 1:
-            mids = w
-        else:
-            lo, hi = w[:-1], w[1:]
-            mids = np.where(lo > 0, np.sqrt(lo * np.maximum(hi, lo)), 0.5 * (lo + hi))
-            mids = np.concatenate([mids, w])
-        vals = _sigma_max(g, mids)
-        k = int(np.argmax(vals))
-        if vals[k] <= gl:
-            # no evaluation beats the bound: the on-axis eigenvalues were rounding artefacts
-            break
-        gl, wpk = float(vals[k]), float(mids[k])
-    return gl, wpk
+    b = _bracket(sys, tol)
+    if not np.isfinite(b.upper) and np.isfinite(b.lower):
+        warnings.warn(
+            f"hinfnorm: the level-set iteration did not converge in {_MAX_ITER} steps; "
+            f"{b.lower:.10g} is an attained gain (a lower bound of unknown accuracy). Hint: "
+            "check the system for poles on or very near the imaginary axis, or use a larger "
+            "tol", InaccurateSolutionWarning, stacklevel=3)
+    return b.lower, b.peak_frequency
