@@ -1,6 +1,7 @@
 """Inverse problems: model updating, tension identification, tip positioning (private module).
 
-Public names are re-exported by :mod:`casbeam.sensitivity`.
+Public names are re-exported by :mod:`casbeam.sensitivity`; this module builds on
+:mod:`casbeam._sensitivity_core` only (no import cycle).
 """
 
 from __future__ import annotations
@@ -13,13 +14,15 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from . import _threads
 from . import _validate as _v
+from ._display import SummaryMixin
 from .beam import Cable, TaperedBeam
 from .elastica import solve_elastica
 from .errors import CasbeamError, ConvergenceError
 from .fem import build_fe_model, fe_matrix_derivatives
 from .modal import modal_analysis
-from .sensitivity import (
+from ._sensitivity_core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
     _check_fe_options,
@@ -137,8 +140,8 @@ class CalibrationCase:
         return np.array(out, dtype=object)
 
 
-@dataclass(frozen=True, eq=False)
-class Prediction:
+@dataclass(frozen=True, eq=False, repr=False)
+class Prediction(SummaryMixin):
     """Model frequencies paired with measurements.
 
     Attributes
@@ -170,13 +173,16 @@ class Prediction:
     rms_percent: float
     model_hz: dict
 
+    def _summary(self):
+        return [("rms_percent", self.rms_percent), ("cases", len(self.table))]
+
     @property
     def errors(self) -> np.ndarray:
         return np.array([r["error"] for r in self.table])
 
 
-@dataclass(frozen=True, eq=False)
-class CalibrationResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class CalibrationResult(SummaryMixin):
     """Outcome of :func:`calibrate`.
 
     Attributes
@@ -231,6 +237,10 @@ class CalibrationResult:
     message: str
     fixed: dict
     settings: dict = field(repr=False)
+
+    def _summary(self):
+        return [("parameters", self.parameters), ("cost", self.cost),
+                ("condition_number", self.condition_number), ("success", self.success)]
 
     def report(self) -> str:
         """Human-readable summary (parameters, residuals, identifiability)."""
@@ -397,6 +407,7 @@ def _check_cases(cases):
     return cases
 
 
+@_threads.limited
 def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
               initial: Mapping | None = None, bounds: Mapping | None = None,
               fixed: Mapping | None = None, n_elements: int = 10, n_modes: int = 12,
@@ -535,6 +546,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
                       "static_options": dict(static_options or {})})
 
 
+@_threads.limited
 def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationResult | None = None,
             *, n_elements: int | None = None, n_modes: int | None = None,
             **fe_options) -> Prediction:
@@ -587,8 +599,8 @@ def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationR
 
 
 # ---------------------------------------------------------------------------------- paper
-@dataclass(frozen=True, eq=False)
-class PaperCalibration:
+@dataclass(frozen=True, eq=False, repr=False)
+class PaperCalibration(SummaryMixin):
     """Calibration on some of the paper's configurations, prediction of the others.
 
     Attributes
@@ -628,6 +640,11 @@ class PaperCalibration:
     tension_source: str
     paper_rms_percent: float
 
+    def _summary(self):
+        return [("target", self.target), ("fit_configs", list(self.fit_configs)),
+                ("held_out_rms_percent", self.held_out.rms_percent),
+                ("paper_rms_percent", self.paper_rms_percent)]
+
 
 def _paper_cases(configs, target, tensions, tip_mass, beam=None):
     from . import paper
@@ -642,6 +659,7 @@ def _paper_cases(configs, target, tensions, tip_mass, beam=None):
     return out
 
 
+@_threads.limited
 def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 3, 6),
                     parameters: Sequence[str] = ("dynamic_tip_mass", "E", "cable_stiffness"),
                     tensions: Mapping | None = None, prestress: bool = True,
@@ -727,8 +745,8 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
 
 
 # ---------------------------------------------------------------------------------- tension
-@dataclass(frozen=True, eq=False)
-class TensionEstimate:
+@dataclass(frozen=True, eq=False, repr=False)
+class TensionEstimate(SummaryMixin):
     """Cable tension identified from measured frequencies.
 
     Attributes
@@ -761,7 +779,12 @@ class TensionEstimate:
     dfdP: np.ndarray
     result: CalibrationResult
 
+    def _summary(self):
+        return [("tension_N", self.tension), ("std_N", self.std),
+                ("max_residual_hz", float(np.max(np.abs(self.residuals_hz))))]
 
+
+@_threads.limited
 def identify_tension(beam: TaperedBeam, cable: Cable, measured_hz, *, planes=None,
                      sigma_hz=None, tip_mass: float = 0.0, gravity: float = 9.81,
                      n_elements: int = 10, n_modes: int = 12, bounds=(0.0, np.inf),
@@ -815,8 +838,8 @@ def identify_tension(beam: TaperedBeam, cable: Cable, measured_hz, *, planes=Non
 
 
 # ---------------------------------------------------------------------------------- tip
-@dataclass(frozen=True, eq=False)
-class TipPositioning:
+@dataclass(frozen=True, eq=False, repr=False)
+class TipPositioning(SummaryMixin):
     """Cable setting that puts the tip at (or nearest to) a target.
 
     Attributes
@@ -854,7 +877,12 @@ class TipPositioning:
     reached: bool
     static: Any = field(repr=False)
 
+    def _summary(self):
+        return [("tension_N", self.tension), ("tip_m", self.tip), ("distance_m", self.distance),
+                ("reached", self.reached)]
 
+
+@_threads.limited
 def tension_for_tip(beam: TaperedBeam, cable: Cable, *, target_xy=None, target_y=None,
                     tip_mass: float = 0.0, gravity: float = 9.81, optimise_anchor: bool = False,
                     tension_bounds=(0.0, 20.0), tol: float = 1e-6,

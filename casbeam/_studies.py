@@ -1,6 +1,7 @@
 """Parameter studies: frequency branches along a path in parameter space (private module).
 
-Public names are re-exported by :mod:`casbeam.sensitivity`.
+Public names are re-exported by :mod:`casbeam.sensitivity`; this module builds on
+:mod:`casbeam._sensitivity_core` only (no import cycle).
 """
 
 from __future__ import annotations
@@ -14,13 +15,15 @@ from typing import Any
 
 import numpy as np
 
+from . import _threads
 from . import _validate as _v
+from ._display import SummaryMixin
 from ._plot import axes as _axes
 from .beam import Cable, TaperedBeam
 from .elastica import solve_elastica
 from .fem import build_fe_model
 from .modal import ModalResult, modal_analysis, track_modes
-from .sensitivity import (
+from ._sensitivity_core import (
     SENSITIVITY_PARAMETERS,
     _check_fe_options,
     _get_parameter,
@@ -40,8 +43,15 @@ __all__ = [
     "tension_sweep",
 ]
 
-#: Default number of path points per chunk (each chunk starts cold and warm-starts inside).
+#: Points per chunk of a serial study (each chunk starts cold and warm-starts inside).
 CHUNK_SIZE = 50
+
+#: With an executor, ``chunk_size="auto"`` cuts the path into this many chunks per worker
+#: (several per worker, so a slow chunk does not leave the others idle at the end) ...
+CHUNKS_PER_WORKER = 4
+#: ... but never below this many points per chunk (a chunk's cold start costs about as
+#: much as 3-5 warm points).
+MIN_CHUNK = 5
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,8 +68,8 @@ class _LightModel:
         return int(self.node_coords.shape[0])
 
 
-@dataclass(frozen=True, eq=False)
-class StudyResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class StudyResult(SummaryMixin):
     """Frequencies, tracked branches and sensitivities along a parameter path.
 
     Branch ``b`` is the mode ``b`` of the first point, followed by MAC
@@ -130,6 +140,14 @@ class StudyResult:
     modal: tuple = field(repr=False)
     time: float = 0.0
 
+    def _summary(self):
+        v = self.values
+        return [("parameter", self.parameter if isinstance(self.parameter, str)
+                 else "/".join(self.parameter)), ("points", len(self)),
+                ("range", [float(np.min(v)), float(np.max(v))] if v.ndim == 1 else v.shape),
+                ("n_branches", self.n_branches), ("sensitivities", list(self.dfdp)),
+                ("time_s", self.time)]
+
     def __len__(self) -> int:
         return int(self.frequencies_hz.shape[0])
 
@@ -154,11 +172,7 @@ class StudyResult:
         ImportError
             If pandas is not installed (it is an optional dependency).
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:  # optional dependency
-            raise ImportError("StudyResult.to_dataframe() needs pandas, which is not a casbeam "
-                              "dependency: pip install pandas") from exc
+        pd = _pandas("StudyResult")
         n, nb = self.frequencies_hz.shape
         names = (self.parameter,) if isinstance(self.parameter, str) else tuple(self.parameter)
         vals = self.values.reshape(n, -1)
@@ -172,8 +186,17 @@ class StudyResult:
         return pd.DataFrame(cols)
 
 
-@dataclass(frozen=True, eq=False)
-class StudyMap:
+def _pandas(owner):
+    try:
+        import pandas as pd  # noqa: PLC0415  (optional dependency, imported when used)
+    except ImportError as exc:
+        raise ImportError(f"{owner}.to_dataframe() needs pandas, an optional dependency: "
+                          "pip install 'casbeam[pandas]' (or pip install pandas)") from exc
+    return pd
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class StudyMap(SummaryMixin):
     """A 2D parameter map (grid), computed along a serpentine path.
 
     Attributes
@@ -213,12 +236,56 @@ class StudyMap:
     tip: np.ndarray
     path: StudyResult = field(repr=False)
 
+    def _summary(self):
+        return [("parameters", "/".join(self.parameters)),
+                ("grid", (self.values[0].size, self.values[1].size)),
+                ("n_branches", self.frequencies_hz.shape[2]),
+                ("sensitivities", list(self.dfdp)), ("time_s", self.path.time)]
+
+    def to_dataframe(self):
+        """Long-format :class:`pandas.DataFrame`: one row per grid point and branch.
+
+        Columns: the two parameter names [SI], ``i``, ``j`` (grid indices), ``branch``,
+        ``frequency_hz``, ``plane``, ``tip_x``, ``tip_y`` [m] and ``dfd_<parameter>``
+        [Hz per SI unit] for each sensitivity.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (optional dependency, extra ``pandas``).
+
+        Examples
+        --------
+        >>> import numpy as np, casbeam
+        >>> mp = casbeam.parameter_map(casbeam.paper.TABLE1_BEAM, ("tension", "tip_mass"),
+        ...                            (np.array([0.5, 1.0]), np.array([0.01, 0.02])),
+        ...                            cable=casbeam.paper.cable(2), n_modes=2)
+        >>> df = mp.to_dataframe()
+        >>> len(df), list(df.columns[:4])
+        (8, ['tension', 'tip_mass', 'i', 'j'])
+        """
+        pd = _pandas("StudyMap")
+        n1, n2, nb = self.frequencies_hz.shape
+        I, J, B = np.meshgrid(np.arange(n1), np.arange(n2), np.arange(nb), indexing="ij")
+        p1, p2 = self.parameters
+        cols = {p1: self.values[0][I.ravel()], p2: self.values[1][J.ravel()], "i": I.ravel(),
+                "j": J.ravel(), "branch": B.ravel(), "frequency_hz": self.frequencies_hz.ravel(),
+                "plane": self.planes.ravel(), "tip_x": self.tip[I.ravel(), J.ravel(), 0],
+                "tip_y": self.tip[I.ravel(), J.ravel(), 1]}
+        for p, d in self.dfdp.items():
+            cols[f"dfd_{p}"] = d.ravel()
+        return pd.DataFrame(cols)
+
 
 # ---------------------------------------------------------------------------------- engine
 def _run_chunk(task):
     """Solve one contiguous piece of a path (module-level so process pools can pickle it)."""
-    (inputs, fe_options, static_options, n_elements, n_modes, names, points, sens_params,
-     s_shape) = task
+    with _threads.blas_threads():  # once per chunk: the calls inside are nested (no cost)
+        return _run_points(*task)
+
+
+def _run_points(inputs, fe_options, static_options, n_elements, n_modes, names, points,
+                sens_params, s_shape):
     prev = None
     out = []
     for vals in points:
@@ -241,6 +308,36 @@ def _run_chunk(task):
     return out
 
 
+def _n_workers(executor) -> int:
+    """Number of parallel workers behind ``executor`` (process/thread pools, dask)."""
+    n = getattr(executor, "_max_workers", None)
+    if isinstance(n, int) and n > 0:
+        return n
+    client = getattr(executor, "_client", None)  # distributed.client.ClientExecutor
+    if client is not None:
+        try:
+            return max(1, int(sum(client.nthreads().values())))
+        except Exception:  # noqa: BLE001  (a scheduler that cannot tell: fall through)
+            pass
+    import os  # noqa: PLC0415
+
+    return max(1, os.cpu_count() or 1)
+
+
+def _chunk_size(chunk_size, n, executor) -> int:
+    if isinstance(chunk_size, str):
+        if chunk_size != "auto":
+            raise ValueError(f"chunk_size must be 'auto' or an integer >= 1, got {chunk_size!r}")
+        if executor is None:
+            return CHUNK_SIZE
+        per = math.ceil(n / (CHUNKS_PER_WORKER * _n_workers(executor)))
+        return max(MIN_CHUNK, per)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or \
+            chunk_size < 1:
+        raise ValueError(f"chunk_size must be 'auto' or an integer >= 1, got {chunk_size!r}")
+    return int(chunk_size)
+
+
 def _validate_names(names, inputs, fe_options):
     for nm in names:
         if nm not in SENSITIVITY_PARAMETERS:
@@ -252,8 +349,7 @@ def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, 
               with_sensitivity, executor, progress, chunk_size, n_shape):
     t0 = time.perf_counter()
     n = len(points)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-        raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    chunk_size = _chunk_size(chunk_size, n, executor)
     s_shape = np.linspace(0.0, inputs["beam"].length, int(n_shape))
     sens_params = tuple(names) if with_sensitivity else ()
     chunks = [points[i:i + chunk_size] for i in range(0, n, chunk_size)]
@@ -272,10 +368,17 @@ def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, 
                     bar.update(len(t[6]))
         else:
             futures = [executor.submit(_run_chunk, t) for t in tasks]
-            for t, fut in zip(tasks, futures):  # in path order: chunks are contiguous
-                results.append(fut.result())
-                if bar is not None:
-                    bar.update(len(t[6]))
+            if bar is not None:
+                # the bar follows completion, the results are collected in path order
+                from concurrent.futures import as_completed  # noqa: PLC0415
+
+                sizes = {id(f): len(t[6]) for f, t in zip(futures, tasks)}
+                try:
+                    for fut in as_completed(futures):
+                        bar.update(sizes[id(fut)])
+                except TypeError:  # futures of an executor as_completed does not know
+                    pass
+            results = [fut.result() for fut in futures]
     finally:
         if bar is not None:
             bar.close()
@@ -296,11 +399,12 @@ def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, 
                 "time": time.perf_counter() - t0}
 
 
+@_threads.limited
 def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable | None = None,
                     tip_mass: float = 0.0, tip_force: Sequence[float] = (0.0, 0.0),
                     tip_moment: float = 0.0, gravity: float = 9.81, n_elements: int = 10,
                     n_modes: int = 10, with_sensitivity: bool = True, executor=None,
-                    progress: bool = False, chunk_size: int = CHUNK_SIZE, n_shape: int = 41,
+                    progress: bool = False, chunk_size: int | str = "auto", n_shape: int = 41,
                     static_options: dict | None = None, fe_tip_mass: float | None = None,
                     **fe_options) -> StudyResult:
     """Sweep one parameter: statics, FE modes, MAC-tracked branches and exact ``d f / d p``.
@@ -310,10 +414,10 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
     principal branch) and warm-starts every next static solve from the previous one.
     Chunks run serially by default, or in parallel on ``executor``: any
     :class:`concurrent.futures.Executor`, e.g. ``ProcessPoolExecutor(4)`` on one machine
-    or, unchanged, ``dask.distributed.Client(...).get_executor()`` on a cluster.  Because
-    the chunking does not depend on the executor, parallel and serial results are the
-    same computation (identical to rounding).  Branches are tracked afterwards over the
-    whole path.
+    or, unchanged, ``dask.distributed.Client(...).get_executor()`` on a cluster.  With the
+    same ``chunk_size`` parallel and serial runs are the same computation (identical
+    results); the default ``"auto"`` sizes the chunks from the number of workers.
+    Branches are tracked afterwards over the whole path.
 
     Parameters
     ----------
@@ -333,9 +437,13 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
     executor : concurrent.futures.Executor, optional
         Where to run the chunks (default: serially in this process).
     progress : bool
-        Show a tqdm progress bar (updated per chunk).
-    chunk_size : int
-        Points per chunk (default 50).
+        Show a tqdm progress bar (updated as chunks finish; needs ``tqdm``).
+    chunk_size : int or "auto"
+        Points per chunk.  "auto" (default): 50 serially; with an executor,
+        :data:`CHUNKS_PER_WORKER` chunks per worker (at least :data:`MIN_CHUNK` points
+        each) so every worker stays busy.  Chunks start cold, so results depend on the
+        chunking at the level of the static solver's tolerance: give the same integer to a
+        serial and a parallel run for bit-identical results.
     n_shape : int
         Points of the stored static shapes.
     static_options : dict, optional
@@ -404,6 +512,7 @@ def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity,
     return StudyResult(parameter=label, values=values, **res)
 
 
+@_threads.limited
 def tension_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass: float = 0.0,
                   n_elements: int = 10, n_modes: int = 10, prestress: bool = False,
                   with_sensitivity: bool = True, executor=None, progress: bool = False,
@@ -430,11 +539,12 @@ def tension_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass: float 
                            progress=progress, **options)
 
 
+@_threads.limited
 def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=None,
                   tip_mass: float = 0.0, tip_force=(0.0, 0.0), tip_moment: float = 0.0,
                   gravity: float = 9.81, n_elements: int = 10, n_modes: int = 10,
                   with_sensitivity: bool = True, executor=None, progress: bool = False,
-                  chunk_size: int = CHUNK_SIZE, static_options: dict | None = None,
+                  chunk_size: int | str = "auto", static_options: dict | None = None,
                   fe_tip_mass: float | None = None, **fe_options) -> StudyMap:
     """2D map over a grid of two parameters (e.g. tension x tip mass).
 

@@ -12,6 +12,7 @@ assurance criterion, so branches stay continuous where frequencies cross.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -22,21 +23,29 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
+from . import _threads
 from . import _validate as _v
+from ._display import SummaryMixin
 from .errors import ConvergenceError, InaccurateSolutionWarning
 from .fem import FEModel
+from .fem import _elements as _fe_elements
 
 __all__ = ["DENSE_MAX_DOF", "ModalResult", "ModeTracks", "mac", "modal_analysis", "track_modes"]
 
 #: Above this many free DOFs ``method="auto"`` uses the sparse shift-invert path.
-DENSE_MAX_DOF = 240
+DENSE_MAX_DOF = _fe_elements.DENSE_MAX_DOF
+
+#: Convergence rate of the frequencies in the element size h used by the Richardson error
+#: estimate (cubic Hermite bending: eigenvalue error O(h^4); measured 3.9-4.1 on the paper
+#: rod and on looped shapes in tests/test_modal.py).
+RICHARDSON_RATE = 4.0
 
 _IN_PLANE = ("ux", "uy", "rz")
 _OUT_PLANE = ("uz", "rx", "ry")
 
 
-@dataclass(frozen=True, eq=False)
-class ModalResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class ModalResult(SummaryMixin):
     """Natural frequencies and mass-normalised mode shapes.
 
     Attributes
@@ -64,6 +73,10 @@ class ModalResult:
     method : str
         "dense" or "sparse".
     model : FEModel
+    frequency_error : ndarray (n_modes,) or None
+        With ``modal_analysis(..., error_estimate=True)``: Richardson estimate of the
+        discretisation error of each frequency [Hz] (this mesh against the mesh with twice
+        the elements, rate :data:`RICHARDSON_RATE`); None otherwise.
 
     Examples
     --------
@@ -92,6 +105,15 @@ class ModalResult:
     residual: np.ndarray
     method: str
     model: Any = field(default=None, repr=False)
+    frequency_error: np.ndarray | None = None
+
+    def _summary(self):
+        out = [("n_modes", self.n_modes), ("frequencies_hz", self.frequencies_hz),
+               ("method", self.method), ("max_backward_error", float(self.residual.max()))]
+        if self.frequency_error is not None:
+            out.append(("max_rel_frequency_error",
+                        float(np.max(self.frequency_error / self.frequencies_hz))))
+        return out
 
     @property
     def n_modes(self) -> int:
@@ -117,8 +139,19 @@ def _plane_masks(model: FEModel):
     return ins, outs
 
 
+def _translations(model: FEModel) -> np.ndarray:
+    """(n_dof, 3): free-DOF vectors of unit rigid translations along X, Y, Z."""
+    R = np.zeros((model.n_dof, 3))
+    for d in range(3):
+        idx = model.dof_map[:, d]
+        R[idx[idx >= 0], d] = 1.0
+    return R
+
+
+@_threads.limited
 def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
-                   sigma: float | None = None, tol: float = 1e-8) -> ModalResult:
+                   sigma: float | None = None, tol: float = 1e-8,
+                   error_estimate: bool = False) -> ModalResult:
     """Lowest ``n_modes`` natural modes of ``model``.
 
     Parameters
@@ -134,6 +167,12 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     tol : float
         Maximal accepted backward error of an eigenpair; above it a
         :class:`~casbeam.errors.ConvergenceError` is raised.
+    error_estimate : bool
+        Also estimate the discretisation error of every frequency
+        (:attr:`ModalResult.frequency_error`, Hz): the model is rebuilt on its static
+        solution with twice the elements and ``|f_h - f_h/2| 2^p / (2^p - 1)`` with
+        ``p =`` :data:`RICHARDSON_RATE` is the error of this mesh.  Needs a model from
+        :func:`casbeam.build_fe_model` with a uniform mesh (about 3x the cost).
 
     Returns
     -------
@@ -148,6 +187,15 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     >>> res = modal_analysis(build_fe_model_from_geometry(rod, xyz), n_modes=2)
     >>> round(float(res.frequencies_hz[0]), 3)    # 1.8751^2 sqrt(EI/rhoA)/(2 pi)
     7.123
+
+    With an error estimate (paper rod, 10 elements):
+
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> r = modal_analysis(casbeam.build_fe_model(sol), 4, error_estimate=True)
+    >>> (r.frequency_error / r.frequencies_hz).round(3)    # relative: the 1st in-plane 1.4 %
+    array([0.001, 0.014, 0.002, 0.001])
     """
     if not isinstance(model, FEModel):
         raise TypeError(f"model must be an FEModel, got {type(model).__name__}")
@@ -159,54 +207,116 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
                          "free DOFs)")
     if method not in ("auto", "dense", "sparse"):
         raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
-    tol = _v.positive("tol", tol)
+    tol = _v.real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
     if sigma is not None:
         sigma = _v.real_scalar("sigma", sigma)
+    if not isinstance(error_estimate, (bool, np.bool_)):
+        raise TypeError(f"error_estimate must be True or False, got {error_estimate!r}")
     if method == "auto":
         method = "dense" if n <= DENSE_MAX_DOF else "sparse"
     if method == "sparse" and n_modes >= n:
         raise ValueError(f"n_modes = {n_modes} must be < n_dof = {n} on the sparse path; "
                          "use method='dense'")
-    K, M = model.K, model.M
     if method == "dense":
-        # symmetric Jacobi scaling: same eigenvalues, but the graded matrix (axial stiffness
-        # ~1e6 x bending for slender rods) loses much less relative accuracy in LAPACK
-        dg = K.diagonal() + M.diagonal() * max(float(np.mean(K.diagonal() / M.diagonal())), 0)
-        sc = 1.0 / np.sqrt(np.where(dg > 0, dg, 1.0))
-        Kd = K.toarray() * sc[:, None] * sc[None, :]
-        Md = M.toarray() * sc[:, None] * sc[None, :]
-        try:
-            lam, phi = sla.eigh(Kd, Md, subset_by_index=(0, n_modes - 1))
-            phi = phi * sc[:, None]
-        except np.linalg.LinAlgError as exc:
-            raise ConvergenceError(f"dense eigensolver failed: {exc}",
-                                   hint="check that M is positive definite (free DOFs "
-                                        "without mass?)") from exc
+        res = _dense_modes(model, int(n_modes), tol)
     else:
-        if sigma is None:
-            # a shift just below zero keeps K - sigma M definite (rigid-body modes allowed)
-            # while leaving the lowest eigenvalues well separated after the inversion
-            sigma = -1.0
-        try:
-            # tol 1e-10 on the shifted-inverted problem: the Rayleigh quotients below make the
-            # eigenvalues accurate to ~tol^2 and the backward error is checked independently
-            lam, phi = spla.eigsh(K.tocsc(), k=n_modes, M=M.tocsr(), sigma=float(sigma),
-                                  which="LM", mode="normal", tol=1e-10)
-        except (spla.ArpackNoConvergence, RuntimeError) as exc:
-            raise ConvergenceError(f"sparse shift-invert eigsh failed: {exc}",
-                                   hint="try method='dense' or another sigma") from exc
-        order = np.argsort(lam)
-        lam, phi = lam[order], phi[:, order]
+        res = _sparse_modes(model, int(n_modes), tol, sigma)
+    if error_estimate:
+        res = dataclasses.replace(res, frequency_error=_frequency_error(model, res))
+    return res
+
+
+def _check_backward_error(rel, tol):
+    bad = rel > tol
+    if np.any(bad):
+        raise ConvergenceError(
+            f"eigen backward error of mode(s) {np.flatnonzero(bad).tolist()} is "
+            f"{rel[bad].max():.2e} > tol={tol:.1e}", residual=float(rel.max()),
+            hint="use method='dense' or another shift sigma")
+
+
+def _finish(model, lam, phi, Kphi, Mphi, rel, planes_frac, method):
+    lam_c = np.where(lam < 0, 0.0, lam)
+    if np.any(lam < -1e-6 * max(float(np.max(np.abs(lam))), 1.0)):
+        warnings.warn("negative eigenvalues: K is not positive semi-definite (unstable "
+                      "prestressed state?)", InaccurateSolutionWarning, stacklevel=4)
+    omega = np.sqrt(lam_c)
+    frac = planes_frac
+    planes = np.where(frac >= 0.5, "in-plane", "out-of-plane")
+    part = Mphi.T @ _translations(model)
+    arrays = {"frequencies_hz": omega / (2 * np.pi), "omega": omega, "eigenvalues": lam,
+              "mode_shapes": phi, "planes": planes, "inplane_fraction": frac,
+              "participation": part, "effective_mass": part**2, "residual": rel}
+    for a in arrays.values():
+        a.setflags(write=False)
+    return ModalResult(**arrays, method=method, model=model)
+
+
+def _dense_modes(model, n_modes, tol):
+    """Dense LAPACK path on the model's dense matrices (no sparse indexing afterwards)."""
+    if model._dense is not None:
+        Kd, Md = model._dense
+    else:
+        Kd, Md = model.K.toarray(), model.M.toarray()
+    dk, dm = np.diagonal(Kd), np.diagonal(Md)
+    # symmetric Jacobi scaling: same eigenvalues, but the graded matrix (axial stiffness
+    # ~1e6 x bending for slender rods) loses much less relative accuracy in LAPACK
+    dg = dk + dm * max(float(np.mean(dk / dm)), 0)
+    sc = 1.0 / np.sqrt(np.where(dg > 0, dg, 1.0))
+    S = sc[:, None] * sc[None, :]
+    try:
+        lam, phi = sla.eigh(Kd * S, Md * S, subset_by_index=(0, n_modes - 1),
+                            check_finite=False)
+    except np.linalg.LinAlgError as exc:
+        raise ConvergenceError(f"dense eigensolver failed: {exc}",
+                               hint="check that M is positive definite (free DOFs "
+                                    "without mass?)") from exc
+    phi = phi * sc[:, None]
+    return _post(model, Kd, Md, lam, phi, tol, "dense")
+
+
+def _sparse_modes(model, n_modes, tol, sigma):
+    K, M = model.K, model.M
+    if sigma is None:
+        # a shift just below zero keeps K - sigma M definite (rigid-body modes allowed)
+        # while leaving the lowest eigenvalues well separated after the inversion
+        sigma = -1.0
+    try:
+        # tol 1e-10 on the shifted-inverted problem: the Rayleigh quotients below make the
+        # eigenvalues accurate to ~tol^2 and the backward error is checked independently
+        lam, phi = spla.eigsh(K.tocsc(), k=n_modes, M=M.tocsr(), sigma=float(sigma),
+                              which="LM", mode="normal", tol=1e-10)
+    except (spla.ArpackNoConvergence, RuntimeError) as exc:
+        raise ConvergenceError(f"sparse shift-invert eigsh failed: {exc}",
+                               hint="try method='dense' or another sigma") from exc
+    order = np.argsort(lam)
+    return _post(model, K, M, lam[order], phi[:, order], tol, "sparse")
+
+
+def _post(model, K, M, lam, phi, tol, method):
+    """Normalise, Rayleigh quotients, degenerate pairs, signs, backward error, planes.
+
+    ``K, M`` are dense arrays (dense path) or the CSR matrices (sparse path); the plane
+    split uses the mass matrix restricted to the in-plane DOFs, extracted once.
+    """
+    dense = isinstance(K, np.ndarray)
+    Mphi = M @ phi
     # mass-normalise explicitly (do not rely on the solver's normalisation)
-    mm = np.einsum("ij,ij->j", phi, M @ phi)
+    mm = np.einsum("ij,ij->j", phi, Mphi)
     phi = phi / np.sqrt(mm)[None, :]
-    # Rayleigh quotients with the sparse matrices: the eigenvalue error is quadratic in the
-    # vector error, and a slender rod's pencil is so graded (axial vs bending stiffness) that
-    # LAPACK's normwise-stable eigenvalues drift by ~1e-6 relative while its vectors do not
+    # Rayleigh quotients with the assembled matrices: the eigenvalue error is quadratic in
+    # the vector error, and a slender rod's pencil is so graded (axial vs bending stiffness)
+    # that LAPACK's normwise-stable eigenvalues drift by ~1e-6 relative while its vectors
+    # do not
     lam = np.einsum("ij,ij->j", phi, K @ phi)
     order = np.argsort(lam)
     lam, phi = lam[order], phi[:, order]
-    phi = _split_degenerate(model, lam, phi)
+    ins, outs = _plane_masks(model)
+    if dense:
+        Min, Mout = M[np.ix_(ins, ins)], M[np.ix_(outs, outs)]
+    else:
+        Min, Mout = M[ins][:, ins], M[outs][:, outs]
+    phi = _split_degenerate(lam, phi, ins, Min)
     # sign convention: largest component positive, for reproducible shapes
     imax = np.argmax(np.abs(phi), axis=0)
     phi = phi * np.sign(phi[imax, np.arange(phi.shape[1])])[None, :]
@@ -214,35 +324,32 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     Mphi = M @ phi
     # normwise backward error (Higham): the eigenpair is exact for a perturbation of K, M of
     # this relative size, independent of the huge axial/bending stiffness ratio
-    nK = float(abs(K).sum(axis=0).max())
-    nM = float(abs(M).sum(axis=0).max())
+    if dense:
+        nK = float(np.abs(K).sum(axis=0).max())
+        nM = float(np.abs(M).sum(axis=0).max())
+    else:
+        nK = float(abs(K).sum(axis=0).max())
+        nM = float(abs(M).sum(axis=0).max())
     res = np.linalg.norm(Kphi - Mphi * lam[None, :], axis=0)
     rel = res / ((nK + np.abs(lam) * nM) * np.linalg.norm(phi, axis=0))
-    bad = rel > tol
-    if np.any(bad):
-        raise ConvergenceError(
-            f"eigen backward error of mode(s) {np.flatnonzero(bad).tolist()} is "
-            f"{rel[bad].max():.2e} > tol={tol:.1e}", residual=float(rel.max()),
-            hint="use method='dense' or another shift sigma")
-    lam_c = np.where(lam < 0, 0.0, lam)
-    if np.any(lam < -1e-6 * max(float(np.max(np.abs(lam))), 1.0)):
-        warnings.warn("negative eigenvalues: K is not positive semi-definite (unstable "
-                      "prestressed state?)", InaccurateSolutionWarning, stacklevel=2)
-    omega = np.sqrt(lam_c)
-    ins, outs = _plane_masks(model)
-    e_in = np.einsum("ij,ij->j", phi[ins], (M[ins][:, ins] @ phi[ins]))
-    e_out = np.einsum("ij,ij->j", phi[outs], (M[outs][:, outs] @ phi[outs]))
+    _check_backward_error(rel, tol)
+    e_in = np.einsum("ij,ij->j", phi[ins], Min @ phi[ins])
+    e_out = np.einsum("ij,ij->j", phi[outs], Mout @ phi[outs])
     frac = e_in / np.maximum(e_in + e_out, 1e-300)
-    planes = np.where(frac >= 0.5, "in-plane", "out-of-plane")
-    R = np.stack([model.translation_vector(np.eye(3)[d]) for d in range(3)], axis=1)
-    part = Mphi.T @ R
-    arrays = {"frequencies_hz": omega / (2 * np.pi), "omega": omega, "eigenvalues": lam,
-                  "mode_shapes": phi, "planes": planes, "inplane_fraction": frac,
-                  "participation": part,
-                  "effective_mass": part**2, "residual": rel}
-    for a in arrays.values():
-        a.setflags(write=False)
-    return ModalResult(**arrays, method=method, model=model)
+    return _finish(model, lam, phi, Kphi, Mphi, rel, frac, method)
+
+
+def _frequency_error(model, res) -> np.ndarray:
+    """Richardson estimate [Hz] of the discretisation error of ``res``'s frequencies."""
+    from .fem._accuracy import refined  # noqa: PLC0415
+
+    fine = refined(model, 2)
+    k = res.n_modes
+    f2 = modal_analysis(fine, min(k, fine.n_dof)).frequencies_hz
+    q = 2.0**RICHARDSON_RATE
+    err = np.abs(res.frequencies_hz - f2) * q / (q - 1.0)
+    err.setflags(write=False)
+    return err
 
 
 def mac(phi_a, phi_b, M=None) -> np.ndarray | float:
@@ -293,8 +400,8 @@ def mac(phi_a, phi_b, M=None) -> np.ndarray | float:
     return float(out[0, 0]) if vec else out
 
 
-@dataclass(frozen=True)
-class ModeTracks:
+@dataclass(frozen=True, repr=False)
+class ModeTracks(SummaryMixin):
     """Modes followed through a sweep.
 
     Attributes
@@ -327,7 +434,12 @@ class ModeTracks:
     index: np.ndarray
     mac: np.ndarray
 
+    def _summary(self):
+        return [("n_steps", self.frequencies_hz.shape[0]),
+                ("n_branches", self.frequencies_hz.shape[1]), ("min_mac", float(self.mac.min()))]
 
+
+@_threads.limited
 def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> ModeTracks:
     """Follow modes through a parameter sweep by MAC (continuous branches through crossings).
 
@@ -386,19 +498,20 @@ def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> Mod
     return ModeTracks(frequencies_hz=freqs, planes=planes, index=idx, mac=macs)
 
 
-def _split_degenerate(model, lam, phi, rtol=1e-7):
+def _split_degenerate(lam, phi, ins, Min, rtol=1e-7):
     """Within clusters of (numerically) equal eigenvalues pick the basis that separates planes.
 
     A straight rod has exactly repeated XY/XZ frequencies and the solver returns an
     arbitrary mix of the two; diagonalising the in-plane kinetic energy inside the
-    cluster's M-orthonormal basis gives pure in-plane / out-of-plane shapes.
+    cluster's M-orthonormal basis gives pure in-plane / out-of-plane shapes.  ``Min`` is
+    the mass matrix restricted to the in-plane DOFs ``ins`` (dense or sparse).
     """
-    ins, _ = _plane_masks(model)
-    M = model.M
-    Min = M[ins][:, ins]
-    phi = phi.copy()
     n = lam.size
     scale = max(float(np.max(np.abs(lam))), 1e-300)
+    close = np.abs(np.diff(lam)) <= rtol * np.maximum(np.abs(lam[:-1]), 1e-12 * scale)
+    if not np.any(close):
+        return phi
+    phi = phi.copy()
     i = 0
     while i < n:
         j = i + 1

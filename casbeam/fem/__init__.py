@@ -33,7 +33,7 @@ cancellation, unlike finite differences).
 
 Mesh accuracy: ``build_fe_model(static, n_elements="auto", frequency_rtol=...)`` doubles
 the mesh until the Richardson estimate of the lowest frequencies' relative error meets the
-tolerance (:attr:`FEModel.frequency_error`); a fixed mesh whose elements span too much of
+tolerance (:attr:`FEModel.relative_frequency_error`); a fixed mesh whose elements span too much of
 the static shape's rotation warns (:data:`MAX_ELEMENT_TURN`).
 
 The subpackage: ``_elements`` (element matrices, frames, scatter), ``_model``

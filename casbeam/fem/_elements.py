@@ -38,17 +38,23 @@ def gauss(n: int):
     return xi, w
 
 
+def _cross(a, b):
+    # componentwise (np.cross costs ~20 us of axis handling per call on these small arrays)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def frames(coords, orientation):
     """Element lengths and frames R (ne, 3, 3), columns e1 (axis), e2, e3; complex-safe."""
     d = coords[1:] - coords[:-1]
     L = np.sqrt(np.sum(d * d, axis=1))
     e1 = d / L[:, None]
-    v = np.broadcast_to(orientation, e1.shape)
-    e2 = np.cross(v, e1)
+    e2 = _cross(np.broadcast_to(orientation, e1.shape), e1)
     n2 = np.sqrt(np.sum(e2 * e2, axis=1))
     with np.errstate(invalid="ignore", divide="ignore"):  # parallel case is reported by caller
         e2 = e2 / n2[:, None]
-    e3 = np.cross(e1, e2)
+    e3 = _cross(e1, e2)
     R = np.stack([e1, e2, e3], axis=2)
     return R, L, n2
 

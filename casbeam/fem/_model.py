@@ -101,7 +101,7 @@ class FEModel(SummaryMixin):
         Gauss points per element.
     static : object or None
         The ElasticaSolution the model was built on (None for a purely geometric model).
-    frequency_error : ndarray (k,) or None
+    relative_frequency_error : ndarray (k,) or None
         With ``build_fe_model(n_elements="auto")``: the Richardson estimate of the relative
         error of the lowest ``k`` frequencies of this mesh [-]; None otherwise.
 
@@ -136,7 +136,7 @@ class FEModel(SummaryMixin):
     prestress: bool
     n_gauss: int
     static: Any = field(default=None, repr=False)
-    frequency_error: np.ndarray | None = None
+    relative_frequency_error: np.ndarray | None = None
     _ground_is_anchor: bool = field(default=False, repr=False)
     _gauss_forces: np.ndarray | None = field(default=None, repr=False)
     _internal_forces: Callable | None = field(default=None, repr=False)
@@ -485,7 +485,7 @@ def build_fe_model(
         mesh by mesh doubling from 10 elements until the Richardson estimate (two meshes,
         the elements' measured h^4 rate) of the relative error of the lowest
         ``n_modes_checked`` frequencies is at most ``frequency_rtol``; the estimate is
-        stored in :attr:`FEModel.frequency_error`.
+        stored in :attr:`FEModel.relative_frequency_error`.
     tip_mass : float, optional
         Dynamic tip mass [kg]; default ``static.tip_mass``.
     prestress : bool
@@ -534,7 +534,7 @@ def build_fe_model(
     >>> model.n_dof                    # 10 elements x 6 DOFs, root clamped
     60
     >>> auto = casbeam.build_fe_model(sol, n_elements="auto", frequency_rtol=1e-4)
-    >>> bool(auto.frequency_error.max() <= 1e-4), auto.n_elements >= 10
+    >>> bool(auto.relative_frequency_error.max() <= 1e-4), auto.n_elements >= 10
     (True, True)
     """
     for attr in ("beam", "evaluate", "converged"):

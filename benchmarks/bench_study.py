@@ -1,0 +1,348 @@
+"""Cost of one study point, stage by stage: the old code path vs this one vs a minimal floor.
+
+A *study point* (issue 13) is what :func:`casbeam.parameter_study` does per parameter value:
+a warm static solve, the FE assembly on the deformed shape (10 elements), 10 modes with all
+post-processing, and the exact tension sensitivities of all 10 frequencies.  Each stage is
+timed here through the public API (so the same script measures an older checkout, run in a
+subprocess with ``--old REV``) and against a *floor*: a minimal implementation of the same
+physics written below (dense assembly, Gauss-integrated taper, dense ``eigh``, complex-step
+dK, eigenvalue derivatives) that shares no code with casbeam and is checked to agree with it.
+
+Also: the 10,000-element model (assembly, eigen, sensitivities), the overhead of the
+``_threads.limited`` decorator, and a 100-point study serial / 2 processes / dask LocalCluster
+with the default chunking.
+
+Usage: python benchmarks/bench_study.py [--quick] [--old REV]
+Writes benchmarks/results/bench_study.json and bench_study.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg as sla
+
+HERE = Path(__file__).resolve().parent
+
+
+# ------------------------------------------------------------------ floor (shares no casbeam code)
+def _floor_matrices(X, s, d_root, d_tip, L, E, rho, nu, m_tip, k_c, ground):
+    """Dense K, M (clamped root) of straight 3D Hermite/linear beam elements on nodes X."""
+    xg, wg = np.polynomial.legendre.leggauss(5)
+    xg, wg = 0.5 * (xg + 1), 0.5 * wg
+    ne = X.shape[0] - 1
+    dt = np.result_type(X, E, d_root, complex if np.iscomplexobj(ground) else float)
+    n = 6 * (ne + 1)
+    K = np.zeros((n, n), dt)
+    M = np.zeros((n, n), dt)
+    G = E / (2 * (1 + nu))
+    for e in range(ne):
+        d = X[e + 1] - X[e]
+        Le = np.sqrt(d @ d)
+        e1 = d / Le
+        e2 = np.cross([0.0, 0.0, 1.0], e1)
+        e2 = e2 / np.sqrt(e2 @ e2)
+        e3 = np.cross(e1, e2)
+        R = np.stack([e1, e2, e3], axis=1)
+        ke = np.zeros((12, 12), dt)
+        me = np.zeros((12, 12), dt)
+        for x, w in zip(xg, wg):
+            sg = s[e] + x * (s[e + 1] - s[e])
+            D = d_root + (d_tip - d_root) * sg / L
+            A, I, J = np.pi * D**2 / 4, np.pi * D**4 / 64, np.pi * D**4 / 32
+            N = np.array([1 - x, x])
+            dN = np.array([-1, 1]) / Le
+            H = np.array([1 - 3 * x**2 + 2 * x**3, Le * (x - 2 * x**2 + x**3),
+                          3 * x**2 - 2 * x**3, Le * (x**3 - x**2)])
+            ddH = np.array([(12 * x - 6) / Le**2, (6 * x - 4) / Le, (6 - 12 * x) / Le**2,
+                            (6 * x - 2) / Le])
+            rows = {}
+            for name, idx, vals in (("ax", (0, 6), dN), ("tor", (3, 9), dN),
+                                    ("b2", (1, 5, 7, 11), ddH),
+                                    ("b3", (2, 4, 8, 10), ddH * np.array([1, -1, 1, -1])),
+                                    ("u1", (0, 6), N), ("t1", (3, 9), N),
+                                    ("u2", (1, 5, 7, 11), H),
+                                    ("u3", (2, 4, 8, 10), H * np.array([1, -1, 1, -1]))):
+                b = np.zeros(12, dt)
+                b[list(idx)] = vals
+                rows[name] = b
+            wL = w * Le
+            for nm, c in (("ax", E * A), ("tor", G * J), ("b2", E * I), ("b3", E * I)):
+                ke += wL * c * np.outer(rows[nm], rows[nm])
+            for nm, c in (("u1", rho * A), ("u2", rho * A), ("u3", rho * A), ("t1", rho * J)):
+                me += wL * c * np.outer(rows[nm], rows[nm])
+        T = np.kron(np.eye(4), R)
+        sl = slice(6 * e, 6 * e + 12)
+        K[sl, sl] += T @ ke @ T.T
+        M[sl, sl] += T @ me @ T.T
+    t = slice(6 * ne, 6 * ne + 3)
+    M[t, t] += m_tip * np.eye(3)
+    dg = ground - X[-1]
+    eg = dg / np.sqrt(dg @ dg)
+    K[t, t] += k_c * np.outer(eg, eg)
+    return K[6:, 6:], M[6:, 6:]
+
+
+def _floor_point(beam, X, s, dX, m_tip, k_c, ground):
+    """Floor study point after the statics: assemble, eigh, complex-step dK/dT, d lambda."""
+    args = (beam.d_root, beam.d_tip, beam.length, beam.E, beam.rho, beam.nu, m_tip, k_c, ground)
+    K, M = _floor_matrices(X, s, *args)
+    lam, phi = sla.eigh(K, M, subset_by_index=(0, 9))
+    h = 1e-30
+    Kc, Mc = _floor_matrices(X + 1j * h * dX, s, *args)
+    dK, dM = Kc.imag / h, Mc.imag / h
+    dlam = np.einsum("ij,ij->j", phi, dK @ phi) - lam * np.einsum("ij,ij->j", phi, dM @ phi)
+    return lam, dlam
+
+
+# ------------------------------------------------------------------ timing helpers
+def _median(fn, repeat=7, min_time=0.05):
+    fn()
+    n = 1
+    while True:
+        t = time.process_time()
+        for _ in range(n):
+            fn()
+        if time.process_time() - t >= min_time or n >= 4096:
+            break
+        n *= 2
+    out = []
+    for _ in range(repeat):
+        t = time.process_time()
+        for _ in range(n):
+            fn()
+        out.append((time.process_time() - t) / n)
+    return float(np.median(out))
+
+
+def _forget(st):
+    # benchmark only: drop the static derivative caches so every call pays for it
+    getattr(st, "_cache", {}).clear()
+    impl = getattr(st, "_impl", None)
+    if impl is not None and hasattr(impl, "_dw"):
+        if isinstance(impl._dw, dict):
+            impl._dw.clear()
+        else:
+            impl._dw = None
+    if impl is not None and hasattr(impl, "_fac"):
+        impl._fac = None
+    for name in ("_deriv_cache", "_derivative_cache"):
+        c = getattr(st, name, None)
+        if isinstance(c, dict):
+            c.clear()
+
+
+def _static_derivative(st, s):
+    if hasattr(type(st), "derivative_at"):
+        return st.derivative_at("tension", s)
+    return st.sensitivity("tension").evaluate(s)
+
+
+def measure(quick: bool) -> dict:
+    """Stage times [s] of the casbeam found on sys.path (CPU time, 1 BLAS thread)."""
+    import casbeam as cb
+    from casbeam import paper
+
+    beam, cable = paper.TABLE1_BEAM, paper.cable(2)
+    base = cb.solve_elastica(beam, cable=cable, tip_mass=paper.TIP_MASS)
+    cab2 = cable.replace(tension=cable.tension + 0.01)
+
+    def warm():
+        return cb.solve_elastica(beam, cable=cab2, tip_mass=paper.TIP_MASS, initial=base)
+
+    st = warm()
+    model = cb.build_fe_model(st)
+    modal = cb.modal_analysis(model, 10)
+    s_nodes = np.asarray(model.s_nodes)
+    out = {"casbeam": cb.__file__}
+    out["warm_static"] = _median(warm)
+    out["fe_assembly"] = _median(lambda: cb.build_fe_model(st))
+    out["eigen"] = _median(lambda: cb.modal_analysis(model, 10))
+
+    def sens():
+        _forget(st)
+        return cb.frequency_sensitivity(st, "tension", modal=modal)
+
+    out["sensitivities"] = _median(sens)
+
+    def deriv():
+        _forget(st)
+        return _static_derivative(st, s_nodes)
+
+    out["static_derivative"] = _median(deriv)
+
+    def point():
+        s2 = warm()
+        m2 = cb.modal_analysis(cb.build_fe_model(s2), 10)
+        return cb.frequency_sensitivity(s2, "tension", modal=m2)
+
+    out["whole_point"] = _median(point)
+    d = sens()
+    out["frequencies_hz"] = modal.frequencies_hz.tolist()
+    out["dfdT"] = np.asarray(d.dfdp).tolist()
+    # large model: one run each (seconds), linear memory is checked in bench_modal
+    n_big = 2000 if quick else 10000
+    t = time.process_time()
+    big = cb.build_fe_model(st, n_elements=n_big)
+    out["big_assembly"] = time.process_time() - t
+    t = time.process_time()
+    bm = cb.modal_analysis(big, 10)
+    out["big_eigen"] = time.process_time() - t
+    _forget(st)
+    t = time.process_time()
+    cb.frequency_sensitivity(st, "tension", modal=bm)
+    out["big_sensitivities"] = time.process_time() - t
+    out["big_elements"] = n_big
+    # the floor, on the same static shape and derivative
+    ev = st.evaluate(s_nodes)
+    X = np.c_[ev.x, ev.y, np.zeros(s_nodes.size)]
+    dv = st.sensitivity("tension").evaluate(s_nodes)
+    dX = np.c_[dv.x, dv.y, np.zeros(s_nodes.size)]
+    ground = np.array([*cable.anchor, 0.0])
+    fl = (beam, X, s_nodes, dX, paper.TIP_MASS, cable.stiffness, ground)
+    lam_f, dlam_f = _floor_point(*fl)
+    out["floor_freq_rel_dev"] = float(np.max(np.abs(np.sqrt(lam_f) / (2 * np.pi)
+                                                    / modal.frequencies_hz - 1)))
+    out["floor_dlam_rel_dev"] = float(np.max(np.abs(dlam_f - d.dlambda))
+                                      / np.max(np.abs(d.dlambda)))
+    args = fl[2:]
+    out["floor_fe_assembly"] = _median(lambda: _floor_matrices(
+        X, s_nodes, beam.d_root, beam.d_tip, beam.length, beam.E, beam.rho, beam.nu,
+        paper.TIP_MASS, cable.stiffness, ground))
+    K, M = _floor_matrices(X, s_nodes, beam.d_root, beam.d_tip, beam.length, beam.E,
+                           beam.rho, beam.nu, paper.TIP_MASS, cable.stiffness, ground)
+    out["floor_eigen"] = _median(lambda: sla.eigh(K, M, subset_by_index=(0, 9)))
+    out["floor_point_after_statics"] = _median(lambda: _floor_point(*fl))
+    out["floor_sensitivities"] = out["floor_point_after_statics"] - out["floor_fe_assembly"] \
+        - out["floor_eigen"]
+    # kernel floor of the static derivative: a prefactored solve of the static Jacobian's
+    # size and the interpolation to the nodes (what any exact IFT derivative must do)
+    n_unk = int(st.stats.get("n_unknowns", 196))
+    A = np.random.default_rng(0).standard_normal((n_unk, n_unk)) + n_unk * np.eye(n_unk)
+    lu = sla.lu_factor(A)
+    E = np.random.default_rng(1).standard_normal((s_nodes.size * 4, n_unk))
+    b = np.ones(n_unk)
+    out["floor_static_derivative"] = _median(lambda: E @ sla.lu_solve(lu, b))
+    out["floor_warm_static"] = float("nan")
+    out["floor_whole_point"] = out["floor_point_after_statics"] + out["floor_static_derivative"]
+    # decorator overhead: a limited no-op vs the bare call
+    try:
+        from casbeam import _threads
+
+        f = _threads.limited(lambda: None)
+        out["limited_overhead"] = _median(f) - _median(lambda: None)
+    except (ImportError, AttributeError):
+        out["limited_overhead"] = float("nan")
+    del args
+    return out
+
+
+def study_scaling(quick: bool) -> dict:
+    """100-point tension study: serial, 2 processes, dask LocalCluster (default chunking)."""
+    import casbeam as cb
+    from casbeam import paper
+
+    P = np.linspace(0.0, 6.0, 40 if quick else 100)
+    kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+    t0 = time.perf_counter()
+    ser = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw)
+    out = {"points": int(P.size), "serial_s": time.perf_counter() - t0}
+    with ProcessPoolExecutor(2) as ex:
+        cb.tension_sweep(paper.TABLE1_BEAM, P[:4], **kw, executor=ex)  # start the workers
+        t0 = time.perf_counter()
+        par = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex)
+        out["processes2_s"] = time.perf_counter() - t0
+    out["processes2_identical"] = bool(np.array_equal(ser.frequencies_hz, par.frequencies_hz))
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        return out
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as lc, Client(lc) as client:
+        ex = client.get_executor()
+        cb.tension_sweep(paper.TABLE1_BEAM, P[:4], **kw, executor=ex)
+        t0 = time.perf_counter()
+        dk = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex)
+        out["dask2_s"] = time.perf_counter() - t0
+    out["dask2_identical"] = bool(np.array_equal(ser.frequencies_hz, dk.frequencies_hz))
+    return out
+
+
+STAGES = [("warm static solve", "warm_static"), ("FE assembly (10 el.)", "fe_assembly"),
+          ("eigen-solve + post-processing", "eigen"),
+          ("10 frequency sensitivities (tension)", "sensitivities"),
+          ("static derivative at the FE nodes", "static_derivative"),
+          ("whole study point", "whole_point")]
+
+
+def _old(rev: str, quick: bool) -> dict:
+    tree = Path(f"/tmp/casbeam_bench_{rev}")
+    if not tree.exists():
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], check=True,
+                       cwd=HERE.parent, capture_output=True)
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
+    cmd = [sys.executable, str(HERE / "bench_study.py"), "--measure-only"] + (
+        ["--quick"] if quick else [])
+    res = subprocess.run(cmd, env=env, cwd=str(tree), check=True, capture_output=True,
+                         text=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main(quick: bool, old: str | None):
+    from _common import plot, table, write_json
+
+    new = measure(quick)
+    ref = _old(old, quick) if old else None
+    rows = []
+    for label, key in STAGES:
+        fl = new.get(f"floor_{key}", float("nan"))
+        o = ref[key] if ref else float("nan")
+        rows.append((label, f"{1e3 * o:.3f}", f"{1e3 * new[key]:.3f}", f"{1e3 * fl:.3f}",
+                     f"{o / new[key]:.2f}", f"{new[key] / fl:.2f}"))
+    print(table(rows, ["stage", "old ms", "new ms", "floor ms", "old/new", "new/floor"]))
+    big = [("assembly", "big_assembly"), ("eigen", "big_eigen"),
+           ("sensitivities", "big_sensitivities")]
+    print(f"\n{new['big_elements']} elements [s]:")
+    print(table([(lbl, f"{ref[k] if ref else float('nan'):.3f}", f"{new[k]:.3f}")
+                 for lbl, k in big], ["stage", "old s", "new s"]))
+    if ref:
+        fr = np.max(np.abs(np.array(new["frequencies_hz"]) / ref["frequencies_hz"] - 1))
+        dr = np.max(np.abs(np.array(new["dfdT"]) - ref["dfdT"])) / np.max(np.abs(ref["dfdT"]))
+        print(f"\nnew vs old: frequencies {fr:.1e}, df/dT {dr:.1e} (max relative)")
+        new["old_vs_new_freq"], new["old_vs_new_dfdT"] = float(fr), float(dr)
+    print(f"floor vs casbeam: frequencies {new['floor_freq_rel_dev']:.1e}, d lambda "
+          f"{new['floor_dlam_rel_dev']:.1e}")
+    print(f"_threads.limited overhead per call: {1e6 * new['limited_overhead']:.1f} us")
+    sc = study_scaling(quick)
+    print(f"\n{sc['points']}-point tension study [s]: serial {sc['serial_s']:.2f}, 2 processes "
+          f"{sc['processes2_s']:.2f} (identical {sc['processes2_identical']})"
+          + (f", dask 2 workers {sc['dask2_s']:.2f} (identical {sc['dask2_identical']})"
+             if "dask2_s" in sc else ""))
+    path = write_json("bench_study", {"new": new, "old": ref, "old_rev": old, "study": sc})
+    print(f"wrote {path}")
+    series = {f"{lbl}": new[k] * 1e3 for lbl, k in STAGES}
+    fig = plot("bench_study", series, xlabel="", ylabel="CPU time [ms] (this code)",
+               kind="bar", logy=True, title="one study point, by stage (paper rod, 10 el.)")
+    print(f"wrote {fig}")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--old", default=None, help="git revision to compare against")
+    ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if a.measure_only:
+        print(json.dumps(measure(a.quick), default=float))
+    else:
+        sys.path.insert(0, str(HERE))
+        main(a.quick, a.old)
