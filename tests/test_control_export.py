@@ -210,8 +210,10 @@ def test_discretised_paper_controller_keeps_the_sampled_loop_stable(paper_design
         Kd = cb.discretize_controller(res, 1e-3, method)
         assert Kd.n_residualized == 1
         assert _sampled_loop_radius(prob, Kd) < 1.0
-        # residualising keeps the static gain exactly (x_fast' = 0), to round-off 1e-9
-        np.testing.assert_allclose(Kd.dc_gain(), cb.dcgain(res.controller), rtol=1e-9)
+        # residualising keeps the static gain exactly (x_fast' = 0); the round-off is that of
+        # the Schur/Sylvester split of poles 2e5 and ~1e2 rad/s apart and of (I - Ad)^-1
+        # (measured 4e-9 relative), so 1e-7
+        np.testing.assert_allclose(Kd.dc_gain(), cb.dcgain(res.controller), rtol=1e-7)
     # kept and ZOH-sampled, that mode destabilises the 1 kHz loop (radius 1.004): the reason
     # residualising is the default; the user is warned
     with pytest.warns(CasbeamWarning, match="Nyquist"):

@@ -9,6 +9,7 @@ import numpy as np
 from scipy import signal as _sig
 
 from .. import _validate as _v
+from .._display import SummaryMixin
 from ._linalg import _count, _uniform_time
 
 __all__ = [
@@ -20,8 +21,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
-class Disturbance:
+@dataclass(frozen=True, eq=False, repr=False)
+class Disturbance(SummaryMixin):
     """A tip disturbance: an impulse, or a sampled force time series.
 
     Attributes
@@ -54,6 +55,14 @@ class Disturbance:
     t: np.ndarray | None = None
     values: np.ndarray | None = None
     directions: tuple = ()
+
+    def _summary(self):
+        if self.kind == "impulse":
+            return [("kind", "impulse"), ("direction", self.direction),
+                    ("magnitude [N s]", self.magnitude)]
+        return [("kind", "series"), ("directions", self.directions),
+                ("t_end [s]", float(self.t[-1])),
+                ("RMS [N]", np.sqrt(np.mean(self.values**2, axis=0)))]
 
 
 def impulse_disturbance(direction: str = "y", magnitude: float = 1.0) -> Disturbance:

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, field, is_dataclass
 
 import numpy as np
 
+from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import CasbeamWarning
@@ -198,6 +199,7 @@ class StoredController(SummaryMixin):
 
 
 # ---------------------------------------------------------------------------- public
+@_threads.limited
 def discretize_controller(K, dt: float, method: str = "zoh", *,
                           fast_modes: str = "residualize") -> DiscreteController:
     """Discrete controller for a real-time loop at sample time ``dt`` [s].

@@ -57,6 +57,7 @@ def settling_time(t, y, band: float = 0.02) -> float:
     return float(t[out[-1]])
 
 
+@_threads.limited
 def h2_norm(sys) -> float:
     """H2 norm of a stable strictly proper system (controllability Gramian).
 
@@ -78,8 +79,8 @@ def h2_norm(sys) -> float:
     return float(np.sqrt(max(np.trace(C @ Pg @ C.T), 0.0)))
 
 
-@dataclass(frozen=True)
-class ResponseMetrics:
+@dataclass(frozen=True, repr=False)
+class ResponseMetrics(SummaryMixin):
     """Numbers that summarise a closed-loop design (all SI).
 
     Attributes
@@ -143,10 +144,18 @@ class ResponseMetrics:
     stable: bool
 
     def as_dict(self) -> dict:
+        """Plain ``{name: float or bool}`` of every metric."""
         return {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
                 for k, v in self.__dict__.items()}
 
+    def _summary(self):
+        return [("stable", self.stable), ("settling open [s]", self.settling_time_open_s),
+                ("settling closed [s]", self.settling_time_closed_s),
+                ("RMS ratio", self.rms_ratio), ("peak force [N]", self.peak_force_N),
+                ("taut pretension [N]", self.min_pretension_taut_N)]
 
+
+@_threads.limited
 def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "y",
                      t_impulse: float = 6.0, dt_impulse: float = 1e-3,
                      random: Disturbance | None = None, random_duration: float = 10.0,
@@ -237,6 +246,7 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
     return m, resp
 
 
+@_threads.limited
 def loop_margins(plant: BeamPlant, controller, *, omega=None) -> tuple:
     """``(gain_margin_db, phase_margin_deg, modulus_margin)`` of the full-order loop.
 

@@ -37,6 +37,7 @@ _VARIANTS = ("as_stated", "as_reproduced")
 _RODS = ("table1", "control")
 
 
+@_threads.limited
 def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
                    tension: float | None = None, n_elements: int = 10):
     """FE model of the paper's guyed rod (static shape + FE), for one named variant.
@@ -87,6 +88,7 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     return case.fe_model(case.solve())
 
 
+@_threads.limited
 def paper_plant(variant: str = "as_reproduced", *, config: int = 2, rod: str = "table1",
                 tension: float | None = None, n_elements: int = 10,
                 outputs: Sequence[str] = ("tip_x", "tip_y", "tip_z", "cable"),
@@ -133,8 +135,8 @@ PAPER_TARGETS = {"settling_time_closed_s_max": 0.5, "settling_time_open_s_min": 
                  "rms_ratio_max": 0.22}
 
 
-@dataclass(frozen=True, eq=False)
-class DesignCaseResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class DesignCaseResult(SummaryMixin):
     """Everything measured on one design of the paper's case.
 
     The numbers are in :attr:`metrics` (a :class:`ResponseMetrics`); its
@@ -277,14 +279,17 @@ def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
         raise ValueError(f"variant must be 'as_stated' or 'as_reproduced', got {variant!r}")
     if rod not in ("table1", "control"):
         raise ValueError(f"rod must be 'table1' or 'control', got {rod!r}")
+    src = f"paper_weights({variant!r}, {rod!r}): tuned for the paper's rod"
     if variant == "as_reproduced" and rod == "table1":
-        return DesignWeights(perf_dc=30.0, perf_hf=0.03, control_dc=0.3, control_hf=3.0)
+        return DesignWeights(perf_dc=30.0, perf_hf=0.03, control_dc=0.3, control_hf=3.0,
+                             source=src)
     if variant == "as_reproduced":
         return DesignWeights(perf_dc=100.0, perf_hf=0.1, perf_crossover=50.0, control_dc=0.3,
-                             control_hf=3.0, control_crossover=30.0)
-    return DesignWeights()
+                             control_hf=3.0, control_crossover=30.0, source=src)
+    return DesignWeights(source=src)
 
 
+@_threads.limited
 def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
                       rod: str = "table1", config: int = 2, weights=None, n_modes: int = 2,
                       static_correction: bool = False, n_elements: int = 10,

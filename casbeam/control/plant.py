@@ -47,6 +47,7 @@ from ._linalg import (_abcd, _classify_planes, _damping_matrix, _dense, _dof, _e
 from .components import _AXES, _OUTPUT_NAMES, _VELOCITY_OF, Actuator, RayleighDamping, Sensor
 
 __all__ = [
+    "rod_plant",
     "BeamPlant",
     "SecondOrderModel",
     "append_actuator",
@@ -59,8 +60,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
-class SecondOrderModel:
+@dataclass(frozen=True, eq=False, repr=False)
+class SecondOrderModel(SummaryMixin):
     """Second-order structural model ``M q'' + D q' + K q = B f``, ``y = Cq q + Cv q' + F f``.
 
     Parameters
@@ -132,9 +133,16 @@ class SecondOrderModel:
         """DC gain ``Cq K^-1 B + F`` (static compliance for force inputs) [m/N]."""
         return self.Cq @ np.linalg.solve(self.K, self.B) + self.F
 
+    def _summary(self):
+        out = [("coordinates", self.n), ("inputs", self.input_names),
+               ("outputs", self.output_names)]
+        if self.omega is not None:
+            out.append(("omega [rad/s]", self.omega))
+        return out
 
-@dataclass(frozen=True, eq=False)
-class BeamPlant:
+
+@dataclass(frozen=True, eq=False, repr=False)
+class BeamPlant(SummaryMixin):
     """First-order beam plant ready for H-infinity design and simulation.
 
     ``x' = A x + B [w; u]``, ``[z; y_s] = C x + D [w; u]``.  The last input is
@@ -289,7 +297,14 @@ class BeamPlant:
         """Static gain ``D - C A^-1 B``."""
         return self.D - self.C @ np.linalg.solve(self.A, self.B)
 
+    def _summary(self):
+        order = "full" if self.modes is None else f"{self.modes.size} modes"
+        return [("order", order), ("states", self.n_states), ("inputs", self.input_names),
+                ("outputs", self.output_names), ("modes [rad/s]", self.omega),
+                ("pretension [N]", self.pretension), ("sensor", self.sensor.output)]
 
+
+@_threads.limited
 def structural_model(M, K, B, Cq, *, Cv=None, damping=None, input_names=None,
                      output_names=None) -> SecondOrderModel:
     """Full-order :class:`SecondOrderModel` from plain arrays (the geometric entry point).
@@ -341,6 +356,7 @@ def structural_model(M, K, B, Cq, *, Cv=None, damping=None, input_names=None,
     return SecondOrderModel(M, D, K, B, Cq, Cv, np.zeros((p, m)), in_names, out_names)
 
 
+@_threads.limited
 def modal_reduce(model: SecondOrderModel, phi: np.ndarray | None, modes,
                  *, static_correction: bool = False) -> SecondOrderModel:
     """Project a second-order model on chosen mass-normalised modes.
@@ -392,6 +408,7 @@ def modal_reduce(model: SecondOrderModel, phi: np.ndarray | None, modes,
                             model.input_names, model.output_names, w)
 
 
+@_threads.limited
 def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
                outputs: Sequence[str] = ("tip_x", "tip_y", "tip_z", "cable"),
                damping=None, actuator: Actuator | None = None, sensor: Sensor | None = None,
@@ -516,6 +533,7 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
                      static_correction, len(dist), phi)
 
 
+@_threads.limited
 def plant_from_arrays(M, K, B_w, b_u, C_q, *, C_v=None, damping=None, actuator=None,
                       sensor_row=None, output_names=None, disturbance_names=None,
                       pretension: float | None = None) -> BeamPlant:
@@ -647,18 +665,25 @@ def plant_to_control(plant):
     Returns
     -------
     control.StateSpace
+        A BeamPlant's signal names are kept (inputs ``w_x, w_y, u``, outputs ``tip_x``, ...,
+        ``sensor``).
 
     Examples
     --------
-    >>> from casbeam import plant_to_control
+    >>> from casbeam import plant_to_control, paper_plant
     >>> sys = plant_to_control(([[-1.0]], [[1.0]], [[2.0]], [[0.0]]))    # 2 / (s + 1)
     >>> sys.nstates, float(sys.dcgain())
     (1, 2.0)
+    >>> plant_to_control(paper_plant().reduced(planes="in-plane", n_modes=2)).input_labels
+    ['w_x', 'w_y', 'u']
     """
     import control  # optional dependency, imported only here
 
     A, B, C, D = _abcd(plant)
-    return control.ss(A, B, C, D)
+    names = {}
+    if isinstance(plant, BeamPlant):  # keep the signal names (w_x, ..., u -> tip_x, ..., sensor)
+        names = {"inputs": list(plant.input_names), "outputs": list(plant.output_names)}
+    return control.ss(A, B, C, D, **names)
 
 
 def plant_from_control(sys) -> tuple:
@@ -682,6 +707,71 @@ def plant_from_control(sys) -> tuple:
     ((1, 1), 2.0)
     """
     return _abcd(sys)
+
+
+@_threads.limited
+def rod_plant(beam, cable, *, tip_mass: float = 0.0, tension: float | None = None,
+              n_elements: int = 10, fe_options: dict | None = None,
+              statics_options: dict | None = None,
+              disturbances: Sequence[str] = ("x", "y"),
+              outputs: Sequence[str] = ("tip_x", "tip_y", "tip_z", "cable"),
+              damping=None, actuator: Actuator | None = None,
+              sensor: Sensor | None = None) -> BeamPlant:
+    """Full-order plant of any cable-guyed rod: statics, FE model on the static shape, plant.
+
+    :func:`casbeam.solve_elastica` (large-deflection statics with the cable), then
+    :func:`casbeam.build_fe_model` on the deformed shape, then :func:`beam_plant`.
+
+    Parameters
+    ----------
+    beam : TaperedBeam
+        The rod (SI: length [m], diameters [m], E [Pa], rho [kg/m^3]).
+    cable : Cable
+        Anchor [m], tension [N] and line stiffness [N/m]; the actuator pulls along it.
+    tip_mass : float
+        Tip mass [kg], >= 0 (statics and dynamics; ``fe_options={"tip_mass": m}`` sets a
+        different dynamic one).
+    tension : float, optional
+        Cable tension [N] overriding ``cable.tension`` (for sweeps over tension).
+    n_elements : int
+        FE elements.
+    fe_options, statics_options : dict, optional
+        Extra keywords of :func:`casbeam.build_fe_model` / :func:`casbeam.solve_elastica`.
+    disturbances, outputs, damping, actuator, sensor
+        As in :func:`beam_plant`.
+
+    Returns
+    -------
+    BeamPlant
+
+    Examples
+    --------
+    A 2 m carbon rod (E 120 GPa, 12 -> 4 mm) guyed with 5 N:
+
+    >>> from casbeam import TaperedBeam, Cable, rod_plant
+    >>> rod = TaperedBeam(length=2.0, d_root=0.012, d_tip=0.004, E=120e9, rho=1600.0)
+    >>> G = rod_plant(rod, Cable(anchor=(0.08, -0.48), tension=5.0), tip_mass=0.02)
+    >>> G.n_states, G.pretension                            # 10 elements x 6 DOF x 2; [N]
+    (120, 5.0)
+    """
+    import dataclasses
+
+    from ..beam import Cable, TaperedBeam
+    from ..elastica import solve_elastica
+    from ..fem import build_fe_model
+
+    if not isinstance(beam, TaperedBeam):
+        raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
+    if not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable (the actuator pulls along it), got "
+                        f"{type(cable).__name__}")
+    m = _v.nonnegative("tip_mass", tip_mass)
+    if tension is not None:
+        cable = dataclasses.replace(cable, tension=_v.nonnegative("tension", tension))
+    static = solve_elastica(beam, cable=cable, tip_mass=m, **(statics_options or {}))
+    fe = build_fe_model(static, **{"n_elements": n_elements, **(fe_options or {})})
+    return beam_plant(fe, disturbances=disturbances, outputs=outputs, damping=damping,
+                      actuator=actuator, sensor=sensor)
 
 
 def _assemble(struct, full, idx, planes_all, omega_full, actuator, sensor, damping, pre,

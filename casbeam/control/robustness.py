@@ -27,8 +27,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
-class RobustnessResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class RobustnessResult(SummaryMixin):
     """One controller evaluated on several operating points (configs, tensions).
 
     Arrays are indexed like ``labels``.  Margins are of the loop
@@ -65,7 +65,17 @@ class RobustnessResult:
 
     @property
     def all_stable(self) -> bool:
+        """Stable on the full-order plant at every operating point."""
         return bool(np.all(self.stable))
+
+    def _summary(self):
+        ok = self.stable
+        worst = float(np.max(self.settling_time_closed_s[ok])) if ok.any() else float("nan")
+        return [("points", len(self.labels)), ("tensions [N]", self.tensions_N),
+                ("unstable", [lab for lab, s in zip(self.labels, ok) if not s]),
+                ("worst stable settling [s]", worst),
+                ("worst stable RMS ratio", float(np.max(self.rms_ratio[ok])) if ok.any()
+                 else float("nan"))]
 
     def table(self) -> str:
         """Plain-text table of the sweep."""
@@ -88,6 +98,7 @@ class RobustnessResult:
         return out
 
 
+@_threads.limited
 def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "table1",
                      configs: Sequence[int] = (1, 2, 3, 6), tensions: Sequence[float] = (),
                      n_elements: int = 10, t_impulse: float = 6.0, random_duration: float = 6.0,
@@ -161,8 +172,8 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "
                             arr["taut"])
 
 
-@dataclass(frozen=True)
-class PretensionResult:
+@dataclass(frozen=True, repr=False)
+class PretensionResult(SummaryMixin):
     """Self-consistent minimum pretension that keeps the cable taut.
 
     Attributes
@@ -194,7 +205,13 @@ class PretensionResult:
     converged: bool
     history: tuple
 
+    def _summary(self):
+        return [("tension [N]", self.tension_N), ("RMS ratio", self.rms_ratio),
+                ("meets RMS target", self.meets_rms_target), ("converged", self.converged),
+                ("designs tried", len(self.history))]
 
+
+@_threads.limited
 def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
                         rod: str = "table1", weights=None, n_modes: int = 2,
                         rms_target: float = 0.22, require_rms_target: bool = False,
@@ -316,8 +333,8 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
                             tuple(hist))
 
 
-@dataclass(frozen=True, eq=False)
-class ScheduleResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class ScheduleResult(SummaryMixin):
     """Controllers designed at several cable tensions (gain scheduling over tension).
 
     ``controllers[i]`` is designed and evaluated at ``tensions_N[i]``;
@@ -341,7 +358,13 @@ class ScheduleResult:
 
     @property
     def all_stable(self) -> bool:
+        """Every design stable on the full-order plant at its own tension."""
         return all(m.stable for m in self.metrics)
+
+    def _summary(self):
+        return [("tensions [N]", self.tensions_N), ("all stable", self.all_stable),
+                ("RMS ratio", [m.rms_ratio for m in self.metrics]),
+                ("settling closed [s]", [m.settling_time_closed_s for m in self.metrics])]
 
     def nearest(self, tension: float):
         """Controller designed at the tension closest to ``tension`` [N]."""
@@ -349,6 +372,7 @@ class ScheduleResult:
         return self.controllers[i]
 
 
+@_threads.limited
 def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced",
                      method: str = "riccati", rod: str = "table1", weights=None,
                      n_modes: int = 2, random_duration: float = 6.0, dt: float = 1e-3,

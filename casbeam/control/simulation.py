@@ -68,8 +68,8 @@ __all__ = [
 _TIP = ("tip_x", "tip_y", "tip_z")
 
 
-@dataclass(frozen=True, eq=False)
-class ClosedLoop:
+@dataclass(frozen=True, eq=False, repr=False)
+class ClosedLoop(SummaryMixin):
     """Plant in feedback with ``u = K (y + n)``; inputs ``[w; n]``.
 
     Outputs: the plant's physical outputs, then ``"sensor"`` (noise-free
@@ -119,7 +119,13 @@ class ClosedLoop:
         oo = [self.output_index(o) for o in outputs]
         return self.A, self.B[:, ii], self.C[oo], self.D[np.ix_(oo, ii)]
 
+    def _summary(self):
+        return [("states", self.A.shape[0]), ("plant states", self.n_plant),
+                ("controller states", self.A.shape[0] - self.n_plant),
+                ("stable", self.is_stable()), ("inputs", self.input_names)]
 
+
+@_threads.limited
 def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -> ClosedLoop:
     """Interconnect a beam plant with a controller ``u = K y`` (None: open loop).
 
@@ -207,8 +213,8 @@ def closed_loop(plant: BeamPlant, controller=None, *, full_order: bool = True) -
     return ClosedLoop(Acl, Bcl, Ccl, Dcl, ins, outs, n, P, (Ak, Bk, Ck, Dk))
 
 
-@dataclass(frozen=True, eq=False)
-class TimeResponse:
+@dataclass(frozen=True, eq=False, repr=False)
+class TimeResponse(SummaryMixin):
     """Sampled response of a linear system: ``t`` (N,), ``y`` (N, p), ``x`` (N, n).
 
     Examples
@@ -227,7 +233,12 @@ class TimeResponse:
     y: np.ndarray
     x: np.ndarray
 
+    def _summary(self):
+        return [("samples", self.t.size), ("t_end [s]", float(self.t[-1])),
+                ("outputs", self.y.shape[1]), ("states", self.x.shape[1])]
 
+
+@_threads.limited
 def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
     """Exact zero-order-hold simulation of ``x' = A x + B u, y = C x + D u``.
 
@@ -292,8 +303,8 @@ def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
     return TimeResponse(t, Y, X)
 
 
-@dataclass(frozen=True, eq=False)
-class SimulationResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class SimulationResult(SummaryMixin):
     """Closed-loop (or open-loop) time response of the beam.
 
     Attributes
@@ -349,9 +360,19 @@ class SimulationResult:
 
     @property
     def slack_fraction(self) -> float:
+        """Fraction of the samples with the cable slack (requested tension < 0)."""
         return float(np.mean(self.slack))
 
+    def _summary(self):
+        tn = self.tip_norm
+        return [("t_end [s]", float(self.t[-1])), ("samples", self.t.size),
+                ("peak tip [m]", float(tn.max())),
+                ("RMS tip [m]", float(np.sqrt(np.mean(tn**2)))),
+                ("peak |f_a| [N]", float(np.abs(self.force).max())),
+                ("slack fraction", self.slack_fraction), ("nonlinear", self.nonlinear)]
 
+
+@_threads.limited
 def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: Disturbance,
              nonlinear: bool = False, saturate: bool = True, noise_seed: int | None = None,
              integrator: str = "exact", rtol: float = 1e-8, atol: float = 1e-12,

@@ -7,7 +7,7 @@ generalized plant that :func:`casbeam.hinfsyn` solves.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -16,9 +16,11 @@ from .. import _validate as _v
 from .. import lti as _lti
 from .._display import SummaryMixin
 from .components import _OUTPUT_NAMES
+from ._linalg import _select_modes
 from .plant import BeamPlant
 
 __all__ = [
+    "derive_weights",
     "DesignProblem",
     "DesignWeights",
     "design_plant",
@@ -53,6 +55,11 @@ class DesignWeights:
     identical first-order sections ``(h s + g a) / (s + a)``), so it has
     exactly the stated DC, crossover and high-frequency magnitudes.
 
+    The defaults are the paper's "as stated" set (:func:`casbeam.paper_weights`), tuned for
+    the paper's 0.965 m rod; for another rod use :func:`derive_weights` (what
+    :func:`casbeam.design_controller` does when no weights are given).  ``source`` says where
+    a set came from (shown in reports and saved with an exported controller; not compared).
+
     Examples
     --------
     >>> w = DesignWeights()
@@ -73,8 +80,11 @@ class DesignWeights:
     control_order: int = 1
     static_penalty: float = 0.0
     static_corner: float = 5.0
+    source: str = field(default="given", compare=False)
 
     def __post_init__(self):
+        if not isinstance(self.source, str):
+            raise TypeError(f"source must be a str, got {type(self.source).__name__}")
         object.__setattr__(self, "static_penalty",
                            _v.nonnegative("static_penalty", self.static_penalty))
         object.__setattr__(self, "static_corner", _v.positive("static_corner", self.static_corner))
@@ -122,8 +132,8 @@ class DesignWeights:
         return np.array([d + (c @ np.linalg.solve(1j * wi * eye - a, b))[0, 0] for wi in w])
 
 
-@dataclass(frozen=True, eq=False)
-class DesignProblem:
+@dataclass(frozen=True, eq=False, repr=False)
+class DesignProblem(SummaryMixin):
     """A weighted H-infinity design problem built on a beam plant.
 
     Attributes
@@ -164,10 +174,24 @@ class DesignProblem:
     open_loop_norm: float
 
     def as_lti(self):
+        """The generalized plant as :class:`casbeam.LTISystem`."""
         cls = getattr(_lti, "LTISystem", None)
         return self.generalized if cls is None else cls(*self.generalized)
 
+    @property
+    def weights_source(self) -> str:
+        """Where the weights came from (given, the paper's, or derived from the rod's modes)."""
+        return self.weights.source
 
+    def _summary(self):
+        return [("design states", self.design.n_states),
+                ("design modes [rad/s]", self.design.omega),
+                ("generalized states", self.generalized[0].shape[0]),
+                ("open-loop weighted norm", self.open_loop_norm),
+                ("weights", self.weights_source)]
+
+
+@_threads.limited
 def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
                  plant: BeamPlant | None = None) -> DesignProblem:
     """Generalized plant of the paper's Figure 8 for a (reduced) beam plant.
@@ -202,7 +226,10 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
         raise TypeError(f"G must be a BeamPlant, got {type(G).__name__}")
     from ..hinf import disturbance_rejection_plant  # lti < hinf < control
 
-    W = DesignWeights() if weights is None else weights
+    W = (replace(DesignWeights(), source="DesignWeights() defaults (the paper's as-stated set, "
+                 "tuned for its 0.965 m rod)") if weights is None else weights)
+    if not isinstance(W, DesignWeights):
+        raise TypeError(f"weights must be DesignWeights, got {type(W).__name__}")
     perf = [G.output_index(o) for o in W.performance_outputs]
     A, B, C, D = G.abcd
     nw = G.n_disturbances
@@ -220,6 +247,103 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
     open_sys = (AA, BB[:, :-1], CC[:-1], DD[:-1, :-1])
     return DesignProblem(G.full_order() if plant is None else plant, G, W, gen, names_in,
                          names_out, _weighted_norm(open_sys))
+
+
+#: Ratios of :func:`derive_weights`, read off the paper's tuned "as reproduced" design (Table 1
+#: rod, config 2: design modes 37.7 and 155 rad/s, static tip compliance 0.0873 m/N, cable
+#: force scale 3.16 N, whose tuned weights are Wp DC 30 /m at 200 rad/s, Wu DC 0.3 /N at
+#: 100 rad/s, noise 1e-4 m).  With them derive_weights reproduces that set within 15 %.
+_DERIVE = {"perf_crossover": 1.3, "perf_dc": 3.0, "perf_hf": 1e-3, "control_crossover": 0.65,
+           "control_dc": 1.0, "control_hf": 10.0, "noise": 4e-3}
+
+
+@_threads.limited
+def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "in-plane",
+                   disturbance: float = 1.0, performance_outputs=None) -> DesignWeights:
+    """Design weights scaled to a rod's own modes, compliance and cable force.
+
+    The weights of the paper's tuned design expressed as ratios (``_DERIVE``), applied to
+    this plant, so the weighted problem has the same shape for any rod:
+
+    * ``Wp`` crossover ``1.3 w_n`` with ``w_n`` the highest design mode [rad/s] (the
+      performance band covers the modes the controller acts on), DC gain
+      ``3 / (disturbance * c_tip)`` [1/m] with ``c_tip`` the static compliance from the tip
+      forces to the performance outputs [m/N] (a weighted output of 1 is a third of the
+      static deflection under the disturbance), high-frequency gain ``1e-3`` of DC;
+    * ``Wu`` DC ``1 / F`` [1/N] with ``F = disturbance * c_ws / c_us`` the cable force whose
+      static sensor reading equals the disturbance's (the force scale of the cable actuator),
+      ``3 / F`` at ``0.65 w_n``, high-frequency ``10 / F``;
+    * sensor noise ``4e-3 * disturbance * c_ws`` [sensor units] (0.4 % of the static reading).
+
+    Parameters
+    ----------
+    plant : BeamPlant
+        Any beam plant (full order or reduced; its full model gives the static numbers).
+    n_modes, planes
+        The design modes, as in :func:`casbeam.design_controller`.
+    disturbance : float
+        Disturbance scale [N], > 0 (the static weight ``Wd``).
+    performance_outputs : sequence of str, optional
+        Default: the tip displacements along the plant's disturbance directions.
+
+    Returns
+    -------
+    DesignWeights
+        With ``source`` stating the numbers it was derived from.
+
+    Examples
+    --------
+    On the paper's rod the derived set is close to the tuned one (``paper_weights()``: Wp DC
+    30 /m at 200 rad/s, Wu DC 0.3 /N at 100 rad/s):
+
+    >>> from casbeam import paper_plant, derive_weights
+    >>> W = derive_weights(paper_plant())
+    >>> round(W.perf_crossover, -1), round(W.control_crossover, -1), round(W.control_dc, 2)
+    (200.0, 100.0, 0.32)
+    >>> W.source.startswith("derived from the rod's modes")
+    True
+    """
+    if not isinstance(plant, BeamPlant):
+        raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
+    wd = _v.positive("disturbance", disturbance)
+    idx = _select_modes(plant.omega_full, plant.mode_planes, None, planes, n_modes)
+    w_n = float(plant.omega_full[idx].max())
+    full = plant.full_order()
+    nw = full.n_disturbances
+    if performance_outputs is None:
+        dirs = [nm[2:] for nm in full.input_names[:nw]]
+        outs = tuple(f"tip_{d}" for d in dirs if f"tip_{d}" in full.output_names)
+        if not outs:
+            outs = tuple(o for o in full.output_names[:-1] if o in _OUTPUT_NAMES)
+        if not outs:
+            raise ValueError(f"plant has no tip outputs to weigh ({full.output_names}); give "
+                             "performance_outputs")
+    else:
+        outs = tuple(performance_outputs)
+    dc = full.dc_gain()
+    rows = [full.output_index(o) for o in outs]
+    c_tip = float(np.linalg.norm(dc[np.ix_(rows, range(nw))], 2))
+    c_ws = float(np.linalg.norm(dc[-1, :nw]))
+    c_us = float(abs(dc[-1, -1]))
+    if not c_tip > 0:
+        raise ValueError("the disturbances do not reach the performance outputs statically "
+                         f"({outs}); give weights or other performance_outputs")
+    if not (c_us > 0 and c_ws > 0):
+        raise ValueError(f"the sensor does not see the actuator or the disturbance statically "
+                         f"(|u -> sensor| = {c_us:.3g}, |w -> sensor| = {c_ws:.3g}); derived "
+                         "weights need both, give weights")
+    F = wd * c_ws / c_us
+    r = _DERIVE
+    W = DesignWeights(perf_dc=r["perf_dc"] / (wd * c_tip), perf_crossover=r["perf_crossover"] * w_n,
+                      perf_hf=r["perf_dc"] * r["perf_hf"] / (wd * c_tip),
+                      control_dc=r["control_dc"] / F, control_crossover=r["control_crossover"] * w_n,
+                      control_hf=r["control_hf"] / F, disturbance=wd,
+                      noise=r["noise"] * wd * c_ws, performance_outputs=outs)
+    src = (f"derived from the rod's modes: highest design mode {w_n:.4g} rad/s (Wp crossover "
+           f"{W.perf_crossover:.4g}, Wu crossover {W.control_crossover:.4g} rad/s), static tip "
+           f"compliance {c_tip:.3g} m/N (Wp DC {W.perf_dc:.3g} /m), cable force scale "
+           f"{F:.3g} N (Wu DC {W.control_dc:.3g} /N), noise {W.noise:.3g}")
+    return replace(W, source=src)
 
 
 def _makeweight(dc, wc, mag, hf, order):
