@@ -416,15 +416,16 @@ class _Response:
     partial pivoting, batched over frequencies.
     """
 
-    __slots__ = ("A", "B", "C", "D", "n")
+    __slots__ = ("A", "B", "C", "D", "n", "_modal")
 
     #: complex entries per batch of (j w I - A) matrices (16 bytes each: 32 MB)
     _BATCH = 2_000_000
 
-    def __init__(self, g: "LTISystem"):
-        gb = balance(g)[0] if g.nstates else g
+    def __init__(self, g: "LTISystem", balanced: bool = False):
+        gb = balance(g)[0] if g.nstates and not balanced else g
         self.A, self.B, self.C, self.D = gb.A, gb.B, gb.C, gb.D
         self.n = g.nstates
+        self._modal = None
 
     def __call__(self, w: np.ndarray) -> np.ndarray:
         p, m = self.D.shape
@@ -441,6 +442,21 @@ class _Response:
             X = np.linalg.solve(M, np.broadcast_to(self.B, (wk.size, n, m)))
             out[i:i + step] = self.C @ X + self.D
         return out
+
+    def sigma_max_screen(self, w) -> np.ndarray:
+        """Cheap approximate ``sigma_max`` for screening many frequencies: the modal form
+        ``C V (j w - lam)^-1 V^-1 B + D`` (O(n p m) per frequency), if the eigenvector matrix
+        is well conditioned (cond < 1e8), else the accurate :meth:`sigma_max`."""
+        w = np.asarray(w, dtype=float).reshape(-1)
+        if self._modal is None:
+            lam, V = np.linalg.eig(self.A)
+            ok = np.linalg.cond(V) < 1e8
+            self._modal = (lam, self.C @ V, np.linalg.solve(V, self.B)) if ok else False
+        if self._modal is False:
+            return self.sigma_max(w)
+        lam, CV, VB = self._modal
+        G = np.einsum("pn,kn,nm->kpm", CV, 1.0 / (1j * w[:, None] - lam[None, :]), VB) + self.D
+        return np.linalg.svd(G, compute_uv=False)[:, 0]
 
     def sigma_max(self, w) -> np.ndarray:
         """Largest singular value of ``G(j w)`` at each frequency of ``w`` (rad/s)."""

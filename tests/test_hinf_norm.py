@@ -192,6 +192,8 @@ def test_campaign_against_independent_reference(seed):
         # resolves the peak to ~1e-9); the refinements converge to ~1e-12.
         rtol = 1e-6 if name.startswith("near-axis") else 1e-8
         assert b.lower == pytest.approx(ref, rel=rtol), name
+        # hinfnorm (no certificate, the fast path used to verify syntheses) is as accurate
+        assert hinfnorm(g)[0] == pytest.approx(ref, rel=rtol), name
         # the certified upper bound really is one (the reference's gains never exceed it) ...
         assert ref <= b.upper * (1 + rtol), name
         # ... and the bracket is as narrow as asked (2 tol, tol = 1e-10)

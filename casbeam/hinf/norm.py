@@ -113,31 +113,31 @@ def _hamiltonian(g: LTISystem, gam: float) -> np.ndarray:
     ])
 
 
-def _uncertain(g: LTISystem, gam: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues of H(gam) that may lie on the imaginary axis, with perturbation radii.
+def _eig_radii(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of a Hamiltonian with first-order perturbation radii.
 
     An eigenvalue lam_i of the (balanced) Hamiltonian with left/right eigenvectors y_i, x_i
     moves by at most r_i = kappa_i ||E|| + O(||E||^2) under a perturbation E, with
     kappa_i = ||x_i|| ||y_i|| / |y_i^H x_i| (Wilkinson).  The computed eigenvalues are exact
     for some E with ||E|| <= _BACKWARD n eps ||H||_F, so |Re lam_i| > r_i proves that lam_i is
-    off the axis.  Returns the eigenvalues that fail this test and their radii (a nearly
-    defective pair, as at a sharp peak just below the level, has a large kappa).
+    off the axis.  A nearly defective pair (as at a sharp peak just below the level) has a
+    large kappa and a radius that overestimates its true sqrt(||E||)-sized motion.
     """
-    H = _hamiltonian(g, gam)
     Hb, _T = sla.matrix_balance(H, permute=True, scale=True)
     lam, yl, xr = sla.eig(Hb, left=True, right=True, check_finite=False)
     dots = np.abs(np.sum(yl.conj() * xr, axis=0))         # unit-norm vectors (LAPACK)
     err = _BACKWARD * Hb.shape[0] * _EPS * np.linalg.norm(Hb, "fro")
     with np.errstate(divide="ignore"):
         radius = np.where(dots > 0.0, err / dots, np.inf)
-    bad = np.abs(lam.real) <= radius
-    return lam[bad], radius[bad]
+    return lam, radius
 
 
 def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
     """Largest gain found on [lo, hi] (rad/s) by bounded Brent maximisation from w0."""
+    # near a smooth maximum the gain error is quadratic in the frequency error, so a
+    # frequency resolution of 1e-6 of the interval gives the gain to ~1e-12 relative
     res = minimize_scalar(lambda x: -resp.sigma_max(x)[0], bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-13 * max(hi, 1e-300), "maxiter": 200})
+                          options={"xatol": 1e-6 * (hi - lo) + 1e-15 * hi, "maxiter": 200})
     w = np.array([lo, w0, hi, float(res.x)])
     v = resp.sigma_max(w)
     k = int(np.argmax(v))
@@ -146,10 +146,12 @@ def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
 
 def _sampled_max(resp, poles: np.ndarray) -> tuple[float, float]:
     """Largest gain on 400 log-spaced frequencies spanning the poles' range (two decades
-    beyond each end) and at the poles' natural and damped frequencies."""
+    beyond each end) and at the poles' damped frequencies: screened by the modal form,
+    the 8 best samples re-evaluated by pivoted solves."""
     mag = np.abs(poles)
     lo, hi = max(float(mag.min()), 1e-300) * 1e-2, max(float(mag.max()), 1e-300) * 1e2
-    w = np.unique(np.concatenate([np.geomspace(lo, hi, 400), np.abs(poles.imag), mag]))
+    w = np.unique(np.concatenate([np.geomspace(lo, hi, 400), np.abs(poles.imag)]))
+    w = w[np.argsort(resp.sigma_max_screen(w))[-8:]]
     v = resp.sigma_max(w)
     k = int(np.argmax(v))
     return float(v[k]), float(w[k])
@@ -165,7 +167,7 @@ def _trial_frequencies(w: np.ndarray) -> np.ndarray:
     return np.concatenate([mids, w])
 
 
-def _bracket(sys, tol: float) -> NormBracket:
+def _bracket(sys, tol: float, certify: bool) -> NormBracket:
     g = as_lti(sys)
     dnorm = float(np.linalg.norm(g.D, 2)) if g.D.size else 0.0
     if g.nstates == 0:
@@ -181,12 +183,16 @@ def _bracket(sys, tol: float) -> NormBracket:
     if np.any(marginal):
         return NormBracket(float("inf"), float("inf"), float(np.min(np.abs(p[marginal].imag))),
                            True, 0)
-    resp = _Response(g)
+    resp = _Response(g, balanced=True)
     dmin = float(np.min(np.abs(p.real)))
 
-    # Initial lower bound: s = 0, s = inf, and the natural and damped frequencies of the poles
-    # (where the lightly damped resonances are, which makes the iteration start near the peak).
-    cand = np.unique(np.concatenate([[0.0], np.abs(p.imag), np.abs(p)]))
+    # Initial lower bound: s = 0, s = inf, and the damped frequencies of the complex poles
+    # (where the lightly damped resonances are, which makes the iteration start near the
+    # peak), or the largest pole magnitude when all poles are real.
+    cand = [0.0] + [abs(x.imag) for x in p if x.imag > 0]
+    if len(cand) == 1:
+        cand.append(float(np.max(np.abs(p))))
+    cand = np.unique(np.asarray(cand, dtype=float))
     vals = resp.sigma_max(cand)
     k = int(np.argmax(vals))
     gl, wpk = float(vals[k]), float(cand[k])
@@ -198,28 +204,47 @@ def _bracket(sys, tol: float) -> NormBracket:
     rel = 2.0 * tol          # the level tested is (1 + rel) gl
     iters = 0
     upper, certified = float("inf"), False
+    refined = False          # gl was just maximised locally: the next level is likely final
     while iters < _MAX_ITER:
         gam = (1.0 + rel) * gl
         iters += 1
-        lam = np.linalg.eigvals(_hamiltonian(g, gam))
+        H = _hamiltonian(g, gam)
+        if refined and certify:
+            lam, rad = _eig_radii(H)
+        else:
+            lam, rad = np.linalg.eigvals(H), None
         scale = 1e-8 * max(float(np.max(np.abs(lam))), 1e-300)
         on_axis = np.abs(lam.real) <= _IMAG_RTOL * np.maximum(np.abs(lam), scale)
         if np.any(on_axis):
-            w = _trial_frequencies(np.abs(lam[on_axis].imag))
+            ws = np.unique(np.abs(lam[on_axis].imag))
+            w = _trial_frequencies(ws)
             vals = resp.sigma_max(w)
             k = int(np.argmax(vals))
             if vals[k] > gl:
                 gl, wpk = float(vals[k]), float(w[k])
+                # refine the peak inside the crossing interval that holds it (the gain
+                # exceeds the old level there), so that the next level is the last one
+                j = int(np.searchsorted(ws, wpk))
+                if 0 < j < ws.size and ws[j - 1] < wpk < ws[j]:
+                    v, wv = _local_max(resp, float(ws[j - 1]), float(ws[j]), wpk)
+                    if v > gl:
+                        gl, wpk = v, wv
+                refined = True
                 continue
         # no progress at this level: try to certify it as an upper bound
-        iters += 1
-        unc, rad = _uncertain(g, gam)
+        if not certify:
+            upper = gam
+            break
+        if rad is None:
+            iters += 1
+            lam, rad = _eig_radii(H)
+        bad = np.abs(lam.real) <= rad
         # eigenvalues too close to the axis for the Hamiltonian to decide (typically the
         # nearly defective pair at a sharp peak): any crossing they hide lies within their
         # radius of j Im(lam), so the gain is maximised directly on those frequency intervals
         best, wbest, decided = -1.0, wpk, True
         done: list = []
-        for lam_i, r_i in zip(unc, rad):
+        for lam_i, r_i in zip(lam[bad], rad[bad]):
             wi = abs(lam_i.imag)
             # a local search is meaningful on an interval narrower than the features of the
             # gain: its distance to 0 or the smallest damping |Re p| (the sharpest peak)
@@ -234,6 +259,7 @@ def _bracket(sys, tol: float) -> NormBracket:
                 best, wbest = v, wv
         if best > gl:
             gl, wpk = best, wbest       # a refined peak: iterate again from it
+            refined = True
             continue
         upper = gam
         if decided and best < gam:
@@ -283,7 +309,7 @@ def hinfnorm_bracket(sys, tol: float = 1e-10) -> NormBracket:
     (True, True, True)
     """
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
-    return _bracket(sys, tol)
+    return _bracket(sys, tol, certify=True)
 
 
 @_threads.limited
@@ -343,7 +369,7 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     (10.012523, 9.975)
     """
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
-    b = _bracket(sys, tol)
+    b = _bracket(sys, tol, certify=False)
     if not np.isfinite(b.upper) and np.isfinite(b.lower):
         warnings.warn(
             f"hinfnorm: the level-set iteration did not converge in {_MAX_ITER} steps; "
