@@ -36,9 +36,10 @@ __all__ = ["DENSE_MAX_DOF", "ModalResult", "ModeTracks", "mac", "modal_analysis"
 DENSE_MAX_DOF = _fe_elements.DENSE_MAX_DOF
 
 #: Convergence rate of the frequencies in the element size h used by the Richardson error
-#: estimate (cubic Hermite bending: eigenvalue error O(h^4); measured 3.9-4.1 on the paper
-#: rod and on looped shapes in tests/test_modal.py).
-RICHARDSON_RATE = 4.0
+#: estimate: O(h^2) on a curved static shape (straight elements; measured 1.94-2.18 on the
+#: paper's config 3 and 1.97-2.04 on a full loop in tests/test_modal.py), O(h^4) only on a
+#: straight rod, where 2 overestimates the error.
+RICHARDSON_RATE = 2.0
 
 _IN_PLANE = ("ux", "uy", "rz")
 _OUT_PLANE = ("uz", "rx", "ry")
@@ -194,8 +195,8 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
     ...                              tip_mass=0.015)
     >>> r = modal_analysis(casbeam.build_fe_model(sol), 4, error_estimate=True)
-    >>> (r.frequency_error / r.frequencies_hz).round(3)    # relative: the 1st in-plane 1.4 %
-    array([0.001, 0.014, 0.002, 0.001])
+    >>> (r.frequency_error / r.frequencies_hz).round(3)    # relative: the 1st in-plane 1.7 %
+    array([0.001, 0.017, 0.002, 0.002])
     """
     if not isinstance(model, FEModel):
         raise TypeError(f"model must be an FEModel, got {type(model).__name__}")

@@ -430,3 +430,139 @@ def test_chain_frequency_derivative_vs_finite_differences(prestress):
     # simple modes; central differences of the whole chain have O(h^2) ~ 1e-8 truncation and
     # solver-tolerance noise: measured agreement 3e-7 (no prestress) and 1e-7 (prestress)
     np.testing.assert_allclose(dlam, fd, rtol=3e-6)
+
+
+# ---------------------------------------------------------------------------------- issue 13
+import json  # noqa: E402
+import pickle  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from casbeam.errors import InaccurateSolutionWarning  # noqa: E402
+
+PINS = json.loads((Path(__file__).parent / "data" / "pinned_modal_010aa53.json").read_text())
+
+
+class _Stored:
+    """Internal forces (fx, fy, moment) stored at exactly the Gauss points of the pinned mesh."""
+
+    def __init__(self, F):
+        self.F = np.asarray(F, float)
+
+    def __call__(self, s):
+        if np.size(s) != self.F.shape[0]:
+            raise ValueError("asked at other points than the stored Gauss points")
+        z = np.zeros(self.F.shape[0])
+        return np.c_[self.F[:, 0], self.F[:, 1], z], np.c_[z, z, self.F[:, 2]]
+
+
+@pytest.mark.parametrize("rec", PINS["stage"],
+                         ids=[f"cfg{r['config']}-prestress{r['prestress']}" for r in PINS["stage"]])
+def test_pinned_values_of_commit_010aa53(rec):
+    # The FE stage's inputs (node positions, Gauss-point forces and their tension derivatives)
+    # were stored with the numbers of commit 010aa53, before the speed work, so only the
+    # element, assembly, eigen and derivative code is under test.  Issue 13: frequencies and
+    # d lambda identical to 1e-10 relative (measured: 2e-11 and 1e-11, rounding of the
+    # reordered sums).
+    anchor = rec["anchor"]
+    model = build_fe_model_from_geometry(
+        paper.TABLE1_BEAM, rec["node_coords"], rec["s_nodes"], tip_mass=rec["tip_mass"],
+        cable_ground=anchor, cable_stiffness=rec["cable_stiffness"], anchor=anchor,
+        cable_tension=rec["cable_tension"], internal_forces=_Stored(rec["gauss_forces"]),
+        prestress=rec["prestress"])
+    res = casbeam.modal_analysis(model, 10)
+    np.testing.assert_allclose(res.frequencies_hz, rec["frequencies_hz"], rtol=1e-10, atol=0)
+    if "dlambda_T" in rec:
+        dK, dM = fe_matrix_derivatives(model, rec["d_node_coords"], {
+            "cable_tension": 1.0, "internal_forces": _Stored(rec["d_gauss_forces"])})
+        phi, lam = res.mode_shapes, res.eigenvalues
+        dlam = np.einsum("ij,ij->j", phi, dK @ phi) - lam * np.einsum("ij,ij->j", phi, dM @ phi)
+        ref = np.asarray(rec["dlambda_T"])
+        assert np.max(np.abs(dlam - ref)) <= 1e-10 * np.max(np.abs(ref))
+
+
+def test_pinned_chain_of_commit_010aa53():
+    # the whole chain re-solves the statics, which its own stage may refine or rescale within
+    # its tolerance (residual 1e-10): 1e-8 relative here, the 1e-10 pin of the FE stage above
+    worst_f = worst_d = 0.0
+    for rec in PINS["chain"][::3]:
+        cab = None if rec["tension"] is None else paper.cable(rec["config"], rec["tension"])
+        st = casbeam.solve_elastica(paper.TABLE1_BEAM, cable=cab, tip_mass=paper.TIP_MASS)
+        fo = dict(rec["fe_options"])
+        if not isinstance(fo["cable_ground"], str):
+            fo["cable_ground"] = tuple(fo["cable_ground"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InaccurateSolutionWarning)
+            res = casbeam.modal_analysis(build_fe_model(st, **fo), 10)
+        d = casbeam.frequency_sensitivities(st, list(rec["dfdp"]), modal=res, **fo)
+        worst_f = max(worst_f, np.max(np.abs(res.frequencies_hz / rec["frequencies_hz"] - 1)))
+        for p, v in rec["dfdp"].items():
+            v = np.asarray(v)
+            worst_d = max(worst_d, np.max(np.abs(np.asarray(d[p].dfdp) - v)) / np.max(np.abs(v)))
+    assert worst_f <= 1e-8 and worst_d <= 1e-8
+
+
+@pytest.fixture(scope="module")
+def config3():
+    return casbeam.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(3), tip_mass=paper.TIP_MASS)
+
+
+def test_dense_and_sparse_assembly_agree(config3):
+    # the small-model dense copies are scattered from the same values as the CSR matrices
+    m = build_fe_model(config3)
+    np.testing.assert_array_equal(m._dense[0], m.K.toarray())
+    np.testing.assert_array_equal(m._dense[1], m.M.toarray())
+    assert build_fe_model(config3, n_elements=60)._dense is None    # 360 DOFs: sparse only
+
+
+def test_flags_and_sizes_are_validated(config3):
+    with pytest.raises(TypeError, match="prestress must be True or False"):
+        build_fe_model(config3, prestress="no")
+    with pytest.raises(TypeError, match="prestress"):
+        build_fe_model_from_geometry(UNIFORM, _straight(UNIFORM, 4), prestress="no")
+    with pytest.raises(TypeError, match="clamp"):
+        build_fe_model_from_geometry(UNIFORM, _straight(UNIFORM, 4), clamp=1)
+    # refused before anything is allocated, naming the allowed range
+    with pytest.raises(ValueError, match=r"n_elements = 10000000 is out of range \(allowed: 1\.\."):
+        build_fe_model(config3, n_elements=10**7)
+    with pytest.raises(ValueError, match="'auto'"):
+        build_fe_model(config3, n_elements="fine")
+    with pytest.raises(TypeError, match="n_elements"):
+        build_fe_model(config3, n_elements=10.0)
+    with pytest.raises(ValueError, match="frequency_rtol"):
+        build_fe_model(config3, n_elements="auto", frequency_rtol=0.5)
+    with pytest.raises(ValueError, match="n_gauss"):
+        build_fe_model(config3, n_gauss=50)
+
+
+def test_models_and_modes_pickle_with_short_repr(config3):
+    model = build_fe_model(config3, prestress=True)
+    res = casbeam.modal_analysis(model, 4)
+    back = pickle.loads(pickle.dumps(res))
+    np.testing.assert_array_equal(back.frequencies_hz, res.frequencies_hz)
+    # the unpickled model still carries its static internal forces (no closure was lost)
+    dK0 = fe_matrix_derivatives(model, d_params={"internal_forces": config3})[0]
+    dK1 = fe_matrix_derivatives(back.model, d_params={"internal_forces": back.model.static})[0]
+    np.testing.assert_allclose(dK1.toarray(), dK0.toarray(), rtol=0, atol=1e-12 * abs(dK0).max())
+    for obj in (model, res):
+        text = repr(obj)
+        assert "\n" not in text and len(text) < 250
+        assert "<table>" in obj._repr_html_()
+
+
+def _loop(turns):
+    rod = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
+    return casbeam.solve_elastica(rod, tip_moment=2 * np.pi * turns * rod.EI(0.0), gravity=0.0)
+
+
+def test_coarse_mesh_on_a_wound_rod_warns_paper_does_not(config3):
+    # two full turns over 10 elements: 1.26 rad per element > MAX_ELEMENT_TURN
+    with pytest.warns(InaccurateSolutionWarning, match="n_elements='auto'"):
+        build_fe_model(_loop(2.0), n_elements=10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", InaccurateSolutionWarning)
+        for cfg in (1, 2, 3, 6):   # the paper's shapes keep their default silently
+            cab = None if cfg == 1 else paper.cable(cfg)
+            build_fe_model(casbeam.solve_elastica(paper.TABLE1_BEAM, cable=cab,
+                                                  tip_mass=paper.TIP_MASS))
+        build_fe_model(_loop(2.0), n_elements=40)

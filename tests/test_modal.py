@@ -138,3 +138,81 @@ def test_bad_input():
         modal_analysis("model")
     with pytest.raises(ValueError, match="at least one"):
         track_modes([])
+
+
+# ---------------------------------------------------------------------------------- issue 10
+import warnings  # noqa: E402
+
+from casbeam import TaperedBeam  # noqa: E402
+from casbeam.errors import InaccurateSolutionWarning  # noqa: E402
+
+
+def _loop(turns):
+    rod = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
+    return casbeam.solve_elastica(rod, tip_moment=2 * np.pi * turns * rod.EI(0.0), gravity=0.0)
+
+
+def _freqs(static, n, k=10):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InaccurateSolutionWarning)
+        return modal_analysis(build_fe_model(static, n_elements=n), k).frequencies_hz
+
+
+def _random_rod(seed):
+    # ranges of the issue's campaign (length 0.3-3 m, root 2-20 mm, taper 0.1-1, E 1-200 GPa,
+    # tip mass 0-0.1 kg); heavy hanging rods included by the soft E end
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(0.002, 0.02)
+    rod = TaperedBeam(rng.uniform(0.3, 3.0), d, d * rng.uniform(0.1, 1.0),
+                      10 ** rng.uniform(9.0, np.log10(2e11)), 2000.0)
+    return casbeam.solve_elastica(rod, tip_mass=rng.uniform(0.0, 0.1))
+
+
+@pytest.mark.parametrize("case", ["loop", "paper6", "random1", "random6"])
+def test_auto_mesh_meets_its_frequency_tolerance(case):
+    static = {"loop": lambda: _loop(1.0),
+              "paper6": lambda: casbeam.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(6),
+                                                       tip_mass=paper.TIP_MASS),
+              "random1": lambda: _random_rod(1), "random6": lambda: _random_rod(6)}[case]()
+    rtol = 1e-3
+    model = build_fe_model(static, n_elements="auto", frequency_rtol=rtol)
+    f = modal_analysis(model, 10).frequencies_hz
+    # reference: 640 elements, whose own error is (n/640)^2 of the auto mesh's, < 1e-5 here
+    f_ref = _freqs(static, 640)
+    err = np.abs(f / f_ref - 1)
+    assert err.max() <= rtol, (model.n_elements, err)
+    assert model.relative_frequency_error.max() <= rtol
+    # the estimate is honest where the error is resolved: never below half the true error,
+    # at most 10x above it (the issue's bar; the h^2 rate over-estimates on nearly straight
+    # rods, where the h^4 of the Hermite bending shows: 4x seen)
+    true = err[err > 1e-6]
+    est = model.relative_frequency_error[:10][err > 1e-6]
+    assert np.all(est <= 10 * true) and np.all(est >= true / 2)
+
+
+def test_convergence_rate_on_curved_shapes_is_h2():
+    # straight elements on a curved centre line: geometry error O(h^2) dominates the
+    # O(h^4) of the Hermite bending, the rate RICHARDSON_RATE relies on (3 meshes, 6 modes)
+    from casbeam.modal import RICHARDSON_RATE
+
+    for static in (_loop(1.0), casbeam.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(3),
+                                                      tip_mass=paper.TIP_MASS)):
+        f20, f40, f80 = (_freqs(static, n, 6) for n in (20, 40, 80))
+        rate = np.log2(np.abs(f20 - f40) / np.abs(f40 - f80))
+        assert np.all(np.abs(rate - RICHARDSON_RATE) < 0.25), rate   # measured 1.99-2.04
+
+
+def test_error_estimate_on_the_default_mesh():
+    static = casbeam.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2),
+                                    tip_mass=paper.TIP_MASS)
+    r = modal_analysis(build_fe_model(static), 6, error_estimate=True)
+    true = np.abs(r.frequencies_hz - _freqs(static, 640, 6))
+    # two meshes and the h^2 rate: never below half the true 10-element error, at most 3x
+    # above it (measured 0.97-2.06x; the nearly straight 6th mode converges faster)
+    assert np.all(r.frequency_error <= 3 * true) and np.all(r.frequency_error >= true / 2)
+    with pytest.raises(ValueError, match="bare geometry"):
+        xyz = np.c_[np.linspace(0, 1, 11), np.zeros(11), np.zeros(11)]
+        modal_analysis(build_fe_model_from_geometry(TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0),
+                                                    xyz), 2, error_estimate=True)
+    with pytest.raises(TypeError, match="error_estimate"):
+        modal_analysis(build_fe_model(static), 2, error_estimate="yes")

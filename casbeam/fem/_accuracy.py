@@ -1,11 +1,13 @@
 """Mesh error of the FE frequencies: Richardson estimates and the error-controlled mesh (private).
 
-Cubic Hermite bending elements converge in the frequencies as ``h^4`` (``h`` the element
-length), measured in tests/test_modal.py on the paper rod and on looped shapes.  With the
-frequencies ``f_h`` and ``f_{h/2}`` of a mesh and of its bisection, the error of ``f_h`` is
+On a straight rod cubic Hermite elements converge in the frequencies as ``h^4`` (``h`` the
+element length), but on a curved static shape the straight elements' geometry error
+dominates and the rate is ``h^2``: measured 1.94-2.18 on the paper's config 3 and 1.97-2.04
+on a full loop (meshes 10-160, tests/test_modal.py).  With the frequencies ``f_h`` and
+``f_{h/2}`` of a mesh and of its bisection, the error of ``f_h`` is
 ``|f_h - f_{h/2}| 2^p / (2^p - 1)`` and that of ``f_{h/2}`` is ``|f_h - f_{h/2}| / (2^p - 1)``
-with ``p = 4``; once three meshes are available the rate is measured per mode and the
-smaller of it and 4 is used (a slower, pre-asymptotic convergence gives a larger estimate).
+with ``p = 2`` (conservative on straight rods); once three meshes are available the rate is
+measured per mode (clipped to 1..4).
 
 The eigenvalues here only choose a mesh, so this module solves them itself (a dense
 ``eigh`` or a shift-invert ``eigsh``) rather than importing the modal stage above it.
@@ -22,8 +24,8 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InaccurateSolutionWarning
 
-#: Assumed convergence rate of the frequencies in the element size (cubic Hermite bending).
-RATE = 4.0
+#: Convergence rate of the frequencies in the element size on curved shapes (measured).
+RATE = 2.0
 
 _START = 10  # the paper's mesh: "auto" never returns fewer elements
 
@@ -91,7 +93,7 @@ def auto_model(static, options, rtol: float, n_check: int):
             rate = rate[:k]
             with np.errstate(divide="ignore", invalid="ignore"):
                 measured = np.log2(np.abs(f_prev[:k] - f_c[:k]) / np.abs(f_c[:k] - f_f[:k]))
-            rate = np.where(np.isfinite(measured), np.clip(measured, 1.0, RATE), RATE)
+            rate = np.where(np.isfinite(measured), np.clip(measured, 1.0, 4.0), RATE)
         e_c, e_f = richardson(f_c[:k], f_f[:k], rate)
         rel_c, rel_f = e_c / f_f[:k], e_f / f_f[:k]
         if np.max(rel_c) <= rtol:

@@ -483,7 +483,7 @@ def build_fe_model(
         Number of elements, uniform in arc length (paper: 10, at most
         :data:`MAX_ELEMENTS`); ignored if ``s_nodes`` is given.  ``"auto"`` picks the
         mesh by mesh doubling from 10 elements until the Richardson estimate (two meshes,
-        the elements' measured h^4 rate) of the relative error of the lowest
+        the measured h^2 rate of straight elements on a curved shape) of the relative error of the lowest
         ``n_modes_checked`` frequencies is at most ``frequency_rtol``; the estimate is
         stored in :attr:`FEModel.relative_frequency_error`.
     tip_mass : float, optional
