@@ -178,9 +178,13 @@ def _plausibility(b: dict) -> dict:
     for key in ("d_root", "d_tip"):
         d = b.get(key)
         if isinstance(d, Real) and isinstance(L, Real) and L > 0 and (d > 0.5 or d > L / 10):
+            # read as mm only when that gives a rod diameter (>= 0.1 mm); otherwise a stubby
+            # column the slender-rod model does not describe
+            mean = (f"did you mean {key} = {d / 1000:g} m ({d:g} mm)?" if d >= 0.1 else
+                    "the model assumes a slender rod (diameters in m)")
             out[key] = (f"[beam] {key} = {d:g} m is larger than "
                         f"{'0.5 m' if d > 0.5 else f'L/10 = {L / 10:g} m'}, outside slender-rod "
-                        f"theory; did you mean {key} = {d / 1000:g} m ({d:g} mm)?")
+                        f"theory; {mean}")
     if isinstance(rho, Real) and rho > 0 and not 100.0 <= rho <= 25000.0:
         guess, unit = (rho * 1000.0, "g/cm^3") if rho < 100.0 else (rho / 1000.0, "g/m^3")
         out["rho"] = (f"[beam] rho = {rho:g} kg/m^3 is outside the range of solids (100-25000 "
@@ -385,9 +389,10 @@ def _statics(args) -> int:
         "max_bending_moment_Nm": float(np.max(np.abs(sol.moment))),
         "solver": {k: sol.stats[k] for k in ("iterations", "residual", "time", "n_unknowns")},
     }
-    err = getattr(sol, "error_estimate", None)
+    err = sol.error_estimate  # a posteriori discretisation error (None for other methods)
     if err is not None:
-        out["error_estimate_m"] = float(err)
+        out["error_estimate_tip_m"] = float(err.tip)
+        out["error_estimate_max_m"] = float(err.max)
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
@@ -401,7 +406,8 @@ def _statics(args) -> int:
           f"M = {sol.clamp_moment:.4g} N m")
     print(f"max |moment|    {out['max_bending_moment_Nm']:.4g} N m")
     if err is not None:
-        print(f"error estimate  {float(err):.1e} m (tip position)")
+        print(f"error estimate  {float(err.tip):.1e} m at the tip, {float(err.max):.1e} m "
+              f"along the rod ({err.n_intervals} intervals)")
     print(f"solver          {sol.stats['iterations']} Newton iterations, residual "
           f"{sol.stats['residual']:.1e}, {sol.stats['time'] * 1e3:.0f} ms")
     return 0

@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from casbeam import cli, paper
@@ -80,3 +81,176 @@ def test_design_command_matches_the_library(capsys):
     assert out["stable"] and out["closed_loop_norm"] <= out["gamma"] * (1 + 1e-6)
     assert out["settling_time_open_s"] == pytest.approx(ref.settling_time_open_s, rel=1e-6)
     assert out["gamma"] == pytest.approx(ref.gamma, rel=1e-6)
+
+
+# ------------------------------------------------------------------ hardening (issue 12)
+_ROD = ("[beam]\nlength = 0.965\nd_root = {d_root}\nd_tip = {d_tip}\nE = {E}\nrho = {rho}\n"
+        "[cable]\nanchor = [{ax}, {ay}]\ntension = {P}\nstiffness = 1000.0\n"
+        "[loads]\ntip_mass = 0.015\n")
+_PAPER = dict(d_root=0.0081, d_tip=0.0015, E=35e9, rho=2150.0, ax=0.040, ay=-0.233, P=0.98)
+
+
+def _case(tmp_path, name="case.toml", extra="", **changes):
+    path = tmp_path / name
+    path.write_text(_ROD.format(**{**_PAPER, **changes}) + extra)
+    return path
+
+
+def _cli(*args, cwd=None):
+    """Run the installed command in a fresh process (exit code, stdout and stderr as a user sees
+    them; in-process main() would hide a traceback printed by the interpreter)."""
+    return subprocess.run([sys.executable, "-m", "casbeam.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def _one_line_error(proc, *needles):
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("casbeam: error:")]
+    assert len(errors) == 1, proc.stderr
+    for n in needles:
+        assert n in errors[0], (n, errors[0])
+    return errors[0]
+
+
+@pytest.mark.parametrize("changes, needles", [
+    # a case written in mm: the range error plus the unit hint
+    (dict(d_root=12, d_tip=3), ("d_root", "did you mean d_root = 0.012 m")),
+    # E typed in GPa
+    (dict(E=120), ("E", "did you mean E = 1.2e+11 Pa")),
+    # 500 N on a 1.5 mm tip: the statics cannot follow the load (a solver failure, one line)
+    # (the error names the casbeam exception class, e.g. NoEquilibriumError)
+    (dict(P=500), ("case.toml", "Error: ")),
+    # tip diameter above the root diameter and the anchor on the rod's path: the tip reaches it
+    (dict(d_root=0.0015, d_tip=0.0081, ax=0.965, ay=0.0, P=5.0), ("case.toml",)),
+])
+def test_bad_cases_fail_in_one_line(tmp_path, changes, needles):
+    proc = _cli("statics", _case(tmp_path, **changes))
+    if proc.returncode == 0:  # a case the solver handles must at least not be silent nonsense
+        pytest.fail(f"exit 0 for {changes}: {proc.stdout}")
+    _one_line_error(proc, *needles)
+
+
+def test_directory_and_missing_file_and_bad_output_paths(tmp_path):
+    _one_line_error(_cli("statics", tmp_path), str(tmp_path), "directory")
+    _one_line_error(_cli("modes", tmp_path / "nope.toml"), "no such file")
+    case = _case(tmp_path)
+    # an output folder that does not exist, and an output name that is a folder
+    _one_line_error(_cli("sweep", case, "--tension", "0:1:2", "--out", tmp_path / "no" / "a.csv"),
+                    "does not exist")
+    _one_line_error(_cli("sweep", case, "--tension", "0:1:2", "--out", tmp_path), "directory")
+    _one_line_error(_cli("sweep", case, "--tension", "0:1", "--out", tmp_path / "a.csv"),
+                    "START:STOP:N")
+
+
+def test_control_errors_name_the_case_keys(tmp_path):
+    case = _case(tmp_path, extra="[control]\nwp_dc = -100.0\n")
+    line = _one_line_error(_cli("design", case), "[control] wp_dc")
+    assert "perf_dc" not in line
+
+
+def test_unit_warnings_say_did_you_mean(tmp_path):
+    # 5 cm root diameter on a 0.3 m rod is > L/10 (valid, but not a slender rod) and the
+    # density typed in g/cm^3: warnings, with the exit code of the solve (0)
+    path = tmp_path / "w.toml"
+    path.write_text("[beam]\nlength = 0.3\nd_root = 0.05\nd_tip = 0.01\nE = 70e9\nrho = 2.7\n"
+                    "[loads]\ntip_mass = 0.01\n")
+    proc = _cli("statics", path)
+    assert proc.returncode == 0, proc.stderr
+    warns = [ln for ln in proc.stderr.splitlines() if ln.startswith("casbeam: warning:")]
+    assert any("d_root" in w and "slender" in w for w in warns), proc.stderr
+    assert any("rho" in w and "2700 kg/m^3" in w for w in warns), proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_soft_rod_wound_through_itself_is_not_silent(tmp_path):
+    # E = 2e8 Pa (plausible only for polymers) with the paper's loads: the elastica converges
+    # to a tangent turning more than once round; the command must warn, not print it as fine
+    path = tmp_path / "soft.toml"
+    path.write_text("[beam]\nlength = 0.965\nd_root = 0.0081\nd_tip = 0.0015\nE = 3e7\n"
+                    "rho = 2150.0\n[loads]\ntip_mass = 0.015\n")
+    proc = _cli("statics", path)
+    assert "Traceback" not in proc.stderr
+    assert proc.returncode == 2 or "casbeam: warning:" in proc.stderr, (proc.returncode,
+                                                                        proc.stderr)
+    assert "E = 3e+07 Pa is implausibly small" in proc.stderr
+
+
+def test_never_overwrite_without_force(tmp_path):
+    dest = tmp_path / "cases"
+    assert _cli("cases", "--copy", dest).returncode == 0
+    edited = dest / "stepped_rod.toml"
+    edited.write_text(edited.read_text() + "# my edit\n")
+    _one_line_error(_cli("cases", "--copy", dest), "stepped_rod.toml", "--force")
+    assert edited.read_text().endswith("# my edit\n")
+    assert _cli("cases", "--copy", dest, "--force").returncode == 0
+    assert not edited.read_text().endswith("# my edit\n")
+    report_dir = tmp_path / "rep"
+    report_dir.mkdir()
+    (report_dir / "report.md").write_text("my notes")
+    _one_line_error(_cli("reproduce", "--out", report_dir, "--quick"), "--force")
+    assert (report_dir / "report.md").read_text() == "my notes"
+
+
+def test_broken_pipe_is_silent():
+    case = cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml")
+    proc = subprocess.run(f'"{sys.executable}" -m casbeam.cli modes "{case}" | head -1',
+                          shell=True, capture_output=True, text=True, timeout=600)
+    assert proc.stdout.startswith("mode")
+    assert proc.stderr == "", proc.stderr
+
+
+def test_solver_section_is_used(tmp_path):
+    # [solver] n_intervals reaches the collocation: the reported unknowns are 4 per node,
+    # (n_intervals * degree + 1) nodes plus the free tip unknowns; the tip moves by less than
+    # the discretisation error between 8 and 16 intervals (both converge spectrally: 1e-8 m)
+    a = _case(tmp_path, "a.toml", extra="[solver]\nn_intervals = 16\ndegree = 5\n")
+    b = _case(tmp_path, "b.toml")
+    ra, rb = (json.loads(_cli("statics", p, "--json").stdout) for p in (a, b))
+    assert ra["solver"]["n_unknowns"] > rb["solver"]["n_unknowns"]
+    assert ra["tip_m"] == pytest.approx(rb["tip_m"], abs=1e-8)
+    _one_line_error(_cli("statics", _case(tmp_path, "c.toml", extra="[solver]\ntol = -1\n")),
+                    "[solver] tol")
+
+
+def test_sweep_command_matches_the_library(tmp_path):
+    case = cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml")
+    out, fig = tmp_path / "study.csv", tmp_path / "study.png"
+    proc = _cli("sweep", case, "--tension", "0:5:6", "--out", out, "--plot", fig, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert fig.stat().st_size > 10_000
+    import csv
+
+    rows = list(csv.DictReader(out.open()))
+    ref = __import__("casbeam").tension_sweep(paper.TABLE1_BEAM, [0, 1, 2, 3, 4, 5],
+                                              cable=paper.cable(2), tip_mass=paper.TIP_MASS,
+                                              n_elements=10, n_modes=10)
+    f = [[float(r["frequency_hz"]) for r in rows if int(r["branch"]) == b] for b in range(10)]
+    # the same computation (same mesh, same path) written with repr(): equal to solver rounding
+    np.testing.assert_allclose(f, ref.frequencies_hz.T, rtol=1e-9)
+    # refuses to overwrite the CSV
+    _one_line_error(_cli("sweep", case, "--tension", "0:5:6", "--out", out), "--force")
+
+
+def test_design_writes_the_controller(tmp_path):
+    case = cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml")
+    path = tmp_path / "K.npz"
+    proc = _cli("design", case, "--out", path, "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert "from the case file" in out["weights"]
+    K = __import__("casbeam").load_controller(path)
+    assert K.A.shape == (out["controller_order"],) * 2
+    # without [control] the output says where the weights came from
+    plain = _case(tmp_path, "plain.toml")
+    proc = _cli("design", plain, "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "case file" not in json.loads(proc.stdout)["weights"]
+
+
+def test_subcommand_help_has_descriptions():
+    for cmd in ("statics", "modes", "design", "sweep", "cases", "reproduce"):
+        proc = _cli(cmd, "--help")
+        assert proc.returncode == 0
+        body = proc.stdout.split("positional arguments")[0].split("options:")[0]
+        assert len(body.split("\n\n", 1)[-1].strip()) > 40, (cmd, proc.stdout)
