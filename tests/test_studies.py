@@ -105,3 +105,85 @@ def test_bad_input():
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), executor=3)
     with pytest.raises(ValueError, match="chunk_size"):
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), chunk_size=0)
+
+
+# ---------------------------------------------------------------------------------- issues 12, 13
+import ast  # noqa: E402
+import pickle  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from casbeam import _studies  # noqa: E402
+
+
+def test_dask_local_cluster_equals_serial(sweep):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as lc, distributed.Client(lc) as client:
+        par = cb.tension_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 5.0, 11), cable=paper.cable(2),
+                               tip_mass=paper.TIP_MASS, chunk_size=4,
+                               executor=client.get_executor())
+        assert _studies._n_workers(client.get_executor()) == 2
+    # the same chunks on other processes: the same arithmetic, bit-identical
+    np.testing.assert_array_equal(par.frequencies_hz, sweep.frequencies_hz)
+    np.testing.assert_array_equal(par.dfdp["tension"], sweep.dfdp["tension"])
+    np.testing.assert_array_equal(par.tip, sweep.tip)
+
+
+def test_auto_chunks_keep_every_worker_busy():
+    with ProcessPoolExecutor(2) as ex:
+        # 100 points on 2 workers: 8 chunks (4 per worker), not the 2 of a fixed 50
+        assert _studies._chunk_size("auto", 100, ex) == 13
+        assert _studies._chunk_size("auto", 12, ex) == _studies.MIN_CHUNK
+        P = np.linspace(0.0, 4.0, 20)
+        kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS, n_modes=4)
+        par = cb.tension_sweep(paper.TABLE1_BEAM, P, executor=ex, **kw)     # chunks of 5
+    assert _studies._chunk_size("auto", 100, None) == _studies.CHUNK_SIZE
+    same = cb.tension_sweep(paper.TABLE1_BEAM, P, chunk_size=5, **kw)
+    np.testing.assert_array_equal(par.frequencies_hz, same.frequencies_hz)
+    # other chunking = other cold starts: equal to the static solver's accuracy (1e-10
+    # residual moves frequencies by ~1e-12 relative; 1e-9 leaves margin)
+    one = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw)
+    np.testing.assert_allclose(par.frequencies_hz, one.frequencies_hz, rtol=1e-9)
+    with pytest.raises(ValueError, match="chunk_size"):
+        cb.tension_sweep(paper.TABLE1_BEAM, P, chunk_size="big", **kw)
+
+
+def test_progress_bar_counts_every_point(capsys):
+    pytest.importorskip("tqdm")
+    cb.tension_sweep(paper.TABLE1_BEAM, [0.0, 1.0, 2.0], cable=paper.cable(2),
+                     tip_mass=paper.TIP_MASS, n_modes=2, progress=True, chunk_size=2)
+    assert "3/3" in capsys.readouterr().err
+
+
+def test_map_dataframe_matches_the_arrays():
+    pytest.importorskip("pandas")
+    mp = cb.parameter_map(paper.TABLE1_BEAM, ("tension", "tip_mass"),
+                          ([0.0, 1.0, 2.0], [0.01, 0.02]), cable=paper.cable(2), n_modes=3)
+    df = mp.to_dataframe()
+    assert len(df) == 3 * 2 * 3
+    row = df[(df.i == 2) & (df.j == 1) & (df.branch == 1)].iloc[0]
+    assert row.tension == 2.0 and row.tip_mass == 0.02
+    assert row.frequency_hz == mp.frequencies_hz[2, 1, 1]
+    assert row.dfd_tip_mass == mp.dfdp["tip_mass"][2, 1, 1]
+    assert row.tip_y == mp.tip[2, 1, 1]
+    text = repr(mp)
+    assert "\n" not in text and "tension/tip_mass" in text
+
+
+def test_study_results_pickle_with_short_repr(sweep):
+    back = pickle.loads(pickle.dumps(sweep))
+    np.testing.assert_array_equal(back.frequencies_hz, sweep.frequencies_hz)
+    assert "\n" not in repr(sweep) and "<table>" in sweep._repr_html_()
+
+
+def test_no_import_cycle_between_sensitivity_and_studies():
+    # _studies/_calibration build on _sensitivity_core only; the public module imports all
+    root = Path(cb.__file__).parent
+
+    def imported(name):
+        tree = ast.parse((root / name).read_text())
+        return {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
+
+    for name in ("_studies.py", "_calibration.py"):
+        assert "sensitivity" not in imported(name)
+    assert not {"_studies", "_calibration", "sensitivity"} & imported("_sensitivity_core.py")
