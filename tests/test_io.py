@@ -1,0 +1,184 @@
+"""casbeam.save / casbeam.load: results survive a file round trip with the same numbers.
+
+The reference of every check is the in-memory result that was saved: the formats are
+lossless (float64 arrays binary in .npz, shortest round-trip reprs in .json), so stored
+fields must come back bit for bit; what is recomputed on load (the statics' polynomials)
+must agree with the original to the solver's rounding.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+import casbeam as cb
+from casbeam import paper
+
+
+@pytest.fixture(scope="module")
+def statics():
+    return cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+
+
+@pytest.fixture(scope="module")
+def modes(statics):
+    return cb.modal_analysis(cb.build_fe_model(statics, n_elements=10), n_modes=6)
+
+
+_FIELDS = ("s", "x", "y", "psi", "moment", "force_x", "force_y", "axial_force",
+           "shear_force", "tip", "clamp_force")
+
+
+def _same_arrays(a, b, path="result"):
+    """Walk two results field by field; arrays and floats must be identical (NaN == NaN)."""
+    if dataclasses.is_dataclass(a):
+        assert type(a) is type(b), path
+        for f in dataclasses.fields(a):
+            if f.name in ("_impl", "_cache"):
+                continue
+            _same_arrays(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, path
+        if a.dtype.kind in "fc":
+            np.testing.assert_array_equal(a, b, err_msg=path)
+        else:
+            assert a.tolist() == b.tolist(), path
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _same_arrays(a[k], b[k], f"{path}[{k!r}]")
+    elif isinstance(a, (list, tuple)):
+        assert type(a) is type(b) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same_arrays(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and np.isnan(a):
+        assert isinstance(b, float) and np.isnan(b), path
+    elif hasattr(a, "__dict__") and type(a).__module__.startswith("casbeam"):
+        assert type(a) is type(b), path
+        _same_arrays(vars(a), vars(b), path)
+    elif hasattr(a, "toarray"):  # scipy sparse
+        np.testing.assert_array_equal(a.toarray(), b.toarray(), err_msg=path)
+    else:
+        assert a == b, (path, a, b)
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".json"])
+def test_statics_round_trip(tmp_path, statics, suffix):
+    path = cb.save(statics, tmp_path / f"sol{suffix}")
+    back = cb.load(path)
+    assert type(back) is cb.ElasticaSolution
+    for k in _FIELDS:
+        np.testing.assert_array_equal(getattr(back, k), getattr(statics, k), err_msg=k)
+    assert back.stats == statics.stats and back.beam.E == statics.beam.E
+    assert back.cable.anchor == statics.cable.anchor
+    # the polynomials are re-solved warm on the same mesh: the same discrete solution, so
+    # off-grid values agree to rounding (1e-13 m << the 1e-10 residual tolerance)
+    s = np.linspace(0.0, paper.TABLE1_BEAM.length, 37)
+    np.testing.assert_allclose(back.evaluate(s).y, statics.evaluate(s).y, rtol=0, atol=1e-13)
+    # exact sensitivities and the FE stage work on the loaded object and agree to rounding
+    np.testing.assert_allclose(back.sensitivity("tension").tip, statics.sensitivity("tension").tip,
+                               rtol=1e-9)
+    f0 = cb.modal_analysis(cb.build_fe_model(statics, n_elements=8), n_modes=4).frequencies_hz
+    f1 = cb.modal_analysis(cb.build_fe_model(back, n_elements=8), n_modes=4).frequencies_hz
+    np.testing.assert_allclose(f1, f0, rtol=1e-11)
+
+
+def test_statics_with_profile_and_no_cable(tmp_path):
+    rod = cb.TaperedBeam.from_profile(1.2, ([0.0, 0.6, 0.6, 1.2], [0.01, 0.01, 0.006, 0.006]),
+                                      70e9, 2700.0)
+    sol = cb.solve_elastica(rod, tip_mass=0.02)
+    back = cb.load(cb.save(sol, tmp_path / "stepped.json"))
+    assert back.cable is None
+    np.testing.assert_array_equal(back.beam.diameter(np.array([0.3, 0.9])), [0.01, 0.006])
+    np.testing.assert_array_equal(back.tip, sol.tip)
+
+
+def test_tampered_statics_warn(tmp_path, statics):
+    # a file whose fields no longer satisfy the equations (an edited digit, another casbeam):
+    # load keeps the stored numbers but must say that it could not reproduce them
+    path = cb.save(statics, tmp_path / "sol.json")
+    body = json.loads(path.read_text())
+    flds = body["result"]["fields"]
+    flds["y"]["__ndarray__"] = [v + 1e-4 for v in flds["y"]["__ndarray__"]]
+    path.write_text(json.dumps(body))
+    with pytest.warns(cb.InaccurateSolutionWarning, match="reproduced only to"):
+        back = cb.load(path)
+    np.testing.assert_allclose(back.y, statics.y + 1e-4, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".json"])
+def test_modal_result_round_trip(tmp_path, modes, suffix):
+    back = cb.load(cb.save(modes, tmp_path / f"modes{suffix}"))
+    _same_arrays(modes, back)
+    # the stored FE model is a working one: the eigenproblem again gives the same modes
+    again = cb.modal_analysis(back.model, n_modes=6)
+    np.testing.assert_allclose(again.frequencies_hz, modes.frequencies_hz, rtol=1e-12)
+
+
+def test_study_and_map_round_trip(tmp_path):
+    st = cb.tension_sweep(paper.TABLE1_BEAM, np.linspace(0.0, 2.0, 3), cable=paper.cable(2),
+                          tip_mass=paper.TIP_MASS, n_modes=4)
+    mp = cb.parameter_map(paper.TABLE1_BEAM, ("tension", "tip_mass"),
+                          (np.array([0.5, 1.0]), np.array([0.01, 0.02])), cable=paper.cable(2),
+                          n_modes=4)
+    for obj, name in ((st, "study.npz"), (mp, "map.json")):
+        back = cb.load(cb.save(obj, tmp_path / name))
+        _same_arrays(obj, back)
+    # a container of results is stored too
+    both = cb.load(cb.save({"study": st, "note": "tension 0-2 N"}, tmp_path / "both.npz"))
+    np.testing.assert_array_equal(both["study"].frequencies_hz, st.frequencies_hz)
+    assert both["note"] == "tension 0-2 N"
+
+
+def test_design_round_trip(tmp_path):
+    G = cb.paper_plant()
+    prob, res = cb.design_controller(G)
+    back = cb.load(cb.save(res, tmp_path / "hinf.npz"))
+    _same_arrays(res, back)
+    assert back.gamma == res.gamma and back.controller.A.shape == res.controller.A.shape
+
+
+def test_bad_paths_and_files(tmp_path, statics):
+    with pytest.raises(ValueError, match="path must end in .json or .npz"):
+        cb.save(statics, tmp_path / "sol.pkl")
+    with pytest.raises(FileNotFoundError):
+        cb.load(tmp_path / "missing.npz")
+    np.savez(tmp_path / "plain.npz", x=np.ones(3))
+    with pytest.raises(ValueError, match="not a casbeam result file"):
+        cb.load(tmp_path / "plain.npz")
+    (tmp_path / "other.json").write_text('{"a": 1}')
+    with pytest.raises(ValueError, match="not a casbeam result file"):
+        cb.load(tmp_path / "other.json")
+    # a file naming a class outside casbeam is refused, never imported
+    evil = {"format": "casbeam-result", "version": 1,
+            "result": {"__dataclass__": "os:system", "fields": {}}}
+    (tmp_path / "evil.json").write_text(json.dumps(evil))
+    with pytest.raises(ValueError, match="not a casbeam class"):
+        cb.load(tmp_path / "evil.json")
+    newer = {"format": "casbeam-result", "version": 99, "result": None}
+    (tmp_path / "newer.json").write_text(json.dumps(newer))
+    with pytest.raises(ValueError, match="upgrade casbeam"):
+        cb.load(tmp_path / "newer.json")
+
+
+def test_not_data_is_refused_naming_the_field(tmp_path):
+    rod = cb.TaperedBeam.from_profile(1.0, lambda s: 0.01 - 0.004 * np.asarray(s), 70e9, 2700.0)
+    sol = cb.solve_elastica(rod, tip_mass=0.01)
+    with pytest.raises(TypeError, match="beam.profile"):
+        cb.save(sol, tmp_path / "callable.json")
+    with pytest.raises(TypeError, match=r"result\['f'\]"):
+        cb.save({"f": print}, tmp_path / "f.json")
+
+
+def test_save_does_not_mutate(tmp_path, statics):
+    before = statics.y.copy(), dict(statics.stats)
+    cb.save(statics, tmp_path / "a.npz")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a faithful file loads without any warning
+        cb.load(tmp_path / "a.npz")
+    np.testing.assert_array_equal(statics.y, before[0])
+    assert statics.stats == before[1]
