@@ -18,7 +18,8 @@ from .components import Actuator, Sensor
 from .design import design_controller
 from .disturbances import random_disturbance
 from .metrics import ResponseMetrics, _tests
-from .plant import BeamPlant, beam_plant
+from .weights import derive_weights
+from .plant import BeamPlant, beam_plant, rod_plant
 from .simulation import simulate_closed_loop
 
 __all__ = [
@@ -235,7 +236,20 @@ class DesignCaseResult(SummaryMixin):
         d.update(self.metrics.as_dict())
         d.update({k: float(v) for k, v in self.extra.items()})
         d["meets_targets"] = self.meets_targets
+        d["weights_source"] = self.weights_source
         return d
+
+    @property
+    def weights_source(self) -> str:
+        """Where the design weights came from (the paper's tuned set, derived, given)."""
+        return self.problem.weights.source
+
+    def _summary(self):
+        m = self.metrics
+        return [("name", self.name), ("gamma", self.gamma), ("stable", m.stable),
+                ("settling open [s]", m.settling_time_open_s),
+                ("settling closed [s]", m.settling_time_closed_s), ("RMS ratio", m.rms_ratio),
+                ("peak force [N]", m.peak_force_N), ("weights", self.weights_source)]
 
 
 def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
@@ -291,7 +305,8 @@ def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):
 
 @_threads.limited
 def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
-                      rod: str = "table1", config: int = 2, weights=None, n_modes: int = 2,
+                      rod="table1", config: int = 2, weights=None, n_modes: int = 2,
+                      cable=None, tip_mass: float = 0.0, plant_options: dict | None = None,
                       static_correction: bool = False, n_elements: int = 10,
                       t_impulse: float = 8.0, random_duration: float = 10.0,
                       dt: float = 1e-3, random_seed: int = 0, random_bandwidth: float = 50.0,
@@ -308,6 +323,11 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     ``random_seed``) for ``random_duration`` s.  ``clipped=True`` also runs the
     random test with the unilateral cable (tension clipped at 0; a few seconds).
 
+    The same protocol runs on a user's rod: ``rod=TaperedBeam(...)`` with ``cable`` (and
+    ``tip_mass`` [kg], ``plant_options`` of :func:`casbeam.rod_plant`); weights are then
+    derived from its modes unless given, and ``variant``/``config`` do not apply (the result
+    says ``variant="user"``, ``config=0``).
+
     Returns
     -------
     DesignCaseResult
@@ -319,9 +339,12 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     >>> r = paper_design_case("as_stated", "riccati")            # doctest: +SKIP
     >>> r.settling_time_open_s, r.rms_ratio                      # doctest: +SKIP
     """
-
-    plant = paper_plant(variant, config=config, rod=rod, tension=tension, n_elements=n_elements)
-    W = paper_weights(variant, rod) if weights is None else weights
+    src = _PlantSource(rod, variant=variant, cable=cable, tip_mass=tip_mass,
+                       n_elements=n_elements, plant_options=plant_options)
+    plant = src.plant(tension=tension, config=config)
+    W = src.weights(plant, weights, n_modes)
+    if not src.is_paper:
+        variant, config, rod = "user", 0, f"TaperedBeam(L={rod.length:g} m)"
     prob, syn = design_controller(plant, weights=W, n_modes=n_modes,
                                   static_correction=static_correction, method=method)
     metrics, resp = _tests(plant, syn.controller, t_impulse=t_impulse, dt_impulse=dt,
@@ -341,4 +364,77 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     return DesignCaseResult(name, variant, method, rod, int(config), float(plant.pretension),
                             prob.design.omega.copy(), float(syn.gamma), prob.open_loop_norm,
                             float(syn.closed_loop_norm), metrics, prob, syn, resp, extra)
+
+
+class _PlantSource:
+    """Where the operating-point plants of a sweep come from.
+
+    A paper rod by name (``"table1"``, ``"control"``, with ``variant``), a user's rod
+    (``TaperedBeam`` + ``Cable`` + tip mass, through :func:`casbeam.rod_plant`), or a
+    ``plant_factory(tension) -> BeamPlant``.
+    """
+
+    def __init__(self, rod, *, variant="as_reproduced", cable=None, tip_mass=0.0,
+                 n_elements=10, plant_factory=None, plant_options=None):
+        from ..beam import Cable, TaperedBeam
+
+        self.rod, self.variant, self.cable, self.n_elements = rod, variant, cable, n_elements
+        self.factory, self.options = plant_factory, dict(plant_options or {})
+        self.tip_mass = _v.nonnegative("tip_mass", tip_mass)
+        if plant_factory is not None:
+            if not callable(plant_factory):
+                raise TypeError(f"plant_factory must be callable (tension [N] -> BeamPlant), got "
+                                f"{type(plant_factory).__name__}")
+            self.kind = "factory"
+        elif isinstance(rod, str):
+            if rod not in _RODS:
+                raise ValueError(f"rod must be one of {_RODS} or a TaperedBeam, got {rod!r}")
+            if variant not in _VARIANTS:
+                raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
+            self.kind = "paper"
+        elif isinstance(rod, TaperedBeam):
+            if not isinstance(cable, Cable):
+                raise TypeError(f"cable must be a Cable when rod is a TaperedBeam (the actuator "
+                                f"pulls along it), got {type(cable).__name__}")
+            self.kind = "rod"
+        else:
+            raise TypeError(f"rod must be one of {_RODS} or a TaperedBeam (or give "
+                            f"plant_factory), got {type(rod).__name__}")
+        if self.kind == "paper" and self.options:
+            raise ValueError(f"plant_options apply to a TaperedBeam rod, not the paper's {rod!r}")
+
+    @property
+    def is_paper(self) -> bool:
+        return self.kind == "paper"
+
+    @property
+    def default_tension(self):
+        from .. import paper as _paper
+
+        if self.kind == "paper":
+            return _paper.CONFIG_TENSIONS[2]
+        if self.kind == "rod":
+            return float(self.cable.tension)
+        return None
+
+    def plant(self, tension=None, config=None) -> BeamPlant:
+        if self.kind == "paper":
+            return paper_plant(self.variant, config=2 if config is None else config, rod=self.rod,
+                               tension=tension, n_elements=self.n_elements)
+        if self.kind == "rod":
+            return rod_plant(self.rod, self.cable, tip_mass=self.tip_mass, tension=tension,
+                             n_elements=self.n_elements, **self.options)
+        G = self.factory(tension)
+        if not isinstance(G, BeamPlant):
+            raise TypeError(f"plant_factory({tension!r}) must return a BeamPlant, got "
+                            f"{type(G).__name__}")
+        return G
+
+    def weights(self, plant, weights, n_modes=2, planes="in-plane"):
+        """Given weights, else the paper's tuned set (paper rods) or weights derived from the plant."""
+        if weights is not None:
+            return weights
+        if self.kind == "paper":
+            return paper_weights(self.variant, self.rod)
+        return derive_weights(plant, n_modes=n_modes, planes=planes)
 

@@ -14,7 +14,7 @@ from .._display import SummaryMixin
 from ..errors import CasbeamError
 from .design import design_controller
 from .metrics import _tests, loop_margins
-from .paper_case import paper_plant, paper_weights
+from .paper_case import _PlantSource
 from .simulation import closed_loop
 
 __all__ = [
@@ -99,27 +99,43 @@ class RobustnessResult(SummaryMixin):
 
 
 @_threads.limited
-def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "table1",
-                     configs: Sequence[int] = (1, 2, 3, 6), tensions: Sequence[float] = (),
+def robustness_sweep(controller, *, variant: str = "as_reproduced", rod="table1",
+                     configs: Sequence[int] | None = None, tensions: Sequence[float] = (),
+                     cable=None, tip_mass: float = 0.0, plant_factory=None,
+                     plant_options: dict | None = None,
                      n_elements: int = 10, t_impulse: float = 6.0, random_duration: float = 6.0,
                      dt: float = 1e-3, random_seed: int = 0) -> RobustnessResult:
-    """Evaluate one controller across configurations and/or cable tensions.
+    """Evaluate one controller across configurations and/or cable tensions, for any rod.
 
     Each operating point rebuilds the static shape and the FE model (the
     geometry changes with tension) and runs the impulse and random tests on
-    the full-order closed loop (see :func:`paper_design_case`).  Configs 4 and
-    5 use the tensions inferred by ``casbeam.paper`` (``INFERRED_TENSIONS``).
+    the full-order closed loop (see :func:`casbeam.evaluate_design`).  Paper configs 4
+    and 5 use the tensions inferred by ``casbeam.paper`` (``INFERRED_TENSIONS``).
+    Operating points where the loop is unstable are kept (``stable`` False, settling and
+    RMS ratio ``inf``).
 
     Parameters
     ----------
-    controller : LTISystem, StateSpace or (A, B, C, D)
-        ``u = K y`` (e.g. ``design_controller(...)[1].controller``).
-    variant, rod : str
-        As in :func:`casbeam.paper_plant`.
-    configs : sequence of int
-        Paper configurations 1-6 (their cable tensions).
+    controller : LTISystem, StateSpace, (A, B, C, D), HinfResult or (DesignProblem, HinfResult)
+        ``u = K y`` (e.g. ``design_controller(...)``).
+    variant : str
+        Paper rods only: as in :func:`casbeam.paper_plant`.
+    rod : {"table1", "control"} or TaperedBeam
+        A paper rod by name, or a user's rod (then ``cable`` is required and the operating
+        points are ``tensions``).
+    configs : sequence of int, optional
+        Paper configurations 1-6 (their cable tensions); default ``(1, 2, 3, 6)`` for a
+        paper rod, none otherwise.
     tensions : sequence of float
-        Extra operating points: config 2's geometry at these tensions [N].
+        Extra operating points [N] (paper rods: config 2's geometry at these tensions).
+    cable : Cable, optional
+        The user's cable (anchor, stiffness; its tension is replaced by each point's).
+    tip_mass : float
+        The user's tip mass [kg].
+    plant_factory : callable, optional
+        ``plant_factory(tension) -> BeamPlant`` instead of ``rod``/``cable``.
+    plant_options : dict, optional
+        Extra keywords of :func:`casbeam.rod_plant` (damping, actuator, sensor, ...).
     n_elements : int
         FE elements.
     t_impulse, random_duration, dt : float
@@ -142,6 +158,15 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "
     """
     from .. import paper as _paper
 
+    src = _PlantSource(rod, variant=variant, cable=cable, tip_mass=tip_mass,
+                       n_elements=n_elements, plant_factory=plant_factory,
+                       plant_options=plant_options)
+    controller = _controller_of(controller)
+    if configs is None:
+        configs = (1, 2, 3, 6) if src.is_paper else ()
+    if configs and not src.is_paper:
+        raise ValueError(f"configs apply to the paper's rods only, got configs={configs!r} with "
+                         "a user's rod; give tensions")
     points = []
     for c in configs:
         if c not in _paper.CONFIG_TENSIONS:
@@ -155,12 +180,13 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod: str = "
                          "one tension")
     cols = {k: [] for k in ("P", "stable", "pole", "tso", "tsc", "rms", "gm", "pm", "mm", "taut")}
     for _lab, c, p in points:
-        G = paper_plant(variant, config=c, rod=rod, tension=p, n_elements=n_elements)
+        G = src.plant(tension=p, config=c)
         m, _ = _tests(G, controller, t_impulse=t_impulse, dt_impulse=dt,
                       random_duration=random_duration, random_dt=dt, random_seed=random_seed)
         cl = closed_loop(G, controller)
         gm, pm, mm = loop_margins(G, controller)
-        for key, val in (("P", G.pretension), ("stable", m.stable),
+        for key, val in (("P", np.nan if G.pretension is None else G.pretension),
+                         ("stable", m.stable),
                          ("pole", np.max(np.linalg.eigvals(cl.A).real)),
                          ("tso", m.settling_time_open_s), ("tsc", m.settling_time_closed_s),
                          ("rms", m.rms_ratio), ("gm", gm), ("pm", pm), ("mm", mm),
@@ -213,7 +239,8 @@ class PretensionResult(SummaryMixin):
 
 @_threads.limited
 def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
-                        rod: str = "table1", weights=None, n_modes: int = 2,
+                        rod="table1", cable=None, tip_mass: float = 0.0, plant_factory=None,
+                        plant_options: dict | None = None, weights=None, n_modes: int = 2,
                         rms_target: float = 0.22, require_rms_target: bool = False,
                         effort_scales: Sequence[float] = (1.0,),
                         start: float | None = None, p_max: float = 64.0, rtol: float = 0.01,
@@ -240,8 +267,13 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
 
     Parameters
     ----------
-    variant, method, rod, weights, n_modes
-        As in :func:`paper_design_case`.
+    variant, method, rod, n_modes
+        As in :func:`paper_design_case`; ``rod`` may be a user's ``TaperedBeam`` (with
+        ``cable``, ``tip_mass`` [kg], ``plant_options``) and ``plant_factory(tension)`` any
+        plant source (see :func:`robustness_sweep`).
+    weights : DesignWeights, optional
+        Default: the paper's tuned set for a paper rod, else derived from the plant at each
+        tension (:func:`casbeam.derive_weights`).
     rms_target : float
         Target RMS ratio closed/open [-].
     require_rms_target : bool
@@ -249,7 +281,7 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
     effort_scales : sequence of float
         Multipliers of the control weight ``Wu`` [-] tried at each tension.
     start : float, optional
-        First tension tried [N] (default config 2's 0.98 N).
+        First tension tried [N] (default config 2's 0.98 N, or the user's ``cable.tension``).
     p_max : float
         Largest tension tried [N].
     rtol : float
@@ -272,25 +304,29 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
     >>> pr.converged, pr.tension_N >= pr.history[-1][1]        # doctest: +SKIP
     (True, True)
     """
-    from .. import paper as _paper
-
-    P = _paper.CONFIG_TENSIONS[2] if start is None else _v.positive("start", start)
+    src = _PlantSource(rod, variant=variant, cable=cable, tip_mass=tip_mass,
+                       n_elements=n_elements, plant_factory=plant_factory,
+                       plant_options=plant_options)
+    if start is None and src.default_tension is None:
+        raise ValueError("start is required with a plant_factory (the first tension to try [N])")
+    P = _v.positive("start", src.default_tension if start is None else start)
     p_max = _v.positive("p_max", p_max)
     rtol = _v.positive("rtol", rtol)
     hist = []
     cache = {}
 
-    W0 = paper_weights(variant, rod) if weights is None else weights
     scales = sorted((_v.positive("effort_scales", x) for x in effort_scales), reverse=True)
     if not scales:
         raise ValueError("effort_scales must not be empty")
 
     def design_at(p):
-        G = paper_plant(variant, tension=p, rod=rod, n_elements=n_elements)
+        G = src.plant(tension=p)
+        W0 = src.weights(G, weights, n_modes)
         m = None
         for lam in scales:
-            W = dataclasses.replace(W0, control_dc=W0.control_dc * lam,
-                                    control_hf=W0.control_hf * lam)
+            W = W0 if lam == 1.0 else dataclasses.replace(
+                W0, control_dc=W0.control_dc * lam, control_hf=W0.control_hf * lam,
+                source=f"{W0.source}, Wu x {lam:g}")
             try:
                 _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
             except CasbeamError:
@@ -374,7 +410,8 @@ class ScheduleResult(SummaryMixin):
 
 @_threads.limited
 def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced",
-                     method: str = "riccati", rod: str = "table1", weights=None,
+                     method: str = "riccati", rod="table1", cable=None, tip_mass: float = 0.0,
+                     plant_factory=None, plant_options: dict | None = None, weights=None,
                      n_modes: int = 2, random_duration: float = 6.0, dt: float = 1e-3,
                      random_seed: int = 0, n_elements: int = 10) -> ScheduleResult:
     """Gain-scheduling remedy: one H-infinity design per cable tension [N].
@@ -388,9 +425,13 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
     Parameters
     ----------
     tensions : sequence of float
-        Static cable tensions [N], >= 0 (config 2's geometry).
-    variant, method, rod, weights, n_modes, n_elements
-        As in :func:`paper_design_case`.
+        Static cable tensions [N], >= 0 (paper rods: config 2's geometry).
+    variant, method, rod, n_modes, n_elements
+        As in :func:`paper_design_case`; ``rod`` may be a user's ``TaperedBeam`` (with
+        ``cable``, ``tip_mass`` [kg], ``plant_options``), or give ``plant_factory``.
+    weights : DesignWeights, optional
+        Default: the paper's tuned set for a paper rod, else derived from the plant at each
+        tension.
     random_duration, dt : float
         Random test duration and time step [s].
     random_seed : int
@@ -413,13 +454,25 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
     if Ps.size == 0:
         raise ValueError("tensions must not be empty")
     ctrls, mets = [], []
+    src = _PlantSource(rod, variant=variant, cable=cable, tip_mass=tip_mass,
+                       n_elements=n_elements, plant_factory=plant_factory,
+                       plant_options=plant_options)
     for p in Ps:
-        G = paper_plant(variant, tension=float(p), rod=rod, n_elements=n_elements)
-        W = paper_weights(variant, rod) if weights is None else weights
+        G = src.plant(tension=float(p))
+        W = src.weights(G, weights, n_modes)
         _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
         m, _ = _tests(G, syn.controller, random_duration=random_duration, random_dt=dt,
                       random_seed=random_seed, dt_impulse=dt)
         ctrls.append(syn.controller)
         mets.append(m)
     return ScheduleResult(Ps, tuple(ctrls), tuple(mets))
+
+
+def _controller_of(obj):
+    """The controller of a design result / (DesignProblem, HinfResult) / a plain controller."""
+    if isinstance(obj, tuple) and len(obj) == 2 and hasattr(obj[1], "controller"):
+        return obj[1].controller
+    if hasattr(obj, "controller") and not all(hasattr(obj, k) for k in "ABCD"):
+        return obj.controller
+    return obj
 
