@@ -235,5 +235,196 @@ def plot_records(recs):
                 title="H-infinity synthesis: time vs plant order")
 
 
+# ------------------------------------------------------------------------------- COMPleib
+
+COMPLEIB_METHODS = ("riccati", "riccati-reg", "lmi", "python-control")
+COMPLEIB_RESULTS = Path(__file__).resolve().parent / "results" / "bench_hinf_compleib.json"
+#: the LMI's SDP has two n x n symmetric unknowns and 2n-sized cones: above this order it needs
+#: more than the per-plant time limit on one core, so it is not started (reported as skipped)
+LMI_MAX_ORDER = 50
+#: relative regularisation of the Riccati fallback (z += eps u, y += eps v)
+REG_EPS = 1e-6
+
+
+def _tests_dir() -> Path:
+    return Path(__file__).resolve().parent.parent / "tests"
+
+
+def _compleib_worker(name: str, method: str) -> dict:
+    """One (plant, method) design in this process: JSON-able claim and controller matrices."""
+    import sys
+    sys.path.insert(0, str(_tests_dir()))
+    import _compleib
+    P, nmeas, ncon = _compleib.load(name)
+    t = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if method == "python-control":
+            import control
+            K, _, gam, _ = control.hinfsyn(control.ss(*P), nmeas, ncon)
+            Km, st = (K.A, K.B, K.C, K.D), "ok"
+        else:
+            opts = {}
+            if method == "riccati-reg":
+                opts["regularize"] = REG_EPS
+            r = hinfsyn(P, nmeas, ncon, method=method.split("-")[0], **opts)
+            gam, Km, st = r.gamma, r.controller.matrices(), r.status
+    wall = time.perf_counter() - t
+    return {"gamma": float(gam), "K": [np.asarray(M, float).tolist() for M in Km],
+            "wall_time": wall, "status": st}
+
+
+def _verify_claim(P, nmeas, ncon, rec: dict) -> None:
+    """Independent verification (tests/_compleib.py: own LFT, balanced grid + Hamiltonian)."""
+    import sys
+    sys.path.insert(0, str(_tests_dir()))
+    import _compleib
+    K = rec.pop("K")
+    Acl, Bcl, Ccl, Dcl = _compleib.closed_loop(P, K, nmeas, ncon)
+    rec["controller_order"] = len(K[0])
+    rec["spectral_abscissa"] = _compleib.spectral_abscissa(Acl)
+    rec["closed_loop_stable"] = bool(rec["spectral_abscissa"] < 0)
+    if rec["closed_loop_stable"]:
+        lo, up = _compleib.hinf_bracket((Acl, Bcl, Ccl, Dcl))
+        rec["closed_loop_norm"], rec["norm_certified_upper"] = lo, up
+        rec["hinfnorm"] = float(hinfnorm(LTISystem(Acl, Bcl, Ccl, Dcl))[0])
+    else:
+        rec["closed_loop_norm"] = float("inf")
+
+
+def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
+                 verbose: bool = True) -> list[dict]:
+    """Every (COMPleib plant, method) in a subprocess with a time limit, verified here.
+
+    Records: ``plant, n, method, gamma`` (the method's claim), ``closed_loop_norm``
+    (independent), ``wall_time``, ``status`` (``"ok"``, ``"error: ..."``, ``"timeout"``,
+    ``"skipped ..."``); :func:`judge_compleib` adds the verdicts.
+    """
+    import subprocess
+    import sys
+    sys.path.insert(0, str(_tests_dir()))
+    import _compleib
+    names = _compleib.names() if names is None else list(names)
+    recs = []
+    for name in names:
+        P, nmeas, ncon = _compleib.load(name)
+        n = P[0].shape[0]
+        for m in methods:
+            rec = {"plant": name, "n": n, "method": m, "gamma": None, "closed_loop_norm": None,
+                   "wall_time": None}
+            if m == "lmi" and n > LMI_MAX_ORDER:
+                rec["status"] = f"skipped (n > {LMI_MAX_ORDER})"
+            else:
+                cmd = [sys.executable, str(Path(__file__).resolve()), "--compleib-worker", name, m]
+                t = time.perf_counter()
+                try:
+                    out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                                         env={**__import__("os").environ, "OPENBLAS_NUM_THREADS": "1"})
+                    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+                    res = json.loads(lines[-1]) if lines else {
+                        "status": f"error: worker died ({out.returncode}): {out.stderr[-300:]}"}
+                except subprocess.TimeoutExpired:
+                    res = {"status": "timeout", "wall_time": time.perf_counter() - t}
+                rec.update(res)
+                if "K" in rec:
+                    try:
+                        _verify_claim(P, nmeas, ncon, rec)
+                    except Exception as exc:  # noqa: BLE001 - a broken claim is a result
+                        rec["status"] = f"error: verification: {exc}"
+                        rec.pop("K", None)
+            recs.append(rec)
+            if verbose:
+                print(_crow(rec), flush=True)
+    judge_compleib(recs)
+    return recs
+
+
+def judge_compleib(recs: list[dict], rtol_claim: float = 1e-4, rtol_best: float = 1e-3) -> dict:
+    """Verdicts in place: best verified loop per plant, and wrong answers per method.
+
+    A *wrong answer* is a returned controller whose loop is unstable, whose claimed gamma is
+    below the independently computed norm by more than ``rtol_claim`` (false certificate), or
+    whose norm is more than ``rtol_best`` above the best verified loop of any method.
+    """
+    best = {}
+    for r in recs:
+        nrm = r.get("closed_loop_norm")
+        if r.get("closed_loop_stable") and nrm is not None and np.isfinite(nrm):
+            if r["plant"] not in best or nrm < best[r["plant"]][0]:
+                best[r["plant"]] = (nrm, r["method"])
+    counts = {}
+    for r in recs:
+        c = counts.setdefault(r["method"], {"ok": 0, "wrong": 0, "error": 0, "timeout": 0,
+                                            "skipped": 0})
+        st = r.get("status", "")
+        if st == "timeout":
+            c["timeout"] += 1
+            r["verdict"] = "timeout"
+            continue
+        if st.startswith("skipped"):
+            c["skipped"] += 1
+            r["verdict"] = "skipped"
+            continue
+        if r.get("closed_loop_norm") is None:
+            c["error"] += 1
+            r["verdict"] = "error"
+            continue
+        b = best.get(r["plant"], (np.inf, None))[0]
+        why = []
+        if not r.get("closed_loop_stable"):
+            why.append("unstable loop")
+        else:
+            if r["gamma"] < r["closed_loop_norm"] * (1 - rtol_claim):
+                why.append("false certificate")
+            if r["closed_loop_norm"] > b * (1 + rtol_best):
+                why.append(f"{r['closed_loop_norm'] / b - 1:.2g} above best")
+        r["best"] = b
+        r["verdict"] = "; ".join(why) if why else "ok"
+        c["wrong" if why else "ok"] += 1
+    return counts
+
+
+def _crow(r: dict) -> str:
+    return (f"{r['plant']:>9} {r['n']:>4} {r['method']:>14} {_fmt(r.get('gamma')):>12} "
+            f"{_fmt(r.get('closed_loop_norm')):>12} {_fmt(r.get('wall_time'), '{:.2f}'):>8}  "
+            f"{r.get('verdict', r.get('status', ''))[:60]}")
+
+
+def main_compleib(argv) -> list[dict]:
+    ap = argparse.ArgumentParser(description="COMPleib section of the H-infinity benchmark")
+    ap.add_argument("--compleib", action="store_true")
+    ap.add_argument("--plants", nargs="*", default=None)
+    ap.add_argument("--methods", nargs="*", default=list(COMPLEIB_METHODS))
+    ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--out", default=str(COMPLEIB_RESULTS))
+    a = ap.parse_args(argv)
+    recs = run_compleib(a.plants, tuple(a.methods), a.timeout)
+    counts = judge_compleib(recs)
+    print()
+    for r in recs:
+        print(_crow(r))
+    print("\ncounts:", json.dumps(counts))
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    import casbeam
+    meta = {"python": platform.python_version(), "machine": platform.machine(),
+            "casbeam": casbeam.__version__, "timeout_s": a.timeout, "lmi_max_order": LMI_MAX_ORDER,
+            "regularize": REG_EPS}
+    out.write_text(json.dumps({"meta": meta, "counts": counts, "records": recs}, indent=1,
+                              default=float))
+    print(f"wrote {out}")
+    return recs
+
+
 if __name__ == "__main__":
-    main()
+    import sys as _sys
+    if len(_sys.argv) >= 2 and _sys.argv[1] == "--compleib-worker":
+        try:
+            res = _compleib_worker(_sys.argv[2], _sys.argv[3])
+        except Exception as exc:  # noqa: BLE001 - reported to the parent as a result
+            res = {"status": f"error: {type(exc).__name__}: {str(exc)[:300]}"}
+        print(json.dumps(res, default=float))
+    elif "--compleib" in _sys.argv[1:]:
+        main_compleib(_sys.argv[1:])
+    else:
+        main()

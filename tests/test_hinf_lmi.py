@@ -224,9 +224,12 @@ def test_closed_form_reconstruction_meets_the_1e3_target():
             P = random_plant(seed, **kw)
             ric = hinfsyn(P, 1, 1, method="riccati")
             lmi = hinfsyn(P, 1, 1, method="lmi")
-            assert lmi.diagnostics["reconstruction"] == "explicit"
-            # issue target 1e-3 (measured worst 8e-4, seed 0 with D11/D22); gamma is the
-            # independently computed closed-loop norm, so it is a real, verified design
+            # the closed form is tried first; where it is more than 1e-4 above the SDP optimum
+            # (seed 0 with D11/D22: 8e-4) the regularised reconstruction is tried too and the
+            # better verified loop wins
+            assert lmi.diagnostics["reconstruction"].startswith(("explicit", "regularised"))
+            # issue target 1e-3 (measured worst 1.2e-5 with the regularised candidate); gamma
+            # is the independently computed closed-loop norm, so it is a real, verified design
             assert abs(lmi.gamma / ric.gamma - 1) < 1e-3
             assert lmi.gamma == pytest.approx(lmi.closed_loop_norm, rel=1e-12)
 

@@ -9,10 +9,11 @@ Entry points: :func:`hinfnorm`, :func:`hinfsyn` (``method="riccati"`` or ``"lmi"
 
 from __future__ import annotations
 
+from .. import _threads
 from ._common import HinfResult
-from .lmi import (
+from .lmi import hinfsyn_lmi
+from .lmi_multimodel import (
     MultiModelResult,
-    hinfsyn_lmi,
     hinfsyn_multimodel,
     hinfsyn_multimodel_output,
     hinfsyn_state_feedback,
@@ -47,6 +48,7 @@ __all__ = [
 _METHODS = ("riccati", "lmi")
 
 
+@_threads.limited
 def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float = 1e-6,
             **options) -> HinfResult:
     """H-infinity optimal output-feedback controller for a generalized plant.
