@@ -9,11 +9,10 @@ Entry points: :func:`hinfnorm`, :func:`hinfsyn` (``method="riccati"`` or ``"lmi"
 
 from __future__ import annotations
 
-from .. import _threads
 from ._common import HinfResult
-from .lmi import hinfsyn_lmi
-from .lmi_multimodel import (
+from .lmi import (
     MultiModelResult,
+    hinfsyn_lmi,
     hinfsyn_multimodel,
     hinfsyn_multimodel_output,
     hinfsyn_state_feedback,
@@ -21,21 +20,25 @@ from .lmi_multimodel import (
 from .norm import hinfnorm
 from .plant import disturbance_rejection_plant, mixed_sensitivity_plant
 from .riccati import hinfsyn_riccati
+from .lmi_regions import LMIDesign, h2hinfsyn, hinfsyn_regional
 from .structured import StructuredResult, balanced_truncation, hinfstruct
 from .weights import highpass_weight, lowpass_weight, makeweight, performance_weight
 
 __all__ = [
     "HinfResult",
+    "LMIDesign",
     "MultiModelResult",
     "StructuredResult",
     "balanced_truncation",
     "disturbance_rejection_plant",
+    "h2hinfsyn",
     "highpass_weight",
     "hinfnorm",
     "hinfsyn",
     "hinfsyn_lmi",
     "hinfsyn_multimodel",
     "hinfsyn_multimodel_output",
+    "hinfsyn_regional",
     "hinfsyn_riccati",
     "hinfsyn_state_feedback",
     "hinfstruct",
@@ -48,7 +51,6 @@ __all__ = [
 _METHODS = ("riccati", "lmi")
 
 
-@_threads.limited
 def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float = 1e-6,
             **options) -> HinfResult:
     """H-infinity optimal output-feedback controller for a generalized plant.
