@@ -394,26 +394,19 @@ def design_case(case, *, method: str = "riccati", out=None) -> dict:
                                           n_modes=int(ctl.get("modes", 2)),
                                           planes=None if planes == "any" else planes,
                                           method=method)
-    metrics = casbeam.evaluate_design(plant, syn.controller)[0]
+    ev = casbeam.evaluate_design(plant, (prob, syn))
     if given:
         source = f"from the case file ([control] {', '.join(given)}"
         source += "; the others: casbeam's defaults)" if len(given) < 5 else ")"
     else:
-        source = _default_weights_note(prob)
+        # design_controller derives them from the rod's own modes; its text says from what
+        source = f"no weights in [control]: {prob.weights_source}"
     res = {"case": case.path, "method": method, "weights": source, "gamma": float(syn.gamma),
            "closed_loop_norm": float(syn.closed_loop_norm),
            "controller_order": int(np.shape(syn.controller.A)[0])}
-    res.update(metrics.as_dict())
+    res.update({k: v for k, v in ev.as_dict().items() if k != "weights_source"})
     if out is not None:
         casbeam.save_controller((prob, syn), out, overwrite=True,
                                 metadata={"case": str(case.path), "weights_source": source})
         res["controller_file"] = str(out)
     return res
-
-
-def _default_weights_note(prob) -> str:
-    origin = getattr(prob.weights, "origin", None) or getattr(prob, "weights_source", None)
-    if origin:
-        return str(origin)
-    return ("casbeam's default DesignWeights() (chosen for the paper's 0.965 m rod, not "
-            "derived from this rod): add wp_dc, wp_crossover, wu_hf, wu_crossover to [control]")
