@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 import warnings
@@ -266,6 +267,10 @@ def _compleib_worker(name: str, method: str) -> dict:
         else:
             opts = {}
             if method == "riccati-reg":
+                import inspect
+                from casbeam.hinf import hinfsyn_riccati
+                if "regularize" not in inspect.signature(hinfsyn_riccati).parameters:
+                    return {"status": "skipped (this casbeam has no regularize= option)"}
                 opts["regularize"] = REG_EPS
             r = hinfsyn(P, nmeas, ncon, method=method.split("-")[0], **opts)
             gam, Km, st = r.gamma, r.controller.matrices(), r.status
@@ -293,10 +298,11 @@ def _verify_claim(P, nmeas, ncon, rec: dict) -> None:
 
 
 def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
-                 verbose: bool = True) -> list[dict]:
+                 verbose: bool = True, pc_timeout: float = 30.0) -> list[dict]:
     """Every (COMPleib plant, method) in a subprocess with a time limit, verified here.
 
-    Records: ``plant, n, method, gamma`` (the method's claim), ``closed_loop_norm``
+    ``pc_timeout`` is python-control's limit (s): on regular plants it answers in well under
+    1 s, on singular ones it may never return.  Records: ``plant, n, method, gamma`` (the method's claim), ``closed_loop_norm``
     (independent), ``wall_time``, ``status`` (``"ok"``, ``"error: ..."``, ``"timeout"``,
     ``"skipped ..."``); :func:`judge_compleib` adds the verdicts.
     """
@@ -316,15 +322,20 @@ def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
                 rec["status"] = f"skipped (n > {LMI_MAX_ORDER})"
             else:
                 cmd = [sys.executable, str(Path(__file__).resolve()), "--compleib-worker", name, m]
-                t = time.perf_counter()
-                try:
-                    out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                                         env={**__import__("os").environ, "OPENBLAS_NUM_THREADS": "1"})
-                    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
-                    res = json.loads(lines[-1]) if lines else {
-                        "status": f"error: worker died ({out.returncode}): {out.stderr[-300:]}"}
-                except subprocess.TimeoutExpired:
-                    res = {"status": "timeout", "wall_time": time.perf_counter() - t}
+                for _attempt in range(3):
+                    t = time.perf_counter()
+                    try:
+                        lim = min(timeout, pc_timeout) if m == "python-control" else timeout
+                        out = subprocess.run(cmd, capture_output=True, text=True, timeout=lim,
+                                             env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+                        lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+                        res = json.loads(lines[-1]) if lines else {
+                            "status": f"error: worker died ({out.returncode}): {out.stderr[-300:]}"}
+                    except subprocess.TimeoutExpired:
+                        res = {"status": "timeout", "wall_time": time.perf_counter() - t}
+                    if not res["status"].startswith("error: worker died"):
+                        break
+                    time.sleep(20.0)       # an import error of a tree being edited: retry
                 rec.update(res)
                 if "K" in rec:
                     try:
@@ -396,9 +407,10 @@ def main_compleib(argv) -> list[dict]:
     ap.add_argument("--plants", nargs="*", default=None)
     ap.add_argument("--methods", nargs="*", default=list(COMPLEIB_METHODS))
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--pc-timeout", type=float, default=30.0)
     ap.add_argument("--out", default=str(COMPLEIB_RESULTS))
     a = ap.parse_args(argv)
-    recs = run_compleib(a.plants, tuple(a.methods), a.timeout)
+    recs = run_compleib(a.plants, tuple(a.methods), a.timeout, pc_timeout=a.pc_timeout)
     counts = judge_compleib(recs)
     print()
     for r in recs:
@@ -408,7 +420,7 @@ def main_compleib(argv) -> list[dict]:
     out.parent.mkdir(parents=True, exist_ok=True)
     import casbeam
     meta = {"python": platform.python_version(), "machine": platform.machine(),
-            "casbeam": casbeam.__version__, "timeout_s": a.timeout, "lmi_max_order": LMI_MAX_ORDER,
+            "casbeam": casbeam.__version__, "timeout_s": a.timeout, "pc_timeout_s": a.pc_timeout, "lmi_max_order": LMI_MAX_ORDER,
             "regularize": REG_EPS}
     out.write_text(json.dumps({"meta": meta, "counts": counts, "records": recs}, indent=1,
                               default=float))

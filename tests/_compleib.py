@@ -127,3 +127,63 @@ def hinf_bracket(sys, rtol: float = 1e-6):
     ev = np.linalg.eigvals(H)
     on = np.abs(ev.real) <= 1e-8 * np.maximum(np.abs(ev), 1e-12 * np.linalg.norm(H, 1))
     return best, (g if not np.any(on) else np.inf)
+
+
+# ------------------------------------------------------------ seeded random plants
+
+RANDOM_KINDS = ("scaled", "lightly damped", "singular", "d22", "unstable")
+
+
+def random_plant(seed: int, kind: str):
+    """A seeded generalized plant ``((A, B, C, D), nmeas, ncon)`` off the happy path.
+
+    ``kind``: ``"scaled"`` (state similarity and channel units spanning 10^+-4),
+    ``"lightly damped"`` (modal chain, damping ratios 1e-4..1e-3), ``"singular"`` (D21 = 0
+    and D12 rank deficient), ``"d22"`` (D22 != 0), ``"unstable"`` (right-half-plane poles).
+    Every plant is stabilisable and detectable (B2, C2 dense).
+    """
+    if kind not in RANDOM_KINDS:
+        raise ValueError(f"kind must be one of {RANDOM_KINDS}, got {kind!r}")
+    rng = np.random.default_rng([seed, RANDOM_KINDS.index(kind)])
+    n, m1, m2, p1, p2 = int(rng.integers(3, 7)), 2, int(rng.integers(1, 3)), 2, int(rng.integers(1, 3))
+    if kind == "lightly damped":
+        k = (n + 1) // 2
+        n = 2 * k
+        wn = np.sort(rng.uniform(1.0, 50.0, k))
+        z = 10 ** rng.uniform(-4, -3, k)
+        A = sla_block([[[0.0, w], [-w, -2 * zz * w]] for w, zz in zip(wn, z)])
+    else:
+        A = rng.standard_normal((n, n))
+        shift = -np.max(np.linalg.eigvals(A).real) - rng.uniform(0.1, 1.0)
+        if kind == "unstable":
+            shift += rng.uniform(0.5, 1.5)          # some poles in the right half plane
+        A = A + shift * np.eye(n)
+    B1, B2 = rng.standard_normal((n, m1)), rng.standard_normal((n, m2))
+    C1, C2 = rng.standard_normal((p1, n)), rng.standard_normal((p2, n))
+    D11 = 0.1 * rng.standard_normal((p1, m1))
+    D12 = np.vstack([np.zeros((p1 - m2, m2)), np.eye(m2)]) if p1 >= m2 else rng.standard_normal((p1, m2))
+    D21 = np.hstack([np.zeros((p2, m1 - p2)), np.eye(p2)]) if m1 >= p2 else rng.standard_normal((p2, m1))
+    D22 = np.zeros((p2, m2))
+    if kind == "singular":
+        D21 = np.zeros((p2, m1))
+        D12 = np.zeros((p1, m2))
+        D12[0, 0] = 1.0                              # rank 1 < m2 when m2 = 2
+    if kind == "d22":
+        D22 = rng.standard_normal((p2, m2))
+    B = np.hstack([B1, B2])
+    C = np.vstack([C1, C2])
+    D = np.block([[D11, D12], [D21, D22]])
+    if kind == "scaled":
+        t = 10 ** rng.uniform(-4, 4, n)              # x = T x': same transfer function
+        A, B, C = A * (1 / t)[:, None] * t[None, :], B / t[:, None], C * t[None, :]
+        su, sy = 10 ** rng.uniform(-3, 3, m2), 10 ** rng.uniform(-3, 3, p2)
+        B[:, m1:] *= su[None, :]
+        D[:, m1:] *= su[None, :]
+        C[p1:] *= sy[:, None]
+        D[p1:] *= sy[:, None]
+    return (A, B, C, D), p2, m2
+
+
+def sla_block(blocks):
+    import scipy.linalg as sla
+    return sla.block_diag(*[np.asarray(b, float) for b in blocks])

@@ -315,16 +315,34 @@ def _min_gamma(cp, pl: Plant, solver: str, timing: dict, opts: dict, cap: float)
     return float(g.value), np.asarray(R.value), np.asarray(S.value), status
 
 
-def _regularised(pl: Plant, eps: float) -> Plant:
-    """``z_aug = [z; eps x; eps u]``, ``w_aug = [w; v_x; v_y]`` entering as ``eps v_x`` in the
-    state and ``eps v_y`` in y: D12, D21 of full rank and no imaginary-axis zeros."""
+def _gain_floor(cl: LTISystem, npts: int = 200) -> float:
+    """Largest ``sigma_max(G(jw))`` on a grid spanning the poles (an attained gain)."""
+    A, B, C, D = cl.matrices()
+    n = A.shape[0]
+    if n == 0:
+        return float(np.linalg.norm(D, 2)) if D.size else 0.0
+    _, (s, _p) = sla.matrix_balance(A, permute=False, separate=True)
+    A, B, C = A * (1 / s)[:, None] * s[None, :], B / s[:, None], C * s[None, :]
+    lam = np.abs(np.linalg.eigvals(A))
+    w = np.concatenate([[0.0], np.abs(np.linalg.eigvals(A).imag),
+                        np.geomspace(max(lam.min(), 1e-12) / 10, max(lam.max(), 1e-12) * 10, npts)])
+    I = np.eye(n)
+    g = [np.linalg.norm(C @ np.linalg.solve(1j * x * I - A, B) + D, 2) for x in w]
+    return float(max(max(g), np.linalg.norm(D, 2) if D.size else 0.0))
+
+
+def _regularised(pl: Plant, eps: float, states: bool) -> Plant:
+    """``z_aug = [z; eps u]``, ``y = C2 x + D21 w + eps v_y`` (D12, D21 of full rank); with
+    ``states`` also ``eps x`` in z and ``eps v_x`` in the state equation (removes
+    imaginary-axis zeros of the two channels)."""
     n, m1, m2, p1, p2 = pl.dims
     Z, I = np.zeros, np.eye
-    return Plant(pl.A, np.hstack([pl.B1, eps * I(n), Z((n, p2))]), pl.B2,
-                 np.vstack([pl.C1, eps * I(n), Z((m2, n))]), pl.C2,
-                 sla.block_diag(pl.D11, Z((n, n)), Z((m2, p2))),
-                 np.vstack([pl.D12, Z((n, m2)), eps * I(m2)]),
-                 np.hstack([pl.D21, Z((p2, n)), eps * I(p2)]), pl.D22)
+    k = n if states else 0
+    return Plant(pl.A, np.hstack([pl.B1, eps * I(n)[:, :k], Z((n, p2))]), pl.B2,
+                 np.vstack([pl.C1, eps * I(n)[:k], Z((m2, n))]), pl.C2,
+                 sla.block_diag(pl.D11, Z((k, k)), Z((m2, p2))),
+                 np.vstack([pl.D12, Z((k, m2)), eps * I(m2)]),
+                 np.hstack([pl.D21, Z((p2, k)), eps * I(p2)]), pl.D22)
 
 
 def _controller_of(pl: Plant, X: np.ndarray, g: float, su, sy, D22) -> LTISystem:
@@ -430,6 +448,9 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         if not ok:
             last = why
             return
+        # a second, cheap look at the gain (balanced, LU solves on a grid): a level-set norm
+        # misled by a stiff loop must not certify a gamma below an attained gain
+        nrm = max(nrm, _gain_floor(cl))
         if best is None or nrm < best[0]:
             best = (nrm, K, cl, bo, gb * cz, how)
 
@@ -449,15 +470,20 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     # 2) regularised reconstruction: z += eps u, y += eps v makes the scaled plant regular
     # (the central Riccati controller is then well defined and cheap); its loop on the
     # original plant is a sub-block of the regularised one, and is verified there
-    for eps in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else _REG_EPS):
+    regs = [(e, st) for st in (False, True) for e in _REG_EPS]
+    plain = False
+    for eps, states in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else regs):
+        if states and plain:
+            break                  # the state term is only for imaginary-axis zeros
         try:
-            r = hinfsyn_riccati(_regularised(pl, eps).to_lti(), pl.dims[4], pl.dims[2],
+            r = hinfsyn_riccati(_regularised(pl, eps, states).to_lti(), pl.dims[4], pl.dims[2],
                                 gamma_tol=1e-7)
             Ak, Bk, Ck, Dk = r.controller.matrices()
             consider(restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
                                            su[:, None] * Dk * sy[None, :]), D22),
                      r.gamma / g1 - 1.0 if g1 > 0 else np.inf, r.gamma,
-                     f"regularised Riccati (eps = {eps:g})")
+                     f"regularised Riccati (eps = {eps:g}{', states' if states else ''})")
+            plain = plain or not states
         except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
             last = str(exc)
     # 3) a maximal-margin bounded interior point at each level (one SDP each)
