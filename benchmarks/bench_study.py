@@ -35,60 +35,68 @@ HERE = Path(__file__).resolve().parent
 
 # ------------------------------------------------------------------ floor (shares no casbeam code)
 def _floor_matrices(X, s, d_root, d_tip, L, E, rho, nu, m_tip, k_c, ground):
-    """Dense K, M (clamped root) of straight 3D Hermite/linear beam elements on nodes X."""
-    xg, wg = np.polynomial.legendre.leggauss(5)
-    xg, wg = 0.5 * (xg + 1), 0.5 * wg
+    """Dense K, M (clamped root) of straight 3D Hermite/linear beam elements on nodes X.
+
+    Written for speed with the fewest numpy calls, vectorised over elements and Gauss points;
+    complex-safe (complex-step derivatives).
+    """
+    xg, wg = _FLOOR_GAUSS
     ne = X.shape[0] - 1
+    d = X[1:] - X[:-1]
+    Le = np.sqrt((d * d).sum(1))
+    e1 = d / Le[:, None]
+    e2 = np.stack([-e1[:, 1], e1[:, 0], 0 * e1[:, 0]], 1)          # z x e1
+    e2 = e2 / np.sqrt((e2 * e2).sum(1))[:, None]
+    e3 = np.stack([e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1],
+                   e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
+                   e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]], 1)
+    R = np.stack([e1, e2, e3], 2)
+    sg = s[:-1, None] + xg[None, :] * (s[1:] - s[:-1])[:, None]
+    D = d_root + (d_tip - d_root) * sg / L
+    A, I = np.pi * D**2 / 4, np.pi * D**4 / 64
+    G = E / (2 * (1 + nu))
+    Lc = Le[:, None]
+    x = xg[None, :]
+    z = 0 * Lc * x
+    H = [1 - 3 * x**2 + 2 * x**3 + z, Lc * (x - 2 * x**2 + x**3), 3 * x**2 - 2 * x**3 + z,
+         Lc * (x**3 - x**2)]
+    B2 = [(12 * x - 6) / Lc**2, (6 * x - 4) / Lc, (6 - 12 * x) / Lc**2, (6 * x - 2) / Lc]
     dt = np.result_type(X, E, d_root, complex if np.iscomplexobj(ground) else float)
+    Bk = np.zeros((ne, 5, 4, 12), dt)
+    Bm = np.zeros((ne, 5, 4, 12), dt)
+    Bk[:, :, 0, 0], Bk[:, :, 0, 6] = -1 / Lc + z, 1 / Lc + z
+    Bk[:, :, 1, 3], Bk[:, :, 1, 9] = -1 / Lc + z, 1 / Lc + z
+    Bm[:, :, 0, 0], Bm[:, :, 0, 6] = 1 - x + z, x + z
+    Bm[:, :, 3, 3], Bm[:, :, 3, 9] = 1 - x + z, x + z
+    for k, (i2, i3, sg3) in enumerate(zip((1, 5, 7, 11), (2, 4, 8, 10), (1, -1, 1, -1))):
+        Bk[:, :, 2, i2], Bk[:, :, 3, i3] = B2[k], sg3 * B2[k]
+        Bm[:, :, 1, i2], Bm[:, :, 2, i3] = H[k], sg3 * H[k]
+    wL = wg[None, :] * Lc
+    ck = np.stack([E * A, 2 * G * I, E * I, E * I], 2) * wL[..., None]
+    cm = np.stack([rho * A, rho * A, rho * A, 2 * rho * I], 2) * wL[..., None]
+    ke = np.einsum("egri,egr,egrj->eij", Bk, ck, Bk, optimize=True)
+    me = np.einsum("egri,egr,egrj->eij", Bm, cm, Bm, optimize=True)
+    T = np.zeros((ne, 12, 12), dt)
+    for b in range(4):
+        T[:, 3 * b:3 * b + 3, 3 * b:3 * b + 3] = R
+    ke = T @ ke @ T.transpose(0, 2, 1)
+    me = T @ me @ T.transpose(0, 2, 1)
     n = 6 * (ne + 1)
     K = np.zeros((n, n), dt)
     M = np.zeros((n, n), dt)
-    G = E / (2 * (1 + nu))
     for e in range(ne):
-        d = X[e + 1] - X[e]
-        Le = np.sqrt(d @ d)
-        e1 = d / Le
-        e2 = np.cross([0.0, 0.0, 1.0], e1)
-        e2 = e2 / np.sqrt(e2 @ e2)
-        e3 = np.cross(e1, e2)
-        R = np.stack([e1, e2, e3], axis=1)
-        ke = np.zeros((12, 12), dt)
-        me = np.zeros((12, 12), dt)
-        for x, w in zip(xg, wg):
-            sg = s[e] + x * (s[e + 1] - s[e])
-            D = d_root + (d_tip - d_root) * sg / L
-            A, I, J = np.pi * D**2 / 4, np.pi * D**4 / 64, np.pi * D**4 / 32
-            N = np.array([1 - x, x])
-            dN = np.array([-1, 1]) / Le
-            H = np.array([1 - 3 * x**2 + 2 * x**3, Le * (x - 2 * x**2 + x**3),
-                          3 * x**2 - 2 * x**3, Le * (x**3 - x**2)])
-            ddH = np.array([(12 * x - 6) / Le**2, (6 * x - 4) / Le, (6 - 12 * x) / Le**2,
-                            (6 * x - 2) / Le])
-            rows = {}
-            for name, idx, vals in (("ax", (0, 6), dN), ("tor", (3, 9), dN),
-                                    ("b2", (1, 5, 7, 11), ddH),
-                                    ("b3", (2, 4, 8, 10), ddH * np.array([1, -1, 1, -1])),
-                                    ("u1", (0, 6), N), ("t1", (3, 9), N),
-                                    ("u2", (1, 5, 7, 11), H),
-                                    ("u3", (2, 4, 8, 10), H * np.array([1, -1, 1, -1]))):
-                b = np.zeros(12, dt)
-                b[list(idx)] = vals
-                rows[name] = b
-            wL = w * Le
-            for nm, c in (("ax", E * A), ("tor", G * J), ("b2", E * I), ("b3", E * I)):
-                ke += wL * c * np.outer(rows[nm], rows[nm])
-            for nm, c in (("u1", rho * A), ("u2", rho * A), ("u3", rho * A), ("t1", rho * J)):
-                me += wL * c * np.outer(rows[nm], rows[nm])
-        T = np.kron(np.eye(4), R)
-        sl = slice(6 * e, 6 * e + 12)
-        K[sl, sl] += T @ ke @ T.T
-        M[sl, sl] += T @ me @ T.T
+        K[6 * e:6 * e + 12, 6 * e:6 * e + 12] += ke[e]
+        M[6 * e:6 * e + 12, 6 * e:6 * e + 12] += me[e]
     t = slice(6 * ne, 6 * ne + 3)
     M[t, t] += m_tip * np.eye(3)
     dg = ground - X[-1]
     eg = dg / np.sqrt(dg @ dg)
     K[t, t] += k_c * np.outer(eg, eg)
     return K[6:, 6:], M[6:, 6:]
+
+
+_FLOOR_GAUSS = tuple(a * 0.5 + b for a, b in zip(np.polynomial.legendre.leggauss(5),
+                                                    (0.5, 0.0)))
 
 
 def _floor_point(beam, X, s, dX, m_tip, k_c, ground):

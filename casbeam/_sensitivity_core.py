@@ -220,7 +220,8 @@ def _fe_directions(static, model: FEModel, parameter: str, fe_options: Mapping, 
     if parameter in _STATIC_PARAMETERS:
         # one parameter, at the nodes only: a back-substitution with the cached LU
         ev = static.derivative_at(parameter, model.s_nodes)
-        dX = np.c_[np.asarray(ev.x, float), np.asarray(ev.y, float), np.zeros(model.n_nodes)]
+        dX = np.zeros((model.n_nodes, 3))
+        dX[:, 0], dX[:, 1] = ev.x, ev.y
         if model.prestress:
             d_params["internal_forces"] = _DerivativeField(static, parameter)
     direct = {"E": "E", "rho": "rho", "d_root": "d_root", "d_tip": "d_tip", "nu": "nu",
@@ -265,9 +266,12 @@ def _eigen_derivatives(modal: ModalResult, dK, dM, gap_rtol: float):
     phi = np.asarray(modal.mode_shapes)
     dKphi = dK @ phi
     dMphi = dM @ phi
-    dlam = np.empty(lam.size)
+    # simple modes: the diagonal of the projected derivative, all at once
+    dlam = np.einsum("ij,ij->j", phi, dKphi) - lam * np.einsum("ij,ij->j", phi, dMphi)
     degenerate = []
     for g in _clusters(lam, gap_rtol):
+        if len(g) == 1:
+            continue
         idx = np.array(g)
         P = phi[:, idx]
         Gk = P.T @ dKphi[:, idx]
@@ -276,11 +280,8 @@ def _eigen_derivatives(modal: ModalResult, dK, dM, gap_rtol: float):
         # (dK - lambda dM) projected on the cluster; symmetrised against rounding
         G = Gk - 0.5 * (lam_g[:, None] + lam_g[None, :]) * Gm
         G = 0.5 * (G + G.T)
-        if idx.size == 1:
-            dlam[idx] = G[0, 0]
-        else:
-            dlam[idx] = np.linalg.eigvalsh(G)
-            degenerate.append(g)
+        dlam[idx] = np.linalg.eigvalsh(G)
+        degenerate.append(g)
     return dlam, tuple(degenerate)
 
 

@@ -13,6 +13,7 @@ assurance criterion, so branches stay continuous where frequencies cross.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -130,23 +131,35 @@ class ModalResult(SummaryMixin):
 
 
 def _plane_masks(model: FEModel):
-    dm = model.dof_map
-    ins = np.zeros(model.n_dof, bool)
-    outs = np.zeros(model.n_dof, bool)
-    for c in range(6):
-        idx = dm[:, c]
-        idx = idx[idx >= 0]
-        (ins if c in (0, 1, 5) else outs)[idx] = True
-    return ins, outs
+    return _dof_sets(model.n_nodes, bool(model._clamp))[:2]
 
 
 def _translations(model: FEModel) -> np.ndarray:
     """(n_dof, 3): free-DOF vectors of unit rigid translations along X, Y, Z."""
-    R = np.zeros((model.n_dof, 3))
-    for d in range(3):
-        idx = model.dof_map[:, d]
-        R[idx[idx >= 0], d] = 1.0
-    return R
+    return _dof_sets(model.n_nodes, bool(model._clamp))[2]
+
+
+@functools.lru_cache(maxsize=32)
+def _dof_sets(n_nodes: int, clamp: bool):
+    """In-plane / out-of-plane DOF masks and rigid translations of the standard DOF layout
+    (cached: they depend only on the node count and the root clamp)."""
+    dm = np.arange(6 * n_nodes).reshape(n_nodes, 6)
+    if clamp:
+        dm = dm - 6
+        dm[0] = -1
+    n = int(dm.max()) + 1
+    ins = np.zeros(n, bool)
+    outs = np.zeros(n, bool)
+    R = np.zeros((n, 3))
+    for c in range(6):
+        idx = dm[:, c]
+        idx = idx[idx >= 0]
+        (ins if c in (0, 1, 5) else outs)[idx] = True
+        if c < 3:
+            R[idx, c] = 1.0
+    for a in (ins, outs, R):
+        a.setflags(write=False)
+    return ins, outs, R
 
 
 @_threads.limited
@@ -314,10 +327,17 @@ def _post(model, K, M, lam, phi, tol, method):
     lam, phi = lam[order], phi[:, order]
     ins, outs = _plane_masks(model)
     if dense:
-        Min, Mout = M[np.ix_(ins, ins)], M[np.ix_(outs, outs)]
+        # kinetic energy of a DOF subset as (mask * X)^T M (mask * X): no block extraction
+        def energy(X, mask):
+            Xm = X * mask[:, None]
+            return Xm.T @ (M @ Xm)
     else:
-        Min, Mout = M[ins][:, ins], M[outs][:, outs]
-    phi = _split_degenerate(lam, phi, ins, Min)
+        blocks = {id(ins): M[ins][:, ins], id(outs): M[outs][:, outs]}
+
+        def energy(X, mask):
+            Xm = X[mask]
+            return Xm.T @ (blocks[id(mask)] @ Xm)
+    phi = _split_degenerate(lam, phi, lambda X: energy(X, ins))
     # sign convention: largest component positive, for reproducible shapes
     imax = np.argmax(np.abs(phi), axis=0)
     phi = phi * np.sign(phi[imax, np.arange(phi.shape[1])])[None, :]
@@ -334,8 +354,8 @@ def _post(model, K, M, lam, phi, tol, method):
     res = np.linalg.norm(Kphi - Mphi * lam[None, :], axis=0)
     rel = res / ((nK + np.abs(lam) * nM) * np.linalg.norm(phi, axis=0))
     _check_backward_error(rel, tol)
-    e_in = np.einsum("ij,ij->j", phi[ins], Min @ phi[ins])
-    e_out = np.einsum("ij,ij->j", phi[outs], Mout @ phi[outs])
+    e_in = np.diagonal(energy(phi, ins)).copy()
+    e_out = np.diagonal(energy(phi, outs)).copy()
     frac = e_in / np.maximum(e_in + e_out, 1e-300)
     return _finish(model, lam, phi, Kphi, Mphi, rel, frac, method)
 
@@ -499,13 +519,13 @@ def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> Mod
     return ModeTracks(frequencies_hz=freqs, planes=planes, index=idx, mac=macs)
 
 
-def _split_degenerate(lam, phi, ins, Min, rtol=1e-7):
+def _split_degenerate(lam, phi, in_plane_energy, rtol=1e-7):
     """Within clusters of (numerically) equal eigenvalues pick the basis that separates planes.
 
     A straight rod has exactly repeated XY/XZ frequencies and the solver returns an
     arbitrary mix of the two; diagonalising the in-plane kinetic energy inside the
-    cluster's M-orthonormal basis gives pure in-plane / out-of-plane shapes.  ``Min`` is
-    the mass matrix restricted to the in-plane DOFs ``ins`` (dense or sparse).
+    cluster's M-orthonormal basis gives pure in-plane / out-of-plane shapes.
+    ``in_plane_energy(X)`` is ``X_in^T M_in X_in`` for the in-plane rows of ``X``.
     """
     n = lam.size
     scale = max(float(np.max(np.abs(lam))), 1e-300)
@@ -520,7 +540,7 @@ def _split_degenerate(lam, phi, ins, Min, rtol=1e-7):
             j += 1
         if j - i > 1:
             blk = phi[:, i:j]
-            C = blk[ins].T @ (Min @ blk[ins])
+            C = in_plane_energy(blk)
             _, Q = np.linalg.eigh(0.5 * (C + C.T))
             phi[:, i:j] = blk @ Q[:, ::-1]
         i = j

@@ -113,12 +113,6 @@ def _tables(n_gauss: int):
     return tuple(out)
 
 
-def _length_powers(L, ex):
-    """``L[e] ** ex[k]`` for integer exponents in -3..3, by one power table (complex-safe)."""
-    pw = np.stack([L**k if k >= 0 else 1.0 / L**(-k) for k in range(-3, 4)])  # (7, ne)
-    return pw[ex + 3].T                                                          # (ne, 144)
-
-
 def shape_ops(L, xi):
     """Interpolation operators at Gauss points, each (ne, ng, 12) (geometric stiffness only)."""
     ne, ng = L.shape[0], xi.shape[0]
@@ -211,20 +205,26 @@ class Params:
     forces_g: np.ndarray | None  # (ne, ng, 6) global n (3) and m (3)
 
 
-def element_values(p: Params, orientation, n_gauss: int, prestress: bool):
-    """Global element stiffness and mass matrices, each (ne, 12, 12)."""
-    R, L, _ = frames(p.coords, orientation)
+def element_values(p: Params, orientation, n_gauss: int, prestress: bool, fr=None):
+    """Global element stiffness and mass matrices, each (ne, 12, 12).
+
+    ``fr``: the ``frames(p.coords, orientation)`` already computed by the caller, if any.
+    """
+    R, L, _ = frames(p.coords, orientation) if fr is None else fr
     (PK, exK), (PM, exM) = _tables(n_gauss)
     _, w = gauss(n_gauss)
+    ne = L.shape[0]
     D2 = p.D_g * p.D_g
     A = (np.pi / 4.0) * D2 * w
     I2 = (np.pi / 64.0) * D2 * D2 * w
     G = p.E / (2.0 * (1.0 + p.nu))
     EI = p.E * I2
     ck = np.concatenate([p.E * A, (2.0 * G) * I2, EI, EI], axis=1)      # J = 2 I
-    cm = np.concatenate([p.rho * A, p.rho * A, p.rho * A, (2.0 * p.rho) * I2], axis=1)
-    k_loc = ((ck @ PK) * _length_powers(L, exK)).reshape(-1, 12, 12)
-    m_loc = ((cm @ PM) * _length_powers(L, exM)).reshape(-1, 12, 12)
+    rA = p.rho * A
+    cm = np.concatenate([rA, rA, rA, (2.0 * p.rho) * I2], axis=1)
+    pw = np.stack([1.0 / L**3, 1.0 / L**2, 1.0 / L, np.ones_like(L), L, L * L, L**3])
+    k_loc = ((ck @ PK) * pw[exK + 3].T).reshape(ne, 12, 12)
+    m_loc = ((cm @ PM) * pw[exM + 3].T).reshape(ne, 12, 12)
     if prestress and p.forces_g is not None:
         xi, _ = gauss(n_gauss)
         f = p.forces_g
@@ -232,7 +232,8 @@ def element_values(p: Params, orientation, n_gauss: int, prestress: bool):
         ml = np.einsum("eip,egi->egp", R, f[..., 3:])
         wL = w[None, :] * L[:, None]
         k_loc = k_loc + geometric_local(shape_ops(L, xi), np.concatenate([nl, ml], axis=2), wL)
-    return to_global(k_loc, R), to_global(m_loc, R)
+    both = to_global(np.concatenate([k_loc, m_loc]), np.concatenate([R, R]))
+    return both[:ne], both[ne:]
 
 
 def tip_values(p: Params, prestress: bool):
@@ -252,12 +253,13 @@ def tip_values(p: Params, prestress: bool):
     return Kt
 
 
-def values(p: Params, orientation, n_gauss, prestress):
+def values(p: Params, orientation, n_gauss, prestress, fr=None):
     """Flat value vectors (elements, tip 3x3, tip diagonal) of K and M, scatter order."""
-    ke, me = element_values(p, orientation, n_gauss, prestress)
+    ke, me = element_values(p, orientation, n_gauss, prestress, fr)
     kt = tip_values(p, prestress)
     dt = np.result_type(ke, kt)
-    mdiag = np.concatenate([np.ones(3) * p.tip_mass, p.tip_rot]).astype(np.result_type(me, float))
+    mdiag = np.concatenate([np.ones(3) * p.tip_mass, p.tip_rot]).astype(
+        np.result_type(me, p.tip_mass, p.tip_rot, float))
     kv = np.concatenate([ke.ravel(), kt.ravel(), np.zeros(6, dtype=dt)])
     mv = np.concatenate([me.ravel(), np.zeros(9, dtype=me.dtype), mdiag])
     return kv, mv

@@ -353,7 +353,8 @@ def build_fe_model_from_geometry(
     if isinstance(n_gauss, bool) or not isinstance(n_gauss, (int, np.integer)) or \
             not 1 <= n_gauss <= 20:
         raise ValueError(f"n_gauss must be an integer in 1..20, got {n_gauss!r}")
-    _, _, n2 = _el.frames(X, orient)
+    fr = _el.frames(X, orient)
+    n2 = fr[2]
     bad = np.flatnonzero(n2 < 1e-8 * np.linalg.norm(orient))
     if bad.size:
         raise ValueError(f"orientation {orient} is parallel to element(s) {bad[:5].tolist()}; "
@@ -389,7 +390,7 @@ def build_fe_model_from_geometry(
     p = _el.Params(X, D_g, beam.E, beam.rho, beam.nu, tip_mass, rot, k_cable, tension, anc,
                    ground, forces_g)
     pat = _el.pattern(n_nodes, clamp)
-    kv, mv = _el.values(p, orient, int(n_gauss), prestress)
+    kv, mv = _el.values(p, orient, int(n_gauss), prestress, fr)
     dense = pat.n <= _el.DENSE_MAX_DOF
     K, Kd = _el.scatter(kv, pat, dense)
     M, Md = _el.scatter(mv, pat, dense)
@@ -618,7 +619,8 @@ def _build_on_static(static, s, options):
     tip_mass, cable_stiffness = options["tip_mass"], options["cable_stiffness"]
     cable_ground = options["cable_ground"]
     ev = static.evaluate(s)
-    X = np.c_[np.asarray(ev.x, float), np.asarray(ev.y, float), np.zeros(s.size)]
+    X = np.zeros((s.size, 3))
+    X[:, 0], X[:, 1] = ev.x, ev.y
     cable = static.cable
     mt = static.tip_mass if tip_mass is None else _v.nonnegative("tip_mass", tip_mass)
     if cable_stiffness is not None:
@@ -733,20 +735,21 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
     sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
     D_g = model._D_g if model._D_g is not None else np.asarray(
         beam.diameter(sg), dtype=float).reshape(sg.shape)
-    D_g = D_g.astype(complex)
     if sc["d_root"] or sc["d_tip"]:
         if not beam.is_linear_taper:
             raise ValueError("d_root/d_tip derivatives need a linear-taper beam (no profile)")
         u = sg / beam.length
         D_g = D_g + j * (sc["d_root"] * (1 - u) + sc["d_tip"] * u)
     d_anchor = np.array([sc["anchor_x"], sc["anchor_y"], 0.0])
-    anchor = None if model.anchor is None else model.anchor + j * d_anchor
+    moved = bool(np.any(d_anchor))
+    anchor = None if model.anchor is None else (model.anchor + j * d_anchor if moved
+                                                 else model.anchor)
     ground = None
     if model.cable_ground is not None:
-        ground = model.cable_ground + (j * d_anchor if model._ground_is_anchor else 0.0)
+        ground = model.cable_ground + j * d_anchor if (model._ground_is_anchor and moved) \
+            else model.cable_ground
     forces = model._gauss_forces
     if forces is not None:
-        forces = forces.astype(complex)
         dfn = d_params.get("internal_forces")
         if dfn is not None:
             if hasattr(dfn, "evaluate"):
@@ -757,10 +760,16 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
     drot = d_params.get("tip_rotary_inertia", 0.0)
     drot = np.full(3, float(drot)) if np.ndim(drot) == 0 else _v.finite_array(
         "d_params['tip_rotary_inertia']", drot, shape=(3,))
-    p = _el.Params(model.node_coords + j * dX, D_g, beam.E + j * sc["E"], beam.rho + j * sc["rho"],
-                beam.nu + j * sc["nu"], model.tip_mass + j * sc["tip_mass"],
-                model.tip_rotary_inertia + j * drot,
-                model.cable_stiffness + j * sc["cable_stiffness"],
-                model.cable_tension + j * sc["cable_tension"], anchor, ground, forces)
-    kv, mv = _el.values(p, model.orientation.astype(complex), model.n_gauss, model.prestress)
+
+    def cs(x, dx):
+        # inputs without a derivative stay real: the same numbers (x + 0j multiplies exactly
+        # like x) with real instead of complex arithmetic in the element core
+        return x + j * dx if np.any(dx) else x
+
+    p = _el.Params(cs(model.node_coords, dX), D_g, cs(beam.E, sc["E"]), cs(beam.rho, sc["rho"]),
+                   cs(beam.nu, sc["nu"]), cs(model.tip_mass, sc["tip_mass"]),
+                   cs(model.tip_rotary_inertia, drot),
+                   cs(model.cable_stiffness, sc["cable_stiffness"]),
+                   cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces)
+    kv, mv = _el.values(p, model.orientation, model.n_gauss, model.prestress)
     return np.imag(kv) / h, np.imag(mv) / h
