@@ -11,12 +11,17 @@ The workflow for a user's rod::
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from .. import _threads
 from .._display import SummaryMixin
+from ..errors import CasbeamWarning
 from .metrics import ResponseMetrics, _tests, loop_margins
 from .plant import BeamPlant
+from .simulation import closed_loop
 from .weights import derive_weights, design_plant
 
 __all__ = [
@@ -83,7 +88,23 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
     red = plant.reduced(planes=planes, n_modes=n_modes, static_correction=static_correction)
     W = derive_weights(plant, n_modes=n_modes, planes=planes) if weights is None else weights
     prob = design_plant(red, W, plant=plant.full_order())
-    return prob, _synthesise(prob.generalized, method)
+    res = _synthesise(prob.generalized, method)
+    if red.modes is not None:
+        _check_full_order(prob.plant, res.controller, red)
+    return prob, res
+
+
+def _check_full_order(full, K, red):
+    """Warn when a controller designed on a reduced model destabilises the full-order plant."""
+    cl = closed_loop(full, K)
+    worst = float(np.max(np.linalg.eigvals(cl.A).real))
+    if worst >= 0.0:
+        warnings.warn(f"the controller designed on {red.modes.size} modes "
+                      f"({', '.join(f'{w:.4g}' for w in red.omega)} rad/s) destabilises the "
+                      f"full-order plant (closed-loop pole with real part {worst:.3g} 1/s): "
+                      "spillover into the truncated modes; keep more modes (n_modes), use "
+                      "static_correction=True, or penalise control more at high frequency "
+                      "(larger Wu control_hf)", CasbeamWarning, stacklevel=4)
 
 
 @dataclass(frozen=True, eq=False, repr=False)

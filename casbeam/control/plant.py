@@ -171,6 +171,9 @@ class BeamPlant(SummaryMixin):
     pretension : float or None
         Static cable tension [N] (the cable goes slack when ``pretension + f_a < 0``).
     static_correction : bool
+    rod_length : float or None
+        Length of the rod [m] when built from an FE model (the scale of "small" motion for
+        the linear model: plots flag tip motion beyond 10 % of it).
 
     Examples
     --------
@@ -202,6 +205,7 @@ class BeamPlant(SummaryMixin):
     pretension: float | None = None
     static_correction: bool = False
     _phi_full: np.ndarray | None = field(default=None, repr=False)
+    rod_length: float | None = None
 
     # --------------------------------------------------------------- shape info
     @property
@@ -251,18 +255,20 @@ class BeamPlant(SummaryMixin):
         """The same plant (damping, actuator, sensor, outputs) at full order."""
         if self.modes is None:
             return self
-        return _assemble(self.full, self.full, None, self.mode_planes, self.omega_full,
-                         self.actuator, self.sensor, self.damping, self.pretension,
-                         False, self.n_disturbances, self._phi_full)
+        return replace(_assemble(self.full, self.full, None, self.mode_planes, self.omega_full,
+                                 self.actuator, self.sensor, self.damping, self.pretension,
+                                 False, self.n_disturbances, self._phi_full),
+                       rod_length=self.rod_length)
 
     def reduced(self, *, modes=None, planes=None, n_modes=None,
                 static_correction: bool = False) -> BeamPlant:
         """Modal reduction of the full model, see :func:`beam_plant` for the arguments."""
         idx = _select_modes(self.omega_full, self.mode_planes, modes, planes, n_modes)
         struct = modal_reduce(self.full, self._phi_full, idx, static_correction=static_correction)
-        return _assemble(struct, self.full, idx, self.mode_planes, self.omega_full,
-                         self.actuator, self.sensor, self.damping, self.pretension,
-                         static_correction, self.n_disturbances, self._phi_full)
+        return replace(_assemble(struct, self.full, idx, self.mode_planes, self.omega_full,
+                                 self.actuator, self.sensor, self.damping, self.pretension,
+                                 static_correction, self.n_disturbances, self._phi_full),
+                       rod_length=self.rod_length)
 
     def frequency_response(self, omega) -> np.ndarray:
         """Complex ``H(j w)``, shape ``(len(omega), n_outputs, n_inputs)`` (first-order form)."""
@@ -524,13 +530,16 @@ def beam_plant(model, *, disturbances: Sequence[str] = ("x", "y"),
     cab = getattr(static, "cable", None)
     if cab is not None:
         pre = float(cab.tension)
+    length = getattr(getattr(static, "beam", None), "length", None)
+    length = None if length is None else float(length)
     if modes is None and planes is None and n_modes is None:
-        return _assemble(full, full, None, planes_all, omega, actuator, sensor, damping, pre,
-                         False, len(dist), phi)
+        G = _assemble(full, full, None, planes_all, omega, actuator, sensor, damping, pre,
+                      False, len(dist), phi)
+        return replace(G, rod_length=length)
     idx = _select_modes(omega, planes_all, modes, planes, n_modes)
     struct = modal_reduce(full, phi, idx, static_correction=static_correction)
-    return _assemble(struct, full, idx, planes_all, omega, actuator, sensor, damping, pre,
-                     static_correction, len(dist), phi)
+    return replace(_assemble(struct, full, idx, planes_all, omega, actuator, sensor, damping, pre,
+                             static_correction, len(dist), phi), rod_length=length)
 
 
 @_threads.limited

@@ -108,22 +108,54 @@ def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
     return ax
 
 
-def _plot_responses(case, ax, keys, component, **line_kw):
+#: tip motion beyond this fraction of the rod length is outside the linear model's range
+#: (small rotations: at 10 % of L the tip slope is about 0.15 rad, the rotation of the
+#: deformed shape no longer negligible against the static one)
+_LINEAR_RANGE = 0.1
+
+
+def _plot_responses(case, ax, keys, component, scale=1.0, **line_kw):
     ax = _axes(ax, figsize=(6.4, 4.0))
+    peak = 0.0
     for key, lab, col in ((keys[0], "open loop", "0.6"), (keys[1], "closed loop", "k")):
         r = case.responses.get(key)
         if r is None:
             continue
-        y = r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]
+        y = (r.tip_norm if component == "norm" else r.tip[:, "xyz".index(component)]) * scale
+        peak = max(peak, float(np.max(np.abs(y))))
         ax.plot(r.t, y * 1e3, color=col, label=lab, **line_kw)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"tip displacement {component} [mm]")
-    ax.legend()
+    L = getattr(getattr(case, "problem", None), "plant", None)
+    L = getattr(L, "rod_length", None)
+    if L is not None and peak > _LINEAR_RANGE * L:
+        lim = _LINEAR_RANGE * L * 1e3
+        top = 1.05 * peak * 1e3
+        # shade (patches, not lines) the band where the linear model does not hold
+        ax.axhspan(lim, top, color="tab:red", alpha=0.12, lw=0)
+        if component != "norm":
+            ax.axhspan(-top, -lim, color="tab:red", alpha=0.12, lw=0)
+        ax.text(0.98, 0.97, f"shaded: |tip| > {_LINEAR_RANGE:.0%} of L = {L:.3g} m,\n"
+                f"outside the linear model's range (peak {peak / L:.0%} of L)",
+                transform=ax.transAxes, ha="right", va="top", fontsize=8, color="tab:red")
+    ax.legend(loc="lower right")
     return ax
 
 
-def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
+def _impulse_of(case) -> float:
+    r = case.responses.get("impulse_open") or case.responses.get("impulse_closed")
+    return float(r.stats.get("impulse_N_s", 1.0)) if r is not None else 1.0
+
+
+def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm",
+                 impulse: float | None = None):
     """Figure 11: tip impulse response, open vs closed loop (``component`` x, y, z or norm).
+
+    The title states the impulse.  Where the tip moves more than 10 % of the rod length
+    the band is shaded and labelled: the linear model (small motion about the static
+    shape) does not describe that motion (the paper's 1 N s on its 0.965 m rod gives
+    metres in open loop).  ``impulse`` rescales the (linear) responses to a smaller,
+    physical impulse.
 
     Parameters
     ----------
@@ -132,6 +164,9 @@ def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
     ax : matplotlib Axes, optional
         Created when missing.
     component : {"norm", "x", "y", "z"}
+    impulse : float, optional
+        Impulse [N s] to show the responses for (they scale linearly); default the one
+        simulated (1 N s in :func:`paper_design_case`).
 
     Returns
     -------
@@ -143,10 +178,24 @@ def plot_impulse(case: DesignCaseResult, ax=None, *, component: str = "norm"):
     >>> from casbeam import paper_design_case
     >>> case = paper_design_case(method="riccati", t_impulse=1.0, random_duration=1.0)
     >>> ax = plot_impulse(case, component="y")
-    >>> ax.get_ylabel()
-    'tip displacement y [mm]'
+    >>> ax.get_ylabel(), ax.get_title()
+    ('tip displacement y [mm]', 'tip impulse 1 N s')
+    >>> plot_impulse(case, impulse=0.01).get_title()       # 10 mN s: small motion
+    'tip impulse 0.01 N s (responses scaled from 1 N s)'
     """
-    return _plot_responses(case, ax, ("impulse_open", "impulse_closed"), component)
+    if component not in ("norm", "x", "y", "z"):
+        raise ValueError(f"component must be 'norm', 'x', 'y' or 'z', got {component!r}")
+    sim = _impulse_of(case)
+    if impulse is None:
+        scale, title = 1.0, f"tip impulse {sim:g} N s"
+    else:
+        imp = float(impulse)
+        if not np.isfinite(imp) or imp <= 0:
+            raise ValueError(f"impulse must be a positive impulse [N s], got {impulse!r}")
+        scale, title = imp / sim, f"tip impulse {imp:g} N s (responses scaled from {sim:g} N s)"
+    ax = _plot_responses(case, ax, ("impulse_open", "impulse_closed"), component, scale)
+    ax.set_title(title)
+    return ax
 
 
 def plot_random(case: DesignCaseResult, ax=None, *, component: str = "norm"):
@@ -177,18 +226,21 @@ def plot_random(case: DesignCaseResult, ax=None, *, component: str = "norm"):
 
 
 def plot_robustness(result: RobustnessResult, ax=None):
-    """Settling time and RMS ratio across the sweep (one controller).
+    """Settling time [s] (left axis) and RMS ratio [-] (right axis) across a sweep.
+
+    Unstable operating points are kept: marked with a red cross at the top of the plot and
+    a red tick label (their settling time and RMS ratio are infinite).
 
     Parameters
     ----------
     result : RobustnessResult
     ax : matplotlib Axes, optional
-        Created when missing.
+        Created when missing; the RMS ratio goes on a twin axis sharing its x axis.
 
     Returns
     -------
     matplotlib Axes
-        Closed-loop settling time [s] and RMS ratio [-] per operating point.
+        The settling-time axes (the tick labels are the operating points).
 
     Examples
     --------
@@ -201,13 +253,36 @@ def plot_robustness(result: RobustnessResult, ax=None):
     >>> ax = plot_robustness(rs)
     >>> [t.get_text() for t in ax.get_xticklabels()]
     ['config 2', 'config 3']
+    >>> ax.get_ylabel()
+    'settling time (2 %) [s]'
     """
     ax = _axes(ax, figsize=(6.4, 4.0))
     x = np.arange(len(result.labels))
-    ax.plot(x, result.settling_time_closed_s, "o-", label="settling closed [s]")
-    ax.plot(x, result.rms_ratio, "s-", label="RMS ratio")
+    ok = np.asarray(result.stable, bool)
+    ts = np.where(ok, result.settling_time_closed_s, np.nan)
+    rms = np.where(ok, result.rms_ratio, np.nan)
+    c1, c2 = "tab:blue", "tab:orange"
+    ax.plot(x, result.settling_time_open_s, "o--", color=c1, alpha=0.5, mfc="none",
+            label="settling, open loop [s]")
+    ax.plot(x, ts, "o-", color=c1, label="settling, closed loop [s]")
+    ax.set_ylabel("settling time (2 %) [s]", color=c1)
+    ax.set_ylim(bottom=0.0)
+    ax2 = ax.twinx()
+    ax2.plot(x, rms, "s-", color=c2, label="RMS ratio closed/open [-]")
+    ax2.set_ylabel("RMS ratio closed/open [-]", color=c2)
+    ax2.set_ylim(0.0, max(1.0, float(np.nanmax(rms)) * 1.1) if ok.any() else 1.0)
+    handles = ax.get_lines() + ax2.get_lines()
+    if (~ok).any():
+        top = ax.get_ylim()[1]
+        h = ax.plot(x[~ok], np.full((~ok).sum(), 0.95 * top), "x", color="tab:red", ms=10,
+                    mew=2, label="unstable (closed loop)")
+        handles = handles + h
     ax.set_xticks(x, result.labels, rotation=30)
-    ax.legend()
+    for lab, s in zip(ax.get_xticklabels(), ok):
+        if not s:
+            lab.set_color("tab:red")
+    # below the axes: inside, it would hide the markers of the first points
+    ax.legend(handles=handles, labels=[h.get_label() for h in handles], fontsize=8,
+              loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=2, frameon=False)
     ax.grid(True, alpha=0.3)
     return ax
-

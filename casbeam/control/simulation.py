@@ -435,6 +435,7 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
     dist_names = [n[2:] for n in P.input_names[:nw]]
     W = np.zeros((t.size, nw))
     x0 = np.zeros(cl.A.shape[0])
+    impulse = {}
     if not isinstance(disturbance, Disturbance):
         raise TypeError(f"disturbance must be a Disturbance, got {type(disturbance).__name__}")
     if disturbance.kind == "impulse":
@@ -443,6 +444,8 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
                              f"input of this plant ({dist_names})")
         j = dist_names.index(disturbance.direction)
         x0 = cl.B[:, j] * disturbance.magnitude
+        impulse = {"impulse_N_s": float(disturbance.magnitude),
+                   "impulse_direction": disturbance.direction}
     else:
         if disturbance.t.size != t.size or not np.allclose(disturbance.t, t, rtol=0,
                                                            atol=1e-9 * max(1.0, t[-1])):
@@ -465,6 +468,7 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
     else:
         Y = simulate_linear(cl, t, U, x0).y
         stats = {"method": "zoh-expm"}
+    stats.update(impulse)
     tip = np.zeros((t.size, 3))
     for k, name in enumerate(_TIP):
         if name in cl.output_names:
