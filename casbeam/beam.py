@@ -23,6 +23,11 @@ from . import _validate as _v
 __all__ = ["TaperedBeam", "Cable"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_MAX_LENGTH = 1.0e4          # m
+_E_RANGE = (1.0e3, 1.0e13)   # Pa: soft gels to beyond diamond
+_MAX_RHO = 1.0e5             # kg/m^3 (osmium: 2.3e4)
+_MAX_TENSION = 1.0e9         # N
+_MAX_ANCHOR = 1.0e6          # m
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,14 +37,14 @@ class TaperedBeam:
     Parameters
     ----------
     length : float
-        Arc length ``L`` [m], > 0.
+        Arc length ``L`` [m], in (0, 1e4].
     d_root, d_tip : float
-        Diameter at the clamp (s = 0) and at the tip (s = L) [m], > 0.  With no
+        Diameter at the clamp (s = 0) and at the tip (s = L) [m], in (0, L].  With no
         ``profile`` the diameter is linear in between (paper, eq. 6).
     E : float
-        Young's modulus [Pa], > 0.
+        Young's modulus [Pa], in [1e3, 1e13].
     rho : float
-        Density [kg/m^3], > 0.
+        Density [kg/m^3], in (0, 1e5].
     nu : float, optional
         Poisson's ratio, in (-1, 0.5]; sets the shear modulus ``G = E / (2 (1 + nu))``.
     profile : callable or (s, D) table, optional
@@ -74,11 +79,15 @@ class TaperedBeam:
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
-        set_("length", _v.positive("length", self.length))
-        set_("d_root", _v.positive("d_root", self.d_root))
-        set_("d_tip", _v.positive("d_tip", self.d_tip))
-        set_("E", _v.positive("E", self.E))
-        set_("rho", _v.positive("rho", self.rho))
+        # Ranges wide enough for any physical rod (a 10 km tether, a gel, osmium) but
+        # finite: 1e300 m or 1e-300 Pa would otherwise overflow the solvers' scaling.
+        set_("length", _v.real_scalar("length", self.length, low=0.0, low_open=True,
+                                      high=_MAX_LENGTH))
+        L = self.length
+        set_("d_root", _v.real_scalar("d_root", self.d_root, low=0.0, low_open=True, high=L))
+        set_("d_tip", _v.real_scalar("d_tip", self.d_tip, low=0.0, low_open=True, high=L))
+        set_("E", _v.real_scalar("E", self.E, low=_E_RANGE[0], high=_E_RANGE[1]))
+        set_("rho", _v.real_scalar("rho", self.rho, low=0.0, low_open=True, high=_MAX_RHO))
         set_("nu", _v.real_scalar("nu", self.nu, low=-1.0, high=0.5, low_open=True))
         prof = self.profile
         if prof is None:
@@ -260,9 +269,9 @@ class Cable:
     ----------
     anchor : (float, float)
         Anchor point (x, y) [m] in the plane of the beam (clamp at the origin, x
-        along the undeformed beam, y up).
+        along the undeformed beam, y up), each coordinate within +-1e6 m.
     tension : float
-        Constant cable tension ``P`` [N], >= 0 (the paper's hanging weights over a
+        Constant cable tension ``P`` [N], in [0, 1e9] (the paper's hanging weights over a
         pulley).  The force on the tip is ``P`` times the unit vector from the tip
         to the anchor, so its direction depends on the unknown tip position
         (eq. 4, 11).
@@ -284,9 +293,14 @@ class Cable:
 
     def __post_init__(self):
         a = _v.finite_array("anchor", self.anchor, shape=(2,))
+        if np.max(np.abs(a)) > _MAX_ANCHOR:
+            raise ValueError(f"anchor = {tuple(a)} is out of range (allowed: each coordinate "
+                             f"in [-{_MAX_ANCHOR:g}, {_MAX_ANCHOR:g}] m)")
         object.__setattr__(self, "anchor", (float(a[0]), float(a[1])))
-        object.__setattr__(self, "tension", _v.nonnegative("tension", self.tension))
-        object.__setattr__(self, "stiffness", _v.nonnegative("stiffness", self.stiffness))
+        object.__setattr__(self, "tension", _v.real_scalar("tension", self.tension, low=0.0,
+                                                           high=_MAX_TENSION))
+        object.__setattr__(self, "stiffness", _v.real_scalar("stiffness", self.stiffness,
+                                                             low=0.0, high=1.0e15))
 
     def replace(self, **changes) -> "Cable":
         """Copy with some fields changed (validated again)."""

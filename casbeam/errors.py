@@ -11,12 +11,15 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "AccuracyWarning",
     "AssumptionError",
     "CasbeamError",
     "CasbeamWarning",
     "ConvergenceError",
     "InaccurateSolutionWarning",
+    "NoEquilibriumError",
     "SynthesisError",
+    "UnstableEquilibriumWarning",
 ]
 
 
@@ -127,4 +130,58 @@ class InaccurateSolutionWarning(CasbeamWarning):
     ...     warnings.warn("SDP status optimal_inaccurate", InaccurateSolutionWarning)
     >>> caught[0].category.__name__
     'InaccurateSolutionWarning'
+    """
+
+
+class NoEquilibriumError(ConvergenceError):
+    """The requested loads have no equilibrium connected to the unloaded rod.
+
+    Raised by the statics when the load path ends: the tip reaches the cable anchor (a
+    constant-tension cable of zero length has no direction) or the path turns back at a
+    limit point (fold).
+
+    Attributes
+    ----------
+    load_factor : float
+        Fraction of the requested load where the path ended (NaN if unknown).
+    tension : float
+        Cable tension there [N] (NaN without a cable).
+
+    Examples
+    --------
+    >>> from casbeam import NoEquilibriumError, ConvergenceError
+    >>> err = NoEquilibriumError("no equilibrium: the tip reaches the anchor at load factor "
+    ...                          "0.0265 (tension 26.5 N)", load_factor=0.0265, tension=26.5,
+    ...                          hint="reduce the tension or move the anchor")
+    >>> isinstance(err, ConvergenceError), err.load_factor
+    (True, 0.0265)
+    """
+
+    def __init__(self, message: str, *, load_factor: float = float("nan"),
+                 tension: float = float("nan"), residual: float = float("nan"), hint: str = ""):
+        self.load_factor = float(load_factor)
+        self.tension = float(tension)
+        super().__init__(message, residual=residual, hint=hint)
+
+
+class AccuracyWarning(CasbeamWarning):
+    """A converged result misses its accuracy tolerance (the estimate is in the message).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from casbeam import AccuracyWarning, CasbeamWarning
+    >>> issubclass(AccuracyWarning, CasbeamWarning)
+    True
+    """
+
+
+class UnstableEquilibriumWarning(CasbeamWarning):
+    """The computed equilibrium is unstable (the total potential is not a minimum there).
+
+    Examples
+    --------
+    >>> from casbeam import UnstableEquilibriumWarning, CasbeamWarning
+    >>> issubclass(UnstableEquilibriumWarning, CasbeamWarning)
+    True
     """

@@ -1,6 +1,7 @@
 """Physics checks of the elastica solvers (casbeam.elastica)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from casbeam import (PARAMETERS, Cable, ConvergenceError, TaperedBeam, paper, solve_elastica,
+from casbeam import (PARAMETERS, AccuracyWarning, Cable, ConvergenceError, TaperedBeam, paper, solve_elastica,
                      solve_elastica_sweep)
 
 UNIFORM = TaperedBeam(1.0, 0.01, 0.01, 1.0e9, 1000.0)
@@ -145,9 +146,13 @@ def test_default_mesh_accuracy_and_convergence_order(table1_beam):
     assert np.max(np.abs(sol.tip - ref.tip)) < 1e-8  # issue: 1e-8 m with default settings
     assert sol.stats["n_unknowns"] <= 200
     # Gauss-Legendre collocation of degree d is superconvergent, O(h^(2d)), at mesh points
+    # (fixed meshes: the adaptive default would refine the coarse ones to the tolerance)
     d = 3
-    errs = [np.max(np.abs(solve_elastica(table1_beam, n_intervals=n, degree=d, grading=1.0,
-                                         **kw).tip - ref.tip)) for n in (8, 16, 32)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)   # coarse on purpose
+        errs = [np.max(np.abs(solve_elastica(table1_beam, n_intervals=n, degree=d, grading=1.0,
+                                             adaptive=False, **kw).tip - ref.tip))
+                for n in (8, 16, 32)]
     slope = np.polyfit(np.log([8, 16, 32]), np.log(errs), 1)[0]
     assert -slope > 2 * d - 0.7
 

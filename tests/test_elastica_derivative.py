@@ -16,29 +16,53 @@ def sol():
     return solve_elastica(paper.TABLE1_BEAM, **BASE)
 
 
+def _resolve(sol, param, v):
+    kw = dict(BASE)
+    beam = sol.beam
+    if param in ("E", "rho", "d_root", "d_tip"):
+        beam = beam.replace(**{param: v})
+    elif param == "tension":
+        kw["cable"] = BASE["cable"].replace(tension=v)
+    elif param in ("anchor_x", "anchor_y"):
+        a = list(BASE["cable"].anchor)
+        a[param == "anchor_y"] = v
+        kw["cable"] = BASE["cable"].replace(anchor=tuple(a))
+    elif param in ("tip_force_x", "tip_force_y"):
+        f = list(BASE["tip_force"])
+        f[param == "tip_force_y"] = v
+        kw["tip_force"] = tuple(f)
+    else:
+        kw[param] = v
+    # same mesh as sol (fixed), so the difference quotient differentiates the same discretisation
+    return solve_elastica(beam, initial=sol, adaptive=False, n_intervals=sol.stats["n_intervals"],
+                          **kw)
+
+
+FIELDS = ("x", "y", "psi", "moment", "force_x", "force_y", "axial_force", "shear_force")
+
+
 @pytest.mark.parametrize("param", PARAMETERS)
-def test_derivative_at_equals_casadi_ad_of_the_fields(sol, param):
-    # derivative_at differentiates the load model analytically in NumPy; the reference is
-    # CasADi's AD of the symbolic field expressions (the solver's own model) at the same dw/dp.
-    # Both are exact: only round-off (1e-12 of the largest entry) separates them.
-    from casbeam.elastica import _IDX, _NP
+def test_derivative_at_matches_finite_differences_of_every_field(sol, param):
+    # independent of the AD: central differences of warm re-solves at the 11 FE-like nodes.
+    # Steps relative to the value: truncation ~(h/val)^2 ~ 1e-10 relative; round-off ~ (field value * 1e-14, the solve's
+    # accuracy) / h, added to the tolerance because some derivatives (d force_x / d anchor_x)
+    # are 1e-5 of their field; 1e-6 relative to the field's largest derivative is far above
+    # both and far below any modelling slip.
     s = np.linspace(0.0, sol.beam.length, 11)
-    impl, prob = sol._impl, sol._impl.prob
-    j = _IDX[param]
-    dw = impl.dw(j).reshape(-1, 4)
-    E = prob.interpolation(s / prob.L)
-    dp = np.zeros(_NP)
-    dp[j] = 1.0
-    ref = prob.field_derivatives(E @ impl.X(), impl.X()[-1, :2], impl.p, s / prob.L,
-                                 prob.aint_at(sol.beam, s), E @ dw, dw[-1, :2], dp)
+    val = sol.parameters[param]
+    h = 1e-5 * max(abs(val), 1e-3)
+    up, dn = _resolve(sol, param, val + h).evaluate(s), _resolve(sol, param, val - h).evaluate(s)
     d = sol.derivative_at(param, s)
-    got = np.array([d.x, d.y, d.psi, d.moment, d.force_x, d.force_y, d.axial_force,
-                    d.shear_force])
-    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+    for name in FIELDS:
+        fd = (getattr(up, name) - getattr(dn, name)) / (2 * h)
+        scale = max(np.max(np.abs(fd)), 1e-12)
+        roundoff = 1e-14 * np.max(np.abs(getattr(up, name))) / h
+        np.testing.assert_allclose(getattr(d, name), fd, rtol=0, atol=1e-6 * scale + roundoff,
+                                   err_msg=f"{param}: {name}")
     # and the same numbers as the full sensitivity object, to 1e-12 relative (contract)
     sens = sol.sensitivity(param).evaluate(s)
-    np.testing.assert_allclose(d.moment, sens.moment, rtol=1e-12, atol=1e-300)
-    np.testing.assert_allclose(d.y, sens.y, rtol=1e-12, atol=1e-300)
+    for name in FIELDS:
+        np.testing.assert_allclose(getattr(d, name), getattr(sens, name), rtol=1e-12, atol=0)
 
 
 def test_derivative_at_matches_finite_difference_of_node_positions(sol):

@@ -1,0 +1,512 @@
+"""Orthogonal collocation of the nondimensional elastica: residual, Newton, estimate, energy.
+
+Unknowns are nondimensional, ``(x/L, y/L, psi, m / (E I_root / L))`` at every grid point, and
+every residual row is nondimensional (forces enter as ``F L^2 / E I_root``), so solver
+tolerances and continuation step bounds mean the same for a 1 mm fibre and a 1 km tether.
+The length ``L`` is a parameter: one compiled mesh serves every linear-taper rod.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ._results import _IDX, _LAM, _LEN, _NP
+
+#: quadrature points per interval of the error estimate (exact beyond the defect's degree)
+_EXTRA_QUAD = 3
+
+
+def collocation_points(degree: int, scheme: str) -> np.ndarray:
+    if scheme == "legendre":
+        return np.sort(0.5 * (np.polynomial.legendre.leggauss(degree)[0] + 1.0))
+    # Radau IIA: roots of P_d - P_{d-1} on [-1, 1] mapped to [0, 1]; includes the right end
+    c = np.zeros(degree + 1)
+    c[degree], c[degree - 1] = 1.0, -1.0
+    r = np.polynomial.legendre.legroots(c)
+    return np.sort(0.5 * (1.0 - r))
+
+
+def _barycentric_weights(nodes):
+    diff = nodes[:, None] - nodes[None, :]
+    np.fill_diagonal(diff, 1.0)
+    return 1.0 / diff.prod(axis=1)
+
+
+def lagrange_matrix(nodes, x):
+    """Values of the Lagrange basis on ``nodes`` at points ``x`` (barycentric formula)."""
+    w = _barycentric_weights(nodes)
+    x = np.atleast_1d(x)
+    diff = x[:, None] - nodes[None, :]
+    exact = np.isclose(diff, 0.0, atol=1e-15, rtol=0)
+    diff[exact] = 1.0
+    t = w / diff
+    out = t / t.sum(axis=1, keepdims=True)
+    rows = exact.any(axis=1)
+    out[rows] = exact[rows].astype(float)
+    return out
+
+
+def derivative_matrix(nodes):
+    """Differentiation matrix ``D[i, j] = l_j'(nodes_i)`` (barycentric)."""
+    w = _barycentric_weights(nodes)
+    n = len(nodes)
+    D = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                D[i, j] = (w[j] / w[i]) / (nodes[i] - nodes[j])
+        D[i, i] = -D[i].sum()
+    return D
+
+
+def _lagrange_derivative_at(nodes, x):
+    """Derivatives of the Lagrange basis on ``nodes`` at points ``x``."""
+    V = np.polynomial.polynomial.polyvander(nodes, len(nodes) - 1)
+    coef = np.linalg.inv(V)                        # column j: monomial coefficients of l_j
+    dcoef = np.polynomial.polynomial.polyder(coef, axis=0)
+    return np.polynomial.polynomial.polyvander(x, len(nodes) - 2) @ dcoef
+
+
+def _integration_matrix(nodes):
+    """Q[i, j] = int_0^{nodes_i} l_j (Lagrange basis on ``nodes``)."""
+    V = np.polynomial.polynomial.polyvander(nodes, len(nodes) - 1)
+    coef = np.linalg.inv(V)
+    icoef = np.polynomial.polynomial.polyint(coef, axis=0)
+    return np.polynomial.polynomial.polyvander(nodes, len(nodes)) @ icoef
+
+
+def mesh(beam, n_intervals, grading):
+    """Interval bounds in u = s/L, graded toward the tip, aligned with profile breakpoints."""
+    brk = beam.breakpoints / beam.length
+
+    def graded(n):
+        k = np.arange(n + 1) / n
+        return 1.0 - (1.0 - k) ** grading
+
+    if len(brk) == 2:
+        return graded(n_intervals)
+    pieces = []
+    total = brk[-1] - brk[0]
+    for a, b in zip(brk[:-1], brk[1:]):
+        m = max(1, int(round(n_intervals * (b - a) / total)))
+        pieces.append(a + (b - a) * graded(m)[:-1])
+    return np.concatenate(pieces + [[1.0]])
+
+
+def _interior(s_grid, bounds_s):
+    """Points nudged inside their interval so stepped profiles take the interval's side."""
+    s = s_grid.copy()
+    eps = 1e-12 * bounds_s[-1]
+    s[:-1] = np.where(np.isin(np.round(s[:-1], 14), np.round(bounds_s, 14)), s[:-1] + eps, s[:-1])
+    s[-1] -= eps
+    return s
+
+
+def to_csc(M):
+    M = ca.DM(M) if not isinstance(M, ca.DM) else M
+    colind, row = M.sparsity().get_ccs()
+    return sp.csc_matrix((np.asarray(M.nonzeros(), float), row, colind), shape=M.shape)
+
+
+class Collocation:
+    """A discretised nondimensional elastica: symbolic residual, root finder, estimate, energy.
+
+    Built once per (profile, mesh, scheme, cable on/off, solver) and reused for every value
+    of the parameters (length, E, rho, loads, anchor, linear-taper diameters).
+    """
+
+    def __init__(self, beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
+                 max_iter):
+        self.linear = beam.is_linear_taper
+        self.has_cable = has_cable
+        self.degree, self.scheme, self.solver, self.tol = degree, scheme, solver, tol
+        self.bounds = mesh(beam, n_intervals, grading)
+        N, d = len(self.bounds) - 1, degree
+        self.N = N
+        self.key = self.key_beam = None
+        tau = np.concatenate([[0.0], collocation_points(d, scheme)])
+        self.tau = tau
+        self.C = derivative_matrix(tau)[1:]                        # (d, d+1)
+        self.Dend = lagrange_matrix(tau, np.array([1.0]))[0]       # (d+1,)
+        self.b = np.array([np.polynomial.legendre.leggauss(d + 2)[1] @ row / 2 for row in
+                           lagrange_matrix(tau[1:], 0.5 * (np.polynomial.legendre.leggauss(d + 2)[0]
+                                                           + 1)).T])
+        self.h = np.diff(self.bounds)
+        self.u_grid = np.concatenate(
+            [self.bounds[k] + self.h[k] * tau for k in range(N)] + [np.array([1.0])])
+        self.n_points = len(self.u_grid)
+        self.n = 4 * self.n_points
+        if not self.linear:
+            L = beam.length
+            s_grid = self.u_grid * L
+            self._ratio4 = (beam.d_root / beam.diameter(_interior(s_grid, self.bounds * L))) ** 4
+            self._aint_num = beam.area_integral(s_grid)
+            self._aint_L = beam.area_integral(L)
+            self._beam = beam
+        self.quad_weight = np.repeat(self.h, d) * np.tile(self.b, N)   # L2 mass (diagonal)
+        self._precompute(beam)
+        w = ca.SX.sym("w", self.n)
+        p = ca.SX.sym("p", _NP)
+        g = self._residual(w, p)
+        self.g = ca.Function("g", [w, p], [g])
+        Jw, Jp = ca.jacobian(g, w), ca.jacobian(g, p)
+        self.jac = ca.Function("elastica_jac", [w, p], [Jw, Jp])
+        opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
+        if solver == "kinsol":
+            opts["linear_solver_type"] = "dense"
+        else:
+            opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
+            if solver == "newton":
+                opts["line_search"] = False
+        self.rf = ca.rootfinder("rf", solver, self.g, opts)
+        # predictor-corrector steps: a corrector needing many iterations means "step too long"
+        self.rf_short = ca.rootfinder("rf_short", solver, self.g, {**opts, "max_iter": 8})
+        w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
+        # tangent of the solution path w(t) for a parameter direction dp
+        dpm = ca.MX.sym("dp", _NP)
+        Jwm, Jpm = self.jac(w0, pm)
+        self.tangent_fn = ca.Function("tangent", [w0, pm, dpm],
+                                      [-ca.solve(Jwm, ca.mtimes(Jpm, dpm), "qr")])
+        # adjoint of the tip position (x, y), for the a posteriori error estimate
+        sel = np.zeros((self.n, 2))
+        sel[self.n - 4, 0] = sel[self.n - 3, 1] = 1.0
+        self.adjoint_fn = ca.Function("adjoint", [w0, pm], [ca.solve(Jwm.T, ca.DM(sel), "qr")])
+        self._interp = {}
+
+    def _precompute(self, beam):
+        """Constant matrices of the estimate and of the energy Hessian (NumPy)."""
+        d, N = self.degree, self.N
+        m = d + _EXTRA_QUAD
+        xq, wq = np.polynomial.legendre.leggauss(m)
+        self.xq, self.wq = 0.5 * (xq + 1), 0.5 * wq
+        Lq = lagrange_matrix(self.tau, self.xq)                     # (m, d+1)
+        Dq = _lagrange_derivative_at(self.tau, self.xq)             # (m, d+1)
+        self.Pq = lagrange_matrix(np.concatenate([self.tau, [1.0]]), self.xq)   # (m, d+2)
+        self.Qint = _integration_matrix(self.xq)                     # (m, m)
+        rows = N * m
+        self.Eq = np.zeros((rows, self.n_points))
+        self.Dq = np.zeros((rows, self.n_points))
+        for k in range(N):
+            sl = slice(k * m, (k + 1) * m)
+            cols = slice(k * (d + 1), (k + 1) * (d + 1))
+            self.Eq[sl, cols] = Lq
+            self.Dq[sl, cols] = Dq / self.h[k]
+        self.uq = (self.bounds[:-1, None] + self.h[:, None] * self.xq[None, :]).ravel()
+        # rows of the residual: 3 clamp rows, per interval d collocation blocks of 4 and one
+        # continuity block of 4, then the tip-moment row
+        k = np.arange(N)
+        row0 = 3 + k * (d + 1) * 4
+        self._rows_coll = row0[:, None, None] + 4 * np.arange(d)[None, :, None] + \
+            np.arange(4)[None, None, :]                                # (N, d, 4)
+        self._rows_cont = row0[:, None] + 4 * d + np.arange(4)[None, :]   # (N, 4)
+        # linear map from the discrete adjoint (one column of lam) to phi at the quadrature
+        # points, flattened (k, q, component)
+        G = np.zeros((N, m, 4, self.n))
+        for kk in range(N):
+            for c in range(4):
+                for i in range(d + 2):
+                    if i == 0:
+                        if kk == 0:
+                            if c == 3:
+                                continue        # phi_m(0) = 0: the clamp moment is free
+                            row, scale = c, 1.0
+                        else:
+                            row, scale = self._rows_cont[kk - 1, c], 1.0
+                    elif i <= d:
+                        row, scale = self._rows_coll[kk, i - 1, c], 1.0 / self.b[i - 1]
+                    else:
+                        row, scale = self._rows_cont[kk, c], 1.0
+                    G[kk, :, c, row] += self.Pq[:, i] * scale
+        self.G_adj = sp.csr_matrix(G.reshape(N * m * 4, self.n))
+        self.w_defect = (self.h[:, None, None] * self.wq[None, :, None]
+                         * np.ones((1, 1, 4))).ravel()
+        # energy: psi at the collocation points; interval starts follow from continuity
+        nc = N * d
+        T = np.zeros((N + 1, nc))                    # start of interval k (row N: the tip)
+        for kk in range(N):
+            T[kk + 1] = self.Dend[0] * T[kk]
+            T[kk + 1, kk * d:(kk + 1) * d] += self.Dend[1:]
+        A = np.zeros((nc, nc))                       # dpsi/du at the collocation points
+        for kk in range(N):
+            blk = slice(kk * d, (kk + 1) * d)
+            A[blk] += np.outer(self.C[:, 0], T[kk]) / self.h[kk]
+            A[blk, blk] += self.C[:, 1:] / self.h[kk]
+        self.A_energy, self.T_tip = A, T[N]
+        self.u_coll = np.concatenate([self.bounds[kk] + self.h[kk] * self.tau[1:]
+                                      for kk in range(N)])
+        if not self.linear:
+            L = beam.length
+            self._ratio_q = (beam.diameter(self.uq * L) / beam.d_root) ** 4
+            self._aint_q = beam.area_integral(self.uq * L)
+            self._ratio_c = (beam.diameter(self.u_coll * L) / beam.d_root) ** 4
+            self._aint_c = beam.area_integral(self.u_coll * L)
+
+    # -- symbolic model ----------------------------------------------------------------------
+    def _scales(self, p):
+        L, E, d0 = p[_LEN], p[_IDX["E"]], p[_IDX["d_root"]]
+        EI0 = E * np.pi * d0**4 / 64
+        return L, EI0, EI0 / L, EI0 / L**2
+
+    def _tip_force(self, rL_hat, p):
+        """Dimensional tip force [N] (times the load factor) at nondimensional tip rL_hat."""
+        lam, L = p[_LAM], p[_LEN]
+        fx = p[_IDX["tip_force_x"]]
+        fy = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
+        if self.has_cable:
+            dx = p[_IDX["anchor_x"]] - L * rL_hat[0]
+            dy = p[_IDX["anchor_y"]] - L * rL_hat[1]
+            dist = ca.sqrt(dx**2 + dy**2)
+            fx = fx + p[_IDX["tension"]] * dx / dist
+            fy = fy + p[_IDX["tension"]] * dy / dist
+        return lam * fx, lam * fy
+
+    def _residual(self, w, p):
+        """Nondimensional collocation residual; the per-interval part is one mapped function."""
+        d, N = self.degree, self.N
+        Xall = ca.reshape(w, 4, -1)
+        fx, fyL = self._tip_force(Xall[0:2, -1], p)
+        _, _, M0, F0 = self._scales(p)
+        # per-interval residual, built once and mapped over the N intervals (build time
+        # independent of N)
+        Xk = ca.SX.sym("Xk", 4, d + 1)
+        Xn = ca.SX.sym("Xn", 4)
+        h = ca.SX.sym("h")
+        ratio = ca.SX.sym("ratio", d)       # E I / E I_root at the collocation points
+        wspan = ca.SX.sym("wspan", d)       # rod weight beyond the point / F0
+        fxh, fyh = ca.SX.sym("fx"), ca.SX.sym("fy")
+        rows = []
+        for j in range(1, d + 1):
+            dX = ca.mtimes(Xk, ca.DM(self.C[j - 1]))
+            psi, mm = Xk[2, j], Xk[3, j]
+            fyj = fyh - wspan[j - 1]
+            rhs = ca.vertcat(ca.cos(psi), ca.sin(psi), mm / ratio[j - 1],
+                             fxh * ca.sin(psi) - fyj * ca.cos(psi))
+            rows.append(dX - h * rhs)
+        rows.append(Xn - ca.mtimes(Xk, ca.DM(self.Dend)))
+        cell = ca.Function("interval", [Xk, Xn, h, ratio, wspan, fxh, fyh], [ca.vertcat(*rows)])
+        mapped = cell.map(N)
+        idx = np.arange(N)[:, None] * (d + 1) + np.arange(d + 1)[None, :]
+        Xk_all = ca.horzcat(*[Xall[:, int(i)] for i in idx.ravel()])         # 4 x N(d+1)
+        Xn_all = ca.horzcat(*[Xall[:, int((k + 1) * (d + 1))] for k in range(N)])
+        u_c = np.concatenate([self.bounds[k] + self.h[k] * self.tau[1:] for k in range(N)])
+        if self.linear:
+            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
+            ratio_all = ((d0 + (d1 - d0) * ca.DM(u_c)) / d0) ** 4
+        else:
+            ratio_all = ca.DM(1.0 / self._ratio4[self._coll_points()])
+        wspan_all = self._weight_span_sym(p, u_c) / F0
+        out = mapped(Xk_all, Xn_all, ca.DM(self.h).T, ca.reshape(ratio_all, d, N),
+                     ca.reshape(wspan_all, d, N), fx / F0, fyL / F0)
+        return ca.vertcat(Xall[0:3, 0], ca.vec(out),
+                          Xall[3, -1] - p[_LAM] * p[_IDX["tip_moment"]] / M0)
+
+    def _coll_points(self):
+        d = self.degree
+        return np.array([k * (d + 1) + j for k in range(self.N) for j in range(1, d + 1)])
+
+    def _weight_span_sym(self, p, u):
+        """lam rho g (A_int(L) - A_int(u)) [N] at the numeric points u (CasADi column)."""
+        wline = p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]]
+        if self.linear:
+            d0 = p[_IDX["d_root"]]
+            dd = p[_IDX["d_tip"]] - d0
+            u = ca.DM(u)
+            one = ca.DM.ones(u.shape[0])
+            span = d0**2 * (one - u) + d0 * dd * (one - u**2) + dd**2 * (one - u**3) / 3
+            return wline * np.pi / 4 * p[_LEN] * span
+        aint = self._aint_num[self._coll_points()]
+        return wline * ca.DM(self._aint_L - aint)
+
+    # -- a posteriori estimate and energy Hessian (NumPy) --------------------------------------
+    def _ratio_span(self, p, u, which):
+        """E I / E I_root and the weight beyond u / (E I_root / L^2) at numeric points u."""
+        L, EI0, M0, F0 = (float(v) for v in self._scales(p))
+        wline = p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]]
+        if self.linear:
+            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
+            dd = d1 - d0
+            ratio = ((d0 + dd * u) / d0) ** 4
+            span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2) + dd**2 * (1 - u**3) / 3)
+        else:
+            ratio = self._ratio_q if which == "q" else self._ratio_c
+            span = self._aint_L - (self._aint_q if which == "q" else self._aint_c)
+        return ratio, wline * span / F0
+
+    def _tip_force_hat(self, w, p):
+        L, EI0, M0, F0 = (float(v) for v in self._scales(p))
+        lam = p[_LAM]
+        fx = p[_IDX["tip_force_x"]]
+        fy = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
+        e = dist = None
+        if self.has_cable:
+            vec = np.array([p[_IDX["anchor_x"]] / L - w[-4], p[_IDX["anchor_y"]] / L - w[-3]])
+            dist = float(np.hypot(*vec))
+            e = vec / dist
+            fx, fy = fx + p[_IDX["tension"]] * e[0], fy + p[_IDX["tension"]] * e[1]
+        return lam * fx / F0, lam * fy / F0, e, dist
+
+    def adjoint(self, w, p):
+        """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
+        return np.asarray(self.adjoint_fn(w, p))
+
+    def estimate(self, w, p, lam):
+        """Adjoint-weighted defect per interval (2, N) and the largest in-interval defect.
+
+        The tip error is ``int phi . (X_h' - f(X_h)) du`` with phi the adjoint of the tip
+        position.  phi comes from the discrete adjoint ``lam = J^-T e_tip``: at a collocation
+        point its multiplier is ``b_j phi``, at a mesh point the continuity multiplier is
+        phi itself (phi_m(0) = 0: the clamp moment is free); the d + 2 values per interval
+        are interpolated and the product integrated with a Gauss rule of d + 3 points.
+        Nondimensional (lengths / L).
+        """
+        N, m = self.N, len(self.xq)
+        X = w.reshape(-1, 4)
+        Xq, dXq = self.Eq @ X, self.Dq @ X
+        ratio, wspan = self._ratio_span(p, self.uq, "q")
+        fx, fyL, _, _ = self._tip_force_hat(w, p)
+        psi = Xq[:, 2]
+        c, sn = np.cos(psi), np.sin(psi)
+        dXq[:, 0] -= c
+        dXq[:, 1] -= sn
+        dXq[:, 2] -= Xq[:, 3] / ratio
+        dXq[:, 3] -= fx * sn - (fyL - wspan) * c
+        weighted = (dXq.ravel() * self.w_defect)[:, None] * (self.G_adj @ lam)
+        contrib = weighted.reshape(N, m * 4, 2).sum(axis=1).T           # (2, N)
+        local = self.h[:, None, None] * (self.Qint @ dXq.reshape(N, m, 4)[:, :, :2])
+        return contrib, float(np.sqrt(np.max(local[..., 0]**2 + local[..., 1]**2)))
+
+    def energy_hessian(self, w, p):
+        """Hessian of the total potential / (E I_root / L) by psi at the collocation points.
+
+        Bending energy, the self weight (as ``int W(s) sin psi ds`` with W the weight beyond
+        s), the tip mass and fixed tip force, the tip moment and the cable potential
+        ``P |r_tip - anchor|``; the integrals use the collocation quadrature (so the tip
+        position is exactly the solver's).
+        """
+        idx = 4 * self._coll_points() + 2
+        psi = w[idx]
+        wgt = self.quad_weight
+        ratio, wspan = self._ratio_span(p, self.u_coll, "c")
+        A = self.A_energy
+        H = A.T @ ((wgt * ratio)[:, None] * A)
+        c, sn = np.cos(psi), np.sin(psi)
+        fx, fy, e, dist = self._tip_force_hat(w, p)
+        lam, L, F0 = p[_LAM], p[_LEN], float(self._scales(p)[3])
+        fxd = lam * p[_IDX["tip_force_x"]] / F0
+        fyd = lam * (p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]) / F0
+        # d2 r / dpsi_i^2 = -wgt_i (cos, sin); minus the dead-load work, plus self weight
+        diag = -wgt * wspan * sn + wgt * (fxd * c + fyd * sn)
+        if self.has_cable:
+            T = lam * p[_IDX["tension"]] / F0
+            R = np.vstack([-wgt * sn, wgt * c])                       # dr/dpsi (2, nc)
+            away = -e                                                 # unit vector anchor->tip
+            H = H + T * (R.T @ ((np.eye(2) - np.outer(away, away)) / dist) @ R)
+            diag = diag + T * (-wgt * (away[0] * c + away[1] * sn))
+        H[np.diag_indices_from(H)] += diag
+        return H
+
+    # -- numerics ------------------------------------------------------------------------------
+    def scale(self, p):
+        """Physical value of one nondimensional unit, per state component (x, y, psi, m)."""
+        L = p[_LEN]
+        EI0 = p[_IDX["E"]] * np.pi * p[_IDX["d_root"]] ** 4 / 64
+        return np.array([L, L, 1.0, EI0 / L])
+
+    def straight(self):
+        X = np.zeros((self.n_points, 4))
+        X[:, 0] = self.u_grid
+        return X.ravel()
+
+    def residual_norm(self, w, p):
+        r = np.asarray(self.g(w, p)).ravel()
+        return float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else np.inf
+
+    def jacobians(self, w, p):
+        Jw, Jp = self.jac(w, p)
+        return to_csc(Jw), to_csc(Jp)
+
+    def newton(self, w0, p, short=False):
+        """One root-finder call; returns (w, converged, iterations, residual)."""
+        rf = self.rf_short if short else self.rf
+        w = np.asarray(rf(w0, p)).ravel()
+        its = int(rf.stats().get("iter_count", -1))
+        # the residual is checked here: a failed Newton can report a stale success flag
+        res = self.residual_norm(w, p)
+        ok = res <= self.tol and bool(np.all(np.isfinite(w)))
+        return w, ok, its, res
+
+    def tangent(self, w, p, dp):
+        return np.asarray(self.tangent_fn(w, p, dp)).ravel()
+
+    def interpolation(self, u):
+        """Sparse matrix E (len(u), n_points) such that X(u) = E @ X_points."""
+        k = np.clip(np.searchsorted(self.bounds, u, side="right") - 1, 0, self.N - 1)
+        loc = (u - self.bounds[k]) / self.h[k]
+        d1 = self.degree + 1
+        basis = lagrange_matrix(self.tau, loc)
+        rows = np.repeat(np.arange(len(u)), d1)
+        cols = (k[:, None] * d1 + np.arange(d1)[None, :]).ravel()
+        return sp.csr_matrix((basis.ravel(), (rows, cols)), shape=(len(u), self.n_points))
+
+    def interpolation_cached(self, u):
+        """Interpolation matrix at u = s/L (None on the grid itself), cached by u.
+
+        Dense for small sets (the FE nodes): a dense product beats sparse for tens of rows.
+        """
+        key = u.tobytes()
+        E = self._interp.get(key, False)
+        if E is False:
+            if len(u) == self.n_points and np.allclose(u, self.u_grid, rtol=0, atol=1e-15):
+                E = None
+            else:
+                E = self.interpolation(u)
+                if E.shape[0] <= 512:
+                    E = E.toarray()
+            if len(self._interp) > 64:
+                self._interp.clear()
+            self._interp[key] = E
+        return E
+
+    def __reduce__(self):
+        # CasADi functions are rebuilt (or taken from the cache) on unpickling
+        return (_rebuild, (self.key, self.key_beam))
+
+
+_PROBLEMS: dict = {}
+
+
+def _profile_key(beam):
+    prof = beam.profile
+    if prof is None:
+        return None
+    if callable(prof):
+        return ("callable", id(prof), beam.length, beam.d_root, beam.d_tip)
+    return ("table", beam.length, beam._table[0].tobytes(), beam._table[1].tobytes())
+
+
+def problem(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter):
+    key = (_profile_key(beam), has_cable, n_intervals, degree, scheme, grading, solver, tol,
+           max_iter)
+    prob = _PROBLEMS.get(key)
+    if prob is None:
+        if len(_PROBLEMS) > 64:
+            _PROBLEMS.clear()
+        prob = Collocation(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
+                           max_iter)
+        prob.key = key
+        prob.key_beam = beam if beam.profile is not None else None
+        _PROBLEMS[key] = prob
+    return prob
+
+
+def _rebuild(key, beam):
+    prob = _PROBLEMS.get(key)
+    if prob is not None:
+        return prob
+    _, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter = key
+    if beam is None:
+        from ..beam import TaperedBeam
+        beam = TaperedBeam(1.0, 0.01, 0.01, 1e9, 1000.0)   # placeholder: L, E, d are parameters
+    return problem(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter)

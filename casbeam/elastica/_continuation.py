@@ -1,0 +1,198 @@
+"""Load continuation of the nondimensional collocation system, with honest failure messages.
+
+The path is ``p(t) = p_a + t (p_b - p_a)``, t from 0 to 1.  Every distance here is
+nondimensional (lengths / L, moments / (E I_root / L)), so step control and ``max_jump``
+do not depend on units or on the scale of E, rho and the loads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import ConvergenceError, NoEquilibriumError
+from ._results import _IDX, _LAM, _LEN
+
+#: the tip closer than this (relative to L) to the anchor: the path has reached the anchor
+_ANCHOR_GAP = 1e-3
+_MAX_STEPS = 400
+
+
+def _gap(prob, w, p):
+    """Tip-anchor distance / L of nondimensional state w (inf without a cable)."""
+    if not prob.has_cable:
+        return np.inf
+    L = p[_LEN]
+    return float(np.hypot(w[-4] - p[_IDX["anchor_x"]] / L, w[-3] - p[_IDX["anchor_y"]] / L))
+
+
+def _effective_tension(p):
+    return float(p[_LAM] * p[_IDX["tension"]])
+
+
+def _anchor_error(prob, t, p_t, gap):
+    T = _effective_tension(p_t)
+    return NoEquilibriumError(
+        f"no equilibrium: the tip reaches the cable anchor at load factor {t:.4g} of the "
+        f"requested load (tension {T:.4g} N, tip-anchor gap {gap * p_t[_LEN]:.2e} m); a "
+        "constant-tension cable has no equilibrium beyond", load_factor=t,
+        tension=T, hint="reduce the tension, or move the anchor farther from the rod")
+
+
+class _Path:
+    """Bookkeeping shared by the natural and arclength phases."""
+
+    def __init__(self, prob, p_a, p_b, stats):
+        self.prob, self.p_a, self.dp, self.stats = prob, p_a, p_b - p_a, stats
+        self.steps = 0
+
+    def p(self, t):
+        return self.p_a + t * self.dp
+
+    def check_anchor(self, w, t):
+        gap = _gap(self.prob, w, self.p(t))
+        if gap < _ANCHOR_GAP:
+            raise _anchor_error(self.prob, t, self.p(t), gap)
+        return gap
+
+    def count(self):
+        self.steps += 1
+        if self.stats is not None:
+            self.stats["continuation_steps"] = self.stats.get("continuation_steps", 0) + 1
+
+
+def continuation(prob, w_a, p_a, p_b, max_jump, stats=None, first_step=1.0, min_step=1e-6):
+    """Solution at p_b reached continuously from (w_a, p_a).
+
+    Natural continuation in t with a tangent predictor (CasADi's Newton per step) while its
+    steps stay large; where they shrink below 1/64 (a limit point or the anchor ahead),
+    pseudo-arclength continuation, which follows the curve around folds.
+    """
+    path = _Path(prob, p_a, p_b, stats)
+    t, dt, w = 0.0, first_step, w_a
+    while t < 1.0 and dt >= 1.0 / 64:
+        dt = min(dt, 1.0 - t)
+        w_pred = w + dt * prob.tangent(w, path.p(t), path.dp)
+        w_new, ok, it, _ = prob.newton(w_pred, path.p(t + dt), short=True)
+        path.count()
+        if ok and np.max(np.abs(w_new - w_pred)) <= max_jump:
+            path.check_anchor(w_new, t + dt)
+            t, w = t + dt, w_new
+            dt *= 2.0 if 0 <= it <= 4 else 1.0
+        else:
+            dt *= 0.5
+    if t >= 1.0:
+        return w
+    return _arclength(path, w, t, max_jump, min_step)
+
+
+def _bordered(Jw, col, row):
+    """Sparse [[Jw, col], [row^T]] of the arclength-augmented system."""
+    n = Jw.shape[0]
+    return sp.bmat([[Jw, sp.csc_matrix(col.reshape(n, 1))],
+                    [sp.csc_matrix(row[:n].reshape(1, n)), sp.csc_matrix([[row[n]]])]],
+                   format="csc")
+
+
+def _arclength(path, w, t, max_jump, min_step):
+    """Pseudo-arclength continuation in (w, t) from t to 1."""
+    prob = path.prob
+    n = prob.n
+
+    def tangent(w, t, v_prev):
+        Jw, Jp = prob.jacobians(w, path.p(t))
+        A = _bordered(Jw, Jp @ path.dp, v_prev)
+        rhs = np.zeros(n + 1)
+        rhs[n] = 1.0
+        v = spla.splu(A).solve(rhs)
+        return v / np.linalg.norm(v)
+
+    v = np.zeros(n + 1)
+    v[n] = 1.0
+    v = tangent(w, t, v)
+    if v[n] < 0:
+        v = -v
+    ds, steps, last_res, t_max = 1.0, 0, np.inf, t
+    gaps = [_gap(prob, w, path.p(t))]
+    while True:
+        steps += 1
+        path.count()
+        if steps > _MAX_STEPS:
+            raise ConvergenceError(
+                f"load continuation exceeded its budget of {_MAX_STEPS} steps at load factor "
+                f"{t:.4g} (smallest step {ds:.1e})", residual=last_res,
+                hint="increase n_intervals, raise max_jump, or follow the load with "
+                     "solve_elastica_sweep and intermediate values")
+        z_pred = np.concatenate([w, [t]]) + ds * v
+        z, ok, it, last_res = _corrector(prob, path, z_pred, v)
+        jump = np.max(np.abs(z - z_pred)) if ok else np.inf
+        if not ok or jump > max_jump:
+            ds *= 0.5
+            if ds < min_step:
+                gap = min(gaps)
+                if prob.has_cable and gap < 0.05 and gaps[-1] <= gaps[0]:
+                    raise NoEquilibriumError(
+                        f"no equilibrium: the tip approaches the cable anchor (gap "
+                        f"{gap * path.p(t)[_LEN]:.2e} m) at load factor {t:.4g} of the requested "
+                        f"load (tension {_effective_tension(path.p(t)):.4g} N) and the load path "
+                        "ends there", load_factor=t, tension=_effective_tension(path.p(t)),
+                        residual=last_res,
+                        hint="reduce the tension, or move the anchor farther from the rod")
+                raise ConvergenceError(
+                    f"load continuation stalled at load factor {t:.4g} (arclength step "
+                    f"{ds:.1e})", residual=last_res,
+                    hint="the rod may be touching itself or the mesh too coarse for this "
+                         "shape: increase n_intervals, or follow the load with "
+                         "solve_elastica_sweep")
+            continue
+        w_new, t_new = z[:n], z[n]
+        gaps.append(path.check_anchor(w_new, t_new))
+        t_max = max(t_max, t_new)
+        if t_new < -0.05:
+            raise NoEquilibriumError(
+                f"no equilibrium: the load path from zero load turns back at a limit point at "
+                f"load factor {t_max:.4g} of the requested load (tension "
+                f"{_effective_tension(path.p(t_max)):.4g} N); the requested load is beyond it",
+                load_factor=t_max, tension=_effective_tension(path.p(t_max)),
+                hint="reduce the load below the limit point")
+        if t_new >= 1.0:
+            # land exactly on t = 1 from the bracketing pair (secant guess, plain Newton)
+            frac = (1.0 - t) / (t_new - t)
+            w_guess = w + frac * (w_new - w)
+            w_fin, ok1, _, _ = prob.newton(w_guess, path.p(1.0))
+            if ok1 and np.max(np.abs(w_fin - w_guess)) <= max_jump:
+                path.check_anchor(w_fin, 1.0)
+                return w_fin
+            ds *= 0.5
+            continue
+        v_new = tangent(w_new, t_new, v)
+        if v_new @ v < 0:
+            v_new = -v_new
+        w, t, v = w_new, t_new, v_new
+        ds = min(ds * (1.6 if it <= 4 else 1.0), 4.0)
+
+
+def _corrector(prob, path, z0, v, max_iter=12):
+    n = prob.n
+    z = z0.copy()
+    res = np.inf
+    for it in range(1, max_iter + 1):
+        w, t = z[:n], z[n]
+        p = path.p(t)
+        g = np.asarray(prob.g(w, p)).ravel()
+        F = np.concatenate([g, [v @ (z - z0)]])
+        res = float(np.max(np.abs(g)))
+        if not np.all(np.isfinite(F)):
+            return z, False, it, np.inf
+        if res <= prob.tol * 1e-2:
+            return z, True, it, res
+        Jw, Jp = prob.jacobians(w, p)
+        A = _bordered(Jw, Jp @ path.dp, v)
+        try:
+            z = z - spla.splu(A).solve(F)
+        except RuntimeError:  # singular augmented Jacobian
+            return z, False, it, res
+    w, t = z[:n], z[n]
+    res = prob.residual_norm(w, path.p(t))
+    return z, res <= prob.tol, max_iter, res

@@ -1,0 +1,420 @@
+"""Public statics solvers: one equilibrium (adaptive collocation) and tension sweeps."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from numbers import Integral
+from typing import Sequence
+
+import numpy as np
+
+from .. import _threads
+from .. import _validate as _v
+from ..beam import Cable, TaperedBeam
+from ..errors import AccuracyWarning, ConvergenceError, UnstableEquilibriumWarning
+from ._collocation import problem
+from ._continuation import continuation
+from ._impl import CollocationImpl
+from ._model import assemble_solution
+from ._results import _IDX, _LAM, ElasticaSolution, ElasticaSweep, parameter_vector
+
+_DEFAULTS = dict(n_intervals=8, degree=5, scheme="legendre", grading=1.6, solver="newton",
+                 tol=1e-10, max_iter=30, continuation="auto", max_jump=0.5, adaptive=True,
+                 tol_position=None, max_intervals=128, check_stability=True)
+#: largest nondimensional warm step whose solution reuses the initial's adjoint (the estimate
+#: then moves by about this fraction; it is recomputed whenever it nears the tolerance)
+_ADJOINT_REUSE = 0.05
+_MAX_INTERVALS = 1024     # 25k unknowns at degree 5: refuse larger meshes before building
+
+
+def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
+    if not isinstance(beam, TaperedBeam):
+        raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
+    if cable is not None and not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
+    tip_mass = _v.real_scalar("tip_mass", tip_mass, low=0.0, high=1e9)
+    tf = _v.finite_array("tip_force", tip_force, shape=(2,))
+    if np.max(np.abs(tf)) > 1e12:
+        raise ValueError(f"tip_force = {tuple(tf)} is out of range (allowed: |component| "
+                         "<= 1e12 N)")
+    tip_moment = _v.real_scalar("tip_moment", tip_moment, low=-1e12, high=1e12)
+    gravity = _v.real_scalar("gravity", gravity, low=0.0, high=1e4)
+    if cable is not None:
+        gap = np.hypot(cable.anchor[0] - beam.length, cable.anchor[1])
+        if gap < 1e-9 * beam.length:
+            raise ValueError(f"cable anchor {cable.anchor} coincides with the undeformed tip "
+                             f"({beam.length}, 0.0): the cable direction is undefined")
+    return tip_mass, (float(tf[0]), float(tf[1])), tip_moment, gravity
+
+
+def _int_option(o, name, low, high):
+    v = o[name]
+    if isinstance(v, bool) or not isinstance(v, Integral):
+        raise TypeError(f"{name} must be an integer in [{low}, {high}], got "
+                        f"{type(v).__name__} {v!r}")
+    if not low <= v <= high:
+        raise ValueError(f"{name} = {v!r} is out of range (allowed: integers in [{low}, {high}])")
+    return int(v)
+
+
+def _bool_option(o, name):
+    if not isinstance(o[name], (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {type(o[name]).__name__} "
+                        f"{o[name]!r}")
+    return bool(o[name])
+
+
+def collocation_options(options, length):
+    unknown = sorted(set(options) - set(_DEFAULTS))
+    if unknown:
+        raise TypeError(f"solve_elastica() got an unexpected keyword argument {unknown[0]!r} "
+                        f"(keywords: beam, cable, tip_mass, tip_force, tip_moment, gravity, "
+                        f"method, initial; collocation options: {sorted(_DEFAULTS)})")
+    o = {**_DEFAULTS, **options}
+    o["n_intervals"] = _int_option(o, "n_intervals", 1, _MAX_INTERVALS)
+    o["degree"] = _int_option(o, "degree", 1, 12)
+    o["max_iter"] = _int_option(o, "max_iter", 1, 1000)
+    o["max_intervals"] = _int_option(o, "max_intervals", 1, _MAX_INTERVALS)
+    if o["scheme"] not in ("legendre", "radau"):
+        raise ValueError(f"scheme must be 'legendre' or 'radau', got {o['scheme']!r}")
+    if o["solver"] not in ("newton", "fast_newton", "kinsol"):
+        raise ValueError(f"solver must be 'newton', 'fast_newton' or 'kinsol', got {o['solver']!r}")
+    if o["continuation"] not in ("auto", "always", "never"):
+        raise ValueError(f"continuation must be 'auto', 'always' or 'never', got {o['continuation']!r}")
+    o["grading"] = _v.real_scalar("grading", o["grading"], low=1.0, high=4.0)
+    # the residual is nondimensional: 1e-4 is already a loose solve, 0 is unreachable
+    o["tol"] = _v.real_scalar("tol", o["tol"], low=0.0, low_open=True, high=1e-4)
+    o["max_jump"] = _v.real_scalar("max_jump", o["max_jump"], low=0.0, low_open=True, high=10.0)
+    o["adaptive"] = _bool_option(o, "adaptive")
+    o["check_stability"] = _bool_option(o, "check_stability")
+    if o["tol_position"] is None:
+        o["tol_position"] = 1e-8 * length
+    o["tol_position"] = _v.real_scalar("tol_position", o["tol_position"], low=0.0,
+                                       low_open=True, high=1e-2 * length,
+                                       allowed=f"(0, {1e-2 * length:g}] m (1e-2 L)")
+    return o
+
+
+@_threads.limited
+def solve_elastica(beam: TaperedBeam, *, cable: Cable | None = None, tip_mass: float = 0.0,
+                   tip_force: Sequence[float] = (0.0, 0.0), tip_moment: float = 0.0,
+                   gravity: float = 9.81, method: str = "collocation",
+                   initial: ElasticaSolution | None = None, **options) -> ElasticaSolution:
+    """Solve the large-deflection statics of the guyed tapered rod.
+
+    Parameters
+    ----------
+    beam : TaperedBeam
+        Rod geometry and material (SI).
+    cable : Cable, optional
+        Constant-tension cable pulling the tip towards ``cable.anchor``.
+    tip_mass : float
+        Point mass at the tip [kg]; its weight ``tip_mass * gravity`` acts at the tip.
+    tip_force : (float, float)
+        Additional fixed-direction tip force (fx, fy) [N].
+    tip_moment : float
+        Tip moment [N m], positive counter-clockwise (eq. 15).
+    gravity : float
+        Gravitational acceleration along -y [m/s^2], in [0, 1e4].  The self weight is
+        ``rho g A(s)`` per unit length (eq. 12, re-derived).
+    method : {"collocation", "shooting", "solve_bvp"}
+        Solver; only collocation gives exact derivatives, error estimates and stability.
+    initial : ElasticaSolution, optional
+        Warm start (any method or mesh; it is interpolated onto this mesh).
+    **options
+        Collocation: ``n_intervals`` (8, the starting mesh, integer in [1, 1024]),
+        ``degree`` (5, in [1, 12]), ``scheme`` ("legendre" or "radau"), ``grading`` (1.6;
+        interval bounds ``1 - (1 - k/N)^grading`` cluster toward the thin tip),
+        ``adaptive`` (True: double the mesh until the estimated tip error is at most
+        ``tol_position``), ``tol_position`` (default ``1e-8 L`` [m]), ``max_intervals``
+        (128; beyond it the best solution is returned with an :class:`AccuracyWarning`),
+        ``solver`` ("newton" without line search and QR, "fast_newton", or "kinsol"),
+        ``tol`` (1e-10, in (0, 1e-4], inf-norm of the nondimensional residual, checked
+        independently of the solver's flag), ``max_iter`` (30, integer in [1, 1000]),
+        ``continuation`` ("auto": direct Newton, then load continuation from the unloaded
+        rod if that fails; "always"; "never"), ``max_jump`` (0.5, largest accepted
+        predictor-corrector distance in nondimensional units -- lengths / L, angles in
+        rad, moments / (E I_root / L) -- which keeps continuation on its branch),
+        ``check_stability`` (True: warn with :class:`UnstableEquilibriumWarning` when the
+        equilibrium is unstable).  Shooting / solve_bvp: ``rtol`` (1e-11), ``tol`` (1e-10).
+
+    Returns
+    -------
+    ElasticaSolution
+        With ``error_estimate``, ``stable``, ``stability_margin`` and ``branch``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        Invalid input (the message names the argument and the allowed range).
+    NoEquilibriumError
+        The load path from the unloaded rod ends before the requested load (the tip
+        reaches the cable anchor, or a limit point); the message gives the load factor.
+    ConvergenceError
+        The solver failed for another reason; the exception carries the residual and a hint.
+
+    Warns
+    -----
+    AccuracyWarning
+        The estimated tip error exceeds ``tol_position`` (the mesh budget is exhausted or
+        adaptivity is off).
+    UnstableEquilibriumWarning
+        The equilibrium found is unstable.
+
+    Examples
+    --------
+    >>> from casbeam import paper, solve_elastica
+    >>> sol = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(6), tip_mass=0.015)
+    >>> bool(sol.error_estimate.tip < 1e-8 * paper.TABLE1_BEAM.length), sol.stable
+    (True, True)
+    """
+    tip_mass, tip_force, tip_moment, gravity = _check_inputs(beam, cable, tip_mass, tip_force,
+                                                             tip_moment, gravity)
+    if method not in ("collocation", "shooting", "solve_bvp"):
+        raise ValueError(f"method must be 'collocation', 'shooting' or 'solve_bvp', got {method!r}")
+    if initial is not None and not isinstance(initial, ElasticaSolution):
+        raise TypeError(f"initial must be an ElasticaSolution, got {type(initial).__name__}")
+    args = (beam, cable, tip_mass, tip_force, tip_moment, gravity)
+    if method == "collocation":
+        return _solve_collocation(*args, initial=initial, **options)
+    from .baselines import solve_scipy_bvp, solve_shooting
+    fn = solve_shooting if method == "shooting" else solve_scipy_bvp
+    return fn(*args, initial=initial, **options)
+
+
+def _prob(beam, cable, o, n_intervals):
+    return problem(beam, cable is not None, n_intervals, o["degree"], o["scheme"], o["grading"],
+                   o["solver"], o["tol"], o["max_iter"])
+
+
+def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *, initial=None,
+                       **options):
+    o = collocation_options(options, beam.length)
+    t0 = time.perf_counter()
+    # a warm start from a finer adaptive mesh starts on that mesh
+    n0 = o["n_intervals"]
+    if o["adaptive"] and initial is not None and isinstance(initial._impl, CollocationImpl) \
+            and "n_intervals" not in options:
+        n0 = max(n0, min(initial._impl.prob.N, o["max_intervals"]))
+    prob = _prob(beam, cable, o, n0)
+    p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
+    stats = {"continuation_steps": 0}
+    w, iters, res, branch, lam = _solve_on(prob, p, beam, cable, initial, o, stats)
+    impl = CollocationImpl(prob, w, p, adjoint=lam)
+    est = _estimate(impl, o["tol_position"], 0)
+    if not impl.adjoint_fresh and est.tip > 0.1 * o["tol_position"]:
+        impl.post(fresh=True)        # close to the tolerance: no reused adjoint
+        est = _estimate(impl, o["tol_position"], 0)
+    refinements = 0
+    while o["adaptive"] and est.tip > o["tol_position"] and prob.N * 2 <= o["max_intervals"]:
+        fine = _prob(beam, cable, o, prob.N * 2)
+        w0 = _warm_vector(fine, impl, p)
+        w_f, ok, it_f, res_f = fine.newton(w0, p)
+        if not ok:
+            break
+        prob, w, res = fine, w_f, res_f
+        iters += max(it_f, 0)
+        refinements += 1
+        impl = CollocationImpl(prob, w, p)
+        est = _estimate(impl, o["tol_position"], refinements)
+    if est.tip > o["tol_position"]:
+        why = ("adaptive refinement is off" if not o["adaptive"] else
+               f"the mesh budget max_intervals={o['max_intervals']} is exhausted")
+        warnings.warn(f"estimated tip error {est.tip:.2e} m exceeds tol_position "
+                      f"{o['tol_position']:.2e} m on {prob.N} intervals ({why}); raise "
+                      "max_intervals or degree", AccuracyWarning, stacklevel=4)
+    if o["check_stability"] and not impl.is_stable():
+        warnings.warn(f"the equilibrium found is unstable (stability margin "
+                      f"{impl.stability_margin():.3g} < 0, {branch}): a small disturbance "
+                      "moves the rod to another equilibrium; follow the load from zero with "
+                      "solve_elastica_sweep to stay on a stable branch",
+                      UnstableEquilibriumWarning, stacklevel=4)
+    stats.update(iterations=iters, residual=res, time=time.perf_counter() - t0, n_unknowns=prob.n,
+                 solver=o["solver"], n_intervals=prob.N, degree=prob.degree, scheme=prob.scheme,
+                 refinements=refinements)
+    st = impl.evaluate_grid(beam)
+    return assemble_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity, "collocation",
+                             st, stats, impl, est, branch)
+
+
+def _estimate(impl, tol_position, refinements):
+    from ._results import ErrorEstimate
+    contrib, local = impl.post()
+    L = impl.scale[0]
+    vec = contrib.sum(axis=1) * L
+    tip = float(np.hypot(*vec))
+    per = np.hypot(contrib[0], contrib[1]) * L
+    return ErrorEstimate(tip, vec, tip + local * L, float(tol_position), impl.prob.N,
+                         refinements, per)
+
+
+def _solve_on(prob, p, beam, cable, initial, o, stats):
+    """Newton (warm or from the linear solution), falling back to load continuation."""
+    w = lam = None
+    iters, res = 0, np.inf
+    same = initial is not None and _same_problem(initial, beam, cable)
+    if initial is not None:
+        w0 = _warm_vector(prob, initial._impl if isinstance(initial._impl, CollocationImpl)
+                          else initial, p)
+        p0 = parameter_vector(initial.beam, initial.cable, initial.tip_mass, initial.tip_force,
+                              initial.tip_moment, initial.gravity)
+        if initial.cable is None and cable is not None:  # the old solution had no cable
+            p0[_IDX["anchor_x"]], p0[_IDX["anchor_y"]] = cable.anchor
+            p0[_IDX["tension"]] = 0.0
+        branch = initial.branch if same else "zero-load branch"
+    else:
+        w0, p0 = prob.straight(), p.copy()
+        p0[_LAM] = 0.0
+        branch = "zero-load branch"
+    if o["continuation"] != "always":
+        if initial is None:
+            # start Newton from the linear (tangent) solution of the unloaded rod
+            w0 = w0 + prob.tangent(w0, p0, p - p0)
+        w, ok, iters, res = prob.newton(w0, p, short=initial is None)
+        # a small warm step reuses the initial solution's adjoint for the error estimate
+        if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
+                initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:
+            lam = initial._impl.adjoint()
+        # A converged Newton far from its start may have jumped to another equilibrium (at a
+        # few N the guyed rod has several): accept it only within the continuation's step bound.
+        jumped = ok and np.max(np.abs(w - w0)) > o["max_jump"]
+        if not ok or (jumped and o["continuation"] == "auto"):
+            w = lam = None
+            if initial is None:
+                w0 = prob.straight()
+            else:
+                w0 = _warm_vector(prob, initial._impl if isinstance(initial._impl, CollocationImpl)
+                                  else initial, p0)
+        elif jumped and initial is not None:
+            branch = "warm start"
+    if w is None:
+        if o["continuation"] == "never":
+            raise ConvergenceError("Newton did not converge", residual=res,
+                                   hint="allow continuation ('auto'), give a warm start, or "
+                                        "increase n_intervals")
+        if initial is not None and not same:
+            w0, p0 = prob.straight(), p.copy()
+            p0[_LAM] = 0.0
+        # the full step from the unloaded rod was just tried (and failed): start at half
+        first = 0.5 if (initial is None and o["continuation"] == "auto") else 1.0
+        w = continuation(prob, w0, p0, p, o["max_jump"], stats=stats, first_step=first)
+        res = prob.residual_norm(w, p)
+    if not res <= o["tol"]:
+        raise ConvergenceError("collocation solve failed", residual=res,
+                               hint="increase n_intervals or use a sweep with warm starts")
+    return w, iters, res, branch, lam
+
+
+def _same_problem(initial, beam, cable):
+    return initial.beam.length == beam.length and (initial.cable is None) == (cable is None)
+
+
+def _warm_vector(prob, source, p):
+    """Nondimensional start vector on prob's grid from a solution or a CollocationImpl."""
+    if isinstance(source, CollocationImpl):
+        if source.prob is prob:
+            X = source.Xp
+        else:
+            X = source.evaluate_states(prob.u_grid)
+    else:
+        s = np.clip(prob.u_grid * source.beam.length, 0.0, source.beam.length)
+        st = source.evaluate(s)
+        X = np.column_stack([st.x, st.y, st.psi, st.moment])
+    return (X / prob.scale(p)).ravel()
+
+
+@_threads.limited
+def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass: float = 0.0,
+                         tip_force: Sequence[float] = (0.0, 0.0), tip_moment: float = 0.0,
+                         gravity: float = 9.81, progress: bool = False, check_branch: bool = True,
+                         **options) -> ElasticaSweep:
+    """Solve along a sequence of cable tensions, warm-starting each from the last.
+
+    The path is followed continuously from the first tension (put 0 first to stay
+    on the branch that starts at the unloaded rod); when a step fails, it is subdivided by
+    load continuation.  At large tensions (about 20 N for the paper's rod) the elastica has
+    several equilibria: the sweep keeps following its branch and reports the stability of
+    each point, and ``jacobian_sign`` flags where the path crosses a singular point.
+
+    Parameters
+    ----------
+    beam : TaperedBeam
+    tensions : array_like
+        Cable tensions [N], >= 0, in the order to follow.
+    cable : Cable
+        Anchor and stiffness (its own tension is ignored).
+    progress : bool
+        Show a tqdm progress bar.
+    check_branch : bool
+        Compute the stability margin of every point (the lowest eigenvalue of the tangent
+        stiffness, a small dense eigenproblem) and the sign of the tangent-stiffness
+        determinant, which changes where det(dg/dw) does (limit points, bifurcations);
+        ``jacobian_sign`` is 0 when off.
+    **options
+        Collocation options of :func:`solve_elastica`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import paper, solve_elastica_sweep
+    >>> sw = solve_elastica_sweep(paper.TABLE1_BEAM, np.linspace(0, 5, 11), cable=paper.cable(1),
+    ...                           tip_mass=0.015)
+    >>> sw.tip.shape, bool(np.all(sw.stability_margin > 0))
+    ((11, 2), True)
+    """
+    if not isinstance(cable, Cable):
+        raise TypeError(f"cable must be a Cable, got {type(cable).__name__}")
+    for name, val in (("progress", progress), ("check_branch", check_branch)):
+        if not isinstance(val, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False, got {type(val).__name__} {val!r}")
+    values = _v.finite_array("tensions", tensions, ndim=1)
+    if values.size == 0:
+        raise ValueError("tensions must not be empty")
+    if np.any(values < 0) or np.any(values > 1e9):
+        raise ValueError(f"tensions must lie in [0, 1e9] N, got [{values.min()}, {values.max()}]")
+    if values.size > 1_000_000:
+        raise ValueError(f"tensions has {values.size} points (allowed: at most 1e6)")
+    t0 = time.perf_counter()
+    iterator = values
+    if progress:
+        from tqdm.auto import tqdm
+        iterator = tqdm(values, desc="elastica sweep", unit="pt")
+    sols, signs, margins = [], [], []
+    prev = None
+    opts = dict(options)
+    opts.setdefault("check_stability", False)     # reported per point below instead
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnstableEquilibriumWarning)
+        for P in iterator:
+            c = cable.replace(tension=float(P))
+            sol = solve_elastica(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
+                                 tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
+            sols.append(sol)
+            if check_branch:
+                ev = np.linalg.eigvalsh(sol._impl.reduced_hessian())
+                sol._cache["stability_margin"] = float(ev[0])
+                margins.append(float(ev[0]))
+                signs.append(-1 if np.count_nonzero(ev < 0) % 2 else 1)
+            else:
+                signs.append(0)
+            prev = sol
+    signs = np.array(signs)
+    margins = np.array(margins)
+    changes = np.flatnonzero(np.diff(signs) != 0)
+    if not check_branch:
+        branch = f"continued from tension {values[0]:g} N (singular points not checked)"
+    elif changes.size == 0:
+        branch = f"principal branch, continued from tension {values[0]:g} N (no singular point crossed)"
+    else:
+        at = ", ".join(f"{values[i]:g}-{values[i + 1]:g} N" for i in changes)
+        branch = f"continued from tension {values[0]:g} N; singular point(s) crossed at {at}"
+        warnings.warn(f"elastica sweep crossed a singular point (limit point or bifurcation) at {at}",
+                      stacklevel=2)
+    if check_branch and np.any(margins <= 0):
+        bad = values[margins <= 0]
+        warnings.warn(f"the followed branch is unstable at {bad.size} of {values.size} "
+                      f"tension(s), from {bad[0]:g} N", UnstableEquilibriumWarning, stacklevel=2)
+    return ElasticaSweep("tension", values, tuple(sols), np.array([s.tip for s in sols]),
+                         np.array([s.tip_angle for s in sols]), signs, branch,
+                         time.perf_counter() - t0, margins)
