@@ -227,9 +227,12 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
         zi, wi = hinf
         Bc = calB[:, wi] if not state_feedback else calB[:, wi]
         Cc, Dc = calC[zi, :], calD[zi][:, wi] if state_feedback else calD[zi, :][:, wi]
-        g = cp.Variable() if gamma is None else float(gamma)
+        # the (-I, -gamma^2 I) form: it implies A X + X A' + B B' < 0, so an H2 constraint
+        # on a sub-channel with the same Lyapunov matrix stays feasible at any feasible gamma
+        # (the (-gamma I, -gamma I) form would make mixed problems infeasible near gamma_opt)
+        g = cp.Variable() if gamma is None else float(gamma) ** 2
         M = cp.bmat([[calA + calA.T, Bc, Cc.T],
-                     [Bc.T, -g * np.eye(wi.size), Dc.T],
+                     [Bc.T, -np.eye(wi.size), Dc.T],
                      [Cc, Dc, -g * np.eye(zi.size)]])
         cons.append(_sym(M) << -eps * np.eye(k + wi.size + zi.size))
     Zv = None
@@ -240,9 +243,13 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
             raise ValueError("the H2 channel has a feedthrough D11 != 0: its H2 norm is "
                              "infinite")
         if not state_feedback:
-            if np.any(D11[np.ix_(zi, wi)]) or (np.any(D12[zi]) and np.any(D21[:, wi])):
-                raise ValueError("the H2 channel must have D11 = 0 and D12 Dk D21 = 0 (no "
-                                 "feedthrough; here D12 and D21 both act on it)")
+            if np.any(D12[zi]) and np.any(D21[:, wi]):
+                # finite H2 norm needs no feedthrough: D11 + D12 Dk D21 = 0 on the channel
+                # (a linear equality in Dh = Dk, Scherer et al. 1997)
+                cons.append(D12[zi] @ Dh @ D21[:, wi] == -D11[np.ix_(zi, wi)])
+            elif np.any(D11[np.ix_(zi, wi)]):
+                raise ValueError("the H2 channel has a feedthrough D11 != 0 that the "
+                                 "controller cannot cancel: its H2 norm is infinite")
         Bc, Cc = calB[:, wi], calC[zi, :]
         Zv = cp.Variable((zi.size, zi.size), symmetric=True)
         cons.append(_sym(cp.bmat([[calA + calA.T, Bc], [Bc.T, -np.eye(wi.size)]]))
@@ -256,7 +263,7 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
     obj = cp.trace(Zv) if Zv is not None else g
     prob = cp.Problem(cp.Minimize(obj), cons)
     status = _solve(prob, solver, method)
-    gb = float("nan") if hinf is None else float(g.value if gamma is None else gamma)
+    gb = float("nan") if hinf is None else float(np.sqrt(g.value) if gamma is None else gamma)
     h2b = float("nan") if Zv is None else float(np.sqrt(max(np.trace(Zv.value), 0.0)))
     if state_feedback:
         Fs = np.asarray(Yv.value) @ np.linalg.inv(np.asarray(Q.value))
@@ -266,6 +273,10 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
     else:
         Xv, Yvv = np.asarray(X.value), np.asarray(Y.value)
         DK = np.asarray(Dh.value)
+        if h2 is not None and np.any(D12[h2[0]]) and np.any(D21[:, h2[1]]):
+            # make the no-feedthrough equality exact (the solver meets it to ~1e-9 only)
+            Dz, Dw = D12[h2[0]], D21[:, h2[1]]
+            DK = DK - np.linalg.pinv(Dz) @ (Dz @ DK @ Dw + D11[np.ix_(*h2)]) @ np.linalg.pinv(Dw)
         N = I - Yvv @ Xv                                       # M = I
         CK = np.asarray(Ch.value) - DK @ C2_ @ Xv
         BK = np.linalg.solve(N, np.asarray(Bh.value) - Yvv @ B2_ @ DK)
@@ -284,7 +295,11 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
     h2n = float("nan")
     if h2 is not None:
         zi, wi = h2
-        h2n = float(h2norm(LTISystem(cl.A, cl.B[:, wi], cl.C[zi], cl.D[np.ix_(zi, wi)])))
+        Dc = cl.D[np.ix_(zi, wi)]
+        # a feedthrough at rounding level (after the exact projection above) is zero
+        if np.abs(Dc).max(initial=0.0) <= 1e-12 * max(1.0, np.abs(cl.D).max(initial=0.0)):
+            Dc = np.zeros_like(Dc)
+        h2n = float(h2norm(LTISystem(cl.A, cl.B[:, wi], cl.C[zi], Dc)))
     zeta = _damping(poles)
     return LMIDesign(K, method + ("-state-feedback" if state_feedback else ""), gb, h2b, hn, h2n,
                      poles, float(zeta.min()) if zeta.size else 1.0,
