@@ -208,6 +208,7 @@ def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: 
     n_op = max(1, len(idx) - n_ip)
     cmaps = {"in-plane": mpl.colormaps["Blues"], "out-of-plane": mpl.colormaps["Oranges"]}
     count = {"in-plane": 0, "out-of-plane": 0}
+    ends = []
     for b in idx:
         pl = planes[b]
         k, n = count[pl], (n_ip if pl == "in-plane" else n_op)
@@ -215,11 +216,7 @@ def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: 
         colour = cmaps[pl](0.45 + 0.5 * (k / max(1, n - 1)))  # light to dark, never white
         ls = "-" if pl == "in-plane" else "--"
         ax.plot(vals, y[:, b], color=colour, ls=ls, lw=1.6, label=f"mode {b + 1} ({pl})")
-        if label_ends:
-            tag = "ip" if pl == "in-plane" else "op"
-            ax.annotate(f"{b + 1} {tag}", (vals[-1], y[-1, b]), xytext=(3, 0),
-                        textcoords="offset points", va="center", fontsize="x-small",
-                        color=colour, annotation_clip=False)
+        ends.append((b, pl, colour))
     name = study.parameter if isinstance(study.parameter, str) else "parameter"
     ax.set_xlabel(f"{name} [{_UNITS.get(name, '-')}]")
     if values is None:
@@ -227,7 +224,40 @@ def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: 
     if log:
         ax.set_yscale("log")
     ax.grid(alpha=0.3)
+    if label_ends and ends:
+        _end_labels(ax, vals[-1], [(f"{b + 1} {'ip' if pl == 'in-plane' else 'op'}", y[-1, b], c)
+                                    for b, pl, c in ends])
     if legend:
-        ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.06, 1.0),
+        ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.09, 1.0),
                   title="solid: in-plane, dashed: out-of-plane", title_fontsize="x-small")
     return ax
+
+
+def _end_labels(ax, x_end, labels, gap: float = 0.045):
+    """Labels just right of the axes at the curves' ends, pushed apart to ``gap`` (axes units).
+
+    Labels of nearly equal end values (degenerate in- and out-of-plane pairs) would print on
+    top of each other; they are spread vertically and joined to their curve by a thin line.
+    """
+    ax.autoscale_view()  # matplotlib updates limits lazily; the transform needs the final ones
+    to_axes = ax.transAxes.inverted()
+    pts = []
+    for text, y_end, colour in labels:
+        if not np.isfinite(y_end):
+            continue
+        fy = to_axes.transform(ax.transData.transform((x_end, y_end)))[1]
+        pts.append([fy, fy, text, colour, y_end])
+    pts.sort(key=lambda p: p[0])
+    for k in range(1, len(pts)):  # push up from the bottom ...
+        pts[k][1] = max(pts[k][1], pts[k - 1][1] + gap)
+    top = 1.0 if not pts else max(1.0, pts[-1][1])
+    shift = top - 1.0 if pts and pts[-1][1] > 1.0 else 0.0
+    for p in pts:  # ... and back down if the stack ran over the top
+        p[1] -= shift
+    for k in range(len(pts) - 2, -1, -1):
+        pts[k][1] = min(pts[k][1], pts[k + 1][1] - gap)
+    for _fy, ly, text, colour, y_end in pts:
+        ax.annotate(text, xy=(x_end, y_end), xycoords="data", xytext=(1.015, ly),
+                    textcoords="axes fraction", va="center", fontsize="x-small", color=colour,
+                    annotation_clip=False,
+                    arrowprops=dict(arrowstyle="-", lw=0.4, color=colour, shrinkA=0, shrinkB=0))
