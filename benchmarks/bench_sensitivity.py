@@ -15,6 +15,7 @@ from _common import median_time, plot, table, write_json
 
 import casbeam as cb
 from casbeam import paper
+from casbeam._studies import _chunk_size
 
 
 def main(quick: bool):
@@ -53,18 +54,24 @@ def main(quick: bool):
 
     n = 100 if quick else 1000
     P = np.linspace(0.0, 6.0, n)
-    t0 = time.perf_counter()
-    serial = cb.tension_sweep(beam, P, cable=cable, tip_mass=paper.TIP_MASS)
-    t_serial = time.perf_counter() - t0
     with ProcessPoolExecutor(2) as ex:
+        # chunk size from the 2 workers ("auto"); the serial run uses the same chunks so the
+        # results can be compared bit for bit
+        chunk = _chunk_size("auto", n, ex)
+        cb.tension_sweep(beam, P[:8], cable=cable, tip_mass=paper.TIP_MASS, executor=ex,
+                         chunk_size=2)  # start and warm both workers
         t0 = time.perf_counter()
         par = cb.tension_sweep(beam, P, cable=cable, tip_mass=paper.TIP_MASS, executor=ex)
         t_par = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    serial = cb.tension_sweep(beam, P, cable=cable, tip_mass=paper.TIP_MASS, chunk_size=chunk)
+    t_serial = time.perf_counter() - t0
     same = bool(np.array_equal(serial.frequencies_hz, par.frequencies_hz)
                 and np.array_equal(serial.dfdp["tension"], par.dfdp["tension"]))
     rows = [("serial", f"{t_serial:.2f}", "1.00"),
             ("2 processes", f"{t_par:.2f}", f"{t_serial / t_par:.2f}")]
-    print(f"\n{n}-point tension study (with df/dP), identical results: {same}")
+    print(f"\n{n}-point tension study (with df/dP, chunks of {chunk}), identical results: "
+          f"{same}")
     print(table(rows, ["run", "s", "speed-up"]))
     path = write_json("bench_sensitivity", {
         "forward_s": t_fwd, "exact_total_s": t_exact, "sensitivity_only_s": t_sens_only,

@@ -256,19 +256,31 @@ def measure(quick: bool) -> dict:
 def study_scaling(quick: bool) -> dict:
     """100-point tension study: serial, 2 processes, dask LocalCluster (default chunking)."""
     import casbeam as cb
-    from casbeam import paper
+    from casbeam import _studies, paper
 
     P = np.linspace(0.0, 6.0, 40 if quick else 100)
     kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+
+    def warm(ex):  # one small chunk per worker, so every worker has imported and compiled
+        cb.tension_sweep(paper.TABLE1_BEAM, P[:8], **kw, executor=ex, chunk_size=2)
+
     t0 = time.perf_counter()
     ser = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw)
     out = {"points": int(P.size), "serial_s": time.perf_counter() - t0}
     with ProcessPoolExecutor(2) as ex:
-        cb.tension_sweep(paper.TABLE1_BEAM, P[:4], **kw, executor=ex)  # start the workers
+        warm(ex)
+        out["auto_chunk_2_workers"] = _studies._chunk_size("auto", P.size, ex)
         t0 = time.perf_counter()
         par = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex)
         out["processes2_s"] = time.perf_counter() - t0
-    out["processes2_identical"] = bool(np.array_equal(ser.frequencies_hz, par.frequencies_hz))
+        t0 = time.perf_counter()
+        cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex, chunk_size=50)
+        out["processes2_chunk50_s"] = time.perf_counter() - t0
+    same = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, chunk_size=out["auto_chunk_2_workers"])
+    out["processes2_identical_to_serial_same_chunks"] = bool(
+        np.array_equal(same.frequencies_hz, par.frequencies_hz))
+    out["processes2_max_rel_dev_from_default_serial"] = float(
+        np.max(np.abs(par.frequencies_hz / ser.frequencies_hz - 1)))
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -276,11 +288,12 @@ def study_scaling(quick: bool) -> dict:
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as lc, Client(lc) as client:
         ex = client.get_executor()
-        cb.tension_sweep(paper.TABLE1_BEAM, P[:4], **kw, executor=ex)
+        warm(ex)
         t0 = time.perf_counter()
         dk = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex)
         out["dask2_s"] = time.perf_counter() - t0
-    out["dask2_identical"] = bool(np.array_equal(ser.frequencies_hz, dk.frequencies_hz))
+    out["dask2_identical_to_serial_same_chunks"] = bool(
+        np.array_equal(same.frequencies_hz, dk.frequencies_hz))
     return out
 
 
@@ -291,11 +304,17 @@ STAGES = [("warm static solve", "warm_static"), ("FE assembly (10 el.)", "fe_ass
           ("whole study point", "whole_point")]
 
 
-def _old(rev: str, quick: bool) -> dict:
-    tree = Path(f"/tmp/casbeam_bench_{rev}")
+def _tree(rev: str) -> Path:
+    """Checkout directory of ``rev`` (a path as is, else a detached git worktree in /tmp)."""
+    tree = Path(rev) if Path(rev).is_dir() else Path(f"/tmp/casbeam_bench_{rev}")
     if not tree.exists():
         subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], check=True,
                        cwd=HERE.parent, capture_output=True)
+    return tree
+
+
+def _measure_in(tree: Path, quick: bool) -> dict:
+    """Stage times of the casbeam in ``tree``, measured in a fresh subprocess."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
     cmd = [sys.executable, str(HERE / "bench_study.py"), "--measure-only"] + (
         ["--quick"] if quick else [])
@@ -304,11 +323,29 @@ def _old(rev: str, quick: bool) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+def _best(runs):
+    # per-stage minimum over alternating runs: the machine is shared, the minimum is the
+    # least disturbed measurement of each stage
+    out = dict(runs[0])
+    for k, v in runs[0].items():
+        if isinstance(v, float):
+            out[k] = min(r[k] for r in runs)
+    return out
+
+
 def main(quick: bool, old: str | None):
     from _common import plot, table, write_json
 
-    new = measure(quick)
-    ref = _old(old, quick) if old else None
+    if old:
+        # old and new alternate, each in its own process, twice: same load for both
+        told, tnew = _tree(old), HERE.parent
+        runs_old, runs_new = [], []
+        for _ in range(2):
+            runs_old.append(_measure_in(told, quick))
+            runs_new.append(_measure_in(tnew, quick))
+        ref, new = _best(runs_old), _best(runs_new)
+    else:
+        ref, new = None, measure(quick)
     rows = []
     for label, key in STAGES:
         fl = new.get(f"floor_{key}", float("nan"))
@@ -330,10 +367,15 @@ def main(quick: bool, old: str | None):
           f"{new['floor_dlam_rel_dev']:.1e}")
     print(f"_threads.limited overhead per call: {1e6 * new['limited_overhead']:.1f} us")
     sc = study_scaling(quick)
-    print(f"\n{sc['points']}-point tension study [s]: serial {sc['serial_s']:.2f}, 2 processes "
-          f"{sc['processes2_s']:.2f} (identical {sc['processes2_identical']})"
-          + (f", dask 2 workers {sc['dask2_s']:.2f} (identical {sc['dask2_identical']})"
-             if "dask2_s" in sc else ""))
+    print(f"\n{sc['points']}-point tension study [s wall]: serial {sc['serial_s']:.2f}; 2 "
+          f"processes {sc['processes2_s']:.2f} with auto chunks of {sc['auto_chunk_2_workers']}"
+          f" ({sc['processes2_chunk50_s']:.2f} with the old fixed 50); identical to serial "
+          f"with the same chunks: {sc['processes2_identical_to_serial_same_chunks']}, max "
+          f"deviation from the default serial run "
+          f"{sc['processes2_max_rel_dev_from_default_serial']:.1e}")
+    if "dask2_s" in sc:
+        print(f"dask LocalCluster, 2 workers: {sc['dask2_s']:.2f} s, identical: "
+              f"{sc['dask2_identical_to_serial_same_chunks']}")
     path = write_json("bench_study", {"new": new, "old": ref, "old_rev": old, "study": sc})
     print(f"wrote {path}")
     series = {f"{lbl}": new[k] * 1e3 for lbl, k in STAGES}
@@ -345,7 +387,8 @@ def main(quick: bool, old: str | None):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--old", default=None, help="git revision to compare against")
+    ap.add_argument("--old", default=None,
+                    help="git revision (or checkout directory) to compare against")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

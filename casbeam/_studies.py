@@ -22,6 +22,7 @@ from ._plot import axes as _axes
 from .beam import Cable, TaperedBeam
 from .elastica import solve_elastica
 from .fem import build_fe_model
+from .fem._model import _check_n_elements
 from .modal import ModalResult, modal_analysis, track_modes
 from ._sensitivity_core import (
     SENSITIVITY_PARAMETERS,
@@ -495,6 +496,12 @@ def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity,
     inputs = {"beam": beam, "cable": cable, "tip_mass": tip_mass, "tip_force": tuple(tip_force),
                   "tip_moment": tip_moment, "gravity": gravity}
     _validate_names(names, inputs, fe_options)
+    if isinstance(n_elements, str):
+        raise ValueError(f"n_elements = {n_elements!r}: a study needs one fixed mesh (the MAC "
+                         "tracking compares shapes DOF by DOF); choose it with "
+                         "build_fe_model(static, n_elements='auto') at the most deformed point "
+                         "and pass its n_elements")
+    _check_n_elements(n_elements)
     for row in points:  # validate every value before any work is spent
         inp, fo = inputs, dict(fe_options)
         for nm, v in zip(names, row):

@@ -187,3 +187,10 @@ def test_no_import_cycle_between_sensitivity_and_studies():
     for name in ("_studies.py", "_calibration.py"):
         assert "sensitivity" not in imported(name)
     assert not {"_studies", "_calibration", "sensitivity"} & imported("_sensitivity_core.py")
+
+
+def test_study_mesh_is_validated_up_front():
+    with pytest.raises(ValueError, match="fixed mesh"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), n_elements="auto")
+    with pytest.raises(ValueError, match=r"allowed: 1\.\."):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), n_elements=10**7)
