@@ -146,7 +146,7 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
         ax.set_title(f"{v.replace('_', ' ')}\nRMS {tab[v]['vs_table2_rms_percent']:.2f} % "
                      "vs Table 2", fontsize="medium")
     cb = fig.colorbar(im, ax=axs, shrink=0.85)
-    cb.set_label("frequency error vs Table 2 [%]\n(casbeam - paper) / paper")
+    cb.set_label("frequency error vs Table 2 [%]\n(casbeam - paper) / paper; colours clipped at ±25 %")
     f_t2 = _fig(out / "table2_errors.png", fig)
     md += ["## 2. Natural frequencies: Table 2 and Table 3", "",
            "*As stated*: the text's parameters (15 g tip mass, cable spring to the anchor). "
