@@ -24,9 +24,9 @@ __all__ = ["TaperedBeam", "Cable"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _MAX_LENGTH = 1.0e4          # m
-_E_RANGE = (1.0e3, 1.0e13)   # Pa: soft gels to beyond diamond
-_MAX_RHO = 1.0e5             # kg/m^3 (osmium: 2.3e4)
-_MAX_TENSION = 1.0e9         # N
+_E_RANGE = (1.0e3, 1.0e15)   # Pa: soft gels to 1000 x diamond (scaled studies)
+_MAX_RHO = 1.0e8             # kg/m^3 (osmium: 2.3e4; scaled studies go beyond)
+_MAX_TENSION = 1.0e12        # N
 _MAX_ANCHOR = 1.0e6          # m
 
 
@@ -42,9 +42,9 @@ class TaperedBeam:
         Diameter at the clamp (s = 0) and at the tip (s = L) [m], in (0, L].  With no
         ``profile`` the diameter is linear in between (paper, eq. 6).
     E : float
-        Young's modulus [Pa], in [1e3, 1e13].
+        Young's modulus [Pa], in [1e3, 1e15].
     rho : float
-        Density [kg/m^3], in (0, 1e5].
+        Density [kg/m^3], in (0, 1e8].
     nu : float, optional
         Poisson's ratio, in (-1, 0.5]; sets the shear modulus ``G = E / (2 (1 + nu))``.
     profile : callable or (s, D) table, optional
@@ -271,7 +271,7 @@ class Cable:
         Anchor point (x, y) [m] in the plane of the beam (clamp at the origin, x
         along the undeformed beam, y up), each coordinate within +-1e6 m.
     tension : float
-        Constant cable tension ``P`` [N], in [0, 1e9] (the paper's hanging weights over a
+        Constant cable tension ``P`` [N], in [0, 1e12] (the paper's hanging weights over a
         pulley).  The force on the tip is ``P`` times the unit vector from the tip
         to the anchor, so its direction depends on the unknown tip position
         (eq. 4, 11).

@@ -12,7 +12,8 @@ import numpy as np
 from .. import _threads
 from .. import _validate as _v
 from ..beam import Cable, TaperedBeam
-from ..errors import AccuracyWarning, ConvergenceError, UnstableEquilibriumWarning
+from ..errors import (AccuracyWarning, CasbeamWarning, ConvergenceError,
+                      UnstableEquilibriumWarning)
 from ._collocation import problem
 from ._continuation import continuation
 from ._impl import CollocationImpl
@@ -202,6 +203,15 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     stats = {"continuation_steps": 0}
     w, iters, res, branch, lam = _solve_on(prob, p, beam, cable, initial, o, stats)
     impl = CollocationImpl(prob, w, p, adjoint=lam)
+    if initial is None and not impl.is_stable():
+        # from zero load, a path that lost stability at a bifurcation continues on the
+        # stable branch the (small) imperfection selects; large continuation steps jump past
+        # it, so follow the load again and switch branch where stability is lost
+        switched = _follow_stable_branch(prob, p, o, stats)
+        if switched is not None:
+            impl = CollocationImpl(prob, switched, p)
+            res = prob.residual_norm(switched, p)
+            branch = "zero-load branch (buckled: switched where the straight path lost stability)"
     est = _estimate(impl, o["tol_position"], 0)
     if not impl.adjoint_fresh and est.tip > 0.1 * o["tol_position"]:
         impl.post(fresh=True)        # close to the tolerance: no reused adjoint
@@ -306,6 +316,58 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
     return w, iters, res, branch, lam
 
 
+def _follow_stable_branch(prob, p, o, stats, n_steps=32):
+    """Load path from zero in steps of 1/n_steps, switching to the stable branch when the
+    followed one loses stability (perturbation along the critical mode, on the side the
+    current deflection already has).  None if no stable equilibrium is found at t = 1."""
+    p0 = p.copy()
+    p0[_LAM] = 0.0
+    w, t = prob.straight(), 0.0
+    dt = 1.0 / n_steps
+    while t < 1.0 - 1e-12:
+        t_new = min(1.0, t + dt)
+        p_t = p0 + t_new * (p - p0)
+        w_new, ok, _, _ = prob.newton(w + dt * prob.tangent(w, p0 + t * (p - p0), p - p0), p_t,
+                                      short=True)
+        stats["continuation_steps"] = stats.get("continuation_steps", 0) + 1
+        if not ok:
+            try:
+                w_new = continuation(prob, w, p0 + t * (p - p0), p_t, o["max_jump"], stats=stats)
+            except ConvergenceError:
+                return None
+        trial = CollocationImpl(prob, w_new, p_t)
+        if not trial.is_stable():
+            w_new = _switch_branch(trial, stats)
+            if w_new is None:
+                return None
+        w, t = w_new, t_new
+    return w
+
+
+def _switch_branch(impl, stats=None):
+    """Stable equilibrium next to the unstable ``impl`` (same loads), or None.
+
+    Newton from the state perturbed along the critical mode (the lowest eigenvector of the
+    energy Hessian), on the side the current deflection already has: just past a
+    bifurcation the stable branch the imperfection selects is that close.
+    """
+    prob, w, p = impl.prob, impl.w, impl.p
+    ev, V = np.linalg.eigh(impl.reduced_hessian())
+    mode = V[:, 0] / np.sqrt(prob.quad_weight)
+    mode /= np.max(np.abs(mode))
+    psi_c = w[4 * prob._coll_points() + 2]
+    side = 1.0 if mode @ (prob.quad_weight * psi_c) >= 0 else -1.0
+    for amp in (0.05, 0.2, 0.5):
+        w0 = w.copy()
+        w0[2::4] += side * amp * np.interp(prob.u_grid, prob.u_grid[prob._coll_points()], mode)
+        w_b, ok, _, _ = prob.newton(w0, p)
+        if stats is not None:
+            stats["continuation_steps"] = stats.get("continuation_steps", 0) + 1
+        if ok and CollocationImpl(prob, w_b, p).is_stable():
+            return w_b
+    return None
+
+
 def _same_problem(initial, beam, cable):
     return initial.beam.length == beam.length and (initial.cable is None) == (cable is None)
 
@@ -371,8 +433,8 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     values = _v.finite_array("tensions", tensions, ndim=1)
     if values.size == 0:
         raise ValueError("tensions must not be empty")
-    if np.any(values < 0) or np.any(values > 1e9):
-        raise ValueError(f"tensions must lie in [0, 1e9] N, got [{values.min()}, {values.max()}]")
+    if np.any(values < 0) or np.any(values > 1e12):
+        raise ValueError(f"tensions must lie in [0, 1e12] N, got [{values.min()}, {values.max()}]")
     if values.size > 1_000_000:
         raise ValueError(f"tensions has {values.size} points (allowed: at most 1e6)")
     t0 = time.perf_counter()
@@ -380,8 +442,8 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     if progress:
         from tqdm.auto import tqdm
         iterator = tqdm(values, desc="elastica sweep", unit="pt")
-    sols, signs, margins = [], [], []
-    prev = None
+    sols, signs, margins, switched = [], [], [], []
+    prev, prev_stable = None, True
     opts = dict(options)
     opts.setdefault("check_stability", False)     # reported per point below instead
     with warnings.catch_warnings():
@@ -390,12 +452,26 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
             c = cable.replace(tension=float(P))
             sol = solve_elastica(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
                                  tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
+            if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
+                    not sol._impl.is_stable():
+                # the followed path lost stability: continue on the stable branch next to it
+                w_b = _switch_branch(sol._impl)
+                if w_b is not None:
+                    impl_b = CollocationImpl(sol._impl.prob, w_b, sol._impl.p)
+                    sol = assemble_solution(beam, c, sol.tip_mass, sol.tip_force, sol.tip_moment,
+                                            sol.gravity, "collocation", impl_b.evaluate_grid(beam),
+                                            dict(sol.stats), impl_b,
+                                            _estimate(impl_b, sol.error_estimate.tolerance, 0),
+                                            "zero-load branch (switched to the stable branch "
+                                            "where the followed path lost stability)")
+                    switched.append(float(P))
             sols.append(sol)
             if check_branch:
                 ev = np.linalg.eigvalsh(sol._impl.reduced_hessian())
                 sol._cache["stability_margin"] = float(ev[0])
                 margins.append(float(ev[0]))
                 signs.append(-1 if np.count_nonzero(ev < 0) % 2 else 1)
+                prev_stable = ev[0] > 0
             else:
                 signs.append(0)
             prev = sol
@@ -404,17 +480,21 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     changes = np.flatnonzero(np.diff(signs) != 0)
     if not check_branch:
         branch = f"continued from tension {values[0]:g} N (singular points not checked)"
+    elif switched:
+        branch = (f"continued from tension {values[0]:g} N; switched to the stable branch at "
+                  f"{', '.join(f'{v:g}' for v in switched)} N where the followed path lost "
+                  "stability (bifurcation)")
     elif changes.size == 0:
         branch = f"principal branch, continued from tension {values[0]:g} N (no singular point crossed)"
     else:
         at = ", ".join(f"{values[i]:g}-{values[i + 1]:g} N" for i in changes)
         branch = f"continued from tension {values[0]:g} N; singular point(s) crossed at {at}"
         warnings.warn(f"elastica sweep crossed a singular point (limit point or bifurcation) at {at}",
-                      stacklevel=2)
+                      CasbeamWarning, stacklevel=3)
     if check_branch and np.any(margins <= 0):
         bad = values[margins <= 0]
         warnings.warn(f"the followed branch is unstable at {bad.size} of {values.size} "
-                      f"tension(s), from {bad[0]:g} N", UnstableEquilibriumWarning, stacklevel=2)
+                      f"tension(s), from {bad[0]:g} N", UnstableEquilibriumWarning, stacklevel=3)
     return ElasticaSweep("tension", values, tuple(sols), np.array([s.tip for s in sols]),
                          np.array([s.tip_angle for s in sols]), signs, branch,
                          time.perf_counter() - t0, margins)
