@@ -95,7 +95,18 @@ BAD_INPUTS = [
      lambda r, s, f: cb.settling_time([0.0, 1.0, 2.0], [1.0, NAN, 0.0])),
     ("settling_time-t-unordered", "t", ValueError,
      lambda r, s, f: cb.settling_time([0.0, 2.0, 1.0], [1.0, 0.5, 0.0])),
+    ("save-suffix", "path", ValueError, lambda r, s, f: cb.save(s, "result.pkl")),
+    ("load-suffix", "path", ValueError, lambda r, s, f: cb.load("result.txt")),
+    ("save-not-data", "result", TypeError, lambda r, s, f: cb.save(print, "x.json")),
+    ("plot_frequency_branches-branches", "branches", ValueError,
+     lambda r, s, f: cb.plot_frequency_branches(_study(r), branches=[7])),
+    ("plot_frequency_branches-values-shape", "values", ValueError,
+     lambda r, s, f: cb.plot_frequency_branches(_study(r), values=np.ones((3, 3)))),
 ]
+
+
+def _study(rod):
+    return cb.parameter_study(rod, "tip_mass", [0.0, 0.01], n_elements=4, n_modes=2)
 
 
 @pytest.mark.parametrize("arg, exc, call", [c[1:] for c in BAD_INPUTS],
