@@ -198,16 +198,20 @@ def measure(quick: bool) -> dict:
     out["dfdT"] = np.asarray(d.dfdp).tolist()
     # large model: one run each (seconds), linear memory is checked in bench_modal
     n_big = 2000 if quick else 10000
-    t = time.process_time()
-    big = cb.build_fe_model(st, n_elements=n_big)
-    out["big_assembly"] = time.process_time() - t
-    t = time.process_time()
-    bm = cb.modal_analysis(big, 10)
-    out["big_eigen"] = time.process_time() - t
-    _forget(st)
-    t = time.process_time()
-    cb.frequency_sensitivity(st, "tension", modal=bm)
-    out["big_sensitivities"] = time.process_time() - t
+    for key in ("big_assembly", "big_eigen", "big_sensitivities"):
+        out[key] = float("inf")
+    for _ in range(2):  # best of 2: seconds-long runs on a shared machine
+        t = time.process_time()
+        big = cb.build_fe_model(st, n_elements=n_big)
+        out["big_assembly"] = min(out["big_assembly"], time.process_time() - t)
+        t = time.process_time()
+        bm = cb.modal_analysis(big, 10)
+        out["big_eigen"] = min(out["big_eigen"], time.process_time() - t)
+        _forget(st)
+        t = time.process_time()
+        cb.frequency_sensitivity(st, "tension", modal=bm)
+        out["big_sensitivities"] = min(out["big_sensitivities"], time.process_time() - t)
+        del big, bm
     out["big_elements"] = n_big
     # the floor, on the same static shape and derivative
     ev = st.evaluate(s_nodes)

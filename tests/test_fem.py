@@ -556,9 +556,13 @@ def _loop(turns):
 
 
 def test_coarse_mesh_on_a_wound_rod_warns_paper_does_not(config3):
-    # two full turns over 10 elements: 1.26 rad per element > MAX_ELEMENT_TURN
+    # two full turns over 10 elements: 1.26 rad per element > MAX_ELEMENT_TURN, and the
+    # frequencies are indeed far off (24 % measured; > 15 % asserted) against 320 elements
+    wound = _loop(2.0)
     with pytest.warns(InaccurateSolutionWarning, match="n_elements='auto'"):
-        build_fe_model(_loop(2.0), n_elements=10)
+        coarse = casbeam.modal_analysis(build_fe_model(wound, n_elements=10), 4)
+    fine = casbeam.modal_analysis(build_fe_model(wound, n_elements=320), 4)
+    assert np.min(np.abs(coarse.frequencies_hz / fine.frequencies_hz - 1)) > 0.15
     with warnings.catch_warnings():
         warnings.simplefilter("error", InaccurateSolutionWarning)
         for cfg in (1, 2, 3, 6):   # the paper's shapes keep their default silently

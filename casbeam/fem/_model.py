@@ -587,9 +587,11 @@ def _check_n_elements(n):
 
 
 #: Largest rotation of the static shape across one element [rad] accepted without a warning
-#: on a fixed mesh (calibrated in tests/test_fem.py: below it the 10 lowest frequencies are
-#: within 1 % of the converged mesh on the random rods tested).
-MAX_ELEMENT_TURN = 1.0
+#: on a fixed mesh.  The frequency error of straight elements on a wound rod grows as about
+#: turn^2 / 7.5 (uniform rod wound 1, 1.5, 2 turns on 10 elements: 0.63, 0.94, 1.26 rad per
+#: element, 5 %, 13 %, 24 % off; tests/test_fem.py); the paper's shapes reach 0.78 rad
+#: (5 % on the 10th mode), so 0.85 rad flags everything worse than the paper's own mesh.
+MAX_ELEMENT_TURN = 0.85
 
 
 def _element_turn(model) -> float:
