@@ -17,6 +17,9 @@ from ._results import _IDX, _LAM, _LEN
 #: the tip closer than this (relative to L) to the anchor: the path has reached the anchor
 _ANCHOR_GAP = 1e-3
 _MAX_STEPS = 400
+#: natural continuation halves its step down to this fraction of the load path before
+#: switching to arclength (cheap steps; the anchor or a fold is then close ahead)
+_MIN_NATURAL = 1.0 / 1024
 
 
 def _gap(prob, w, p):
@@ -67,11 +70,13 @@ def continuation(prob, w_a, p_a, p_b, max_jump, stats=None, first_step=1.0, min_
 
     Natural continuation in t with a tangent predictor (CasADi's Newton per step) while its
     steps stay large; where they shrink below 1/64 (a limit point or the anchor ahead),
-    pseudo-arclength continuation, which follows the curve around folds.
+    pseudo-arclength continuation, which follows the curve around folds.  Steps shrink
+    by halving: the distance to the anchor or a fold sets the number of steps, not the
+    magnitude of the requested load.
     """
     path = _Path(prob, p_a, p_b, stats)
     t, dt, w = 0.0, first_step, w_a
-    while t < 1.0 and dt >= 1.0 / 64:
+    while t < 1.0 and dt >= _MIN_NATURAL:
         dt = min(dt, 1.0 - t)
         w_pred = w + dt * prob.tangent(w, path.p(t), path.dp)
         w_new, ok, it, _ = prob.newton(w_pred, path.p(t + dt), short=True)
@@ -113,7 +118,7 @@ def _arclength(path, w, t, max_jump, min_step):
     v = tangent(w, t, v)
     if v[n] < 0:
         v = -v
-    ds, steps, last_res, t_max = 1.0, 0, np.inf, t
+    ds, steps, last_res, t_max, back = 1.0, 0, np.inf, t, 0
     gaps = [_gap(prob, w, path.p(t))]
     while True:
         steps += 1
@@ -148,8 +153,12 @@ def _arclength(path, w, t, max_jump, min_step):
             continue
         w_new, t_new = z[:n], z[n]
         gaps.append(path.check_anchor(w_new, t_new))
+        back = back + 1 if t_new < t else 0
         t_max = max(t_max, t_new)
-        if t_new < -0.05:
+        if back >= 3 and t_new < t_max - 0.02 * max(t_max, 1e-3):
+            gap = min(gaps)
+            if prob.has_cable and gap < 0.05:
+                raise _anchor_error(prob, t_max, path.p(t_max), gap)
             raise NoEquilibriumError(
                 f"no equilibrium: the load path from zero load turns back at a limit point at "
                 f"load factor {t_max:.4g} of the requested load (tension "
@@ -170,7 +179,7 @@ def _arclength(path, w, t, max_jump, min_step):
         if v_new @ v < 0:
             v_new = -v_new
         w, t, v = w_new, t_new, v_new
-        ds = min(ds * (1.6 if it <= 4 else 1.0), 4.0)
+        ds = min(ds * (1.6 if it <= 4 else 1.0), 1.0)
 
 
 def _corrector(prob, path, z0, v, max_iter=12):

@@ -356,7 +356,12 @@ def _switch_branch(impl, stats=None):
     mode = V[:, 0] / np.sqrt(prob.quad_weight)
     mode /= np.max(np.abs(mode))
     psi_c = w[4 * prob._coll_points() + 2]
-    side = 1.0 if mode @ (prob.quad_weight * psi_c) >= 0 else -1.0
+    proj = mode @ (prob.quad_weight * psi_c) / (mode @ (prob.quad_weight * mode))
+    if abs(proj) < 1e-12:
+        # a perfectly symmetric state: neither buckled branch is connected to it, so there is
+        # no branch to prefer; keep the (unstable) equilibrium and its warning
+        return None
+    side = 1.0 if proj > 0 else -1.0
     for amp in (0.05, 0.2, 0.5):
         w0 = w.copy()
         w0[2::4] += side * amp * np.interp(prob.u_grid, prob.u_grid[prob._coll_points()], mode)
