@@ -163,17 +163,31 @@ def test_unit_warnings_say_did_you_mean(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
-def test_soft_rod_wound_through_itself_is_not_silent(tmp_path):
-    # E = 2e8 Pa (plausible only for polymers) with the paper's loads: the elastica converges
-    # to a tangent turning more than once round; the command must warn, not print it as fine
-    path = tmp_path / "soft.toml"
-    path.write_text("[beam]\nlength = 0.965\nd_root = 0.0081\nd_tip = 0.0015\nE = 3e7\n"
-                    "rho = 2150.0\n[loads]\ntip_mass = 0.015\n")
+def test_rod_wound_through_itself_is_not_silent(tmp_path):
+    # A pure tip moment M on a uniform, weightless rod bends it into a circular arc of
+    # curvature M / EI (exact elastica solution): tip angle M L / EI.  With M L / EI = 3 pi
+    # (1.5 turns) the equations are satisfied but the rod passes through itself (the model
+    # has no contact): the command must say so, not print it as a normal result.
+    import math
+
+    EI = 70e9 * math.pi * 0.01**4 / 64
+    M = 3 * math.pi * EI / 1.0
+    path = tmp_path / "curl.toml"
+    path.write_text("[beam]\nlength = 1.0\nd_root = 0.01\nd_tip = 0.01\nE = 70e9\nrho = 2700.0\n"
+                    f"[loads]\ntip_moment = {M!r}\ngravity = 0.0\n")
+    proc = _cli("statics", path, "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert "casbeam: warning:" in proc.stderr and "turns 1.5 times" in proc.stderr, proc.stderr
+    out = json.loads(proc.stdout)
+    # the solution itself is the exact arc: tip angle 3 pi (1e-8 rad: collocation error
+    # estimate tolerance 1e-8 m on a 1 m rod)
+    assert out["tip_angle_rad"] == pytest.approx(3 * math.pi, abs=1e-8)
+    R = EI / M   # radius of the arc [m]; the tip of 1.5 turns is back at the clamp height 2R
+    assert out["tip_m"] == pytest.approx([0.0, 2 * R], abs=1e-8)
+    # a physical bend (a quarter turn) gives no such warning
+    path.write_text(path.read_text().replace(f"{M!r}", f"{M / 6!r}"))
     proc = _cli("statics", path)
-    assert "Traceback" not in proc.stderr
-    assert proc.returncode == 2 or "casbeam: warning:" in proc.stderr, (proc.returncode,
-                                                                        proc.stderr)
-    assert "E = 3e+07 Pa is implausibly small" in proc.stderr
+    assert proc.returncode == 0 and "warning" not in proc.stderr, proc.stderr
 
 
 def test_never_overwrite_without_force(tmp_path):
