@@ -251,12 +251,28 @@ def _tests_dir() -> Path:
     return Path(__file__).resolve().parent.parent / "tests"
 
 
-def _compleib_worker(name: str, method: str) -> dict:
-    """One (plant, method) design in this process: JSON-able claim and controller matrices."""
+def _load(name: str):
+    """A COMPleib plant by name, or ``"random:<kind>:<seed>"`` (tests/_compleib.random_plant)."""
     import sys
     sys.path.insert(0, str(_tests_dir()))
     import _compleib
-    P, nmeas, ncon = _compleib.load(name)
+    if name.startswith("random:"):
+        _, kind, seed = name.split(":")
+        return _compleib.random_plant(int(seed), kind)
+    return _compleib.load(name)
+
+
+def random_names(nseeds: int) -> list[str]:
+    """Names of the seeded random plants: every kind, seeds 0 .. nseeds - 1."""
+    import sys
+    sys.path.insert(0, str(_tests_dir()))
+    import _compleib
+    return [f"random:{k}:{s}" for k in _compleib.RANDOM_KINDS for s in range(nseeds)]
+
+
+def _compleib_worker(name: str, method: str) -> dict:
+    """One (plant, method) design in this process: JSON-able claim and controller matrices."""
+    P, nmeas, ncon = _load(name)
     t = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -297,46 +313,68 @@ def _verify_claim(P, nmeas, ncon, rec: dict) -> None:
         rec["closed_loop_norm"] = float("inf")
 
 
-def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
-                 verbose: bool = True, pc_timeout: float = 30.0) -> list[dict]:
-    """Every (COMPleib plant, method) in a subprocess with a time limit, verified here.
+def _run_group(name: str, group: list[str], limit: float) -> dict:
+    """Run the methods of ``group`` in one worker process (one import), within ``limit`` s.
 
-    ``pc_timeout`` is python-control's limit (s): on regular plants it answers in well under
-    1 s, on singular ones it may never return.  Records: ``plant, n, method, gamma`` (the method's claim), ``closed_loop_norm``
-    (independent), ``wall_time``, ``status`` (``"ok"``, ``"error: ..."``, ``"timeout"``,
-    ``"skipped ..."``); :func:`judge_compleib` adds the verdicts.
+    Returns ``{method: result}``; the method running when the limit hits gets ``timeout``,
+    the ones after it are not run (``timeout`` too: the group shares the limit).
     """
     import subprocess
+    import sys
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--compleib-worker", name, ",".join(group)]
+    for _attempt in range(3):
+        t = time.perf_counter()
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=limit,
+                                 env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+            stdout, died = out.stdout, out.returncode != 0
+            err = out.stderr[-300:]
+        except subprocess.TimeoutExpired as exc:
+            so = exc.stdout or ""
+            stdout, died, err = so.decode() if isinstance(so, bytes) else so, False, ""
+        got = {}
+        for ln in stdout.splitlines():
+            if ln.startswith("{"):
+                d = json.loads(ln)
+                got[d.pop("method")] = d
+        if died and not got:
+            time.sleep(20.0)               # an import error of a tree being edited: retry
+            continue
+        wall = time.perf_counter() - t
+        return {m: got.get(m, {"status": "timeout" if not died else f"error: worker died: {err}",
+                               "wall_time": wall}) for m in group}
+    return {m: {"status": f"error: worker died: {err}"} for m in group}
+
+
+def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
+                 verbose: bool = True, pc_timeout: float = 30.0, partial=None) -> list[dict]:
+    """Every (COMPleib plant, method) in a subprocess with a time limit, verified here.
+
+    casbeam's methods share one worker per plant (limit ``timeout`` s); python-control runs
+    alone (limit ``pc_timeout`` s: on regular plants it answers in well under 1 s, on singular
+    ones it may never return).  Records: ``plant, n, method, gamma`` (the method's claim),
+    ``closed_loop_norm`` (independent), ``wall_time``, ``status`` (``"ok"``, ``"error: ..."``,
+    ``"timeout"``, ``"skipped ..."``); :func:`judge_compleib` adds the verdicts.
+    """
     import sys
     sys.path.insert(0, str(_tests_dir()))
     import _compleib
     names = _compleib.names() if names is None else list(names)
     recs = []
     for name in names:
-        P, nmeas, ncon = _compleib.load(name)
+        P, nmeas, ncon = _load(name)
         n = P[0].shape[0]
+        ours = [m for m in methods if m != "python-control" and not (m == "lmi" and n > LMI_MAX_ORDER)]
+        res = _run_group(name, ours, timeout) if ours else {}
+        if "python-control" in methods:
+            res.update(_run_group(name, ["python-control"], pc_timeout))
         for m in methods:
             rec = {"plant": name, "n": n, "method": m, "gamma": None, "closed_loop_norm": None,
                    "wall_time": None}
-            if m == "lmi" and n > LMI_MAX_ORDER:
+            if m not in res:
                 rec["status"] = f"skipped (n > {LMI_MAX_ORDER})"
             else:
-                cmd = [sys.executable, str(Path(__file__).resolve()), "--compleib-worker", name, m]
-                for _attempt in range(3):
-                    t = time.perf_counter()
-                    try:
-                        lim = min(timeout, pc_timeout) if m == "python-control" else timeout
-                        out = subprocess.run(cmd, capture_output=True, text=True, timeout=lim,
-                                             env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
-                        lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
-                        res = json.loads(lines[-1]) if lines else {
-                            "status": f"error: worker died ({out.returncode}): {out.stderr[-300:]}"}
-                    except subprocess.TimeoutExpired:
-                        res = {"status": "timeout", "wall_time": time.perf_counter() - t}
-                    if not res["status"].startswith("error: worker died"):
-                        break
-                    time.sleep(20.0)       # an import error of a tree being edited: retry
-                rec.update(res)
+                rec.update(res[m])
                 if "K" in rec:
                     try:
                         _verify_claim(P, nmeas, ncon, rec)
@@ -346,6 +384,8 @@ def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
             recs.append(rec)
             if verbose:
                 print(_crow(rec), flush=True)
+            if partial is not None:        # a long run can be inspected (or resumed) midway
+                Path(partial).write_text(json.dumps(recs, default=float))
     judge_compleib(recs)
     return recs
 
@@ -395,8 +435,35 @@ def judge_compleib(recs: list[dict], rtol_claim: float = 1e-4, rtol_best: float 
     return counts
 
 
+def write_reference(recs: list[dict], path: Path) -> Path:
+    """``tests/data/compleib_reference.json``: per plant the best verified loop of any method.
+
+    The norm is the independent one (tests/_compleib.py), of a stable loop; plants no method
+    solved get ``gamma: null`` with every method's reason.
+    """
+    plants = {}
+    for name in dict.fromkeys(r["plant"] for r in recs):
+        rs = [r for r in recs if r["plant"] == name]
+        ok = [r for r in rs if r.get("closed_loop_stable") and r.get("closed_loop_norm") is not None
+              and np.isfinite(r["closed_loop_norm"])]
+        if ok:
+            b = min(ok, key=lambda r: r["closed_loop_norm"])
+            plants[name] = {"gamma": b["closed_loop_norm"], "n": b["n"],
+                            "how": f"{b['method']}: independent norm of its stable loop",
+                            "norm_certified_upper": b.get("norm_certified_upper"),
+                            "methods": {r["method"]: r.get("closed_loop_norm") for r in ok}}
+        else:
+            plants[name] = {"gamma": None, "n": rs[0]["n"], "unsolved": True,
+                            "how": "; ".join(f"{r['method']}: {r.get('status', '')[:160]}"
+                                             for r in rs)}
+    meta = {"source": "benchmarks/bench_hinf.py --compleib (every method, verified by "
+                      "tests/_compleib.py: own LFT, balanced LU grid + refinement)"}
+    path.write_text(json.dumps({"meta": meta, "plants": plants}, indent=1, default=float))
+    return path
+
+
 def _crow(r: dict) -> str:
-    return (f"{r['plant']:>9} {r['n']:>4} {r['method']:>14} {_fmt(r.get('gamma')):>12} "
+    return (f"{r['plant']:>20} {r['n']:>4} {r['method']:>14} {_fmt(r.get('gamma')):>12} "
             f"{_fmt(r.get('closed_loop_norm')):>12} {_fmt(r.get('wall_time'), '{:.2f}'):>8}  "
             f"{r.get('verdict', r.get('status', ''))[:60]}")
 
@@ -405,12 +472,18 @@ def main_compleib(argv) -> list[dict]:
     ap = argparse.ArgumentParser(description="COMPleib section of the H-infinity benchmark")
     ap.add_argument("--compleib", action="store_true")
     ap.add_argument("--plants", nargs="*", default=None)
+    ap.add_argument("--random", type=int, default=0, metavar="N",
+                    help="seeded random plants (N seeds of each kind) instead of COMPleib")
     ap.add_argument("--methods", nargs="*", default=list(COMPLEIB_METHODS))
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--pc-timeout", type=float, default=30.0)
     ap.add_argument("--out", default=str(COMPLEIB_RESULTS))
+    ap.add_argument("--reference", default=None,
+                    help="also write the best verified gammas here (tests/data/compleib_reference.json)")
     a = ap.parse_args(argv)
-    recs = run_compleib(a.plants, tuple(a.methods), a.timeout, pc_timeout=a.pc_timeout)
+    names = random_names(a.random) if a.random else a.plants
+    recs = run_compleib(names, tuple(a.methods), a.timeout, pc_timeout=a.pc_timeout,
+                        partial=str(a.out) + ".partial")
     counts = judge_compleib(recs)
     print()
     for r in recs:
@@ -425,17 +498,20 @@ def main_compleib(argv) -> list[dict]:
     out.write_text(json.dumps({"meta": meta, "counts": counts, "records": recs}, indent=1,
                               default=float))
     print(f"wrote {out}")
+    if a.reference:
+        print(f"wrote {write_reference(recs, Path(a.reference))}")
     return recs
 
 
 if __name__ == "__main__":
     import sys as _sys
     if len(_sys.argv) >= 2 and _sys.argv[1] == "--compleib-worker":
-        try:
-            res = _compleib_worker(_sys.argv[2], _sys.argv[3])
-        except Exception as exc:  # noqa: BLE001 - reported to the parent as a result
-            res = {"status": f"error: {type(exc).__name__}: {str(exc)[:300]}"}
-        print(json.dumps(res, default=float))
+        for _m in _sys.argv[3].split(","):
+            try:
+                res = _compleib_worker(_sys.argv[2], _m)
+            except Exception as exc:  # noqa: BLE001 - reported to the parent as a result
+                res = {"status": f"error: {type(exc).__name__}: {str(exc)[:300]}"}
+            print(json.dumps({"method": _m, **res}, default=float), flush=True)
     elif "--compleib" in _sys.argv[1:]:
         main_compleib(_sys.argv[1:])
     else:

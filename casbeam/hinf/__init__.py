@@ -9,10 +9,11 @@ Entry points: :func:`hinfnorm`, :func:`hinfsyn` (``method="riccati"`` or ``"lmi"
 
 from __future__ import annotations
 
+from .. import _threads
 from ._common import HinfResult
-from .lmi import (
+from .lmi import hinfsyn_lmi
+from .lmi_multimodel import (
     MultiModelResult,
-    hinfsyn_lmi,
     hinfsyn_multimodel,
     hinfsyn_multimodel_output,
     hinfsyn_state_feedback,
@@ -51,6 +52,7 @@ __all__ = [
 _METHODS = ("riccati", "lmi")
 
 
+@_threads.limited
 def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float = 1e-6,
             **options) -> HinfResult:
     """H-infinity optimal output-feedback controller for a generalized plant.
@@ -65,8 +67,10 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float 
     method : {"riccati", "lmi"}
         ``"riccati"``: Glover-Doyle two-Riccati formulas with gamma bisection (needs D12 full
         column rank, D21 full row rank and the imaginary-axis conditions; fast).
-        ``"lmi"``: Gahinet-Apkarian projected LMIs in CVXPY (no rank assumptions; options
-        ``solver="CLARABEL"|"SCS"``, ``backoff``, ``solver_options``).
+        ``"lmi"``: Gahinet-Apkarian projected LMIs in CVXPY (no rank assumptions: singular
+        plants are fine; stabilisability/detectability checked first; options
+        ``solver="CLARABEL"|"SCS"``, ``backoff``, ``solver_options``; see
+        :func:`hinfsyn_lmi`).
     gamma_tol : float
         Relative bisection tolerance of the Riccati method (ignored by ``"lmi"``, whose
         accuracy is the SDP solver's).

@@ -402,8 +402,9 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     """
     cp = _cvxpy()
     t0 = time.perf_counter()
-    solver = _check_solver(solver)
+    solver0 = solver = _check_solver(solver)
     opts = dict(solver_options or {})
+    opts0 = dict(opts)
     bos = None if backoff is None else (real_scalar("backoff", backoff, low=0.0, high=1.0),)
     Porig, pl0 = as_partitioned(P, nmeas, ncon)
     _pbh_check(pl0)
@@ -488,18 +489,20 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             last = str(exc)
     # 3) a maximal-margin bounded interior point at each level (one SDP each)
     cap = 10.0 * max(1.0, np.trace(R1) / R1.shape[0], np.trace(S1) / S1.shape[0])
+    # (skipped when stage 1 needed retries and a loop exists: its gamma_opt is then too
+    # unreliable a target to spend SDPs on; the requested solver is used, not the fallback)
     for bo in (_SDP_BACKOFFS if bos is None else bos):
-        if done(bo):
+        if done(bo) or (tried and best is not None):
             break
         gb = _level(g1, bo)
         try:
-            Rb, Sb = _projected_interior(cp, [pl], gb, cap, solver, timing, opts)
+            Rb, Sb = _projected_interior(cp, [pl], gb, cap, solver0, timing, opts0)
             X = _xcl_from_rs(Rb, Sb)
             try:
                 consider(_controller_of(pl, X, gb, su, sy, D22), bo, gb, "interior point")
             except (SynthesisError, np.linalg.LinAlgError) as exc:
                 last = str(exc)
-                Kn, _ = _fixed_lyapunov_controller(cp, [pl], X, 0.0, solver, timing, opts)
+                Kn, _ = _fixed_lyapunov_controller(cp, [pl], X, 0.0, solver0, timing, opts0)
                 Ak, Bk, Ck, Dk = Kn.matrices()
                 consider(restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
                                                su[:, None] * Dk * sy[None, :]), D22),
