@@ -143,6 +143,13 @@ def test_identify_tension():
     with pytest.raises(ValueError, match="sigma_hz"):
         cb.identify_tension(paper.TABLE1_BEAM, paper.cable(2), [6.0], planes=["in-plane"],
                             tip_mass=paper.TIP_MASS)
+    # Jupyter habits (issue 12): one-line repr with the estimate, HTML table, pickle
+    import pickle
+
+    for obj in (est, est.result):
+        assert "\n" not in repr(obj) and "<table>" in obj._repr_html_()
+    assert "tension_N=1.7" in repr(est)
+    assert pickle.loads(pickle.dumps(est)).tension == est.tension
 
 
 def test_tension_for_tip_reaches_and_reports_unreachable():
