@@ -416,7 +416,7 @@ class _Response:
     partial pivoting, batched over frequencies.
     """
 
-    __slots__ = ("A", "B", "C", "D", "n", "_modal")
+    __slots__ = ("A", "B", "C", "D", "n", "_hess")
 
     #: complex entries per batch of (j w I - A) matrices (16 bytes each: 32 MB)
     _BATCH = 2_000_000
@@ -425,7 +425,7 @@ class _Response:
         gb = balance(g)[0] if g.nstates and not balanced else g
         self.A, self.B, self.C, self.D = gb.A, gb.B, gb.C, gb.D
         self.n = g.nstates
-        self._modal = None
+        self._hess = None
 
     def __call__(self, w: np.ndarray) -> np.ndarray:
         p, m = self.D.shape
@@ -443,20 +443,51 @@ class _Response:
             out[i:i + step] = self.C @ X + self.D
         return out
 
-    def sigma_max_screen(self, w) -> np.ndarray:
-        """Cheap approximate ``sigma_max`` for screening many frequencies: the modal form
-        ``C V (j w - lam)^-1 V^-1 B + D`` (O(n p m) per frequency), if the eigenvector matrix
-        is well conditioned (cond < 1e8), else the accurate :meth:`sigma_max`."""
+    def sigma_max_many(self, w) -> np.ndarray:
+        """``sigma_max`` at many frequencies in O(n^2) each (instead of O(n^3)).
+
+        The balanced ``A`` is reduced once to upper Hessenberg form ``H = Q' A Q`` by
+        orthogonal similarity (backward stable); each ``(j w I - H) X = Q' B`` is then solved
+        by Gaussian elimination with partial pivoting between the two rows each step can
+        mix, vectorised over the frequencies (Golub & Van Loan, Matrix Computations, 4th ed.,
+        sec. 3.2.12 / 7.1.7: Hessenberg systems).
+        """
         w = np.asarray(w, dtype=float).reshape(-1)
-        if self._modal is None:
-            lam, V = np.linalg.eig(self.A)
-            ok = np.linalg.cond(V) < 1e8
-            self._modal = (lam, self.C @ V, np.linalg.solve(V, self.B)) if ok else False
-        if self._modal is False:
+        n = self.n
+        if n == 0 or w.size == 0:
             return self.sigma_max(w)
-        lam, CV, VB = self._modal
-        G = np.einsum("pn,kn,nm->kpm", CV, 1.0 / (1j * w[:, None] - lam[None, :]), VB) + self.D
-        return np.linalg.svd(G, compute_uv=False)[:, 0]
+        if self._hess is None:
+            H, Q = sla.hessenberg(self.A, calc_q=True)
+            self._hess = (H, Q.T @ self.B, self.C @ Q)
+        H, Bq, Cq = self._hess
+        m = Bq.shape[1]
+        out = np.empty(w.size)
+        step = max(1, self._BATCH // (n * n))
+        for i in range(0, w.size, step):
+            wk = w[i:i + step]
+            M = -np.broadcast_to(H, (wk.size, n, n)).astype(complex)
+            M[:, np.arange(n), np.arange(n)] += 1j * wk[:, None]
+            X = np.broadcast_to(Bq, (wk.size, n, m)).astype(complex)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                for k in range(n - 1):
+                    sw = np.flatnonzero(np.abs(M[:, k + 1, k]) > np.abs(M[:, k, k]))
+                    if sw.size:     # fancy indexing copies, so the tuple swap is safe
+                        M[sw, k, k:], M[sw, k + 1, k:] = M[sw, k + 1, k:], M[sw, k, k:]
+                        X[sw, k], X[sw, k + 1] = X[sw, k + 1], X[sw, k]
+                    f = M[:, k + 1, k] / M[:, k, k]
+                    M[:, k + 1, k + 1:] -= f[:, None] * M[:, k, k + 1:]
+                    X[:, k + 1] -= f[:, None] * X[:, k]
+                for k in range(n - 1, -1, -1):
+                    if k < n - 1:
+                        X[:, k] -= (M[:, k:k + 1, k + 1:] @ X[:, k + 1:])[:, 0]
+                    X[:, k] /= M[:, k, k][:, None]
+                G = Cq @ X + self.D
+            G[~np.isfinite(G)] = np.inf
+            if G.shape[1] == 1 or G.shape[2] == 1:
+                out[i:i + step] = np.sqrt(np.sum(np.abs(G) ** 2, axis=(1, 2)))
+            else:
+                out[i:i + step] = np.linalg.svd(G, compute_uv=False)[:, 0]
+        return out
 
     def sigma_max(self, w) -> np.ndarray:
         """Largest singular value of ``G(j w)`` at each frequency of ``w`` (rad/s)."""

@@ -144,17 +144,47 @@ def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
     return float(v[k]), float(w[k])
 
 
-def _sampled_max(resp, poles: np.ndarray) -> tuple[float, float]:
-    """Largest gain on 400 log-spaced frequencies spanning the poles' range (two decades
-    beyond each end) and at the poles' damped frequencies: screened by the modal form,
-    the 8 best samples re-evaluated by pivoted solves."""
+def _pairing_defect(lam: np.ndarray) -> np.ndarray:
+    """Distance of each eigenvalue to the nearest mirror image ``-conj(lam_j)``.
+
+    The spectrum of a Hamiltonian matrix is symmetric about the imaginary axis; the
+    unstructured eigensolver breaks the symmetry only by its rounding errors, so the defect
+    estimates the error of each computed eigenvalue (about 1e-12 relative on healthy
+    problems, 1e-3 on the closed loops of near-singular designs, whose Hamiltonian has
+    ||H|| ~ 1e8 and ill-conditioned eigenvalues)."""
+    return np.min(np.abs(lam[:, None] + lam.conj()[None, :]), axis=1)
+
+
+def _sweep(resp, poles: np.ndarray, gl: float, wpk: float) -> tuple[float, float]:
+    """Largest gain found by a frequency sweep, a guard for when the Hamiltonian is unreliable.
+
+    Frequencies: 0, 100 log-spaced over the poles' range (one decade beyond each end), and
+    7 points within +-2 |Re p| of each pole's damped frequency (a resonance's gain stays
+    above 0.44 of its peak there, so no peak between samples is missed).  Evaluated in
+    O(n^2) each (:meth:`casbeam.lti._Response.sigma_max_many`); every sampled local maximum
+    above 0.9 ``gl`` (away from the known peak ``wpk``) is refined by bounded Brent with
+    pivoted solves."""
     mag = np.abs(poles)
-    lo, hi = max(float(mag.min()), 1e-300) * 1e-2, max(float(mag.max()), 1e-300) * 1e2
-    w = np.unique(np.concatenate([np.geomspace(lo, hi, 400), np.abs(poles.imag)]))
-    w = w[np.argsort(resp.sigma_max_screen(w))[-8:]]
-    v = resp.sigma_max(w)
-    k = int(np.argmax(v))
-    return float(v[k]), float(w[k])
+    lo, hi = max(float(mag.min()), 1e-300) * 1e-1, max(float(mag.max()), 1e-300) * 1e1
+    up = poles[poles.imag >= 0]
+    cl = (np.abs(up.imag)[:, None] + np.abs(up.real)[:, None]
+          * np.array([-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0])[None, :]).ravel()
+    w = np.unique(np.concatenate([[0.0], np.geomspace(lo, hi, 100), cl[cl > 0.0]]))
+    v = resp.sigma_max_many(w)
+    best, wbest = gl, wpk
+    if w.size < 3:
+        return best, wbest
+    vp = np.concatenate([[-np.inf], v, [-np.inf]])
+    peaks = np.flatnonzero((vp[1:-1] >= vp[:-2]) & (vp[1:-1] >= vp[2:]))
+    peaks = peaks[v[peaks] >= 0.9 * gl]
+    for i in peaks[np.argsort(v[peaks])[::-1][:4]]:
+        a, b = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+        if a <= wpk <= b:
+            continue                    # the peak the iteration already found and refined
+        val, wv = _local_max(resp, float(a), float(b), float(w[i]))
+        if val > best:
+            best, wbest = val, wv
+    return best, wbest
 
 
 def _trial_frequencies(w: np.ndarray) -> np.ndarray:
@@ -205,6 +235,7 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
     iters = 0
     upper, certified = float("inf"), False
     refined = False          # gl was just maximised locally: the next level is likely final
+    swept = False            # the frequency sweep guard has run
     while iters < _MAX_ITER:
         gam = (1.0 + rel) * gl
         iters += 1
@@ -214,7 +245,12 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
         else:
             lam, rad = np.linalg.eigvals(H), None
         scale = 1e-8 * max(float(np.max(np.abs(lam))), 1e-300)
-        on_axis = np.abs(lam.real) <= _IMAG_RTOL * np.maximum(np.abs(lam), scale)
+        # candidates: near the axis relative to |lam|, or within 10x the eigenvalue's own
+        # rounding error, estimated by the broken Hamiltonian symmetry
+        defect = _pairing_defect(lam)
+        on_axis = np.abs(lam.real) <= np.maximum(_IMAG_RTOL * np.maximum(np.abs(lam), scale),
+                                                 10.0 * defect)
+        sick = bool(np.any(defect > 1e-7 * np.maximum(np.abs(lam), scale)))
         if np.any(on_axis):
             ws = np.unique(np.abs(lam[on_axis].imag))
             w = _trial_frequencies(ws)
@@ -234,6 +270,14 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
         # no progress at this level: try to certify it as an upper bound
         if not certify:
             upper = gam
+            if sick and not swept:
+                # the Hamiltonian is too inaccurate to trust "no crossing": sweep the gain
+                swept = True
+                v, wv = _sweep(resp, p, gl, wpk)
+                if v > gam:
+                    gl, wpk = v, wv
+                    upper = float("inf")
+                    continue
             break
         if rad is None:
             iters += 1
@@ -267,10 +311,12 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
             break
         # Not decidable from the Hamiltonian: its eigenvalues are all ill-conditioned when the
         # gain is nearly flat over decades (H-infinity optimal closed loops are).  Fall back to
-        # sampling the gain densely over the poles' range: a sample above the bound means the
-        # loose test missed a peak (iterate again from it), otherwise the level stands,
-        # unproven (certified = False).
-        v, wv = _sampled_max(resp, p)
+        # the frequency sweep: a gain above the bound means the loose test missed a peak
+        # (iterate again from it), otherwise the level stands, unproven (certified = False).
+        if swept:
+            break
+        swept = True
+        v, wv = _sweep(resp, p, gl, wpk)
         if v > gl:
             gl, wpk = v, wv
             upper = float("inf")

@@ -13,6 +13,7 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
+from .. import _threads
 from .._validate import real_scalar
 from ..errors import AssumptionError, SynthesisError
 from ..lti import LTISystem
@@ -30,6 +31,10 @@ from ._common import (
 __all__ = ["hinfsyn_riccati"]
 
 _RANK_RTOL = 1e-10
+_REG_HINT = (" (regularize=eps designs for z += eps u, y += eps v and verifies the controller "
+             "on the original plant)")
+#: decade ladder of regularize="auto", relative to the plant's scale (see _reg_scale)
+_AUTO_LADDER = tuple(10.0 ** -k for k in range(1, 10))
 
 
 def _normalise(pl: Plant):
@@ -41,26 +46,28 @@ def _normalise(pl: Plant):
     _n, m1, m2, p1, p2 = pl.dims
     if p1 < m2:
         raise AssumptionError(f"D12 ({p1}x{m2}) cannot have full column rank: there are fewer "
-                              f"performance outputs ({p1}) than controls ({m2}). Hint: add a "
-                              "control-effort output or use method='lmi'")
+                              f"performance outputs ({p1}) than controls ({m2}); the problem is "
+                              "singular. Hint: add a control-effort output, or pass "
+                              f"regularize=eps (or 'auto'), or use method='lmi'{_REG_HINT}")
     if m1 < p2:
         raise AssumptionError(f"D21 ({p2}x{m1}) cannot have full row rank: there are fewer "
-                              f"exogenous inputs ({m1}) than measurements ({p2}). Hint: add "
-                              "measurement noise inputs or use method='lmi'")
+                              f"exogenous inputs ({m1}) than measurements ({p2}); the problem is "
+                              "singular. Hint: add measurement noise inputs, or pass "
+                              f"regularize=eps (or 'auto'), or use method='lmi'{_REG_HINT}")
     U, s, Vt = np.linalg.svd(pl.D12)            # D12 = U[:, :m2] diag(s) Vt
     scale = max(1.0, float(np.max(np.abs(pl.D12)))) if pl.D12.size else 1.0
     if s.size and s.min() <= _RANK_RTOL * scale:
         raise AssumptionError(f"D12 does not have full column rank (singular values {s}); the "
-                              "problem is singular. Hint: add a control-effort weight or use "
-                              "method='lmi'")
+                              "problem is singular. Hint: add a control-effort weight, or pass "
+                              f"regularize=eps (or 'auto'), or use method='lmi'{_REG_HINT}")
     Theta_z = np.vstack([U[:, m2:].T, U[:, :m2].T])        # Theta_z D12 = [0; diag(s) Vt]
     Tu = Vt.T / s[None, :]                                  # D12 Tu -> [0; I]
     U2, s2, V2t = np.linalg.svd(pl.D21)         # D21 = U2 diag(s2) V2t[:p2]
     scale2 = max(1.0, float(np.max(np.abs(pl.D21)))) if pl.D21.size else 1.0
     if s2.size and s2.min() <= _RANK_RTOL * scale2:
         raise AssumptionError(f"D21 does not have full row rank (singular values {s2}); the "
-                              "problem is singular. Hint: add measurement noise or use "
-                              "method='lmi'")
+                              "problem is singular. Hint: add measurement noise, or pass "
+                              f"regularize=eps (or 'auto'), or use method='lmi'{_REG_HINT}")
     Theta_w = np.hstack([V2t[p2:].T, V2t[:p2].T])           # orthogonal; D21 Theta_w = [0, U2 S]
     Ty = (U2 / s2[None, :]).T                               # Ty D21 Theta_w = [0, I]
     npl = Plant(pl.A, pl.B1 @ Theta_w, pl.B2 @ Tu, Theta_z @ pl.C1, Ty @ pl.C2,
@@ -80,18 +87,27 @@ def _pbh_fail(A: np.ndarray, M: np.ndarray, lam: complex, rows: bool) -> bool:
     return sv[n - 1] <= 1e-9 * max(1.0, np.linalg.norm(blk, 2)) if sv.size >= n else True
 
 
-def _check_assumptions(pl: Plant) -> None:
-    _n, m1, m2, p1, p2 = pl.dims
+def _check_pbh(pl: Plant) -> None:
+    """Stabilisability of (A, B2) and detectability of (C2, A) by the PBH rank tests."""
     A = pl.A
     lam = np.linalg.eigvals(A)
     tol = 1e-9 * max(1.0, np.linalg.norm(A, 1))
     for l in lam[lam.real >= -tol]:
         if _pbh_fail(A, pl.B2, l, rows=True):
-            raise AssumptionError(f"(A, B2) is not stabilisable: the mode s = {l:.6g} is "
-                                  "unstable and uncontrollable from the control input u")
+            raise AssumptionError(f"(A, B2) is not stabilisable: mode s = {l:.6g} is unstable "
+                                  "(Re s >= 0) and uncontrollable from the control input u; no "
+                                  "controller can stabilise it (by any method)")
         if _pbh_fail(A.T, pl.C2.T, l.conjugate(), rows=True):
-            raise AssumptionError(f"(C2, A) is not detectable: the mode s = {l:.6g} is unstable "
-                                  "and unobservable from the measurement y")
+            raise AssumptionError(f"(C2, A) is not detectable: mode s = {l:.6g} is unstable "
+                                  "(Re s >= 0) and unobservable from the measurement y; no "
+                                  "controller can stabilise it (by any method)")
+
+
+def _check_assumptions(pl: Plant) -> None:
+    """PBH tests and the two imaginary-axis rank conditions (normalised plant)."""
+    _check_pbh(pl)
+    _n, m1, m2, p1, p2 = pl.dims
+    A = pl.A
     # imaginary-axis conditions, in normalised form (D12 = [0; I], D21 = [0, I])
     C11, C12 = pl.C1[: p1 - m2], pl.C1[p1 - m2:]
     At = A - pl.B2 @ C12
@@ -394,9 +410,10 @@ def _search(test, points: list, lo: float, hi: float, dhi: dict, tol: float, max
     return lo, hi, dhi
 
 
+@_threads.limited
 def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
                     gamma_min: float | None = None, gamma_max: float | None = None,
-                    max_iter: int = 200) -> HinfResult:
+                    max_iter: int = 200, regularize=None) -> HinfResult:
     """H-infinity synthesis by the two-Riccati formulas with a safeguarded gamma search.
 
     Use through :func:`casbeam.hinfsyn` (``method="riccati"``); see its docstring for the
@@ -420,6 +437,19 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         times the plant's scale).
     max_iter : int
         Maximum gamma iterations.
+    regularize : None, float > 0 or "auto"
+        For singular problems (D12 without full column rank, D21 without full row rank):
+        design for the augmented plant ``z_aug = [z; eps u]``, ``y_aug = y + eps v`` (``v``
+        extra disturbance inputs), which makes D12 and D21 full rank (and, if an
+        imaginary-axis condition still fails, also ``z_aug += [eps x]``, ``x' += eps w_x``),
+        then verify the controller on the *original* plant: ``gamma`` is its verified closed-loop norm
+        there (never above the augmented design's level, since the original loop is a
+        sub-block of the augmented one).  ``eps`` is absolute (same units as the plant's
+        signals).  ``"auto"`` designs directly when the plant is regular, and otherwise tries
+        ``eps = 10^-k s`` (k = 1..9, ``s`` the norm of the plant's ``[C1, D12]`` and
+        ``[B1; D21]`` blocks) until the verified gamma improves by less than 1e-4 (relative)
+        from one decade to the next, and keeps the best verified controller.  ``diagnostics``
+        records ``regularize`` and the augmented design's ``gamma_regularized``.
 
     Returns
     -------
@@ -437,11 +467,19 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     >>> bool(abs(r.gamma - np.sqrt(2)) < 1e-5), r.controller.nstates
     (True, 1)
 
+    A singular problem (noise-free measurement, D21 = 0) with ``regularize``:
+
+    >>> Ps = ([[0.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    >>> rs = hinfsyn_riccati(Ps, 1, 1, regularize="auto")
+    >>> bool(rs.closed_loop_norm <= rs.gamma * (1 + 1e-6)), rs.diagnostics["regularize"] > 0
+    (True, True)
+
     Raises
     ------
     AssumptionError
-        Rank of D12 / D21, stabilisability of (A, B2), detectability of (C2, A), the two
-        imaginary-axis rank conditions (each named in the message).
+        Rank of D12 / D21 (the message suggests ``regularize=`` and ``method="lmi"``),
+        stabilisability of (A, B2) and detectability of (C2, A) ("not stabilisable: mode
+        s = ..."), the two imaginary-axis rank conditions (each named in the message).
     SynthesisError
         No feasible gamma up to ``gamma_max`` (default 1e8 times the plant's scale), or a
         controller that fails verification.
@@ -450,7 +488,124 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     gamma_tol = real_scalar("gamma_tol", gamma_tol, low=1e-14, high=0.5)
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    auto = isinstance(regularize, str) and regularize.lower() == "auto"
+    if regularize is not None and not auto:
+        if isinstance(regularize, str) or isinstance(regularize, bool):
+            raise ValueError(f"regularize must be None, a positive float or 'auto', got "
+                             f"{regularize!r}")
+        regularize = real_scalar("regularize", regularize, low=0.0, low_open=True)
     Porig, pl0 = as_partitioned(P, nmeas, ncon)
+    # stabilisability/detectability first: no regularisation can repair them, and the
+    # message must name the mode rather than a rank condition
+    _check_pbh(balanced(pl0))
+    args = (gamma_tol, gamma_min, gamma_max, max_iter)
+    if regularize is None or (auto and _singularity(pl0) is None):
+        return _design(Porig, pl0, nmeas, ncon, t0, *args)
+    if not auto:
+        return _regularized(Porig, pl0, nmeas, ncon, float(regularize), t0, args)
+    scale = _reg_scale(pl0)
+    best, tried, last = None, [], ""
+    for k, rel in enumerate(_AUTO_LADDER):
+        try:
+            r = _regularized(Porig, pl0, nmeas, ncon, rel * scale, t0, args)
+        except SynthesisError as exc:       # AssumptionError included
+            tried.append((rel * scale, None))
+            last = str(exc)
+            if best is not None and tried[-2][1] is None:
+                break                       # two failures in a row after a success
+            continue
+        tried.append((rel * scale, r.gamma))
+        prev = None if best is None else best.gamma
+        if best is None or r.gamma < best.gamma:
+            best = r
+        if prev is not None and r.gamma > prev * (1.0 - 1e-4):
+            # no longer improving by 1e-4: converged (the regularised optimum tends to the
+            # singular one as eps -> 0), or past the best rung (rounding takes over)
+            break
+    if best is None:
+        raise SynthesisError(f"Riccati synthesis with regularize='auto': no eps in "
+                             f"{scale * _AUTO_LADDER[0]:.3g} ... {scale * _AUTO_LADDER[-1]:.3g} "
+                             f"gave a verified controller (last failure: {last}). Hint: use "
+                             "method='lmi'")
+    diag = dict(best.diagnostics)
+    diag["regularize_ladder"] = tried
+    return result(best.gamma, best.controller, best.closed_loop, best.closed_loop_norm,
+                  "riccati", time.perf_counter() - t0, best.status, diag)
+
+
+def _singularity(pl: Plant) -> str | None:
+    """Why the plant is singular for the Riccati formulas (None if D12, D21 are full rank)."""
+    _n, m1, m2, p1, p2 = pl.dims
+    if p1 < m2 or m1 < p2:
+        return "dimensions"
+    s12 = np.linalg.svd(pl.D12, compute_uv=False)
+    s21 = np.linalg.svd(pl.D21, compute_uv=False)
+    sc12 = max(1.0, float(np.max(np.abs(pl.D12)))) if pl.D12.size else 1.0
+    sc21 = max(1.0, float(np.max(np.abs(pl.D21)))) if pl.D21.size else 1.0
+    if s12.size < m2 or (s12.size and s12.min() <= _RANK_RTOL * sc12):
+        return "D12"
+    if s21.size < p2 or (s21.size and s21.min() <= _RANK_RTOL * sc21):
+        return "D21"
+    return None
+
+
+def _reg_scale(pl: Plant) -> float:
+    """Scale of the regularisation: the norms of [C1, D12] and [B1; D21] (balanced plant)."""
+    b = balanced(pl)
+    s = max(np.linalg.norm(np.hstack([b.C1, b.D12]), 2) if b.C1.size else 0.0,
+            np.linalg.norm(np.vstack([b.B1, b.D21]), 2) if b.B1.size else 0.0)
+    return float(s) if s > 0.0 else 1.0
+
+
+def _augmented(pl: Plant, eps: float, states: bool) -> Plant:
+    """``z_aug = [z; eps u (; eps x)]``, ``y_aug = y + eps v``, ``(x' += eps w_x)``."""
+    n, m1, m2, p1, p2 = pl.dims
+    I, Z = np.eye, np.zeros
+    kx = n if states else 0
+    B1 = np.hstack([pl.B1, Z((n, p2)), eps * I(n)[:, :kx]])
+    C1 = np.vstack([pl.C1, Z((m2, n)), eps * I(n)[:kx]])
+    D11 = np.zeros((p1 + m2 + kx, m1 + p2 + kx))
+    D11[:p1, :m1] = pl.D11
+    D12 = np.vstack([pl.D12, eps * I(m2), Z((kx, m2))])
+    D21 = np.hstack([pl.D21, eps * I(p2), Z((p2, kx))])
+    return Plant(pl.A, B1, pl.B2, C1, pl.C2, D11, D12, D21, pl.D22)
+
+
+def _regularized(Porig: LTISystem, pl: Plant, nmeas: int, ncon: int, eps: float, t0: float,
+                 args) -> HinfResult:
+    """Design for z_aug = [z; eps u], y_aug = y + eps v; verify on the original plant.
+
+    If the augmented plant violates an imaginary-axis condition (a mode on the axis that z
+    does not see or w does not reach, e.g. an integrator in COMPleib's AC1), the state is
+    regularised too: ``z_aug`` also gets ``eps x`` and ``x'`` an extra disturbance
+    ``eps w_x``, which satisfies both conditions at every frequency."""
+    states = False
+    try:
+        aug = _augmented(pl, eps, False)
+        ra = _design(aug.to_lti(), aug, nmeas, ncon, t0, *args)
+    except AssumptionError as exc:
+        if "imaginary-axis" not in str(exc):
+            raise
+        states = True
+        aug = _augmented(pl, eps, True)
+        ra = _design(aug.to_lti(), aug, nmeas, ncon, t0, *args)
+    # the original loop w -> z is a sub-block of the augmented w_aug -> z_aug: same poles,
+    # norm <= the augmented design's gamma; its independently computed norm is the answer
+    okv, cl, nrm, why = verify(Porig, ra.controller, nmeas, ncon, ra.gamma)
+    if not okv:
+        raise SynthesisError(f"Riccati synthesis with regularize={eps:.3g}: the controller "
+                             f"failed verification on the original plant ({why}). Hint: try "
+                             "another eps or method='lmi'")
+    diag = dict(ra.diagnostics)
+    diag.update(regularize=float(eps), gamma_regularized=float(ra.gamma),
+                regularized_states=states)
+    return result(nrm, ra.controller, cl, nrm, "riccati", time.perf_counter() - t0, ra.status,
+                  diag)
+
+
+def _design(Porig: LTISystem, pl0: Plant, nmeas: int, ncon: int, t0: float, gamma_tol: float,
+            gamma_min, gamma_max, max_iter: int) -> HinfResult:
+    """Riccati design for the partitioned plant ``pl0`` (verified against ``Porig``)."""
     D22 = pl0.D22.copy()
     npl, Tu, Ty = _normalise(without_d22(pl0))
     npl = balanced(npl)
