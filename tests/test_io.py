@@ -140,6 +140,16 @@ def test_design_round_trip(tmp_path):
     back = cb.load(cb.save(res, tmp_path / "hinf.npz"))
     _same_arrays(res, back)
     assert back.gamma == res.gamma and back.controller.A.shape == res.controller.A.shape
+    # the whole design (problem with its plant and weights) and its evaluation with responses
+    ev = cb.evaluate_design(G, (prob, res), t_impulse=1.0, random_duration=1.0)
+    for obj, name in (((prob, res), "design.json"), (ev, "evaluation.npz")):
+        _same_arrays(obj, cb.load(cb.save(obj, tmp_path / name)))
+    # a loaded plant is a working one: the stored controller closes the loop to the same
+    # metrics (the same simulation on bit-identical matrices)
+    prob2, res2 = cb.load(tmp_path / "design.json")
+    ev2 = cb.evaluate_design(prob2.plant, res2.controller, t_impulse=1.0, random_duration=1.0,
+                             margins=False)
+    assert ev2.rms_ratio == pytest.approx(ev.rms_ratio, rel=1e-12)
 
 
 def test_bad_paths_and_files(tmp_path, statics):
