@@ -15,3 +15,21 @@ def test_readme_tour_runs(capsys):
     exec(compile(code, "README tour", "exec"), {})
     out = capsys.readouterr().out
     assert "in-plane" in out and "out-of-plane" in out
+
+
+def test_readme_commands_exist():
+    # every `casbeam <command> ...` the README mentions is a real subcommand and its options
+    # parse (docs that name a removed command or option would send users into an error)
+    if not README.is_file():
+        pytest.skip("README.md not found")
+    from casbeam import cli
+
+    sub = next(a for a in cli._parser()._actions if a.dest == "command")
+    cmds = re.findall(r"`casbeam ([a-z]+)([^`]*)`", README.read_text())
+    assert cmds, "the README shows no casbeam command"
+    for name, rest in cmds:
+        assert name in sub.choices, f"README mentions `casbeam {name}`, which does not exist"
+        options = re.findall(r"(--[a-z-]+)", rest)
+        known = {s for a in sub.choices[name]._actions for s in a.option_strings}
+        for opt in options:
+            assert opt in known, f"README: `casbeam {name} ... {opt}` is not an option"
