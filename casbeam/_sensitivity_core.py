@@ -475,13 +475,15 @@ def mode_shape_sensitivity(static, parameter: str, modes: Sequence[int] | int, *
     dK, dM = _fe_directions(static, model, parameter, fe_options, dense=True)
     K, M = model.K.tocsr(), model.M.tocsr()
     phi_all = np.asarray(modal.mode_shapes)
+    # the eigenvalue derivatives by the very same arithmetic as frequency_sensitivity
+    dlam_all, _ = _eigen_derivatives(modal, dK, dM, gap_rtol)
     n = K.shape[0]
     dphi = np.empty((n, idx.size))
     dlam = np.empty(idx.size)
     for col, i in enumerate(idx):
         phi = phi_all[:, i]
         li = lam[i]
-        dl = float(phi @ (dK @ phi) - li * (phi @ (dM @ phi)))
+        dl = float(dlam_all[i])
         rhs = -(dK @ phi - li * (dM @ phi)) + dl * (M @ phi)
         k = int(np.argmax(np.abs(phi)))
         A = (K - li * M).tolil()
