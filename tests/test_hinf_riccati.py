@@ -114,8 +114,10 @@ def test_rank_assumptions():
     a = [[-1.0]]
     # D12 = 0: no control penalty
     P = _plant(a, [[1.0, 0.0]], [[1.0]], [[1.0]], [[1.0]], [[0.0, 0.0]], [[0.0]], [[0.0, 1.0]])
-    with pytest.raises(AssumptionError, match="D12 does not have full column rank"):
+    with pytest.raises(AssumptionError, match="D12 does not have full column rank") as exc:
         hinfsyn(P, 1, 1)
+    # the message tells the user about both ways out
+    assert "regularize=" in str(exc.value) and "method='lmi'" in str(exc.value)
     # D21 = 0: noise-free measurement
     P = _plant(a, [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0]], [[0.0], [0.0]], [[0.0], [1.0]], [[0.0]])
     with pytest.raises(AssumptionError, match="D21 does not have full row rank"):
@@ -133,11 +135,17 @@ def test_stabilisability_and_detectability():
     C1 = np.array([[1.0, 1.0], [0.0, 0.0]])
     D11, D12, D21 = np.zeros((2, 2)), np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]])
     P = _plant(A, B1, [[0.0], [1.0]], C1, [[1.0, 1.0]], D11, D12, D21)
-    with pytest.raises(AssumptionError, match="not stabilisable"):
+    with pytest.raises(AssumptionError, match="not stabilisable: mode s = 1"):
         hinfsyn(P, 1, 1)
     P = _plant(A, B1, [[1.0], [1.0]], C1, [[0.0, 1.0]], D11, D12, D21)
-    with pytest.raises(AssumptionError, match="not detectable"):
+    with pytest.raises(AssumptionError, match="not detectable: mode s = 1"):
         hinfsyn(P, 1, 1)
+    # the PBH test comes first, so a plant that is also singular (D21 = 0) still gets the
+    # message that matters, with or without regularisation
+    P = _plant(A, B1, [[0.0], [1.0]], C1, [[1.0, 1.0]], D11, D12, np.zeros((1, 2)))
+    for reg in (None, 1e-3, "auto"):
+        with pytest.raises(AssumptionError, match="not stabilisable: mode s = 1"):
+            hinfsyn(P, 1, 1, regularize=reg)
 
 
 def test_imaginary_axis_conditions():
@@ -218,3 +226,127 @@ def test_margin_guided_search_matches_plain_bisection(seed):
     # ... and the margin-guided search needs fewer tests than bisection from a decade
     # bracket (~22), counting its bracketing tests
     assert r.diagnostics["gamma_iterations"] < steps
+
+
+# ---------------------------------------------------------------- scaling and regularisation
+
+
+def test_badly_scaled_plant_same_optimum():
+    # a 10^+-6 diagonal state similarity leaves the problem unchanged; before the norm fix it
+    # gave false SynthesisErrors and results 10 % above the optimum
+    rng = np.random.default_rng(21)
+    for seed in range(4):
+        P = random_plant(seed, n=5)
+        T = np.diag(10.0 ** rng.uniform(-6, 6, 5))
+        Ti = np.linalg.inv(T)
+        Ps = LTISystem(Ti @ P.A @ T, Ti @ P.B, P.C @ T, P.D)
+        r, rs = hinfsyn(P, 1, 1), hinfsyn(Ps, 1, 1)
+        check_certificate(rs, Ps, 1, 1)
+        # both searches stop within gamma_tol = 1e-6 above the same optimum; the back-off
+        # may add up to 10^0.5 gamma_tol: 1e-5
+        assert rs.gamma == pytest.approx(r.gamma, rel=1e-5)
+
+
+def test_regularize_analytic_singular_optimum():
+    # x' = w + u, z = [x; u], y = x (D21 = 0: the state is measured without noise).  With
+    # u = -k x the loop is [1; -k] / (s + k), norm sqrt(1 + k^2) / k at w = 0: the infimum
+    # over controllers is 1, approached as k -> inf and never attained.
+    P = ([[0.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    with pytest.raises(AssumptionError, match="D21 does not have full row rank"):
+        hinfsyn(P, 1, 1)
+    r = hinfsyn(P, 1, 1, regularize="auto")
+    check_certificate(r, P, 1, 1)
+    assert r.closed_loop_norm == r.gamma            # gamma IS the verified norm
+    # above the infimum, and close to it: the ladder reaches eps ~ 1e-4..1e-9, gains ~ 1/eps
+    assert 1.0 < r.gamma <= 1.0 + 1e-4
+    # a fixed eps gives a controller verified on the original plant, never below the infimum
+    r1 = hinfsyn(P, 1, 1, regularize=0.1)
+    check_certificate(r1, P, 1, 1)
+    assert r1.diagnostics["regularize"] == 0.1
+    assert 1.0 < r1.gamma <= r1.diagnostics["gamma_regularized"] * (1 + 1e-6)
+    assert r.gamma <= r1.gamma
+    # a regular plant with "auto" is designed directly (same answer as without)
+    ex = scalar_output_feedback(1.0)
+    assert hinfsyn(ex.plant, 1, 1, regularize="auto").gamma == hinfsyn(ex.plant, 1, 1).gamma
+    for bad in (0.0, -1.0, "yes", True):
+        with pytest.raises((ValueError, TypeError), match="regularize"):
+            hinfsyn(P, 1, 1, regularize=bad)
+
+
+# COMPleib (tests/data/compleib, README there): a tiny private loader and an independent
+# closed loop + norm (tests/_hinf_reference.py), so nothing here trusts casbeam's lft/hinfnorm
+
+_COMPLEIB = __import__("pathlib").Path(__file__).resolve().parent / "data" / "compleib"
+
+
+def _compleib(name):
+    import scipy.io as sio
+    d = sio.loadmat(_COMPLEIB / f"{name}.mat")
+    nx, nw, nu, nz, ny = (int(np.squeeze(d[k])) for k in ("nx", "nw", "nu", "nz", "ny"))
+
+    def get(key, r, c):
+        M = np.asarray(d.get(key, np.zeros((r, c))), float)
+        return np.zeros((r, c)) if M.size == 0 else M.reshape(r, c)
+
+    A, B1, B2 = get("A", nx, nx), get("B1", nx, nw), get("B", nx, nu)
+    C1, C2 = get("C1", nz, nx), get("C", ny, nx)
+    D = np.block([[get("D11", nz, nw), get("D12", nz, nu)], [get("D21", ny, nw), np.zeros((ny, nu))]])
+    return (A, np.hstack([B1, B2]), np.vstack([C1, C2]), D), ny, nu
+
+
+def _independent_closed_loop(P, K, ny, nu):
+    """F_l(P, K) for D22 = 0 written out: u = Ck xk + Dk y, y = C2 x + D21 w."""
+    A, B, C, D = P
+    m1, p1 = B.shape[1] - nu, C.shape[0] - ny
+    B1, B2, C1, C2 = B[:, :m1], B[:, m1:], C[:p1], C[p1:]
+    D11, D12, D21 = D[:p1, :m1], D[:p1, m1:], D[p1:, :m1]
+    Ak, Bk, Ck, Dk = K.A, K.B, K.C, K.D
+    Acl = np.block([[A + B2 @ Dk @ C2, B2 @ Ck], [Bk @ C2, Ak]])
+    Bcl = np.vstack([B1 + B2 @ Dk @ D21, Bk @ D21])
+    Ccl = np.hstack([C1 + D12 @ Dk @ C2, D12 @ Ck])
+    return Acl, Bcl, Ccl, D11 + D12 @ Dk @ D21
+
+
+# name: (why it is in the subset, an upper bound the design must reach).  The bounds are
+# the best verified loops the issue reports for other methods (NN11: regularised Riccati
+# 0.0195; AC5: 657; AC1: 9.5e-7) or, where it reports none, this design's own verified value
+# (measured 2026-12-15, all methods) times 1 + 1e-3, so a regression by more than the
+# issue's 1e-3 fails.
+_SINGULAR = {
+    "AC1": ("integrator unseen by z: state regularisation", 9.5e-7),
+    "AC5": ("D21 = 0, closed loop cond ~1e21", 657.0 * (1 + 1e-3)),
+    "NN11": ("rank-deficient D12", 0.0195),
+    "HE2": ("D21 = 0", 2.41815 * (1 + 1e-3)),
+    "TF2": ("imaginary-axis zero of [A, B1; C2, D21]: state regularisation", 5200.0 * (1 + 1e-3)),
+    "ROC2": ("both D12, D21 singular, axis modes", 0.0410357 * (1 + 1e-3)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_SINGULAR))
+def test_compleib_singular_regularized(name):
+    from _hinf_reference import Reference
+    P, ny, nu = _compleib(name)
+    with pytest.raises(AssumptionError, match="singular"):
+        hinfsyn(P, ny, nu)
+    r = hinfsyn(P, ny, nu, regularize="auto")
+    A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
+    assert np.max(np.linalg.eigvals(A).real) < 0.0          # stabilising on the original plant
+    ref, _ = Reference(A, B, C, D).norm()
+    # the claim is the closed loop's norm (the issue's 1e-4 target; measured <= 6e-6, the
+    # worst being AC5, whose closed loop is so ill-conditioned that two double-precision
+    # evaluations of the gain differ by that much)
+    assert r.gamma == pytest.approx(ref, rel=1e-4), _SINGULAR[name][0]
+    assert r.gamma <= _SINGULAR[name][1], _SINGULAR[name][0]
+
+
+def test_compleib_regular_and_scaled():
+    from _hinf_reference import Reference
+    P, ny, nu = _compleib("AC4")                 # regular: D12, D21 full rank
+    r = hinfsyn(P, ny, nu)
+    T = np.diag(10.0 ** np.array([-6.0, 3.0, 6.0, -2.0]))
+    Ti = np.linalg.inv(T)
+    Ps = (Ti @ P[0] @ T, Ti @ P[1], P[2] @ T, P[3])
+    rs = hinfsyn(Ps, ny, nu)
+    assert rs.gamma == pytest.approx(r.gamma, rel=1e-5)     # gamma_tol 1e-6 + back-off
+    ref, _ = Reference(*_independent_closed_loop(Ps, rs.controller, ny, nu)).norm()
+    assert rs.gamma == pytest.approx(ref, rel=1e-6)         # measured 3e-9
