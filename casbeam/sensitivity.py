@@ -26,12 +26,13 @@ Such clusters are listed in :attr:`FrequencySensitivity.degenerate_groups`.
 Parameter studies (:func:`parameter_study`, :func:`tension_sweep`,
 :func:`parameter_map`) and inverse problems (:func:`calibrate`,
 :func:`calibrate_paper`, :func:`identify_tension`, :func:`tension_for_tip`) build on
-this; their implementation lives in ``casbeam._studies`` and ``casbeam._calibration``,
-and the sensitivities themselves in ``casbeam._sensitivity_core`` (which both build on, so
-this public module imports the three without an import cycle).
+this; their implementation lives in ``casbeam._studies`` (+ ``_study_plots``) and
+``casbeam._calibration`` (+ ``_tension``), and the sensitivities themselves in
+``casbeam._sensitivity_core`` (which they build on, so this public module imports them all
+without an import cycle).
 """
 
-from . import _calibration, _studies
+from . import _calibration, _studies, _study_plots, _tension
 from ._sensitivity_core import (  # noqa: F401  (private helpers kept importable here)
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
@@ -56,7 +57,7 @@ __all__ = [
     "mode_shape_sensitivity",
 ]
 
-for _mod in (_studies, _calibration):
+for _mod in (_studies, _study_plots, _calibration, _tension):
     for _name in _mod.__all__:
         globals()[_name] = getattr(_mod, _name)
     __all__ += list(_mod.__all__)

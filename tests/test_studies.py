@@ -184,7 +184,7 @@ def test_no_import_cycle_between_sensitivity_and_studies():
         tree = ast.parse((root / name).read_text())
         return {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
 
-    for name in ("_studies.py", "_calibration.py"):
+    for name in ("_studies.py", "_study_plots.py", "_calibration.py", "_tension.py"):
         assert "sensitivity" not in imported(name)
     assert not {"_studies", "_calibration", "sensitivity"} & imported("_sensitivity_core.py")
 
