@@ -81,6 +81,8 @@ _SCHEMA = {
 _CONTROL_KEYS = {"perf_dc": "wp_dc", "perf_crossover": "wp_crossover", "control_hf": "wu_hf",
                  "control_crossover": "wu_crossover", "noise": "noise_gain",
                  "time_constant": "actuator_time_constant"}
+#: DesignWeights fields a case file cannot set (their defaults are used)
+_FIXED_WEIGHTS = {"perf_hf", "control_dc", "disturbance", "static_penalty", "static_corner"}
 
 
 @dataclass(frozen=True)
@@ -344,9 +346,27 @@ def _check_control(path, ctl):
 
 def _control_message(text: str) -> str:
     """Say the case file's key (``wp_dc``) where a lower stage named its own (``perf_dc``)."""
-    for internal, key in _CONTROL_KEYS.items():
-        text = text.replace(internal, f"[control] {key}")
-    return text
+    import re
+
+    def sub(m):
+        name = m.group(0)
+        if name in _CONTROL_KEYS:
+            return f"[control] {_CONTROL_KEYS[name]}"
+        return f"{name} (a DesignWeights default, not a case key)"
+
+    names = sorted(set(_CONTROL_KEYS) | _FIXED_WEIGHTS, key=len, reverse=True)
+    pattern = r"\b(" + "|".join(map(re.escape, names)) + r")\b"
+    # each name once with its explanation; repeated mentions keep the short form
+    seen = set()
+
+    def once(m):
+        name = m.group(0)
+        if name in seen:
+            return f"[control] {_CONTROL_KEYS[name]}" if name in _CONTROL_KEYS else name
+        seen.add(name)
+        return sub(m)
+
+    return re.sub(pattern, once, text)
 
 
 # --------------------------------------------------------------------- output helpers

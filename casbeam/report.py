@@ -397,7 +397,7 @@ def design_case(case, *, method: str = "riccati", out=None) -> dict:
     ev = casbeam.evaluate_design(plant, (prob, syn))
     if given:
         source = f"from the case file ([control] {', '.join(given)}"
-        source += "; the others: casbeam's defaults)" if len(given) < 5 else ")"
+        source += "; the others: DesignWeights() defaults)" if len(given) < 5 else ")"
     else:
         # design_controller derives them from the rod's own modes; its text says from what
         source = f"no weights in [control]: {prob.weights_source}"

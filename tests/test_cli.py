@@ -143,10 +143,14 @@ def test_directory_and_missing_file_and_bad_output_paths(tmp_path):
                     "START:STOP:N")
 
 
-def test_control_errors_name_the_case_keys(tmp_path):
-    case = _case(tmp_path, extra="[control]\nwp_dc = -100.0\n")
-    line = _one_line_error(_cli("design", case), "[control] wp_dc")
-    assert "perf_dc" not in line
+@pytest.mark.parametrize("extra, key", [
+    ("wp_dc = -100.0", "[control] wp_dc"),        # rejected when the case is read
+    ("wu_hf = 0.01", "[control] wu_hf"),          # rejected by DesignWeights (not high-pass)
+])
+def test_control_errors_name_the_case_keys(tmp_path, extra, key):
+    case = _case(tmp_path, extra=f"[control]\n{extra}\n")
+    line = _one_line_error(_cli("design", case), key)
+    assert "perf_dc" not in line and "control_hf" not in line, line
 
 
 def test_unit_warnings_say_did_you_mean(tmp_path):
