@@ -367,9 +367,11 @@ def design_case(case, *, method: str = "riccati", out=None) -> dict:
     >>> from casbeam.cli import load_case
     >>> from casbeam.report import design_case
     >>> case = load_case(resources.files("casbeam").joinpath("cases", "paper_config2.toml"))
-    >>> d = design_case(case)                                   # doctest: +SKIP
-    >>> d["stable"], d["weights"]                               # doctest: +SKIP
+    >>> d = design_case(case)
+    >>> d["stable"], d["weights"]
     (True, 'from the case file ([control] wp_dc, wp_crossover, wu_hf, wu_crossover, noise_gain)')
+    >>> bool(d["settling_time_closed_s"] < d["settling_time_open_s"])           # [s]
+    True
     """
     import casbeam
 
