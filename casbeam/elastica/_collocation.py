@@ -147,10 +147,14 @@ class Collocation:
             self._beam = beam
         self.quad_weight = np.repeat(self.h, d) * np.tile(self.b, N)   # L2 mass (diagonal)
         self._precompute(beam)
+        self.coll_psi = 4 * self._coll_points() + 2
+        self._diag = np.diag_indices(N * d)
+        self._geo_key = self._geo = None
         w = ca.SX.sym("w", self.n)
         p = ca.SX.sym("p", _NP)
         g = self._residual(w, p)
         self.g = ca.Function("g", [w, p], [g])
+        self.res_norm = ca.Function("res_norm", [w, p], [ca.norm_inf(g)])
         Jw, Jp = ca.jacobian(g, w), ca.jacobian(g, p)
         self.jac = ca.Function("elastica_jac", [w, p], [Jw, Jp])
         opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
@@ -219,7 +223,9 @@ class Collocation:
                     else:
                         row, scale = self._rows_cont[kk, c], 1.0
                     G[kk, :, c, row] += self.Pq[:, i] * scale
-        self.G_adj = sp.csr_matrix(G.reshape(N * m * 4, self.n))
+        G = G.reshape(N * m * 4, self.n)
+        # dense while small (a dense product beats sparse dispatch for the paper's 256 x 196)
+        self.G_adj = G if G.size <= 400_000 else sp.csr_matrix(G)
         self.w_defect = (self.h[:, None, None] * self.wq[None, :, None]
                          * np.ones((1, 1, 4))).ravel()
         # energy: psi at the collocation points; interval starts follow from continuity
@@ -320,18 +326,54 @@ class Collocation:
         return wline * ca.DM(self._aint_L - aint)
 
     # -- a posteriori estimate and energy Hessian (NumPy) --------------------------------------
+    def _geometry(self, p):
+        """Profile-dependent arrays for (L, d_root, d_tip), cached (one rod at a time):
+        E I / E I_root and the span integral A_int(L) - A_int(u) [m^3] at the quadrature
+        and collocation points, and the bending part of the reduced energy Hessian."""
+        key = (float(p[_LEN]), float(p[_IDX["d_root"]]), float(p[_IDX["d_tip"]]))
+        if self._geo_key == key:
+            return self._geo
+        L, d0, d1 = key
+        out = {}
+        for which, u in (("q", self.uq), ("c", self.u_coll)):
+            if self.linear:
+                dd = d1 - d0
+                ratio = ((d0 + dd * u) / d0) ** 4
+                span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
+                                        + dd**2 * (1 - u**3) / 3)
+            else:
+                ratio = self._ratio_q if which == "q" else self._ratio_c
+                span = self._aint_L - (self._aint_q if which == "q" else self._aint_c)
+            out[which] = (ratio, span)
+        sqw = np.sqrt(self.quad_weight)
+        A = self.A_energy / sqw[None, :]                  # reduced: H -> D^-1/2 H D^-1/2
+        out["bending"] = A.T @ ((self.quad_weight * out["c"][0])[:, None] * A)
+        out["sqw"] = sqw
+        self._geo_key, self._geo = key, out
+        return out
+
+    def span_at(self, beam, p, s):
+        """A_int(L) - A_int(s) [m^3] at arc lengths s [m] (cached per rod and s)."""
+        geo = self._geometry(p)
+        key = s.tobytes()
+        span = geo.get(key)
+        if span is None:
+            if self.linear:
+                L, d0, d1 = self._geo_key
+                u, dd = s / L, d1 - d0
+                span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
+                                        + dd**2 * (1 - u**3) / 3)
+            else:
+                span = beam.area_integral(beam.length) - np.asarray(beam.area_integral(s), float)
+            if len(geo) < 64:
+                geo[key] = span
+        return span
+
     def _ratio_span(self, p, u, which):
         """E I / E I_root and the weight beyond u / (E I_root / L^2) at numeric points u."""
-        L, EI0, M0, F0 = (float(v) for v in self._scales(p))
+        F0 = float(self._scales(p)[3])
         wline = p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]]
-        if self.linear:
-            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
-            dd = d1 - d0
-            ratio = ((d0 + dd * u) / d0) ** 4
-            span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2) + dd**2 * (1 - u**3) / 3)
-        else:
-            ratio = self._ratio_q if which == "q" else self._ratio_c
-            span = self._aint_L - (self._aint_q if which == "q" else self._aint_c)
+        ratio, span = self._geometry(p)[which]
         return ratio, wline * span / F0
 
     def _tip_force_hat(self, w, p):
@@ -349,7 +391,7 @@ class Collocation:
 
     def adjoint(self, w, p):
         """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
-        return np.asarray(self.adjoint_fn(w, p))
+        return self.adjoint_fn(w, p).full()
 
     def estimate(self, w, p, lam):
         """Adjoint-weighted defect per interval (2, N) and the largest in-interval defect.
@@ -378,33 +420,35 @@ class Collocation:
         return contrib, float(np.sqrt(np.max(local[..., 0]**2 + local[..., 1]**2)))
 
     def energy_hessian(self, w, p):
-        """Hessian of the total potential / (E I_root / L) by psi at the collocation points.
+        """Reduced Hessian of the total potential / (E I_root / L) by psi at the collocation
+        points, ``D^-1/2 H D^-1/2`` with D the quadrature weights (the L2 metric of the
+        angle, so its eigenvalues do not depend on the mesh).
 
         Bending energy, the self weight (as ``int W(s) sin psi ds`` with W the weight beyond
         s), the tip mass and fixed tip force, the tip moment and the cable potential
         ``P |r_tip - anchor|``; the integrals use the collocation quadrature (so the tip
         position is exactly the solver's).
         """
-        idx = 4 * self._coll_points() + 2
-        psi = w[idx]
-        wgt = self.quad_weight
-        ratio, wspan = self._ratio_span(p, self.u_coll, "c")
-        A = self.A_energy
-        H = A.T @ ((wgt * ratio)[:, None] * A)
+        psi = w[self.coll_psi]
+        geo = self._geometry(p)
+        _, wspan = self._ratio_span(p, None, "c")
         c, sn = np.cos(psi), np.sin(psi)
-        fx, fy, e, dist = self._tip_force_hat(w, p)
-        lam, L, F0 = p[_LAM], p[_LEN], float(self._scales(p)[3])
+        lam, F0 = p[_LAM], float(self._scales(p)[3])
         fxd = lam * p[_IDX["tip_force_x"]] / F0
         fyd = lam * (p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]) / F0
-        # d2 r / dpsi_i^2 = -wgt_i (cos, sin); minus the dead-load work, plus self weight
-        diag = -wgt * wspan * sn + wgt * (fxd * c + fyd * sn)
+        # d2 r / dpsi_i^2 = -wgt_i (cos, sin): minus the dead-load work, plus self weight
+        # (the reduced form divides the diagonal by the weights)
+        diag = fxd * c + (fyd - wspan) * sn
+        H = geo["bending"].copy()
         if self.has_cable:
+            _, _, e, dist = self._tip_force_hat(w, p)
             T = lam * p[_IDX["tension"]] / F0
-            R = np.vstack([-wgt * sn, wgt * c])                       # dr/dpsi (2, nc)
-            away = -e                                                 # unit vector anchor->tip
-            H = H + T * (R.T @ ((np.eye(2) - np.outer(away, away)) / dist) @ R)
-            diag = diag + T * (-wgt * (away[0] * c + away[1] * sn))
-        H[np.diag_indices_from(H)] += diag
+            sqw = geo["sqw"]
+            R = np.vstack([-sqw * sn, sqw * c])                      # reduced dr/dpsi
+            # e points from the tip to the anchor; the potential's gradient uses -e
+            H += T * (R.T @ ((np.eye(2) - np.outer(e, e)) / dist) @ R)
+            diag = diag + T * (e[0] * c + e[1] * sn)
+        H[self._diag] += diag
         return H
 
     # -- numerics ------------------------------------------------------------------------------
@@ -420,8 +464,8 @@ class Collocation:
         return X.ravel()
 
     def residual_norm(self, w, p):
-        r = np.asarray(self.g(w, p)).ravel()
-        return float(np.max(np.abs(r))) if np.all(np.isfinite(r)) else np.inf
+        res = float(self.res_norm(w, p))      # NaN anywhere gives NaN
+        return res if np.isfinite(res) else np.inf
 
     def jacobians(self, w, p):
         Jw, Jp = self.jac(w, p)
@@ -430,15 +474,19 @@ class Collocation:
     def newton(self, w0, p, short=False):
         """One root-finder call; returns (w, converged, iterations, residual)."""
         rf = self.rf_short if short else self.rf
-        w = np.asarray(rf(w0, p)).ravel()
+        # NumPy -> DM conversion costs more than a small CasADi call: convert once
+        pd = ca.DM(p)
+        wd = rf(ca.DM(w0), pd)
         its = int(rf.stats().get("iter_count", -1))
         # the residual is checked here: a failed Newton can report a stale success flag
-        res = self.residual_norm(w, p)
+        res = self.residual_norm(wd, pd)
+        w = np.array(wd.nonzeros())
+        self.last_dm = (w, wd, pd)       # later CasADi calls at this solution reuse them
         ok = res <= self.tol and bool(np.all(np.isfinite(w)))
         return w, ok, its, res
 
     def tangent(self, w, p, dp):
-        return np.asarray(self.tangent_fn(w, p, dp)).ravel()
+        return np.array(self.tangent_fn(w, p, dp).nonzeros())
 
     def interpolation(self, u):
         """Sparse matrix E (len(u), n_points) such that X(u) = E @ X_points."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf as _potrf
 
 from ._model import area_integral_and_gradient, state, tip_force_jacobian
 from ._results import _IDX, _LAM, _LEN, _NP, ElasticaSensitivity, ElasticaState
@@ -19,7 +20,11 @@ class CollocationImpl:
         self._adjoint = adjoint
         self._adjoint_fresh = adjoint is None
         self._hess = None
+        self._tipf = self._tipj = None
         self._dw = {}
+        dm = getattr(prob, "last_dm", None)
+        # the DM copies of w and p made by the Newton call, if they belong to this solution
+        self._dm = dm[1:] if dm is not None and dm[0] is w else None
 
     def __getstate__(self):
         return {"prob": self.prob, "w": self.w, "p": self.p, "post": self._post,
@@ -42,12 +47,17 @@ class CollocationImpl:
 
     def _fields(self, beam, s, E):
         X = self.Xp if E is None else E @ self.Xp
-        f, _, _ = tip_force_jacobian(self.Xp[-1, :2], self.p, self.prob.has_cable)
-        aint, _ = area_integral_and_gradient(beam, self.p, s, self.prob.linear)
-        aint_L, _ = area_integral_and_gradient(beam, self.p, np.array([beam.length]),
-                                               self.prob.linear)
-        fy = f[1] - self.p[_LAM] * self.p[_IDX["rho"]] * self.p[_IDX["gravity"]] * (aint_L[0] - aint)
-        return state(s, X.T, np.full_like(s, f[0]), fy)
+        p = self.p
+        fx = p[_IDX["tip_force_x"]]
+        fyL = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
+        if self.prob.has_cable:
+            vx, vy = p[_IDX["anchor_x"]] - self.Xp[-1, 0], p[_IDX["anchor_y"]] - self.Xp[-1, 1]
+            dist = np.hypot(vx, vy)
+            fx, fyL = fx + p[_IDX["tension"]] * vx / dist, fyL + p[_IDX["tension"]] * vy / dist
+        lam = p[_LAM]
+        span = self.prob.span_at(beam, p, s)
+        fy = lam * fyL - lam * p[_IDX["rho"]] * p[_IDX["gravity"]] * span
+        return state(s, X.T, np.full_like(s, lam * fx), fy)
 
     # -- derivatives ---------------------------------------------------------------------------
     def dw(self, j):
@@ -55,7 +65,8 @@ class CollocationImpl:
         if j not in self._dw:
             dp = np.zeros(_NP)
             dp[j] = 1.0
-            dwh = self.prob.tangent(self.w, self.p, dp).reshape(-1, 4)
+            wd, pd = self._dm if self._dm is not None else (self.w, self.p)
+            dwh = self.prob.tangent(wd, pd, dp).reshape(-1, 4)
             dX = dwh * self.scale
             # the moment unit E I_root / L depends on E and d_root
             if j == _IDX["E"]:
@@ -74,38 +85,55 @@ class CollocationImpl:
 
     def evaluate_derivative(self, sol, s, parameter):
         """d(fields)/d(parameter) at arc lengths s: one linear solve, analytic loads."""
-        prob = self.prob
+        prob, p = self.prob, self.p
         j = _IDX[parameter]
         dX_pts = self.dw(j)
         E = prob.interpolation_cached(s / prob_L(self))
         X, dX = (self.Xp, dX_pts) if E is None else (E @ self.Xp, E @ dX_pts)
-        rL, drL = self.Xp[-1, :2], dX_pts[-1, :2]
-        f, df_dr, df_dp = tip_force_jacobian(rL, self.p, prob.has_cable)
-        aint, daint = area_integral_and_gradient(sol.beam, self.p, s, prob.linear)
-        aint_L, daint_L = area_integral_and_gradient(sol.beam, self.p,
-                                                     np.array([sol.beam.length]), prob.linear)
-        lam, rho, g = self.p[_LAM], self.p[_IDX["rho"]], self.p[_IDX["gravity"]]
-        span = aint_L[0] - aint
-        fx = np.full_like(s, f[0])
-        fy = f[1] - lam * rho * g * span
-        dW = lam * rho * g * (daint_L[j][0] - daint[j]) if j in daint else np.zeros_like(s)
+        dfx0, dfy0 = self._tip_force_derivative(j, dX_pts[-1, :2])
+        lam, rho, g = p[_LAM], p[_IDX["rho"]], p[_IDX["gravity"]]
+        span = prob.span_at(sol.beam, p, s)
+        fx0, fyL = self._tip_force()
+        fy = fyL - lam * rho * g * span
+        # the weight beyond s depends on rho, g and (linear taper) the diameters
         if parameter == "rho":
-            dW = dW + lam * g * span
+            dfy = dfy0 - lam * g * span
         elif parameter == "gravity":
-            dW = dW + lam * rho * span
-        dfy = df_dr[1] @ drL + df_dp[1, j] - dW
-        dfx = np.full_like(s, df_dr[0] @ drL + df_dp[0, j])
+            dfy = dfy0 - lam * rho * span
+        elif parameter in ("d_root", "d_tip") and prob.linear:
+            _, daint = area_integral_and_gradient(sol.beam, p, s, True)
+            _, daint_L = area_integral_and_gradient(sol.beam, p, np.array([sol.beam.length]), True)
+            dfy = dfy0 - lam * rho * g * (daint_L[j][0] - daint[j])
+        else:
+            dfy = np.full_like(s, dfy0)
         psi, dpsi = X[:, 2], dX[:, 2]
         c, sn = np.cos(psi), np.sin(psi)
-        d_axial = dfx * c + dfy * sn + (-fx * sn + fy * c) * dpsi
-        d_shear = -dfx * sn + dfy * c - (fx * c + fy * sn) * dpsi
+        dfx = np.full_like(s, dfx0)
+        d_axial = dfx0 * c + dfy * sn + (fy * c - fx0 * sn) * dpsi
+        d_shear = dfy * c - dfx0 * sn - (fx0 * c + fy * sn) * dpsi
         return ElasticaState(s, dX[:, 0], dX[:, 1], dpsi, dX[:, 3], dfx, dfy, d_axial, d_shear)
+
+    def _tip_force(self):
+        """Tip force (fx, fy(L)) [N] times the load factor."""
+        if self._tipf is None:
+            f, _, _ = tip_force_jacobian(self.Xp[-1, :2], self.p, self.prob.has_cable)
+            self._tipf = (float(f[0]), float(f[1]))
+        return self._tipf
+
+    def _tip_force_derivative(self, j, drL):
+        """d(fx, fy(L))/dp_j including the tip's own motion drL (dw/dp_j at the tip)."""
+        if self._tipj is None:
+            self._tipj = tip_force_jacobian(self.Xp[-1, :2], self.p, self.prob.has_cable)[1:]
+        df_dr, df_dp = self._tipj
+        return (df_dr[0, 0] * drL[0] + df_dr[0, 1] * drL[1] + df_dp[0, j],
+                df_dr[1, 0] * drL[0] + df_dr[1, 1] * drL[1] + df_dp[1, j])
 
     # -- estimate and stability ------------------------------------------------------------------
     def adjoint(self):
         """Tip adjoint at this solution (computed on first use)."""
         if self._adjoint is None:
-            self._adjoint = self.prob.adjoint(self.w, self.p)
+            wd, pd = self._dm if self._dm is not None else (self.w, self.p)
+            self._adjoint = self.prob.adjoint(wd, pd)
             self._adjoint_fresh = True
         return self._adjoint
 
@@ -128,18 +156,13 @@ class CollocationImpl:
     def reduced_hessian(self):
         """Energy Hessian in the L2 metric of the angle (mesh-independent eigenvalues)."""
         if self._hess is None:
-            H = self.prob.energy_hessian(self.w, self.p)
-            r = 1.0 / np.sqrt(self.prob.quad_weight)
-            self._hess = H * r[:, None] * r[None, :]
+            self._hess = self.prob.energy_hessian(self.w, self.p)
         return self._hess
 
     def is_stable(self):
         """Positive definiteness of the energy Hessian (a Cholesky attempt, cheap)."""
-        try:
-            np.linalg.cholesky(self.reduced_hessian())
-            return True
-        except np.linalg.LinAlgError:
-            return False
+        _, info = _potrf(self.reduced_hessian(), lower=1, clean=0)
+        return info == 0
 
     def stability_margin(self):
         return float(np.linalg.eigvalsh(self.reduced_hessian())[0])

@@ -35,10 +35,14 @@ def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
     if cable is not None and not isinstance(cable, Cable):
         raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
     tip_mass = _v.real_scalar("tip_mass", tip_mass, low=0.0, high=1e9)
-    tf = _v.finite_array("tip_force", tip_force, shape=(2,))
-    if np.max(np.abs(tf)) > 1e12:
-        raise ValueError(f"tip_force = {tuple(tf)} is out of range (allowed: |component| "
-                         "<= 1e12 N)")
+    if isinstance(tip_force, tuple) and len(tip_force) == 2 and \
+            all(type(v) is float and abs(v) <= 1e12 for v in tip_force):
+        tf = tip_force                     # the common case, checked without NumPy
+    else:
+        tf = _v.finite_array("tip_force", tip_force, shape=(2,))
+        if np.max(np.abs(tf)) > 1e12:
+            raise ValueError(f"tip_force = {tuple(tf)} is out of range (allowed: |component| "
+                             "<= 1e12 N)")
     tip_moment = _v.real_scalar("tip_moment", tip_moment, low=-1e12, high=1e12)
     gravity = _v.real_scalar("gravity", gravity, low=0.0, high=1e4)
     if cable is not None:
@@ -66,7 +70,21 @@ def _bool_option(o, name):
     return bool(o[name])
 
 
+_VALIDATED: dict = {}
+
+
 def collocation_options(options, length):
+    if not options:       # the warm-start hot path: defaults validated once per length
+        o = _VALIDATED.get(length)
+        if o is None:
+            o = _VALIDATED[length] = _collocation_options({}, length)
+            if len(_VALIDATED) > 256:
+                _VALIDATED.clear()
+        return dict(o)
+    return _collocation_options(options, length)
+
+
+def _collocation_options(options, length):
     unknown = sorted(set(options) - set(_DEFAULTS))
     if unknown:
         raise TypeError(f"solve_elastica() got an unexpected keyword argument {unknown[0]!r} "
