@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from ._display import SummaryMixin
 from ._validate import finite_array, nonnegative
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "sigma",
     "similarity_transform",
     "static_gain",
+    "zeros",
 ]
 
 
@@ -51,8 +53,8 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True, eq=False)
-class LTISystem:
+@dataclass(frozen=True, eq=False, repr=False)
+class LTISystem(SummaryMixin):
     """Continuous-time state-space system ``x' = A x + B u, y = C x + D u``.
 
     Parameters
@@ -61,6 +63,10 @@ class LTISystem:
         Real finite matrices of shapes (n, n), (n, m), (p, n), (p, m).  ``n = 0`` (a static gain)
         is allowed; pass ``A = np.zeros((0, 0))``, ``B = np.zeros((0, m))``, ``C = np.zeros((p, 0))``
         or use :func:`static_gain`.  The arrays are copied and made read-only.
+    input_names, output_names, state_names : sequence of str, optional
+        Signal names (m, p and n of them), kept by :meth:`to_control` / :func:`from_control`
+        and by the state-preserving operations (:func:`similarity_transform`,
+        :func:`balance` keep the input and output names).  Stored as tuples.
 
     Examples
     --------
@@ -68,12 +74,17 @@ class LTISystem:
     >>> g = LTISystem([[-1.0]], [[1.0]], [[2.0]], [[0.0]])   # 2/(s+1)
     >>> float(dcgain(g)[0, 0])
     2.0
+    >>> LTISystem([[-1.0]], [[1.0]], [[2.0]], [[0.0]], input_names=["force"])
+    LTISystem(nstates=1, ninputs=1, noutputs=1, inputs=[force])
     """
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
+    input_names: tuple | None = None
+    output_names: tuple | None = None
+    state_names: tuple | None = None
 
     def __post_init__(self) -> None:
         A = finite_array("A", self.A)
@@ -100,6 +111,8 @@ class LTISystem:
             raise ValueError(f"C must have shape (p, n) = ({p}, {n}) to match A and D, got {C.shape}")
         for name, val in (("A", A), ("B", B), ("C", C), ("D", D)):
             object.__setattr__(self, name, _readonly(val))
+        for field_, size in (("input_names", m), ("output_names", p), ("state_names", n)):
+            object.__setattr__(self, field_, _names(field_, getattr(self, field_), size))
 
     @property
     def nstates(self) -> int:
@@ -126,21 +139,58 @@ class LTISystem:
         return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
 
     def to_control(self):
-        """Return a python-control ``StateSpace`` (continuous time).
+        """Return a python-control ``StateSpace`` (continuous time) with the signal names.
 
         Raises
         ------
         ImportError
             If python-control is not installed (``pip install control``).
+
+        Examples
+        --------
+        >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], input_names=["u"],
+        ...               output_names=["tip"], state_names=["q"])
+        >>> g.to_control().output_labels
+        ['tip']
         """
         try:
             import control
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("LTISystem.to_control() needs python-control: pip install control") from exc
-        return control.ss(self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy())
+        names = {key: list(val) for key, val in (("inputs", self.input_names),
+                                                  ("outputs", self.output_names),
+                                                  ("states", self.state_names)) if val}
+        return control.ss(self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy(), **names)
 
-    def __repr__(self) -> str:
-        return f"LTISystem(nstates={self.nstates}, ninputs={self.ninputs}, noutputs={self.noutputs})"
+    def __reduce__(self):
+        # rebuild through __init__ so that the unpickled arrays are read-only copies again
+        return (type(self), (self.A, self.B, self.C, self.D, self.input_names,
+                             self.output_names, self.state_names))
+
+    def _summary(self) -> list:
+        rows = [("nstates", self.nstates), ("ninputs", self.ninputs),
+                ("noutputs", self.noutputs)]
+        if self.input_names:
+            rows.append(("inputs", self.input_names))
+        if self.output_names:
+            rows.append(("outputs", self.output_names))
+        return rows
+
+
+def _names(field_: str, value, size: int):
+    """Validated signal names: None or a tuple of ``size`` strings."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        value = (value,)
+    try:
+        names = tuple(value)
+    except TypeError:
+        raise TypeError(f"{field_} must be a sequence of str or None, got "
+                        f"{type(value).__name__}") from None
+    if len(names) != size or not all(isinstance(x, str) for x in names):
+        raise ValueError(f"{field_} must be {size} strings (one per signal), got {names!r}")
+    return names
 
 
 def static_gain(D) -> LTISystem:
@@ -164,11 +214,16 @@ def static_gain(D) -> LTISystem:
 def from_control(sys) -> LTISystem:
     """Convert a python-control ``StateSpace`` (or ``TransferFunction``) to :class:`LTISystem`.
 
+    Signal names given in python-control (``inputs=``, ``outputs=``, ``states=``) are kept;
+    its generated defaults (``u[0]``, ``y[0]``, ``x[0]``, ...) are not.
+
     Examples
     --------
     >>> import control
     >>> from_control(control.tf([1.0], [1.0, 1.0])).nstates
     1
+    >>> from_control(control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], outputs=["tip"])).output_names
+    ('tip',)
     """
     try:
         import control
@@ -180,15 +235,28 @@ def from_control(sys) -> LTISystem:
         raise TypeError(f"sys must be a python-control StateSpace, got {type(sys).__name__}")
     if sys.dt not in (0, None):
         raise ValueError(f"sys must be continuous time (dt = 0), got dt = {sys.dt!r}")
-    return LTISystem(sys.A, sys.B, sys.C, sys.D)
+    return LTISystem(sys.A, sys.B, sys.C, sys.D,
+                     input_names=_control_names(sys, "input_labels", "u"),
+                     output_names=_control_names(sys, "output_labels", "y"),
+                     state_names=_control_names(sys, "state_labels", "x"))
+
+
+def _control_names(sys, attr: str, prefix: str):
+    """Signal names of a python-control system, or None for its generated ``u[0]``, ..."""
+    names = list(getattr(sys, attr, None) or [])
+    if not names or names == [f"{prefix}[{i}]" for i in range(len(names))]:
+        return None
+    return tuple(str(x) for x in names)
 
 
 def as_lti(obj: Any) -> LTISystem:
     """Coerce ``obj`` to an :class:`LTISystem`.
 
     Accepts an :class:`LTISystem` (returned as is), a python-control ``StateSpace`` or
-    ``TransferFunction``, an ``(A, B, C, D)`` tuple/list, a 2-D array (static gain) or a real
-    scalar (1x1 static gain).
+    ``TransferFunction`` (signal names kept), an ``(A, B, C, D)`` tuple/list, a 2-D array
+    (static gain), a real scalar (1x1 static gain), or a plant object such as casbeam's
+    ``BeamPlant`` (anything with an ``as_lti()`` / ``to_lti()`` method or ``A``, ``B``, ``C``,
+    ``D`` array attributes; its ``input_names`` / ``output_names`` are kept).
 
     Examples
     --------
@@ -209,10 +277,36 @@ def as_lti(obj: Any) -> LTISystem:
     mod = type(obj).__module__ or ""
     if mod.startswith("control"):
         return from_control(obj)
+    # casbeam's BeamPlant (and other plant objects) by duck typing: the control layer sits
+    # above lti, which must not import it
+    for meth in ("as_lti", "to_lti"):
+        conv = getattr(obj, meth, None)
+        if callable(conv):
+            g = conv()
+            if isinstance(g, LTISystem):
+                return _with_names(g, obj)
+            if isinstance(g, (tuple, list)) and len(g) == 4:
+                return _with_names(LTISystem(*g), obj)
+    if all(isinstance(getattr(obj, k, None), np.ndarray) for k in "ABCD"):
+        return _with_names(LTISystem(obj.A, obj.B, obj.C, obj.D), obj)
     raise TypeError(
-        "expected an LTISystem, a python-control StateSpace, an (A, B, C, D) tuple or a static "
-        f"gain matrix, got {type(obj).__name__}"
+        "expected an LTISystem, a python-control StateSpace, an (A, B, C, D) tuple, a static "
+        f"gain matrix or a plant with A, B, C, D / as_lti(), got {type(obj).__name__}"
     )
+
+
+def _with_names(g: LTISystem, obj) -> LTISystem:
+    """``g`` with the signal names of ``obj`` (``input_names`` / ``output_names``) if it has
+    the right number of them and ``g`` has none."""
+    kw = {}
+    for key, size in (("input_names", g.ninputs), ("output_names", g.noutputs),
+                      ("state_names", g.nstates)):
+        val = getattr(g, key) or getattr(obj, key, None)
+        try:
+            kw[key] = _names(key, val, size)
+        except (TypeError, ValueError):
+            kw[key] = None
+    return LTISystem(g.A, g.B, g.C, g.D, **kw)
 
 
 def series(sys1, sys2) -> LTISystem:
@@ -375,7 +469,7 @@ def partition(P, nmeas: int, ncon: int):
 
 
 def poles(sys) -> np.ndarray:
-    """Eigenvalues of A (rad/s).
+    """Eigenvalues of A (rad/s).  Accepts anything :func:`as_lti` does, e.g. a ``BeamPlant``.
 
     Examples
     --------
@@ -386,6 +480,58 @@ def poles(sys) -> np.ndarray:
     [-1.0]
     """
     return np.linalg.eigvals(as_lti(sys).A)
+
+
+def zeros(sys) -> np.ndarray:
+    """Invariant (transmission) zeros in rad/s: the finite ``s`` where the Rosenbrock matrix
+    ``[[A - s I, B], [C, D]]`` loses rank below its normal rank.
+
+    Square systems: the finite generalized eigenvalues of the pencil
+    ``([[A, B], [C, D]], [[I, 0], [0, 0]])`` (Emami-Naeini & Van Dooren 1982).  Non-square
+    systems: the zeros common to two random square compressions ``W1 G W2`` of the system,
+    each confirmed by a rank drop of the Rosenbrock matrix (a generic non-square system has
+    none).  Accepts anything :func:`as_lti` does, e.g. casbeam's ``BeamPlant``.
+
+    Examples
+    --------
+    >>> from casbeam import LTISystem
+    >>> g = LTISystem([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]])
+    >>> zeros(g).real.round(12).tolist()   # 1/(s+1) + 1/(s+2) = (2 s + 3) / ((s+1)(s+2))
+    [-1.5]
+    """
+    g = as_lti(sys)
+    n, m, p = g.nstates, g.ninputs, g.noutputs
+    if n == 0 or m == 0 or p == 0:
+        return np.zeros(0, dtype=complex)
+    if m == p:
+        return _square_zeros(g.A, g.B, g.C, g.D)
+    k = min(m, p)
+    rng = np.random.default_rng(0)           # fixed seed: a deterministic result
+    cands = []
+    for _ in range(2):
+        W1 = np.linalg.qr(rng.standard_normal((p, k)))[0].T if p > k else np.eye(p)
+        W2 = np.linalg.qr(rng.standard_normal((m, k)))[0] if m > k else np.eye(m)
+        cands.append(_square_zeros(g.A, g.B @ W2, W1 @ g.C, W1 @ g.D @ W2))
+    scale = max(1.0, float(np.linalg.norm(g.A, 1)))
+    out = []
+    for z in cands[0]:
+        if cands[1].size and np.min(np.abs(cands[1] - z)) <= 1e-6 * max(scale, abs(z)):
+            R = np.block([[g.A - z * np.eye(n), g.B], [g.C, g.D]])
+            sv = np.linalg.svd(R, compute_uv=False)
+            normal = min(n + p, n + m)
+            if sv[normal - 1] <= 1e-8 * max(sv[0], 1.0):
+                out.append(z)
+    return np.asarray(out, dtype=complex)
+
+
+def _square_zeros(A, B, C, D) -> np.ndarray:
+    n, m = B.shape
+    M = np.block([[A, B], [C, D]])
+    N = np.zeros_like(M)
+    N[:n, :n] = np.eye(n)
+    alpha, beta = sla.eigvals(M, N, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-10 * np.maximum(np.abs(alpha), 1.0) * max(1.0, np.linalg.norm(M, 1))
+    return np.sort_complex(alpha[finite] / beta[finite])
 
 
 def is_stable(sys, margin: float = 0.0) -> bool:
@@ -600,7 +746,8 @@ def similarity_transform(sys, T) -> LTISystem:
         Ti = np.linalg.inv(T)
     except np.linalg.LinAlgError:
         raise ValueError(f"T must be invertible, got a singular {T.shape} matrix") from None
-    return LTISystem(Ti @ g.A @ T, Ti @ g.B, g.C @ T, g.D)
+    return LTISystem(Ti @ g.A @ T, Ti @ g.B, g.C @ T, g.D, input_names=g.input_names,
+                     output_names=g.output_names)
 
 
 def balance(sys) -> tuple[LTISystem, np.ndarray]:
@@ -631,4 +778,5 @@ def balance(sys) -> tuple[LTISystem, np.ndarray]:
     _, (s, _perm) = sla.matrix_balance(M, permute=False, separate=True)
     t = s[:n] / s[n]
     # powers of two: exact in floating point
-    return LTISystem(g.A * (1.0 / t)[:, None] * t[None, :], g.B / t[:, None], g.C * t[None, :], g.D), t
+    return LTISystem(g.A * (1.0 / t)[:, None] * t[None, :], g.B / t[:, None], g.C * t[None, :], g.D,
+                     input_names=g.input_names, output_names=g.output_names), t

@@ -18,7 +18,9 @@ from casbeam.lti import (
     poles,
     series,
     sigma,
+    similarity_transform,
     static_gain,
+    zeros,
 )
 
 control = pytest.importorskip("control")
@@ -157,3 +159,108 @@ def test_balance_preserves_response():
     # the scaling removes most of the 1e8 spread of the entries
     spread = lambda M: np.abs(M[M != 0]).max() / np.abs(M[M != 0]).min()
     assert spread(gb.A) < spread(bad.A) / 100
+
+
+# ---------------------------------------------------------------- names, plants, zeros, repr
+
+
+def test_signal_names_roundtrip_through_python_control():
+    g = LTISystem(rand_sys(3).A, rand_sys(3).B, rand_sys(3).C, rand_sys(3).D,
+                  input_names=["f1", "f2", "u"], output_names=["tip", "sensor"],
+                  state_names=["q1", "q2", "v1", "v2"])
+    c = g.to_control()
+    assert c.input_labels == ["f1", "f2", "u"] and c.output_labels == ["tip", "sensor"]
+    assert c.state_labels == ["q1", "q2", "v1", "v2"]
+    back = as_lti(c)
+    assert (back.input_names, back.output_names, back.state_names) == \
+        (g.input_names, g.output_names, g.state_names)
+    # python-control's generated names (u[0], y[0], x[0]) are not names the user gave
+    plain = from_control(control.ss(g.A, g.B, g.C, g.D))
+    assert plain.input_names is None and plain.output_names is None and plain.state_names is None
+    # state-preserving operations keep the input/output names
+    assert similarity_transform(g, 2.0 * np.eye(4)).output_names == ("tip", "sensor")
+    assert balance(g)[0].input_names == ("f1", "f2", "u")
+    with pytest.raises(ValueError, match="input_names must be 3 strings"):
+        LTISystem(g.A, g.B, g.C, g.D, input_names=["a"])
+    with pytest.raises(TypeError, match="output_names"):
+        LTISystem(g.A, g.B, g.C, g.D, output_names=3)
+
+
+class _PlantLike:
+    """Duck-typed stand-in for casbeam's BeamPlant (A, B, C, D, names, as_lti())."""
+
+    def __init__(self, g):
+        self.A, self.B, self.C, self.D = g.A, g.B, g.C, g.D
+        self.input_names, self.output_names = ("w", "u1", "u2"), ("z", "y")
+
+    def as_lti(self):
+        return LTISystem(self.A, self.B, self.C, self.D)
+
+
+def test_plant_objects_are_accepted():
+    g = rand_sys(4)
+    pl = _PlantLike(g)
+    h = as_lti(pl)
+    assert h.input_names == ("w", "u1", "u2") and h.output_names == ("z", "y")
+    np.testing.assert_array_equal(poles(pl), poles(g))
+    np.testing.assert_array_equal(zeros(pl), zeros(g))
+    # an object with only the four arrays also works
+    bare = type("Bare", (), {"A": g.A, "B": g.B, "C": g.C, "D": g.D})()
+    assert as_lti(bare).shape == g.shape
+
+
+def test_beam_plant_is_accepted():
+    casbeam = pytest.importorskip("casbeam")
+    if not hasattr(casbeam, "paper_plant"):
+        pytest.skip("no paper_plant in this build")
+    G = casbeam.paper_plant()
+    g = as_lti(G)
+    assert g.input_names == tuple(G.input_names) and g.output_names == tuple(G.output_names)
+    np.testing.assert_array_equal(poles(G), np.linalg.eigvals(np.asarray(G.A)))
+    assert zeros(G).ndim == 1
+
+
+def test_zeros_against_python_control_and_analytic():
+    # (2 s + 3) / ((s + 1)(s + 2)): one zero at -1.5
+    g = LTISystem([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]])
+    assert zeros(g) == pytest.approx([-1.5], rel=1e-12)
+    for seed in range(5):
+        h = rand_sys(seed, n=5, p=2, m=2)
+        ours = zeros(h)
+        ref = np.asarray(control.zeros(h.to_control()), dtype=complex)
+        # both are generalized eigenvalues of the same pencil (QZ): 1e-8 relative to the
+        # pencil's norm covers the conditioning of random zeros (matched by nearest, since
+        # sorting conjugate pairs depends on rounding of the real parts)
+        assert ours.size == ref.size
+        dist = np.abs(ours[:, None] - ref[None, :])
+        assert np.max(np.min(dist, axis=1)) <= 1e-8 * max(1.0, np.abs(ref).max())
+        assert np.max(np.min(dist, axis=0)) <= 1e-8 * max(1.0, np.abs(ref).max())
+    # non-square, two proportional outputs: the common zero is the SISO one, -5/3
+    A, B = np.diag([-1.0, -2.0]), np.array([[1.0], [1.0]])
+    ns = LTISystem(A, B, [[2.0, 1.0], [4.0, 2.0]], np.zeros((2, 1)))
+    assert zeros(ns) == pytest.approx([-5.0 / 3.0], rel=1e-10)
+    # a generic non-square system has no zeros
+    assert zeros(rand_sys(9, n=4, p=3, m=1)).size == 0
+
+
+def test_repr_html_and_pickle():
+    import pickle
+    g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]], output_names=["tip"])
+    assert repr(g) == "LTISystem(nstates=1, ninputs=1, noutputs=1, outputs=[tip])"
+    assert "<table>" in g._repr_html_() and "\n" not in repr(g)
+    h = pickle.loads(pickle.dumps(g))
+    np.testing.assert_array_equal(h.A, g.A)
+    assert h.output_names == ("tip",) and not h.A.flags.writeable
+
+
+def test_freqresp_invariant_under_bad_scaling():
+    # a 10^+-6 diagonal similarity must not change G(jw) beyond rounding (the issue's
+    # failure came from an unbalanced Hessenberg reduction)
+    rng = np.random.default_rng(17)
+    for seed in range(5):
+        g = rand_sys(seed, n=6)
+        h = similarity_transform(g, np.diag(10.0 ** rng.uniform(-6, 6, 6)))
+        w = np.logspace(-2, 2, 30)
+        G0, G1 = freqresp(g, w), freqresp(h, w)
+        # backward-stable solves on the balanced system: ~1e-13 relative observed; 1e-10
+        assert np.max(np.abs(G1 - G0)) <= 1e-10 * np.max(np.abs(G0))

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .._display import SummaryMixin
 from ..errors import SynthesisError
 from ..lti import LTISystem, as_lti, is_stable, lft, partition
 from .norm import hinfnorm
@@ -18,8 +19,8 @@ __all__ = ["HinfResult"]
 NORM_RTOL = 1e-6
 
 
-@dataclass(frozen=True, eq=False)
-class HinfResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class HinfResult(SummaryMixin):
     """Result of an H-infinity synthesis.
 
     Attributes
@@ -68,10 +69,11 @@ class HinfResult:
     status: str
     diagnostics: dict = field(default_factory=dict)
 
-    def __repr__(self) -> str:
-        return (f"HinfResult(method={self.method!r}, gamma={self.gamma:.6g}, "
-                f"closed_loop_norm={self.closed_loop_norm:.6g}, controller_order="
-                f"{self.controller.nstates}, status={self.status!r})")
+    def _summary(self) -> list:
+        return [("method", self.method), ("gamma", self.gamma),
+                ("closed_loop_norm", self.closed_loop_norm),
+                ("controller_order", self.controller.nstates), ("status", self.status),
+                ("solve_time [s]", self.solve_time)]
 
     def save(self, path, *, metadata: dict | None = None, overwrite: bool = True):
         """Write the controller, its closed loop and metadata to ``.npz``/``.mat``/``.json``.
