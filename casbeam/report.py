@@ -275,6 +275,16 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
            "(weights not stated), closed loop settles in < 0.5 s vs > 5 s open, random "
            "response about 20 % of open loop.", ""]
     md += [f"![{k}]({v})" for k, v in figs.items()] + [""]
+    peak = float(r.as_dict()["peak_open_m"])
+    L = float(paper.TABLE1_BEAM.length)
+    if np.isfinite(peak) and peak > 0.05 * L:
+        # the plant is linearised about the static shape: its responses scale with the input,
+        # so a 1 N s impulse on this light rod gives tip motions no real rod would survive
+        md += [f"*Range of the linear model*: the 1 N s impulse gives a peak open-loop tip "
+               f"displacement of {peak:.2f} m on a {L:.3f} m rod ({100 * peak / L:.0f} % of its "
+               "length). The plant is linearised about the static shape and valid for small "
+               "motions only (a few % of the length); read the impulse and random responses as "
+               "normalised (they scale linearly with the input), not as predicted motions.", ""]
 
     # ------------------------------------------------------------------ 6 pretension
     bar.step("minimum pretension that keeps the cable taut")

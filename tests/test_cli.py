@@ -36,6 +36,10 @@ def test_reproduce_writes_report_and_contract_numbers(report):
     assert res["min_pretension_taut_N"] > paper.CONFIG_TENSIONS[2]  # the cable goes slack at 0.98 N
     md = (out / "report.md").read_text()
     assert "Table 2" in md and "H-infinity" in md
+    # the 1 N s impulse moves the linearised 0.965 m rod's tip by metres: the report says the
+    # linear model is out of its range there (issue 12)
+    assert res["control"]["riccati"]["peak_open_m"] > 0.05 * paper.TABLE1_BEAM.length
+    assert "Range of the linear model" in md
 
 
 def test_statics_and_modes_commands_json(capsys):
