@@ -60,6 +60,8 @@ _GOOD = 1e-4
 _CAP = 1e8
 #: relative regularisations of the regularised reconstruction (channels scaled to unit norm)
 _REG_EPS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-2)
+#: state-term regularisations, only when every plain one has an imaginary-axis zero
+_REG_EPS_X = (1e-2, 1e-4, 1e-6)
 
 
 def _level(gamma_opt: float, bo: float) -> float:
@@ -290,18 +292,26 @@ def _pow2(x: np.ndarray) -> np.ndarray:
     return np.where(x > 0, 2.0 ** -np.round(np.log2(np.where(x > 0, x, 1.0))), 1.0)
 
 
-def _scaled(pl: Plant, cz: float) -> tuple[Plant, np.ndarray, np.ndarray]:
+def _scaled(pl: Plant, cz: float, wnorm: bool = False
+            ) -> tuple[Plant, np.ndarray, np.ndarray, float]:
     """Balanced plant with unit-norm control/measurement channels and z divided by ``cz``.
 
-    Returns ``(plant, su, sy)``: a controller K' of the scaled plant gives ``K = diag(su) K'
-    diag(sy)`` for the original one, and gamma' = gamma / cz.
+    Returns ``(plant, su, sy, c)``: a controller K' of the scaled plant gives ``K = diag(su) K'
+    diag(sy)`` for the original one, and gamma = c gamma'.  With ``wnorm`` w is divided by one
+    power of two ``cw`` too (a scalar: the problem is the same up to ``c = cz cw``; not by
+    default, as it can make a small D21 relatively smaller and the SDP less accurate).
     """
     p = balanced(pl)
+    cw = 1.0
+    if wnorm:
+        cw = 1.0 / _pow2(np.max(np.linalg.norm(np.vstack([p.B1, p.D21]), axis=0), initial=0.0))
+        p = balanced(Plant(p.A, p.B1 / cw, p.B2, p.C1, p.C2, p.D11 / cw, p.D12, p.D21 / cw,
+                           p.D22))
     C1, D11, D12 = p.C1 / cz, p.D11 / cz, p.D12 / cz
     su = _pow2(np.linalg.norm(np.vstack([p.B2, D12]), axis=0))
     sy = _pow2(np.linalg.norm(np.hstack([p.C2, p.D21]), axis=1))
     return (Plant(p.A, p.B1, p.B2 * su, C1, sy[:, None] * p.C2, D11, D12 * su,
-                  sy[:, None] * p.D21, p.D22), su, sy)
+                  sy[:, None] * p.D21, p.D22), su, sy, float(cz * cw))
 
 
 def _min_gamma(cp, pl: Plant, solver: str, timing: dict, opts: dict, cap: float):
@@ -331,15 +341,15 @@ def _gain_floor(cl: LTISystem, npts: int = 200) -> float:
     return float(max(max(g), np.linalg.norm(D, 2) if D.size else 0.0))
 
 
-def _regularised(pl: Plant, eps: float, states: bool) -> Plant:
+def _regularised(pl: Plant, eps: float, eps_x: float = 0.0) -> Plant:
     """``z_aug = [z; eps u]``, ``y = C2 x + D21 w + eps v_y`` (D12, D21 of full rank); with
-    ``states`` also ``eps x`` in z and ``eps v_x`` in the state equation (removes
+    ``eps_x > 0`` also ``eps_x x`` in z and ``eps_x v_x`` in the state equation (removes
     imaginary-axis zeros of the two channels)."""
     n, m1, m2, p1, p2 = pl.dims
     Z, I = np.zeros, np.eye
-    k = n if states else 0
-    return Plant(pl.A, np.hstack([pl.B1, eps * I(n)[:, :k], Z((n, p2))]), pl.B2,
-                 np.vstack([pl.C1, eps * I(n)[:k], Z((m2, n))]), pl.C2,
+    k = n if eps_x > 0 else 0
+    return Plant(pl.A, np.hstack([pl.B1, eps_x * I(n)[:, :k], Z((n, p2))]), pl.B2,
+                 np.vstack([pl.C1, eps_x * I(n)[:k], Z((m2, n))]), pl.C2,
                  sla.block_diag(pl.D11, Z((k, k)), Z((m2, p2))),
                  np.vstack([pl.D12, Z((k, m2)), eps * I(m2)]),
                  np.hstack([pl.D21, Z((p2, k)), eps * I(p2)]), pl.D22)
@@ -412,19 +422,22 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     pl_nod = Plant(pl0.A, pl0.B1, pl0.B2, pl0.C1, pl0.C2, pl0.D11, pl0.D12, pl0.D21,
                    np.zeros_like(D22))
     timing: dict = {}
-    cz, tried, cap = 1.0, [], _CAP
-    for attempt in range(4):
-        pl, su, sy = _scaled(pl_nod, cz)
+    # fallbacks when the SDP solver fails, in turn: normalise the disturbance channel too
+    # (AC18: |B1| ~ 360), tighten the bound on R, S (divergence), then SCS (first order)
+    ladder = [(False, _CAP, solver), (True, _CAP, solver), (True, 1e4, solver),
+              (True, 1e4, "SCS")] if solver == "CLARABEL" else [(False, _CAP, solver)]
+    cz, tried, rescales, step = 1.0, [], 0, 0
+    while True:
+        wnorm, cap, solver = ladder[step]
+        if solver == "SCS":
+            opts.setdefault("time_limit_secs", 60.0)
+        pl, su, sy, c_g = _scaled(pl_nod, cz, wnorm)
         try:
             g1, R1, S1, status = _min_gamma(cp, pl, solver, timing, opts, cap)
         except _SolverFailed as exc:
             tried.append(str(exc))
-            if len(tried) == 1 and solver == "CLARABEL":
-                cap = 1e4                  # a tighter bound: the usual cause is divergence
-                continue
-            if len(tried) == 2 and solver == "CLARABEL":
-                solver = "SCS"             # first-order: slower but robust to degeneracy
-                opts.setdefault("time_limit_secs", 60.0)
+            step += 1
+            if step < len(ladder):
                 continue
             raise SynthesisError(
                 "LMI synthesis: the SDP could not be solved accurately (" + "; ".join(tried) +
@@ -433,14 +446,14 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
                 "nearly uncontrollable/unobservable modes (minimal realisation), rescale the "
                 "physical units, or try method='riccati' with regularize=...") from None
         # gamma O(1): re-solve when the optimum is far from 1 in the scaled units (an optimum
-        # at the solver's absolute tolerance, ~0, is magnified 1e3-fold per attempt)
-        # (at most 1e4 in all: an optimum that is really 0 must not blow z up)
+        # at the solver's absolute tolerance, ~0, is magnified 1e3-fold per attempt, at most
+        # 1e4 in all: an optimum that is really 0 must not blow z up)
         new = max(cz * max(g1, 1e-3), 1e-4)
-        if attempt < 3 and not 1e-2 <= g1 <= 1e2 and not tried and new != cz:
-            cz = new
+        if rescales < 3 and not 1e-2 <= g1 <= 1e2 and not tried and new != cz:
+            cz, rescales = new, rescales + 1
             continue
         break
-    gamma_opt = g1 * cz
+    gamma_opt = g1 * c_g
     best, last = None, "no candidate"
 
     def consider(K, bo, gb, how):
@@ -453,7 +466,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         # misled by a stiff loop must not certify a gamma below an attained gain
         nrm = max(nrm, _gain_floor(cl))
         if best is None or nrm < best[0]:
-            best = (nrm, K, cl, bo, gb * cz, how)
+            best = (nrm, K, cl, bo, gb * c_g, how)
 
     def done(bo):
         return best is not None and (best[0] <= gamma_opt * (1 + _GOOD)
@@ -471,20 +484,20 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     # 2) regularised reconstruction: z += eps u, y += eps v makes the scaled plant regular
     # (the central Riccati controller is then well defined and cheap); its loop on the
     # original plant is a sub-block of the regularised one, and is verified there
-    regs = [(e, st) for st in (False, True) for e in _REG_EPS]
+    regs = [(e, 0.0) for e in _REG_EPS] + [(e, ex) for ex in _REG_EPS_X for e in _REG_EPS[:4]]
     plain = False
-    for eps, states in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else regs):
-        if states and plain:
+    for eps, eps_x in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else regs):
+        if eps_x and plain:
             break                  # the state term is only for imaginary-axis zeros
         try:
-            r = hinfsyn_riccati(_regularised(pl, eps, states).to_lti(), pl.dims[4], pl.dims[2],
+            r = hinfsyn_riccati(_regularised(pl, eps, eps_x).to_lti(), pl.dims[4], pl.dims[2],
                                 gamma_tol=1e-7)
             Ak, Bk, Ck, Dk = r.controller.matrices()
             consider(restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
                                            su[:, None] * Dk * sy[None, :]), D22),
                      r.gamma / g1 - 1.0 if g1 > 0 else np.inf, r.gamma,
-                     f"regularised Riccati (eps = {eps:g}{', states' if states else ''})")
-            plain = plain or not states
+                     f"regularised Riccati (eps = {eps:g}" + (f", eps_x = {eps_x:g})" if eps_x else ")"))
+            plain = plain or not eps_x
         except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
             last = str(exc)
     # 3) a maximal-margin bounded interior point at each level (one SDP each)
@@ -516,5 +529,5 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     nrm, K, cl, bo, gb, how = best
     t_syn = time.perf_counter() - t0
     diag = {"gamma_opt": gamma_opt, "backoff": bo, "lmi_level": gb, "reconstruction": how,
-            "performance_scaling": cz, "solver": solver, "sdp_retries": tried, **timing}
+            "performance_scaling": c_g, "solver": solver, "sdp_retries": tried, **timing}
     return result(nrm, K, cl, nrm, "lmi", t_syn, status, diag)
