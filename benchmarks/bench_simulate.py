@@ -1,10 +1,16 @@
-"""Benchmark of casbeam.simulate on the paper's config-2 plant (full order, as stated).
+"""Benchmark of casbeam.control on the paper's config-2 plant (full order, as stated).
 
 Times: exact ZOH linear path vs Radau nonlinear path (same loop, same input), the
 whole paper design case (design + impulse + random tests), and the robustness sweep.
-Prints a table, writes benchmarks/results/bench_simulate.json and reports ratios.
+Threads: notebook 3's cell (``paper_design_case(..., clipped=True)``, both methods) with the
+whole process at one BLAS thread (the CLI) vs the process default (a fresh Jupyter kernel;
+casbeam limits BLAS inside its calls), and a short case with casbeam's limit switched off
+(``set_threads(None)``) to show what the limit prevents.  Quality: the 2 m carbon rod of
+issue 12 designed with weights derived from its modes vs the paper rod's tuned weights.
+Prints a table, writes benchmarks/results/bench_simulate.json and reports ratios (measured
+within one run: absolute times depend on the machine's load).
 
-Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_simulate.py
+Run:  python benchmarks/bench_simulate.py [--skip-threads-off]
 """
 
 from __future__ import annotations
@@ -18,12 +24,14 @@ from pathlib import Path
 import numpy as np
 
 import casbeam
-from casbeam.simulate import (
+from casbeam.control import (
     design_controller,
+    evaluate_design,
     impulse_disturbance,
     paper_design_case,
     random_disturbance,
     robustness_sweep,
+    rod_plant,
     simulate_closed_loop,
 )
 
@@ -83,6 +91,8 @@ def main() -> dict:
                                           repeat=1)[0]
     rows["robustness_sweep_4configs_s"] = _best(
         lambda: robustness_sweep(K, variant="as_stated", configs=(1, 2, 3, 6)), repeat=1)[0]
+    rows["threads"] = _threads_rows(skip_off="--skip-threads-off" in sys.argv)
+    rows["carbon_rod"] = _carbon_rows()
     rows["env_OPENBLAS_NUM_THREADS"] = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
 
     for k, v in rows.items():
@@ -98,6 +108,56 @@ def main() -> dict:
     write_json("bench_simulate", rows)
     plot_results(rows)
     return rows
+
+
+def _threads_rows(skip_off: bool) -> dict:
+    """Notebook 3, cell 5 at one BLAS thread for the whole process vs the process default."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    default = max(d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas")
+
+    def cell():
+        for m in ("riccati", "lmi"):
+            paper_design_case("as_reproduced", m, clipped=True)
+
+    cell()  # warm-up: imports, CVXPY problem compilation caches
+    t_cli = t_nb = np.inf
+    for _ in range(2):  # alternate, so a load change hits both
+        with threadpool_limits(1, user_api="blas"):
+            t_cli = min(t_cli, _best(cell, repeat=1)[0])
+        t_nb = min(t_nb, _best(cell, repeat=1)[0])
+    out = {"default_blas_threads": int(default), "cell5_cli_1thread_s": t_cli,
+           "cell5_default_threads_s": t_nb, "ratio_default_over_cli": t_nb / t_cli}
+    if not skip_off:
+        def short():
+            return paper_design_case("as_reproduced", "riccati", t_impulse=1.0,
+                                     random_duration=1.0)
+
+        t_on = _best(short, repeat=1)[0]
+        old = casbeam.set_threads(None)
+        try:
+            t_off = _best(short, repeat=1)[0]
+        finally:
+            casbeam.set_threads(old)
+        out.update(short_case_limit_on_s=t_on, short_case_limit_off_s=t_off,
+                   ratio_limit_off_over_on=t_off / t_on)
+    return out
+
+
+def _carbon_rows() -> dict:
+    """Issue 12's 2 m carbon rod: RMS ratio with derived weights vs the paper's tuned set."""
+    rod = casbeam.TaperedBeam(length=2.0, d_root=0.012, d_tip=0.004, E=120e9, rho=1600.0)
+    G = rod_plant(rod, casbeam.Cable(anchor=(0.08, -0.48), tension=5.0), tip_mass=0.02)
+    out = {}
+    for lab, W in (("derived", None), ("paper_tuned", casbeam.paper_weights()),
+                   ("paper_as_stated_defaults", casbeam.DesignWeights())):
+        t0 = time.perf_counter()
+        ev = evaluate_design(G, design_controller(G, weights=W))
+        out[f"{lab}_rms_ratio"] = float(ev.rms_ratio)
+        out[f"{lab}_settling_closed_s"] = float(ev.settling_time_closed_s)
+        out[f"{lab}_design_and_tests_s"] = time.perf_counter() - t0
+    out["settling_open_s"] = float(ev.settling_time_open_s)
+    return out
 
 
 def plot_results(rows):
