@@ -16,53 +16,10 @@ import pytest
 from casbeam import AccuracyWarning, Cable, CasbeamError, NoEquilibriumError, TaperedBeam, \
     solve_elastica
 
-from _elastica_reference import Rod
+from _elastica_reference import Rod, extreme_rods, random_rods
 
 SEED = 20261215
 N_RANDOM = 40
-
-
-def _random_rods(n, seed):
-    """Rods across the issue's ranges: length 0.3-3 m, root 2-20 mm, taper 0.1-1,
-    E 1-200 GPa, tip mass 0-0.1 kg, cable anywhere, tip force and moment."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(n):
-        L = rng.uniform(0.3, 3.0)
-        d0 = math.exp(rng.uniform(math.log(2e-3), math.log(20e-3)))
-        d1 = d0 * rng.uniform(0.1, 1.0)
-        E = math.exp(rng.uniform(math.log(1e9), math.log(200e9)))
-        rho = rng.uniform(1000.0, 8000.0)
-        EI0 = E * math.pi * d0**4 / 64
-        EIt = E * math.pi * d1**4 / 64
-        m = rng.uniform(0.0, 0.1) if rng.random() < 0.7 else 0.0
-        f = tuple(rng.normal(0.0, 1.0, 2) * EI0 / L**2) if rng.random() < 0.5 else (0.0, 0.0)
-        M = rng.uniform(-6, 6) * EIt / L if rng.random() < 0.5 else 0.0
-        cable = None
-        if rng.random() < 0.6:
-            while True:
-                a = rng.uniform(-1.5, 1.5, 2) * L
-                if math.hypot(a[0] - L, a[1]) > 0.2 * L:
-                    break
-            cable = (tuple(a), rng.uniform(0.0, 5.0) * EI0 / L**2)
-        out.append(dict(L=L, d0=d0, d1=d1, E=E, rho=rho, m=m, f=f, M=M, cable=cable))
-    return out
-
-
-def _extreme_rods():
-    """Off the happy path on purpose: heavy hanging rods (self weight up to ~1e3 EI/L^2)
-    and tip moments that curl the tip through more than one full turn."""
-    rods = []
-    for L, d0, E, rho in ((3.0, 2e-3, 1e9, 8000.0), (2.5, 2.5e-3, 2e9, 7800.0),
-                          (2.8, 3e-3, 1.5e9, 7000.0), (3.0, 4e-3, 1e9, 7500.0)):
-        rods.append(dict(L=L, d0=d0, d1=0.5 * d0, E=E, rho=rho, m=0.05, f=(0.0, 0.0), M=0.0,
-                         cable=None))
-    for kappa, taper in ((7.5, 1.0), (9.0, 0.9), (8.0, 0.8), (12.0, 1.0)):
-        L, d0, E = 1.0, 0.01, 70e9
-        EI0 = E * math.pi * d0**4 / 64
-        rods.append(dict(L=L, d0=d0, d1=taper * d0, E=E, rho=2700.0, m=0.0, f=(0.0, 0.0),
-                         M=kappa * EI0 * taper**4 / L, cable=None))
-    return rods
 
 
 def _run(r):
@@ -88,7 +45,7 @@ def _run(r):
 
 @pytest.fixture(scope="module")
 def campaign():
-    return [(r, *_run(r)) for r in _random_rods(N_RANDOM, SEED) + _extreme_rods()]
+    return [(r, *_run(r)) for r in random_rods(N_RANDOM, SEED) + extreme_rods()]
 
 
 def test_campaign_covers_the_hard_cases(campaign):

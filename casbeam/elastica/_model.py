@@ -76,15 +76,6 @@ def area_integral_and_gradient(beam, p, s, linear):
     return aint, grad
 
 
-def forces(beam, p, s, rL, has_cable, linear):
-    """Internal force components (fx, fy)(s) [N] of a state with tip position rL."""
-    f, _, _ = tip_force_jacobian(rL, p, has_cable)
-    aint, _ = area_integral_and_gradient(beam, p, s, linear)
-    aint_L, _ = area_integral_and_gradient(beam, p, np.array([beam.length]), linear)
-    fy = f[1] - p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]] * (aint_L[0] - aint)
-    return np.full_like(s, f[0]), fy
-
-
 class DenseImpl:
     """Evaluation through a dense-output callable (shooting and solve_bvp)."""
 

@@ -410,8 +410,9 @@ class ElasticaSweep(SummaryMixin):
     tip_angle : ndarray
         Tip angles [rad].
     jacobian_sign : ndarray
-        Sign of det(dg/dw) at each point: a change of sign marks a limit point or
-        bifurcation, i.e. the path has left the principal branch's stable part.
+        Sign of the determinant of the tangent stiffness (the energy Hessian) at each
+        point, 0 when ``check_branch`` is off: it changes where det(dg/dw) does, so a
+        change of sign marks a limit point or bifurcation crossed by the path.
     stability_margin : ndarray
         :attr:`ElasticaSolution.stability_margin` at each point (nondimensional; < 0:
         unstable), computed when ``check_branch`` is on (empty otherwise).

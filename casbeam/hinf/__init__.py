@@ -21,7 +21,7 @@ from .lmi_multimodel import (
 from .norm import hinfnorm
 from .plant import disturbance_rejection_plant, mixed_sensitivity_plant
 from .riccati import hinfsyn_riccati
-from .lmi_regions import LMIDesign, h2hinfsyn, hinfsyn_regional
+from .lmi_regions import LMIDesign, h2hinfsyn, hinfsyn_regional, multimodel_state_feedback
 from .structured import StructuredResult, balanced_truncation, hinfstruct
 from .weights import highpass_weight, lowpass_weight, makeweight, performance_weight
 
@@ -46,6 +46,7 @@ __all__ = [
     "lowpass_weight",
     "makeweight",
     "mixed_sensitivity_plant",
+    "multimodel_state_feedback",
     "performance_weight",
 ]
 
