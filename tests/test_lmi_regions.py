@@ -17,6 +17,7 @@ from casbeam.hinf import (
     hinfsyn_multimodel,
     hinfsyn_regional,
     hinfsyn_state_feedback,
+    multimodel_state_feedback,
 )
 from casbeam.lti import LTISystem, lft
 
@@ -115,6 +116,22 @@ def test_multimodel_state_feedback_bounds_output_feedback():
     # (no noise, no estimation) it is below what one output-feedback controller reaches
     assert sf.gamma <= of.gamma
     assert max(sf.closed_loop_norms) <= sf.gamma * (1 + 1e-6)
+
+
+def test_multimodel_state_feedback_region_and_cross_check():
+    plants = [_plant(k, rho=0.5, sigma=0.05) for k in (1.0, 2.0, 4.0)]
+    r = multimodel_state_feedback(plants, 1, nmeas=1)
+    # the same convex problem solved by the LMI module's own code: equal to SDP accuracy
+    ref = hinfsyn_multimodel(plants, 1, nmeas=1)
+    assert r.gamma_bound == pytest.approx(ref.gamma, rel=1e-3)
+    # one gain for all plants cannot beat each plant's own optimal state feedback
+    worst_single = max(hinfsyn_state_feedback(P, 1, nmeas=1).gamma for P in plants)
+    assert r.gamma_bound >= worst_single * (1 - 1e-5)
+    rr = multimodel_state_feedback(plants, 1, nmeas=1, zeta_min=0.3, alpha=0.2)
+    for P in plants:
+        p = np.linalg.eigvals(P.A + P.B[:, -1:] @ rr.controller.D)
+        assert np.all(_damping(p) >= 0.3 - 1e-6) and np.all(p.real <= -0.2 + 1e-6)
+    assert rr.gamma_bound >= r.gamma_bound * (1 - 1e-5)       # the region costs performance
 
 
 def test_infeasible_region_raises():

@@ -27,6 +27,7 @@ from casbeam.control.robust import (
     ROBUST_TARGETS,
     check_tensions,
     robust_controller,
+    robust_min_pretension,
 )
 from casbeam.lti import lft
 
@@ -108,6 +109,23 @@ def test_single_design_loses_the_range_the_robust_one_holds(design):
         design.per_tension[-1]
     assert not m_single.stable and m_single.max_pole_real > 0
     assert m_robust.stable and m_robust.tension == 5.0
+
+
+def test_min_pretension_keeps_the_unilateral_cable_taut(design):
+    # at the found tension the random test needs at most that pretension; 5 % below it
+    # (the bisection tolerance) it needed more, unless the search stopped at its start
+    pr = robust_min_pretension(design.controller, paper.TABLE1_BEAM, paper.cable(2), start=5.0,
+                               rtol=0.05, random_duration=T_RND, **ROD)
+    assert pr.converged
+    P = pr.tension_N
+    m = check_tensions(design.controller, paper.TABLE1_BEAM, paper.cable(2), [P], full=True,
+                       t_impulse=1.0, random_duration=T_RND, **ROD)[0]
+    assert m.stable and m.min_pretension_taut_N <= P
+    # (tension, required, rms, stable): the largest failing tension brackets P from below
+    # to the bisection tolerance
+    untaut = [h[0] for h in pr.history if h[1] > h[0] or not h[3]]
+    if untaut:
+        assert max(untaut) < P and P - max(untaut) <= 0.05 * P * (1 + 1e-12)
 
 
 def test_result_is_picklable_with_short_repr(design):

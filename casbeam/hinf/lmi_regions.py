@@ -43,7 +43,7 @@ from ..errors import InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem, as_lti, h2norm, lft, partition, static_gain
 from .norm import hinfnorm
 
-__all__ = ["LMIDesign", "h2hinfsyn", "hinfsyn_regional"]
+__all__ = ["LMIDesign", "h2hinfsyn", "hinfsyn_regional", "multimodel_state_feedback"]
 
 _SOLVERS = ("CLARABEL", "SCS")
 
@@ -422,3 +422,108 @@ def h2hinfsyn(P, nmeas: int, ncon: int, *, h2_outputs: Sequence[int], h2_inputs:
                 _channel("hinf_inputs", hinf_inputs, m1))
     return _design(Pl, nm, ncon, hinf=hinf, h2=h2, gamma=gamma, zeta_min=zeta_min, alpha=alpha,
                    state_feedback=state_feedback, solver=solver, method="mixed-h2-hinf")
+
+
+@_threads.limited
+def multimodel_state_feedback(plants, ncon: int, *, nmeas: int = 0, zeta_min: float = 0.0,
+                              alpha: float = 0.0, solver: str = "CLARABEL") -> LMIDesign:
+    """One state-feedback gain for several plants (common Lyapunov matrix), with a pole region.
+
+    Minimises ``gamma`` subject to ``||T_zw,i||_inf < gamma`` for every plant with the same
+    ``Q`` and ``Y`` (hence one ``F = Y Q^-1``), and optionally every closed-loop pole of every
+    plant in the region (damping ratio >= ``zeta_min``, ``Re s <= -alpha``).  Convex; the
+    common ``Q`` makes it conservative.  With the whole state measured (no noise, no
+    estimation) it shows what full information buys over one output-feedback controller of
+    :func:`casbeam.hinf.hinfstruct`; it is *not* a rigorous lower bound of that problem (the
+    rigorous one is the largest single-plant output-feedback optimum).  The plants must share
+    their state coordinates (e.g. the same modal basis at several tensions).  The common
+    state scaling is the geometric mean of the plants' balancing scalings.
+
+    Parameters
+    ----------
+    plants : sequence of LTISystem, StateSpace or (A, B, C, D)
+        Generalized plants ``[w; u] -> [z; y]`` of equal sizes (``y``, the last ``nmeas``
+        outputs, is ignored).
+    ncon : int
+        Number of controls.
+    nmeas : int
+        Number of measurement outputs to drop.
+    zeta_min, alpha, solver
+        As in :func:`hinfsyn_regional`.
+
+    Returns
+    -------
+    LMIDesign
+        ``controller.D = F``; ``hinf_norm`` the worst verified norm; ``poles`` of all loops.
+
+    Examples
+    --------
+    >>> pl = [([[0.0, 1.0], [-k, -0.02]], [[0.0, 0.0], [1.0, 1.0]],
+    ...        [[1.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]]) for k in (1.0, 4.0)]
+    >>> r = multimodel_state_feedback(pl, 1, zeta_min=0.2)
+    >>> bool(r.min_damping >= 0.2 - 1e-6 and r.hinf_norm <= r.gamma_bound * (1 + 1e-6))
+    True
+    """
+    cp = _cvxpy()
+    t0 = time.perf_counter()
+    if not isinstance(solver, str) or solver.upper() not in _SOLVERS:
+        raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
+    solver = solver.upper()
+    zeta_min = real_scalar("zeta_min", zeta_min, low=0.0, high=1.0, high_open=True)
+    alpha = real_scalar("alpha", alpha, low=0.0)
+    if isinstance(plants, (str, bytes)) or not hasattr(plants, "__len__") or len(plants) < 1:
+        raise ValueError(f"plants must be a non-empty sequence of plants, got {plants!r}")
+    from ..lti import balance
+
+    parts, ts = [], []
+    for i, P in enumerate(plants):
+        try:
+            Pl = as_lti(P)
+        except TypeError as exc:
+            raise TypeError(f"plants[{i}]: {exc}") from None
+        if nmeas == 0:
+            Pl = LTISystem(Pl.A, Pl.B, np.vstack([Pl.C, np.zeros((1, Pl.nstates))]),
+                           np.vstack([Pl.D, np.zeros((1, Pl.ninputs))]))
+            A, B1, B2, C1, _C2, D11, D12, _D21, _D22 = partition(Pl, 1, ncon)
+        else:
+            A, B1, B2, C1, _C2, D11, D12, _D21, _D22 = partition(Pl, nmeas, ncon)
+        parts.append((A, B1, B2, C1, D11, D12))
+        ts.append(np.log(balance(Pl)[1]))
+    sizes = {tuple(x.shape for x in p) for p in parts}
+    if len(sizes) != 1:
+        raise ValueError(f"plants must all have the same sizes, got {sorted(sizes)}")
+    t = np.exp(np.mean(ts, axis=0))
+    n = parts[0][0].shape[0]
+    Q = cp.Variable((n, n), symmetric=True)
+    Yv = cp.Variable((ncon, n))
+    g = cp.Variable()
+    cons = [Q >> 1e-9 * np.eye(n)]
+    for A, B1, B2, C1, D11, D12 in parts:
+        A_, B1_, B2_, C1_ = A / t[:, None] * t[None, :], B1 / t[:, None], B2 / t[:, None], \
+            C1 * t[None, :]
+        eps = 1e-7 * max(1.0, np.linalg.norm(A_, 2))
+        calA = A_ @ Q + B2_ @ Yv
+        calC = C1_ @ Q + D12 @ Yv
+        m1, p1 = B1.shape[1], C1.shape[0]
+        M = cp.bmat([[calA + calA.T, B1_, calC.T], [B1_.T, -np.eye(m1), D11.T],
+                     [calC, D11, -g * np.eye(p1)]])
+        cons.append(_sym(M) << -eps * np.eye(n + m1 + p1))
+        cons += _region_lmis(cp, calA, Q, zeta_min, alpha, eps)
+    prob = cp.Problem(cp.Minimize(g), cons)
+    status = _solve(prob, solver, "multi-model state feedback")
+    F = np.asarray(Yv.value) @ np.linalg.inv(np.asarray(Q.value)) / t[None, :]
+    norms, poles = [], []
+    for i, (A, B1, B2, C1, D11, D12) in enumerate(parts):
+        Acl = A + B2 @ F
+        p = np.linalg.eigvals(Acl)
+        if not np.max(p.real) < 0:
+            raise SynthesisError(f"multi-model state feedback: plant {i} closed loop unstable "
+                                 f"(max Re {np.max(p.real):.3g}). Hint: try solver='SCS'")
+        norms.append(hinfnorm(LTISystem(Acl, B1, C1 + D12 @ F, D11))[0])
+        poles.append(p)
+    poles = np.concatenate(poles)
+    zeta = _damping(poles)
+    return LMIDesign(static_gain(F), "multimodel-state-feedback", float(np.sqrt(g.value)),
+                     float("nan"), float(max(norms)), float("nan"), poles, float(zeta.min()),
+                     float(poles.real.max()), zeta_min, alpha, time.perf_counter() - t0,
+                     str(status))
