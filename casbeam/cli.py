@@ -64,8 +64,10 @@ class CaseWarning(CasbeamWarning):
     """
 
 
+#: collocation options of casbeam.solve_elastica that a case may set in [solver]
 _SOLVER_KEYS = {"n_intervals", "degree", "scheme", "grading", "solver", "tol", "max_iter",
-                "continuation", "max_jump"}
+                "continuation", "max_jump", "adaptive", "tol_position", "max_intervals",
+                "check_stability"}
 _SCHEMA = {
     "beam": {"length", "d_root", "d_tip", "E", "rho", "nu", "profile"},
     "cable": {"anchor", "tension", "stiffness"},
@@ -305,7 +307,7 @@ def load_case(path, *, check_units: bool = True) -> Case:
         val = (mesh if sec == "mesh" else solver).get(key)
         if val is not None and (not isinstance(val, int) or isinstance(val, bool) or val < low):
             raise CaseError(f"{path}: [{sec}] {key} must be an integer >= {low}, got {val!r}")
-    for key in ("tol", "max_jump", "grading"):
+    for key in ("tol", "max_jump", "grading", "tol_position"):
         if key in solver:
             _num(path, "solver", key, solver[key], low=0.0)
     if "prestress" in mesh and not isinstance(mesh["prestress"], bool):
@@ -770,7 +772,11 @@ def _run(args) -> int:
     except (ValueError, TypeError) as exc:  # case values rejected deeper in the pipeline
         if where is None:  # not a case-file command: a genuine failure, keep the traceback
             raise
-        _error(f"{where}: {_control_message(str(exc) or type(exc).__name__)}")
+        text = str(exc) or type(exc).__name__
+        first = text.split(" ", 1)[0]
+        if first in _SOLVER_KEYS:  # the collocation options come from the [solver] section
+            text = f"[solver] {text}"
+        _error(f"{where}: {_control_message(text)}")
     return 2
 
 

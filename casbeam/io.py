@@ -271,6 +271,18 @@ def _rebuild_statics(values: dict, path):
     opts = {}
     if values["method"] == "collocation":
         opts = {k: stats[k] for k in ("n_intervals", "degree", "scheme", "solver") if k in stats}
+        # the stored mesh itself, not a new adaptive one: no refinement, and the grading read
+        # back from the first interval bound (grid points k (degree + 1) are the bounds,
+        # u_1 = 1 - (1 - 1/N)^grading)
+        opts["adaptive"] = False
+        N, deg = int(opts.get("n_intervals", 0)), int(opts.get("degree", 0))
+        s_grid, L = np.asarray(values["s"], float), float(values["beam"].length)
+        if N > 1 and deg >= 1 and s_grid.size == N * (deg + 1) + 1:
+            u1 = s_grid[deg + 1] / L
+            if 0.0 < u1 < 1.0:
+                g = math.log1p(-u1) / math.log1p(-1.0 / N)
+                if 1.0 - 1e-9 <= g <= 4.0 + 1e-9:
+                    opts["grading"] = min(max(g, 1.0), 4.0)
     new = solve_elastica(values["beam"], cable=values["cable"], tip_mass=values["tip_mass"],
                          tip_force=values["tip_force"], tip_moment=values["tip_moment"],
                          gravity=values["gravity"], method=values["method"], initial=proxy,
