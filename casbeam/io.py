@@ -14,10 +14,10 @@ Statics (:class:`~casbeam.ElasticaSolution`)
     (beam, cable, loads, solver statistics) are stored.  :func:`load` returns a full
     :class:`~casbeam.ElasticaSolution` (``evaluate``, ``sensitivity`` and the FE stage work on
     it) whose field arrays are the stored ones, bit for bit; its interpolating polynomials are
-    re-solved warm from the stored fields with the stored mesh (one Newton check, about 0.1 s)
-    and compared with them: a difference above ``1e-9`` of the rod length (a file written by
-    another casbeam version or a custom mesh grading) gives an
-    :class:`~casbeam.InaccurateSolutionWarning`.
+    re-solved warm from the stored fields on the stored mesh (its size, degree and grading
+    are read back from the file; no adaptive refinement; one Newton check, about 0.1 s) and
+    compared with them: a difference above ``1e-9`` of the rod length (a file written by
+    another casbeam version, or edited) gives an :class:`~casbeam.InaccurateSolutionWarning`.
 
 Objects that are not data (a beam whose diameter profile is a Python callable, a
 python-control object) cannot be stored: :func:`save` raises ``TypeError`` naming the field.

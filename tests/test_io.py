@@ -97,6 +97,21 @@ def test_statics_with_profile_and_no_cable(tmp_path):
     np.testing.assert_array_equal(back.tip, sol.tip)
 
 
+@pytest.mark.parametrize("options", [dict(n_intervals=5, grading=1.0), dict(grading=2.5, degree=4),
+                                     dict(tol_position=1e-11)])
+def test_statics_on_other_meshes_round_trip(tmp_path, options):
+    # non-default meshes (uniform, strongly graded, adaptively refined): the loaded solution is
+    # the same discrete solution, so off-grid values agree to rounding (1e-14 m), silently
+    sol = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(6), tip_mass=paper.TIP_MASS,
+                            **options)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", cb.InaccurateSolutionWarning)
+        back = cb.load(cb.save(sol, tmp_path / "sol.npz"))
+    s = np.linspace(0.0, paper.TABLE1_BEAM.length, 41)
+    np.testing.assert_allclose(back.evaluate(s).x, sol.evaluate(s).x, rtol=0, atol=1e-14)
+    assert back.error_estimate.tip == sol.error_estimate.tip
+
+
 def test_tampered_statics_warn(tmp_path, statics):
     # a file whose fields no longer satisfy the equations (an edited digit, another casbeam):
     # load keeps the stored numbers but must say that it could not reproduce them
