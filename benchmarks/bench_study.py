@@ -280,6 +280,16 @@ def study_scaling(quick: bool) -> dict:
         t0 = time.perf_counter()
         cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, executor=ex, chunk_size=50)
         out["processes2_chunk50_s"] = time.perf_counter() - t0
+        # a tension x tip-mass map; the 100 x 100 target is projected from its
+        # time per point (the cost is linear in the points: chunks are independent)
+        nm = 10 if quick else 30
+        t0 = time.perf_counter()
+        cb.parameter_map(paper.TABLE1_BEAM, ("tension", "tip_mass"),
+                         (np.linspace(0.0, 6.0, nm), np.linspace(0.005, 0.03, nm)),
+                         cable=paper.cable(2), executor=ex)
+        out["map_points"] = nm * nm
+        out["map_2proc_s"] = time.perf_counter() - t0
+        out["map_100x100_projected_s"] = out["map_2proc_s"] * 1e4 / (nm * nm)
     same = cb.tension_sweep(paper.TABLE1_BEAM, P, **kw, chunk_size=out["auto_chunk_2_workers"])
     out["processes2_identical_to_serial_same_chunks"] = bool(
         np.array_equal(same.frequencies_hz, par.frequencies_hz))
@@ -377,6 +387,8 @@ def main(quick: bool, old: str | None):
           f"with the same chunks: {sc['processes2_identical_to_serial_same_chunks']}, max "
           f"deviation from the default serial run "
           f"{sc['processes2_max_rel_dev_from_default_serial']:.1e}")
+    print(f"{sc['map_points']}-point tension x tip-mass map on 2 processes: "
+          f"{sc['map_2proc_s']:.2f} s, projected 100 x 100: {sc['map_100x100_projected_s']:.0f} s")
     if "dask2_s" in sc:
         print(f"dask LocalCluster, 2 workers: {sc['dask2_s']:.2f} s, identical: "
               f"{sc['dask2_identical_to_serial_same_chunks']}")

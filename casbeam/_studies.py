@@ -43,11 +43,12 @@ __all__ = [
 CHUNK_SIZE = 50
 
 #: With an executor, ``chunk_size="auto"`` cuts the path into this many chunks per worker
-#: (several per worker, so a slow chunk does not leave the others idle at the end) ...
-CHUNKS_PER_WORKER = 4
-#: ... but never below this many points per chunk (a chunk's cold start costs about as
-#: much as 3-5 warm points).
-MIN_CHUNK = 5
+#: (two, so a slower worker or chunk does not leave the other idle for long) ...
+CHUNKS_PER_WORKER = 2
+#: ... but never below this many points per chunk: each chunk starts cold (about one warm
+#: point's cost) and its first warm steps are longer; 100 paper points serially cost 0.30 s
+#: in chunks of 50, 0.33 s of 25, 0.35 s of 13, 0.45 s of 5.
+MIN_CHUNK = 10
 
 
 @dataclass(frozen=True, eq=False)

@@ -131,14 +131,17 @@ def test_dask_local_cluster_equals_serial(sweep):
 
 def test_auto_chunks_keep_every_worker_busy():
     with ProcessPoolExecutor(2) as ex:
-        # 100 points on 2 workers: 8 chunks (4 per worker), not the 2 of a fixed 50
-        assert _studies._chunk_size("auto", 100, ex) == 13
+        # 100 points on 2 workers: 4 chunks (2 per worker); a fixed 50 gave 2, so a third
+        # worker would have idled
+        assert _studies._chunk_size("auto", 100, ex) == 25
         assert _studies._chunk_size("auto", 12, ex) == _studies.MIN_CHUNK
         P = np.linspace(0.0, 4.0, 20)
         kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS, n_modes=4)
-        par = cb.tension_sweep(paper.TABLE1_BEAM, P, executor=ex, **kw)     # chunks of 5
+        par = cb.tension_sweep(paper.TABLE1_BEAM, P, executor=ex, **kw)     # chunks of 10
+    with ProcessPoolExecutor(4) as ex4:
+        assert _studies._chunk_size("auto", 100, ex4) == 13                 # 8 chunks
     assert _studies._chunk_size("auto", 100, None) == _studies.CHUNK_SIZE
-    same = cb.tension_sweep(paper.TABLE1_BEAM, P, chunk_size=5, **kw)
+    same = cb.tension_sweep(paper.TABLE1_BEAM, P, chunk_size=10, **kw)
     np.testing.assert_array_equal(par.frequencies_hz, same.frequencies_hz)
     # other chunking = other cold starts: equal to the static solver's accuracy (1e-10
     # residual moves frequencies by ~1e-12 relative; 1e-9 leaves margin)
