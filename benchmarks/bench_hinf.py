@@ -390,12 +390,20 @@ def run_compleib(names=None, methods=COMPLEIB_METHODS, timeout: float = 120.0,
     return recs
 
 
-def judge_compleib(recs: list[dict], rtol_claim: float = 1e-4, rtol_best: float = 1e-3) -> dict:
+#: below this level (absolute) an optimum counts as 0: plants whose infimum is 0 (AC1, exact
+#: state reconstruction) have loops anywhere between 1e-13 and 1e-7 depending on the method's
+#: last digits, and a relative comparison there measures rounding, not the method
+ATOL_ZERO = 1e-6
+
+
+def judge_compleib(recs: list[dict], rtol_claim: float = 1e-4, rtol_best: float = 1e-3,
+                   atol: float = ATOL_ZERO) -> dict:
     """Verdicts in place: best verified loop per plant, and wrong answers per method.
 
     A *wrong answer* is a returned controller whose loop is unstable, whose claimed gamma is
     below the independently computed norm by more than ``rtol_claim`` (false certificate), or
-    whose norm is more than ``rtol_best`` above the best verified loop of any method.
+    whose norm is more than ``rtol_best`` above the best verified loop of any method (both
+    with the absolute floor ``atol``: see :data:`ATOL_ZERO`).
     """
     best = {}
     for r in recs:
@@ -425,9 +433,9 @@ def judge_compleib(recs: list[dict], rtol_claim: float = 1e-4, rtol_best: float 
         if not r.get("closed_loop_stable"):
             why.append("unstable loop")
         else:
-            if r["gamma"] < r["closed_loop_norm"] * (1 - rtol_claim):
+            if r["gamma"] < r["closed_loop_norm"] * (1 - rtol_claim) - 1e-12:
                 why.append("false certificate")
-            if r["closed_loop_norm"] > b * (1 + rtol_best):
+            if r["closed_loop_norm"] > b * (1 + rtol_best) + atol:
                 why.append(f"{r['closed_loop_norm'] / b - 1:.2g} above best")
         r["best"] = b
         r["verdict"] = "; ".join(why) if why else "ok"
@@ -466,6 +474,55 @@ def _crow(r: dict) -> str:
     return (f"{r['plant']:>20} {r['n']:>4} {r['method']:>14} {_fmt(r.get('gamma')):>12} "
             f"{_fmt(r.get('closed_loop_norm')):>12} {_fmt(r.get('wall_time'), '{:.2f}'):>8}  "
             f"{r.get('verdict', r.get('status', ''))[:60]}")
+
+
+def markdown_compleib(recs: list[dict]) -> str:
+    """The per-plant table of docs/hinf.md: verified norm (time) per method, or the reason."""
+    methods = [m for m in COMPLEIB_METHODS if any(r["method"] == m for r in recs)]
+    by = {}
+    for r in recs:
+        by.setdefault(r["plant"], {})[r["method"]] = r
+
+    def cell(r):
+        if r is None:
+            return "-"
+        v = r.get("verdict", "")
+        if r.get("closed_loop_norm") is None:
+            st = r.get("status", "")
+            short = ("timeout" if st == "timeout" else "skipped" if st.startswith("skipped")
+                     else "not stabilisable" if "stabilisable" in st else "not detectable"
+                     if "detectable" in st else "singular" if "rank" in st or "nmeas" in st
+                     else "axis zero" if "imaginary-axis" in st else "error")
+            return short
+        t = r.get("wall_time")
+        flag = "" if v == "ok" else f" **{v}**"
+        return f"{r['closed_loop_norm']:.6g} ({t:.2g} s){flag}" if t else f"{r['closed_loop_norm']:.6g}{flag}"
+
+    lines = ["| plant | n | " + " | ".join(methods) + " |", "|---|---|" + "---|" * len(methods)]
+    for name, rs in by.items():
+        n = next(iter(rs.values()))["n"]
+        lines.append(f"| {name} | {n} | " + " | ".join(cell(rs.get(m)) for m in methods) + " |")
+    return "\n".join(lines)
+
+
+def merge_compleib(base: Path, new: Path, out: Path = COMPLEIB_RESULTS, reference=None) -> dict:
+    """Replace ``base``'s records of the methods run in ``new`` (e.g. an LMI-only re-run with
+    the final code) and re-judge; writes ``out`` (and the reference file if given)."""
+    b, nw = json.loads(Path(base).read_text()), json.loads(Path(new).read_text())
+    redo = {r["method"] for r in nw["records"]}
+    key = {(r["plant"], r["method"]): r for r in nw["records"]}
+    recs = [key.get((r["plant"], r["method"]), r) if r["method"] in redo else r
+            for r in b["records"]]
+    for r in recs:
+        r.pop("verdict", None)
+        r.pop("best", None)
+    counts = judge_compleib(recs)
+    meta = {**b["meta"], "merged": f"{sorted(redo)} from a later run ({nw['meta'].get('casbeam')})"}
+    Path(out).write_text(json.dumps({"meta": meta, "counts": counts, "records": recs}, indent=1,
+                                    default=float))
+    if reference:
+        write_reference(recs, Path(reference))
+    return counts
 
 
 def main_compleib(argv) -> list[dict]:
@@ -512,6 +569,10 @@ if __name__ == "__main__":
             except Exception as exc:  # noqa: BLE001 - reported to the parent as a result
                 res = {"status": f"error: {type(exc).__name__}: {str(exc)[:300]}"}
             print(json.dumps({"method": _m, **res}, default=float), flush=True)
+    elif len(_sys.argv) >= 2 and _sys.argv[1] == "--merge":
+        # --merge BASE.json NEW.json OUT.json [REFERENCE.json]
+        print(json.dumps(merge_compleib(*[Path(x) for x in _sys.argv[2:4]], Path(_sys.argv[4]),
+                                        *(_sys.argv[5:6] or [None]))))
     elif "--compleib" in _sys.argv[1:]:
         main_compleib(_sys.argv[1:])
     else:
