@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from . import _threads
 from ._display import SummaryMixin
 from ._validate import finite_array, nonnegative
 
@@ -482,6 +483,7 @@ def poles(sys) -> np.ndarray:
     return np.linalg.eigvals(as_lti(sys).A)
 
 
+@_threads.limited
 def zeros(sys) -> np.ndarray:
     """Invariant (transmission) zeros in rad/s: the finite ``s`` where the Rosenbrock matrix
     ``[[A - s I, B], [C, D]]`` loses rank below its normal rank.
@@ -600,8 +602,8 @@ class _Response:
         """
         w = np.asarray(w, dtype=float).reshape(-1)
         n = self.n
-        if n == 0 or w.size == 0:
-            return self.sigma_max(w)
+        if n <= 12 or w.size == 0:
+            return self.sigma_max(w)        # batched LAPACK LU is faster on small orders
         if self._hess is None:
             H, Q = sla.hessenberg(self.A, calc_q=True)
             self._hess = (H, Q.T @ self.B, self.C @ Q)
@@ -609,25 +611,29 @@ class _Response:
         m = Bq.shape[1]
         out = np.empty(w.size)
         step = max(1, self._BATCH // (n * n))
+        idx = np.arange(n)
         for i in range(0, w.size, step):
             wk = w[i:i + step]
-            M = -np.broadcast_to(H, (wk.size, n, n)).astype(complex)
-            M[:, np.arange(n), np.arange(n)] += 1j * wk[:, None]
-            X = np.broadcast_to(Bq, (wk.size, n, m)).astype(complex)
+            # frequency is the last (contiguous) axis: every step works on whole rows
+            M = np.empty((n, n, wk.size), dtype=complex)
+            M[:] = -H[:, :, None]
+            M[idx, idx, :] += 1j * wk[None, :]
+            X = np.empty((n, m, wk.size), dtype=complex)
+            X[:] = Bq[:, :, None]
             with np.errstate(divide="ignore", invalid="ignore"):
                 for k in range(n - 1):
-                    sw = np.flatnonzero(np.abs(M[:, k + 1, k]) > np.abs(M[:, k, k]))
+                    sw = np.flatnonzero(np.abs(M[k + 1, k]) > np.abs(M[k, k]))
                     if sw.size:     # fancy indexing copies, so the tuple swap is safe
-                        M[sw, k, k:], M[sw, k + 1, k:] = M[sw, k + 1, k:], M[sw, k, k:]
-                        X[sw, k], X[sw, k + 1] = X[sw, k + 1], X[sw, k]
-                    f = M[:, k + 1, k] / M[:, k, k]
-                    M[:, k + 1, k + 1:] -= f[:, None] * M[:, k, k + 1:]
-                    X[:, k + 1] -= f[:, None] * X[:, k]
+                        M[k, k:, sw], M[k + 1, k:, sw] = M[k + 1, k:, sw], M[k, k:, sw]
+                        X[k][:, sw], X[k + 1][:, sw] = X[k + 1][:, sw], X[k][:, sw]
+                    f = M[k + 1, k] / M[k, k]
+                    M[k + 1, k + 1:] -= f * M[k, k + 1:]
+                    X[k + 1] -= f * X[k]
                 for k in range(n - 1, -1, -1):
                     if k < n - 1:
-                        X[:, k] -= (M[:, k:k + 1, k + 1:] @ X[:, k + 1:])[:, 0]
-                    X[:, k] /= M[:, k, k][:, None]
-                G = Cq @ X + self.D
+                        X[k] -= np.einsum("jw,jmw->mw", M[k, k + 1:], X[k + 1:])
+                    X[k] /= M[k, k]
+                G = np.einsum("pn,nmw->wpm", Cq, X) + self.D
             G[~np.isfinite(G)] = np.inf
             if G.shape[1] == 1 or G.shape[2] == 1:
                 out[i:i + step] = np.sqrt(np.sum(np.abs(G) ** 2, axis=(1, 2)))
@@ -644,6 +650,7 @@ class _Response:
         return np.linalg.svd(G, compute_uv=False)[:, 0]
 
 
+@_threads.limited
 def freqresp(sys, w) -> np.ndarray:
     """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s.
 
@@ -669,6 +676,7 @@ def freqresp(sys, w) -> np.ndarray:
     return _Response(g)(w)
 
 
+@_threads.limited
 def sigma(sys, w) -> np.ndarray:
     """Singular values of ``G(j w)``, shape (len(w), min(p, m)), descending.
 
@@ -683,6 +691,7 @@ def sigma(sys, w) -> np.ndarray:
     return np.linalg.svd(freqresp(sys, w), compute_uv=False)
 
 
+@_threads.limited
 def dcgain(sys) -> np.ndarray:
     """Static gain ``D - C A^{-1} B``.
 
@@ -706,6 +715,7 @@ def dcgain(sys) -> np.ndarray:
     return g.D - g.C @ np.linalg.solve(g.A, g.B)
 
 
+@_threads.limited
 def h2norm(sys) -> float:
     """H2 norm ``sqrt(trace(C P C'))`` with ``A P + P A' + B B' = 0``.
 

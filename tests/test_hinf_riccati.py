@@ -319,6 +319,9 @@ _SINGULAR = {
     "HE2": ("D21 = 0", 2.41815 * (1 + 1e-3)),
     "TF2": ("imaginary-axis zero of [A, B1; C2, D21]: state regularisation", 5200.0 * (1 + 1e-3)),
     "ROC2": ("both D12, D21 singular, axis modes", 0.0410357 * (1 + 1e-3)),
+    # its closed loops have Hamiltonians with ||H|| ~ 1e8 whose eigenvalues are off by 1e-3:
+    # before the sweep guard, hinfnorm (and slycot) claimed 0.0001651, 1.2 % below the truth
+    "IH": ("ill-conditioned closed loop: the norm's sweep guard", 0.000167069 * (1 + 1e-3)),
 }
 
 
@@ -350,3 +353,15 @@ def test_compleib_regular_and_scaled():
     assert rs.gamma == pytest.approx(r.gamma, rel=1e-5)     # gamma_tol 1e-6 + back-off
     ref, _ = Reference(*_independent_closed_loop(Ps, rs.controller, ny, nu)).norm()
     assert rs.gamma == pytest.approx(ref, rel=1e-6)         # measured 3e-9
+
+
+def test_result_repr_and_pickle():
+    import pickle
+    ex = scalar_output_feedback(0.0)
+    r = hinfsyn(ex.plant, 1, 1)
+    text = repr(r)
+    assert text.startswith("HinfResult(method=riccati, gamma=1.414") and "\n" not in text
+    assert "<table>" in r._repr_html_()
+    back = pickle.loads(pickle.dumps(r))
+    assert back.gamma == r.gamma and back.diagnostics == r.diagnostics
+    np.testing.assert_array_equal(back.controller.A, r.controller.A)

@@ -1,0 +1,179 @@
+"""Benchmark of casbeam.hinfnorm: speed and accuracy against the pre-fix version ("today").
+
+Cases (seeded): dense random systems of order 10, 40, 80 (2 inputs, 2 outputs), the same
+after a 10^+-6 diagonal state similarity (the issue's failure: "5761.6 instead of 183.894"),
+lightly damped modal chains (zeta = 1e-6, order 20), and the closed loop of a regularised
+near-singular COMPleib design (IH, order 42, ||H|| ~ 1e8: the Hamiltonian is unreliable).
+
+Columns: median wall time of the pre-fix ``hinfnorm`` (loaded from git commit ``BASELINE``
+with its own ``lti.freqresp``; skipped when git history is unavailable), of today's
+``hinfnorm`` (fast path, used to verify syntheses) and of ``hinfnorm_bracket`` (certified),
+and of slycot's ab13dd via ``control.linfnorm`` when installed; the worst relative error
+of each against an accuracy reference: the independent grid + golden-section + Hamiltonian
+norm of ``tests/_hinf_reference.py`` for orders <= 42, the certified bracket above.
+
+Targets (issue 11): 1e-8 relative accuracy on scaled, lightly damped and MIMO systems; no
+slower than today (scaled systems: no slower than 2x today).
+
+Run: ``python benchmarks/bench_hinfnorm.py [--quick]``; writes
+``benchmarks/results/bench_hinfnorm.json`` and ``.png``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+import types
+import warnings
+from pathlib import Path
+
+import numpy as np
+from _common import median_time, plot, table, write_json
+
+from casbeam.hinf import hinfnorm
+from casbeam.hinf.norm import hinfnorm_bracket
+from casbeam.lti import LTISystem, similarity_transform
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from _hinf_reference import Reference  # noqa: E402
+
+#: the last commit before the norm fix (issue 11)
+BASELINE = "010aa53"
+
+
+def _baseline():
+    """The pre-fix hinfnorm with its own lti module (Hessenberg, no balancing), or None."""
+    try:
+        src = {f: subprocess.run(["git", "show", f"{BASELINE}:casbeam/{f}"], cwd=ROOT,
+                                 capture_output=True, text=True, check=True).stdout
+               for f in ("lti.py", "hinf/norm.py")}
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    lti = types.ModuleType("casbeam._lti_baseline")
+    lti.__package__ = "casbeam"
+    exec(compile(src["lti.py"], "baseline lti.py", "exec"), lti.__dict__)
+    sys.modules[lti.__name__] = lti
+    norm = types.ModuleType("casbeam.hinf._norm_baseline")
+    norm.__package__ = "casbeam.hinf"
+    code = src["hinf/norm.py"].replace("from ..lti import", "from casbeam._lti_baseline import")
+    exec(compile(code, "baseline norm.py", "exec"), norm.__dict__)
+    return norm.hinfnorm
+
+
+def _slycot():
+    if importlib.util.find_spec("control") is None or importlib.util.find_spec("slycot") is None:
+        return None
+    import control
+
+    def ab13dd(g):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return float(control.linfnorm(control.ss(g.A, g.B, g.C, g.D), tol=1e-10)[0])
+    return ab13dd
+
+
+def _dense(rng, n):
+    A = rng.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
+    return LTISystem(A, rng.standard_normal((n, 2)), rng.standard_normal((2, n)), np.zeros((2, 2)))
+
+
+def _scaled(rng, g):
+    return similarity_transform(g, np.diag(10.0 ** rng.uniform(-6, 6, g.nstates)))
+
+
+def _modal(rng, k, zeta):
+    wn = np.sort(rng.uniform(1.0, 100.0, k))
+    A = np.zeros((2 * k, 2 * k))
+    for i, w in enumerate(wn):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[-zeta * w, w], [-w, -zeta * w]]
+    return LTISystem(A, rng.standard_normal((2 * k, 2)), rng.standard_normal((2, 2 * k)),
+                     rng.standard_normal((2, 2)))
+
+
+def _ih_closed_loop():
+    import _compleib  # the LMI work's loader (tests/_compleib.py)
+    from casbeam.hinf import hinfsyn_riccati
+    from casbeam.lti import lft
+    P, ny, nu = _compleib.load("IH")
+    r = hinfsyn_riccati(P, ny, nu, regularize="auto")
+    return lft(P, r.controller, ny, nu)
+
+
+def cases(quick: bool):
+    rng = np.random.default_rng(2026)
+    count = 3 if quick else 6
+    out = {}
+    for n in ((10, 40) if quick else (10, 40, 80)):
+        base = [_dense(rng, n) for _ in range(count)]
+        out[f"dense n={n}"] = base
+        out[f"scaled n={n}"] = [_scaled(rng, g) for g in base]
+    out["zeta=1e-6 n=20"] = [_modal(rng, 10, 1e-6) for _ in range(count)]
+    try:
+        out["IH closed loop n=42"] = [_ih_closed_loop()]
+    except Exception as exc:            # the loader lives in another work item's file
+        print(f"(IH closed loop skipped: {exc})")
+    return out
+
+
+def run(quick: bool = False) -> dict:
+    old, peer = _baseline(), _slycot()
+    recs = []
+    for name, systems in cases(quick).items():
+        refs = []
+        for g in systems:
+            if g.nstates <= 42:
+                refs.append(Reference(g.A, g.B, g.C, g.D).norm()[0])
+            else:
+                refs.append(hinfnorm_bracket(g).lower)
+        rec = {"case": name, "count": len(systems), "order": systems[0].nstates,
+               "reference": "independent" if systems[0].nstates <= 42 else "certified bracket"}
+        methods = {"new": lambda g: hinfnorm(g)[0], "bracket": lambda g: hinfnorm_bracket(g).lower}
+        if old is not None:
+            methods["old"] = lambda g: old((g.A, g.B, g.C, g.D))[0]
+        if peer is not None:
+            methods["slycot"] = peer
+        for key, fn in methods.items():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                vals = [fn(g) for g in systems]
+                t = median_time(lambda: [fn(g) for g in systems], repeat=3, min_time=0.02)
+            rec[f"time_{key}"] = t / len(systems)
+            rec[f"err_{key}"] = float(max(abs(v - r) / r for v, r in zip(vals, refs)))
+        if "time_old" in rec:
+            rec["speed_ratio_new_over_old"] = rec["time_new"] / rec["time_old"]
+        recs.append(rec)
+    return {"baseline_commit": BASELINE, "records": recs}
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    res = run(quick="--quick" in argv)
+    rows = []
+    for r in res["records"]:
+        rows.append([r["case"], r["count"],
+                     *(f"{1e3 * r[k]:.2f}" if k in r else "-" for k in
+                       ("time_old", "time_new", "time_bracket", "time_slycot")),
+                     f"{r['speed_ratio_new_over_old']:.2f}" if "speed_ratio_new_over_old" in r else "-",
+                     *(f"{r[k]:.1e}" if k in r else "-" for k in
+                       ("err_old", "err_new", "err_bracket", "err_slycot"))])
+    print(table(rows, ["case", "k", "old ms", "new ms", "bracket ms", "slycot ms", "new/old",
+                       "err old", "err new", "err bracket", "err slycot"]))
+    write_json("bench_hinfnorm", res)
+    recs = res["records"]
+    series = {}
+    for key, label in (("err_old", "pre-fix hinfnorm"), ("err_new", "hinfnorm"),
+                       ("err_slycot", "slycot ab13dd")):
+        if all(key in r for r in recs):
+            series[label] = (list(range(len(recs))), [max(r[key], 1e-17) for r in recs])
+    if series:
+        plot("bench_hinfnorm", series, xlabel="case: " + ", ".join(
+            f"{i} {r['case']}" for i, r in enumerate(recs)), ylabel="worst relative error",
+            logy=True, title="hinfnorm accuracy (1e-17 = exact)")
+    return res
+
+
+if __name__ == "__main__":
+    main()
