@@ -471,12 +471,14 @@ class Collocation:
         Jw, Jp = self.jac(w, p)
         return to_csc(Jw), to_csc(Jp)
 
-    def newton(self, w0, p, short=False):
-        """One root-finder call; returns (w, converged, iterations, residual)."""
+    def newton(self, w0, p, short=False, w0_dm=None):
+        """One root-finder call; returns (w, converged, iterations, residual).
+
+        ``w0_dm``: the start vector already as a CasADi DM (equal to ``w0``)."""
         rf = self.rf_short if short else self.rf
         # NumPy -> DM conversion costs more than a small CasADi call: convert once
         pd = ca.DM(p)
-        wd = rf(ca.DM(w0), pd)
+        wd = rf(ca.DM(w0) if w0_dm is None else w0_dm, pd)
         its = int(rf.stats().get("iter_count", -1))
         # the residual is checked here: a failed Newton can report a stale success flag
         res = self.residual_norm(wd, pd)

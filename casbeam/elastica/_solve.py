@@ -74,14 +74,19 @@ _VALIDATED: dict = {}
 
 
 def collocation_options(options, length):
-    if not options:       # the warm-start hot path: defaults validated once per length
-        o = _VALIDATED.get(length)
-        if o is None:
-            o = _VALIDATED[length] = _collocation_options({}, length)
-            if len(_VALIDATED) > 256:
-                _VALIDATED.clear()
-        return dict(o)
-    return _collocation_options(options, length)
+    # the warm-start hot path (sweeps, studies): each option set is validated once
+    try:
+        key = (length, tuple(sorted(options.items())))
+        hash(key)
+    except TypeError:
+        return _collocation_options(options, length)
+    o = _VALIDATED.get(key)
+    if o is None:
+        o = _collocation_options(options, length)
+        if len(_VALIDATED) > 256:
+            _VALIDATED.clear()
+        _VALIDATED[key] = o
+    return dict(o)
 
 
 def _collocation_options(options, length):
@@ -299,7 +304,12 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
         if initial is None:
             # start Newton from the linear (tangent) solution of the unloaded rod
             w0 = w0 + prob.tangent(w0, p0, p - p0)
-        w, ok, iters, res = prob.newton(w0, p, short=initial is None)
+        w0_dm = None
+        src = initial._impl if initial is not None else None
+        if isinstance(src, CollocationImpl) and src.prob is prob and src._dm is not None and \
+                np.array_equal(src.scale, prob.scale(p)):
+            w0_dm = src._dm[0]          # same nondimensional vector: skip the conversion
+        w, ok, iters, res = prob.newton(w0, p, short=initial is None, w0_dm=w0_dm)
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
                 initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:
