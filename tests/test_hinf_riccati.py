@@ -365,3 +365,34 @@ def test_result_repr_and_pickle():
     back = pickle.loads(pickle.dumps(r))
     assert back.gamma == r.gamma and back.diagnostics == r.diagnostics
     np.testing.assert_array_equal(back.controller.A, r.controller.A)
+
+
+def _mp_gain(A, B, C, D, w, digits=40):
+    """sigma_max(G(j w)) in 40-digit arithmetic (mpmath LU and Hermitian eigenvalues)."""
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(digits):
+        n = A.shape[0]
+        M = mp.matrix([[(1j * w if i == j else 0) - float(A[i, j]) for j in range(n)]
+                       for i in range(n)])
+        X = mp.matrix(n, B.shape[1])
+        for j in range(B.shape[1]):
+            col = mp.lu_solve(M, mp.matrix([float(x) for x in B[:, j]]))
+            for i in range(n):
+                X[i, j] = col[i]
+        G = mp.matrix(C.tolist()) * X + mp.matrix(D.tolist())
+        ev = mp.eighe(G.H * G, eigvals_only=True)
+        return float(mp.sqrt(max(mp.re(e) for e in ev)))
+
+
+def test_compleib_ac5_claim_against_40_digit_gain():
+    # AC5's regularised closed loop has cond(A) ~ 1e21: double-precision gains are only good
+    # to ~1e-6 here (casbeam and the reference both overestimate by 7e-7 and 8e-7 against
+    # 40 digits, measured), so the claim is checked against mpmath at the reported peak
+    P, ny, nu = _compleib("AC5")
+    r = hinfsyn(P, ny, nu, regularize="auto")
+    A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
+    _, wpk = hinfnorm(LTISystem(A, B, C, D))
+    exact = _mp_gain(A, B, C, D, wpk)
+    # the claim is the double-precision gain at that peak: equal to the exact one within the
+    # double-precision error (1e-5 covers the measured 7e-7 with margin; the issue asks 1e-4)
+    assert r.gamma == pytest.approx(exact, rel=1e-5)
