@@ -498,6 +498,16 @@ def _study(beam, names, points, cable, tip_mass, tip_force, tip_moment, gravity,
                          "build_fe_model(static, n_elements='auto') at the most deformed point "
                          "and pass its n_elements")
     _check_n_elements(n_elements)
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or \
+            not 1 <= n_modes <= 6 * n_elements:
+        raise ValueError(f"n_modes must be an integer in 1..{6 * n_elements} (the free DOFs of "
+                         f"{n_elements} elements), got {n_modes!r}")
+    if isinstance(n_shape, bool) or not isinstance(n_shape, (int, np.integer)) or \
+            not 2 <= n_shape <= 10_000:
+        raise ValueError(f"n_shape must be an integer in 2..10000, got {n_shape!r}")
+    for name, flag in (("with_sensitivity", with_sensitivity), ("progress", progress)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False, got {type(flag).__name__} {flag!r}")
     for row in points:  # validate every value before any work is spent
         inp, fo = inputs, dict(fe_options)
         for nm, v in zip(names, row):

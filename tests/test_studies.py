@@ -197,3 +197,11 @@ def test_study_mesh_is_validated_up_front():
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), n_elements="auto")
     with pytest.raises(ValueError, match=r"allowed: 1\.\."):
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), n_elements=10**7)
+    with pytest.raises(ValueError, match="n_modes"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), n_modes=0)
+    with pytest.raises(ValueError, match="n_shape"):
+        cb.parameter_study(paper.TABLE1_BEAM, "tension", [1.0], cable=paper.cable(2), n_shape=1)
+    with pytest.raises(TypeError, match="progress"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), progress="yes")
+    with pytest.raises(TypeError, match="with_sensitivity"):
+        cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), with_sensitivity="no")
