@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import _threads
 from .._plot import axes as _axes
 from ._linalg import _freq_eig
 from .plant import BeamPlant
@@ -27,6 +28,7 @@ __all__ = [
 ]
 
 
+@_threads.limited
 def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None):
     """Figure 9: |Wp|, |Wu| (and optionally the plant's |G_yu|) versus frequency.
 
@@ -66,6 +68,7 @@ def plot_weights(weights, ax=None, *, plant: BeamPlant | None = None, omega=None
     return ax
 
 
+@_threads.limited
 def plot_singular_values(case: DesignCaseResult, ax=None, *, omega=None):
     """Figure 10: largest singular value, disturbance -> tip, open and closed loop (full order).
 
