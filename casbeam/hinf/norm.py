@@ -6,10 +6,16 @@ Numerical safeguards, each against a failure seen on real plants:
   anything else, so a realisation scaled by 10^+-6 gives the same digits as a well-scaled one;
 * the frequency response is evaluated by pivoted solves on the balanced realisation
   (:class:`casbeam.lti._Response`);
-* the upper bound is *certified*: the Hamiltonian at the upper level is shown to have no
-  eigenvalue on the imaginary axis by first-order eigenvalue perturbation bounds (condition
-  number of each eigenvalue times the backward error of the eigensolver), not by a fixed
-  tolerance on the real parts.
+* each crossing peak is refined by bounded Brent maximisation inside its crossing interval,
+  so the iteration usually ends after two Hamiltonian eigenvalue problems;
+* the imaginary-axis test is widened by each eigenvalue's own rounding error, estimated by
+  how far the computed spectrum breaks the Hamiltonian's symmetry about the axis; when that
+  error is large (the closed loops of near-singular designs: ||H|| ~ 1e8, eigenvalues off
+  by 1e-3), a frequency sweep (O(n^2) per frequency) guards against a missed peak;
+* :func:`hinfnorm_bracket` *certifies* the upper bound: the Hamiltonian at the upper level
+  is shown to have no eigenvalue on the imaginary axis by first-order perturbation bounds
+  (condition number of each eigenvalue times the backward error of the eigensolver), with a
+  local gain maximisation where a nearly defective pair sits at a sharp peak.
 """
 
 from __future__ import annotations
@@ -368,11 +374,13 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     ``g = (1 + 2 tol) gl``; the imaginary-axis eigenvalues ``j w_i`` of the Hamiltonian
     ``H(g)`` are the frequencies where a singular value of ``G(jw)`` equals ``g``; the largest
     singular value at the midpoints of consecutive ``w_i`` becomes the new ``gl``.
-    Convergence is quadratic.  The realisation is first balanced by an exact diagonal state
-    similarity, and the final level is certified (no Hamiltonian eigenvalue can be on the
-    imaginary axis, by eigenvalue perturbation bounds), so the true norm lies in
-    ``[gl, (1 + 2 tol) gl]``; ``gl`` (an actually evaluated gain) is returned.  Use
-    :func:`hinfnorm_bracket` for both bounds.
+    Convergence is quadratic, and each new peak is refined by a bounded Brent maximisation
+    inside its crossing interval.  The realisation is first balanced by an exact diagonal
+    state similarity; the imaginary-axis test allows for each eigenvalue's rounding error
+    (estimated from the broken Hamiltonian symmetry), and when those errors are large a
+    frequency sweep guards against a missed peak (see the module docstring).  On exit no
+    crossing is found at ``(1 + 2 tol) gl``; ``gl`` (an actually evaluated gain) is
+    returned.  :func:`hinfnorm_bracket` also proves the upper bound (about 1.5x the time).
 
     Parameters
     ----------
