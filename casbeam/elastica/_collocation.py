@@ -8,6 +8,8 @@ The length ``L`` is a parameter: one compiled mesh serves every linear-taper rod
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
@@ -228,6 +230,14 @@ class Collocation:
         self.G_adj = G if G.size <= 400_000 else sp.csr_matrix(G)
         self.w_defect = (self.h[:, None, None] * self.wq[None, :, None]
                          * np.ones((1, 1, 4))).ravel()
+        self.EDq = np.vstack([self.Eq, self.Dq])
+        # in-interval integral of the defect from the interval start to each point
+        hQ = np.zeros((N * m, N * m))
+        for kk in range(N):
+            hQ[kk * m:(kk + 1) * m, kk * m:(kk + 1) * m] = self.h[kk] * self.Qint
+        self.hQ = hQ if hQ.size <= 400_000 else sp.csr_matrix(hQ)
+        if self.EDq.size > 400_000:
+            self.EDq = sp.csr_matrix(self.EDq)
         # energy: psi at the collocation points; interval starts follow from continuity
         nc = N * d
         T = np.zeros((N + 1, nc))                    # start of interval k (row N: the tip)
@@ -377,15 +387,16 @@ class Collocation:
         return ratio, wline * span / F0
 
     def _tip_force_hat(self, w, p):
-        L, EI0, M0, F0 = (float(v) for v in self._scales(p))
+        L = p[_LEN]
+        F0 = p[_IDX["E"]] * np.pi * p[_IDX["d_root"]] ** 4 / 64 / L**2
         lam = p[_LAM]
         fx = p[_IDX["tip_force_x"]]
         fy = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
         e = dist = None
         if self.has_cable:
-            vec = np.array([p[_IDX["anchor_x"]] / L - w[-4], p[_IDX["anchor_y"]] / L - w[-3]])
-            dist = float(np.hypot(*vec))
-            e = vec / dist
+            vx, vy = p[_IDX["anchor_x"]] / L - w[-4], p[_IDX["anchor_y"]] / L - w[-3]
+            dist = math.hypot(vx, vy)
+            e = (vx / dist, vy / dist)
             fx, fy = fx + p[_IDX["tension"]] * e[0], fy + p[_IDX["tension"]] * e[1]
         return lam * fx / F0, lam * fy / F0, e, dist
 
@@ -393,19 +404,21 @@ class Collocation:
         """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
         return self.adjoint_fn(w, p).full()
 
-    def estimate(self, w, p, lam):
+    def estimate(self, w, p, phi):
         """Adjoint-weighted defect per interval (2, N) and the largest in-interval defect.
 
         The tip error is ``int phi . (X_h' - f(X_h)) du`` with phi the adjoint of the tip
         position.  phi comes from the discrete adjoint ``lam = J^-T e_tip``: at a collocation
         point its multiplier is ``b_j phi``, at a mesh point the continuity multiplier is
         phi itself (phi_m(0) = 0: the clamp moment is free); the d + 2 values per interval
-        are interpolated and the product integrated with a Gauss rule of d + 3 points.
-        Nondimensional (lengths / L).
+        are interpolated (``phi`` here: those values at the points, from
+        :meth:`adjoint_at_points`) and the product integrated with a Gauss rule of d + 3
+        points.  Nondimensional (lengths / L).
         """
         N, m = self.N, len(self.xq)
-        X = w.reshape(-1, 4)
-        Xq, dXq = self.Eq @ X, self.Dq @ X
+        nq = N * m
+        both = self.EDq @ w.reshape(-1, 4)             # values and derivatives at the points
+        Xq, dXq = both[:nq], both[nq:]
         ratio, wspan = self._ratio_span(p, self.uq, "q")
         fx, fyL, _, _ = self._tip_force_hat(w, p)
         psi = Xq[:, 2]
@@ -414,10 +427,14 @@ class Collocation:
         dXq[:, 1] -= sn
         dXq[:, 2] -= Xq[:, 3] / ratio
         dXq[:, 3] -= fx * sn - (fyL - wspan) * c
-        weighted = (dXq.ravel() * self.w_defect)[:, None] * (self.G_adj @ lam)
+        weighted = (dXq.ravel() * self.w_defect)[:, None] * phi
         contrib = weighted.reshape(N, m * 4, 2).sum(axis=1).T           # (2, N)
-        local = self.h[:, None, None] * (self.Qint @ dXq.reshape(N, m, 4)[:, :, :2])
-        return contrib, float(np.sqrt(np.max(local[..., 0]**2 + local[..., 1]**2)))
+        local = self.hQ @ dXq[:, :2]
+        return contrib, float(np.sqrt(np.max(local[:, 0]**2 + local[:, 1]**2)))
+
+    def adjoint_at_points(self, lam):
+        """phi at the estimate's quadrature points from the discrete adjoint (cacheable)."""
+        return self.G_adj @ lam
 
     def energy_hessian(self, w, p):
         """Reduced Hessian of the total potential / (E I_root / L) by psi at the collocation
@@ -446,6 +463,7 @@ class Collocation:
             sqw = geo["sqw"]
             R = np.vstack([-sqw * sn, sqw * c])                      # reduced dr/dpsi
             # e points from the tip to the anchor; the potential's gradient uses -e
+            e = np.asarray(e)
             H += T * (R.T @ ((np.eye(2) - np.outer(e, e)) / dist) @ R)
             diag = diag + T * (e[0] * c + e[1] * sn)
         H[self._diag] += diag

@@ -19,6 +19,7 @@ class CollocationImpl:
         self._post = post
         self._adjoint = adjoint
         self._adjoint_fresh = adjoint is None
+        self._phi = None
         self._hess = None
         self._tipf = self._tipj = None
         self._dw = {}
@@ -137,6 +138,12 @@ class CollocationImpl:
             self._adjoint_fresh = True
         return self._adjoint
 
+    def adjoint_points(self):
+        """The adjoint at the estimate's quadrature points (cached: reused by warm starts)."""
+        if self._phi is None:
+            self._phi = self.prob.adjoint_at_points(self.adjoint())
+        return self._phi
+
     def post(self, fresh=False):
         """(per-interval tip-error contributions (2, N), in-interval defect max), cached.
 
@@ -144,9 +151,9 @@ class CollocationImpl:
         by O(step), and so does the estimate, relatively); ``fresh=True`` recomputes it.
         """
         if fresh and not self._adjoint_fresh:
-            self._adjoint, self._post = None, None
+            self._adjoint, self._post, self._phi = None, None, None
         if self._post is None:
-            self._post = self.prob.estimate(self.w, self.p, self.adjoint())
+            self._post = self.prob.estimate(self.w, self.p, self.adjoint_points())
         return self._post
 
     @property

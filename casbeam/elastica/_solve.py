@@ -225,7 +225,9 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     stats = {"continuation_steps": 0}
     w, iters, res, branch, lam = _solve_on(prob, p, beam, cable, initial, o, stats)
-    impl = CollocationImpl(prob, w, p, adjoint=lam)
+    impl = CollocationImpl(prob, w, p)
+    if lam is not None:          # reuse the initial solution's adjoint (and its point values)
+        impl._adjoint, impl._phi, impl._adjoint_fresh = lam.adjoint(), lam.adjoint_points(), False
     if initial is None and not impl.is_stable():
         # from zero load, a path that lost stability at a bifurcation continues on the
         # stable branch the (small) imperfection selects; large continuation steps jump past
@@ -313,7 +315,7 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
                 initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:
-            lam = initial._impl.adjoint()
+            lam = initial._impl
         # A converged Newton far from its start may have jumped to another equilibrium (at a
         # few N the guyed rod has several): accept it only within the continuation's step bound.
         jumped = ok and np.max(np.abs(w - w0)) > o["max_jump"]
