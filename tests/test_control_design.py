@@ -154,6 +154,17 @@ def test_sweeps_reject_bad_sources():
         cb.min_pretension_taut(plant_factory=lambda p: _chain(pretension=p))
     with pytest.raises(TypeError, match="beam"):
         cb.rod_plant("table1", CARBON_CABLE)
+    with pytest.raises(ValueError, match="tip_mass"):  # would be ignored: the paper's own
+        cb.tension_schedule([1.0], rod="table1", tip_mass=0.02)
+
+
+def test_paper_protocol_runs_on_a_users_rod():
+    case = cb.paper_design_case(method="riccati", rod=CARBON, cable=CARBON_CABLE, tip_mass=0.02,
+                                t_impulse=2.0, random_duration=2.0)
+    assert case.variant == "user" and case.config == 0 and case.pretension_N == 5.0
+    assert case.weights_source.startswith("derived from the rod's modes")
+    assert case.metrics.stable and case.rms_ratio < 0.5
+    assert case.as_dict()["weights_source"] == case.weights_source
 
 
 def test_design_warns_when_the_reduced_design_destabilises_the_full_plant():

@@ -400,8 +400,13 @@ class _PlantSource:
         else:
             raise TypeError(f"rod must be one of {_RODS} or a TaperedBeam (or give "
                             f"plant_factory), got {type(rod).__name__}")
-        if self.kind == "paper" and self.options:
-            raise ValueError(f"plant_options apply to a TaperedBeam rod, not the paper's {rod!r}")
+        if self.kind == "paper":
+            # the paper's rods carry their own cable and tip mass: refuse what would be ignored
+            for name, given in (("plant_options", bool(self.options)), ("cable", cable is not None),
+                                ("tip_mass", self.tip_mass != 0.0)):
+                if given:
+                    raise ValueError(f"{name} applies to a TaperedBeam rod, not to the paper's "
+                                     f"rod {rod!r} (which has its own)")
 
     @property
     def is_paper(self) -> bool:
