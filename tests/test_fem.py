@@ -570,3 +570,101 @@ def test_coarse_mesh_on_a_wound_rod_warns_paper_does_not(config3):
             build_fe_model(casbeam.solve_elastica(paper.TABLE1_BEAM, cable=cab,
                                                   tip_mass=paper.TIP_MASS))
         build_fe_model(_loop(2.0), n_elements=40)
+
+
+# ------------------------------------------------------- independent reference (issue 13 speed work)
+def _reference_matrices(X, s, beam, m_tip, k_c, ground):
+    """Dense K, M (clamped root) of straight Hermite/linear 3D beam elements, written from the
+    textbook forms element by element and Gauss point by Gauss point: no code shared with
+    casbeam.fem (whose element core is a cached-table matrix product).  Complex-safe."""
+    xg, wg = np.polynomial.legendre.leggauss(5)
+    xg, wg = 0.5 * (xg + 1.0), 0.5 * wg
+    ne = X.shape[0] - 1
+    dt = np.result_type(X, complex if np.iscomplexobj(ground) else float)
+    n = 6 * (ne + 1)
+    K = np.zeros((n, n), dt)
+    M = np.zeros((n, n), dt)
+    E, rho, G = beam.E, beam.rho, beam.E / (2 * (1 + beam.nu))
+    for e in range(ne):
+        d = X[e + 1] - X[e]
+        Le = np.sqrt(d @ d)
+        e1 = d / Le
+        e2 = np.array([-e1[1], e1[0], 0 * e1[0]])          # z x e1
+        e2 = e2 / np.sqrt(e2 @ e2)
+        e3 = np.array([e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                       e1[0] * e2[1] - e1[1] * e2[0]])
+        T = np.kron(np.eye(4), np.stack([e1, e2, e3], axis=1))
+        ke = np.zeros((12, 12), dt)
+        me = np.zeros((12, 12), dt)
+        for x, w in zip(xg, wg):
+            D = beam.diameter(s[e] + x * (s[e + 1] - s[e]))
+            A, I = np.pi * D**2 / 4, np.pi * D**4 / 64
+            b = {k: np.zeros(12, dt) for k in ("ax", "tor", "b2", "b3", "u1", "t1", "u2", "u3")}
+            b["ax"][[0, 6]] = [-1 / Le, 1 / Le]
+            b["tor"][[3, 9]] = [-1 / Le, 1 / Le]
+            b["u1"][[0, 6]] = [1 - x, x]
+            b["t1"][[3, 9]] = [1 - x, x]
+            H = [1 - 3 * x**2 + 2 * x**3, Le * (x - 2 * x**2 + x**3), 3 * x**2 - 2 * x**3,
+                 Le * (x**3 - x**2)]
+            ddH = [(12 * x - 6) / Le**2, (6 * x - 4) / Le, (6 - 12 * x) / Le**2,
+                   (6 * x - 2) / Le]
+            b["u2"][[1, 5, 7, 11]] = H
+            b["b2"][[1, 5, 7, 11]] = ddH
+            b["u3"][[2, 4, 8, 10]] = [H[0], -H[1], H[2], -H[3]]
+            b["b3"][[2, 4, 8, 10]] = [ddH[0], -ddH[1], ddH[2], -ddH[3]]
+            for k, c in (("ax", E * A), ("tor", 2 * G * I), ("b2", E * I), ("b3", E * I)):
+                ke += w * Le * c * np.outer(b[k], b[k])
+            for k, c in (("u1", rho * A), ("u2", rho * A), ("u3", rho * A), ("t1", 2 * rho * I)):
+                me += w * Le * c * np.outer(b[k], b[k])
+        sl = slice(6 * e, 6 * e + 12)
+        K[sl, sl] += T @ ke @ T.T
+        M[sl, sl] += T @ me @ T.T
+    t = slice(6 * ne, 6 * ne + 3)
+    M[t, t] += m_tip * np.eye(3)
+    dg = ground - X[-1]
+    eg = dg / np.sqrt(dg @ dg)
+    K[t, t] += k_c * np.outer(eg, eg)
+    return K[6:, 6:], M[6:, 6:]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_rods_match_an_independent_assembly(seed):
+    # seeded rods off the paper's path: length 0.3-3 m, root 2-20 mm, taper 0.1-1,
+    # E 1-200 GPa, rho 1000-8000, nu 0.2-0.45, tip mass 0-0.1 kg, a cable spring to a random
+    # ground, nodes on a random 3D curve with uneven spacing, 3-30 elements
+    rng = np.random.default_rng(100 + seed)
+    d = rng.uniform(0.002, 0.02)
+    rod = TaperedBeam(rng.uniform(0.3, 3.0), d, d * rng.uniform(0.1, 1.0),
+                      10 ** rng.uniform(9, np.log10(2e11)), rng.uniform(1000, 8000),
+                      nu=rng.uniform(0.2, 0.45))
+    ne = int(rng.integers(3, 31))
+    t = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0, 1, ne - 1)]))
+    ang = np.cumsum(rng.normal(0, 0.6, ne + 1)) * 0.3
+    X = np.c_[np.cos(ang), np.sin(ang), 0.1 * np.sin(3 * ang)] * rod.length
+    X[1:] = X[0] + np.cumsum(np.diff(X, axis=0) * np.diff(t)[:, None] * (ne / 1.0), axis=0) / ne
+    chord = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    s = np.concatenate([[0], np.cumsum(chord)]) * rod.length / chord.sum()
+    ground = X[-1] + rng.normal(0, 0.3, 3)
+    m_tip, k_c = rng.uniform(0, 0.1), rng.uniform(0, 1e4)
+    model = build_fe_model_from_geometry(rod, X, s, tip_mass=m_tip, cable_ground=ground,
+                                         cable_stiffness=k_c)
+    K, M = _reference_matrices(X, s, rod, m_tip, k_c, ground)
+    # same quadrature, other summation order: agreement at rounding, entry by entry relative
+    # to sqrt(K_ii K_jj) (the axial terms are up to 1e8 x the bending and torsion ones, so a
+    # tolerance on the largest entry would not see an error in the small ones)
+    def close(A, B, rtol, scale):
+        d = np.sqrt(np.abs(np.diagonal(scale)))
+        return np.max(np.abs(A - B) / np.outer(d, d)) <= rtol
+
+    assert close(model.K.toarray(), K, 1e-12, K)
+    assert close(model.M.toarray(), M, 1e-12, M)
+    # the complex-step derivative for a random node motion, against the reference
+    # differentiated by its own complex step (1e-10: the derivative of a rotation mixes the
+    # axial terms into the bending entries, losing ~2 digits to rounding there)
+    dX = rng.normal(0, 1e-2, X.shape)
+    dX[0] = 0.0
+    dK, dM = fe_matrix_derivatives(model, dX)
+    h = 1e-30
+    Kc, Mc = _reference_matrices(X + 1j * h * dX, s, rod, m_tip, k_c, ground + 0j)
+    assert close(dK.toarray(), Kc.imag / h, 1e-10, K)
+    assert close(dM.toarray(), Mc.imag / h, 1e-10, M)
