@@ -253,7 +253,7 @@ def _finish(model, lam, phi, Kphi, Mphi, rel, planes_frac, method):
     lam_c = np.where(lam < 0, 0.0, lam)
     if np.any(lam < -1e-6 * max(float(np.max(np.abs(lam))), 1.0)):
         warnings.warn("negative eigenvalues: K is not positive semi-definite (unstable "
-                      "prestressed state?)", InaccurateSolutionWarning, stacklevel=4)
+                      "prestressed state?)", InaccurateSolutionWarning, stacklevel=6)
     omega = np.sqrt(lam_c)
     frac = planes_frac
     planes = np.where(frac >= 0.5, "in-plane", "out-of-plane")

@@ -612,7 +612,7 @@ def _warn_turning(model):
             f"MAX_ELEMENT_TURN = {MAX_ELEMENT_TURN} rad with {model.n_elements} elements): "
             "straight elements miss that curvature and the frequencies may be off by "
             "percent; use n_elements='auto' (error-controlled mesh) or more elements",
-            InaccurateSolutionWarning, stacklevel=3)
+            InaccurateSolutionWarning, stacklevel=4)
 
 
 def _build_on_static(static, s, options):
