@@ -152,6 +152,7 @@ class Collocation:
         self.coll_psi = 4 * self._coll_points() + 2
         self._diag = np.diag_indices(N * d)
         self._geo_key = self._geo = None
+        self._unit = {}
         w = ca.SX.sym("w", self.n)
         p = ca.SX.sym("p", _NP)
         g = self._residual(w, p)
@@ -507,6 +508,15 @@ class Collocation:
 
     def tangent(self, w, p, dp):
         return np.array(self.tangent_fn(w, p, dp).nonzeros())
+
+    def parameter_tangent(self, w, p, j):
+        """dw/dp_j (nondimensional w), one QR solve; the unit direction DM is cached."""
+        e = self._unit.get(j)
+        if e is None:
+            v = np.zeros(_NP)
+            v[j] = 1.0
+            e = self._unit[j] = ca.DM(v)
+        return np.array(self.tangent_fn(w, p, e).nonzeros())
 
     def interpolation(self, u):
         """Sparse matrix E (len(u), n_points) such that X(u) = E @ X_points."""

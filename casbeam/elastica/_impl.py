@@ -6,7 +6,7 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf as _potrf
 
 from ._model import area_integral_and_gradient, state, tip_force_jacobian
-from ._results import _IDX, _LAM, _LEN, _NP, ElasticaSensitivity, ElasticaState
+from ._results import _IDX, _LAM, _LEN, ElasticaSensitivity, ElasticaState
 
 
 class CollocationImpl:
@@ -64,10 +64,8 @@ class CollocationImpl:
     def dw(self, j):
         """Physical d(states)/dp_j at the grid points, shape (n_points, 4) (cached)."""
         if j not in self._dw:
-            dp = np.zeros(_NP)
-            dp[j] = 1.0
             wd, pd = self._dm if self._dm is not None else (self.w, self.p)
-            dwh = self.prob.tangent(wd, pd, dp).reshape(-1, 4)
+            dwh = self.prob.parameter_tangent(wd, pd, j).reshape(-1, 4)
             dX = dwh * self.scale
             # the moment unit E I_root / L depends on E and d_root
             if j == _IDX["E"]:

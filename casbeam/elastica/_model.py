@@ -6,6 +6,8 @@ the internal forces of a solved state and their derivatives without a CasADi cal
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConvergenceError
@@ -40,7 +42,7 @@ def numeric_model(beam, cable, tip_mass, tip_force, tip_moment, gravity):
 def tip_force_jacobian(rL, p, has_cable):
     """Tip force (fx, fy(L)) [N] and its derivatives by the tip position and by p."""
     lam, g, m = p[_LAM], p[_IDX["gravity"]], p[_IDX["tip_mass"]]
-    f = np.array([p[_IDX["tip_force_x"]], p[_IDX["tip_force_y"]] - m * g])
+    fx, fy = p[_IDX["tip_force_x"]], p[_IDX["tip_force_y"]] - m * g
     df_dr = np.zeros((2, 2))
     df_dp = np.zeros((2, _NP))
     df_dp[0, _IDX["tip_force_x"]] = df_dp[1, _IDX["tip_force_y"]] = lam
@@ -48,16 +50,18 @@ def tip_force_jacobian(rL, p, has_cable):
     df_dp[1, _IDX["gravity"]] = -lam * m
     if has_cable:
         P = p[_IDX["tension"]]
-        vec = np.array([p[_IDX["anchor_x"]], p[_IDX["anchor_y"]]]) - rL
-        dist = float(np.hypot(*vec))
-        e = vec / dist
-        proj = (np.eye(2) - np.outer(e, e)) / dist   # de/d(anchor) = -de/d(tip)
-        f = f + P * e
-        df_dr = -lam * P * proj
-        df_dp[:, _IDX["tension"]] = lam * e
-        df_dp[:, _IDX["anchor_x"]] = lam * P * proj[:, 0]
-        df_dp[:, _IDX["anchor_y"]] = lam * P * proj[:, 1]
-    return lam * f, df_dr, df_dp
+        vx, vy = p[_IDX["anchor_x"]] - rL[0], p[_IDX["anchor_y"]] - rL[1]
+        dist = math.hypot(vx, vy)
+        ex, ey = vx / dist, vy / dist
+        # de/d(anchor) = (I - e e^T) / dist = -de/d(tip)
+        pxx, pxy, pyy = (1 - ex * ex) / dist, -ex * ey / dist, (1 - ey * ey) / dist
+        fx, fy = fx + P * ex, fy + P * ey
+        df_dr[0, 0], df_dr[0, 1] = -lam * P * pxx, -lam * P * pxy
+        df_dr[1, 0], df_dr[1, 1] = -lam * P * pxy, -lam * P * pyy
+        df_dp[0, _IDX["tension"]], df_dp[1, _IDX["tension"]] = lam * ex, lam * ey
+        df_dp[0, _IDX["anchor_x"]], df_dp[1, _IDX["anchor_x"]] = lam * P * pxx, lam * P * pxy
+        df_dp[0, _IDX["anchor_y"]], df_dp[1, _IDX["anchor_y"]] = lam * P * pxy, lam * P * pyy
+    return np.array([lam * fx, lam * fy]), df_dr, df_dp
 
 
 def area_integral_and_gradient(beam, p, s, linear):
