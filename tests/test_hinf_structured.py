@@ -145,7 +145,7 @@ def test_multimodel_improves_on_every_start_and_is_verified():
     plants = _spring_family([1.0, 2.0, 4.0])
     starts = [LTISystem([[-5.0]], [[1.0]], [[-1.0]], [[0.0]]),
               LTISystem([[-20.0]], [[2.0]], [[-5.0]], [[0.0]])]
-    r = hinfstruct(plants, 1, 1, 1, starts=starts, riccati_starts=1, n_random=1)
+    r = hinfstruct(plants, 1, 1, 1, starts=starts, riccati_starts=1, n_random=1, max_iter=100)
     finite = r.start_gammas[np.isfinite(r.start_gammas)]
     assert finite.size >= 2
     assert r.gamma <= finite.min() * (1 + 1e-9)

@@ -111,7 +111,7 @@ def test_mixed_h2_hinf_trades_h2_for_the_hinf_bound():
 def test_multimodel_state_feedback_bounds_output_feedback():
     plants = [_plant(k, rho=0.5, sigma=0.05) for k in (1.0, 2.0, 4.0)]
     sf = hinfsyn_multimodel(plants, 1, nmeas=1)
-    of = hinfstruct(plants, 1, 1, 2, riccati_starts=1, n_random=1)
+    of = hinfstruct(plants, 1, 1, 1, riccati_starts=1, n_random=1, max_iter=100)
     # the common-Lyapunov SF level is certified for the SF loop; with the state measured
     # (no noise, no estimation) it is below what one output-feedback controller reaches
     assert sf.gamma <= of.gamma

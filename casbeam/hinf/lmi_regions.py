@@ -148,7 +148,7 @@ def _channel(name, idx, size):
     return arr
 
 
-def _solve(prob, solver: str, what: str) -> str:
+def _solve(prob, solver: str, what: str, stacklevel: int = 5) -> str:
     cp = _cvxpy()
     opts = {}
     if solver == "SCS":
@@ -162,7 +162,8 @@ def _solve(prob, solver: str, what: str) -> str:
                              "solver ('CLARABEL'/'SCS') or rescale the plant") from None
     if prob.status == cp.OPTIMAL_INACCURATE:
         warnings.warn(f"{what}: {solver} reports 'optimal_inaccurate'; the closed loop is "
-                      "verified independently anyway", InaccurateSolutionWarning, stacklevel=4)
+                      "verified independently anyway", InaccurateSolutionWarning,
+                      stacklevel=stacklevel)
     elif prob.status != cp.OPTIMAL:
         raise SynthesisError(f"{what}: the LMIs are {prob.status} (solver {solver}). Hint: "
                              "relax the region (smaller zeta_min / alpha) or the H-infinity "
@@ -510,7 +511,7 @@ def multimodel_state_feedback(plants, ncon: int, *, nmeas: int = 0, zeta_min: fl
         cons.append(_sym(M) << -eps * np.eye(n + m1 + p1))
         cons += _region_lmis(cp, calA, Q, zeta_min, alpha, eps)
     prob = cp.Problem(cp.Minimize(g), cons)
-    status = _solve(prob, solver, "multi-model state feedback")
+    status = _solve(prob, solver, "multi-model state feedback", stacklevel=4)
     F = np.asarray(Yv.value) @ np.linalg.inv(np.asarray(Q.value)) / t[None, :]
     norms, poles = [], []
     for i, (A, B1, B2, C1, D11, D12) in enumerate(parts):

@@ -125,18 +125,12 @@ class StructuredResult(SummaryMixin):
 class _Resp:
     """``sigma_max(G(j w))`` through one eigendecomposition of ``A`` (cheap for many w)."""
 
-    def __init__(self, A, B, C, D, lam):
+    def __init__(self, A, B, C, D, lam, V):
         self.A, self.B, self.C, self.D = A, B, C, D
         self.lam = lam
-        V = None
-        try:
-            _l, V = np.linalg.eig(A)
-            if np.linalg.cond(V) > 1e8:
-                V = None          # nearly defective: fall back to solves
-        except np.linalg.LinAlgError:
-            V = None
+        if V is not None and np.linalg.cond(V) > 1e8:
+            V = None              # nearly defective: fall back to solves
         if V is not None:
-            self.lam = _l
             self.CV = C @ V
             self.VB = np.linalg.solve(V, B)
         self.V = V
@@ -157,6 +151,33 @@ class _Resp:
         return np.linalg.svd(G, compute_uv=False)[:, 0]
 
 
+def _polish(sig, gl, wpk):
+    """Refine a peak by parabolic steps in log frequency (the level-set crossings are
+    accurate only to ~sqrt(eps), the gain near its maximum is quadratic)."""
+    x0, h = np.log(wpk), 1e-4
+    for _ in range(6):
+        x = x0 + np.array([-h, 0.0, h])
+        f = sig(np.exp(x))
+        j = int(np.argmax(f))
+        if f[j] > gl:
+            gl, wpk = float(f[j]), float(np.exp(x[j]))
+        den = f[0] - 2.0 * f[1] + f[2]
+        if not den < 0:
+            if j == 1:
+                break             # flat to rounding at this scale
+            x0 = x[j]             # not concave here: move uphill
+            continue
+        step = float(np.clip(0.5 * h * (f[0] - f[2]) / den, -h, h))
+        x0 = x0 + step
+        if abs(step) < 1e-10:
+            break
+        h = max(abs(step), 1e-9)
+    fx = float(sig(np.array([np.exp(x0)]))[0])
+    if fx > gl:
+        gl, wpk = fx, float(np.exp(x0))
+    return float(gl), float(wpk)
+
+
 def _fast_norm(A, B, C, D, tol: float = _NORM_TOL, max_iter: int = 30, hint=()):
     """``(||G||_inf, peak frequency)`` by the plain level-set iteration; ``(inf, nan)`` if
     ``A`` has an eigenvalue with ``Re >= 0``.
@@ -165,11 +186,14 @@ def _fast_norm(A, B, C, D, tol: float = _NORM_TOL, max_iter: int = 30, hint=()):
     :func:`casbeam.hinfnorm`, which is several times slower): it only steers the search, and
     every returned controller is verified by :func:`casbeam.hinfnorm`.
     """
-    p = np.linalg.eigvals(A)
+    try:
+        p, V = np.linalg.eig(A)
+    except np.linalg.LinAlgError:
+        p, V = np.linalg.eigvals(A), None
     if p.size and np.max(p.real) >= -1e-12 * max(1.0, np.max(np.abs(p))):
         return float("inf"), float("nan")
     dn = float(np.linalg.norm(D, 2)) if D.size else 0.0
-    sig = _Resp(A, B, C, D, p)
+    sig = _Resp(A, B, C, D, p, V)
     # hint: the peak frequencies of nearby points (the optimiser's last iterates)
     cand = np.unique(np.concatenate([[0.0], np.abs(p.imag), np.abs(p), np.asarray(hint, float)]))
     vals = sig(cand)
@@ -203,13 +227,7 @@ def _fast_norm(A, B, C, D, tol: float = _NORM_TOL, max_iter: int = 30, hint=()):
             break
         gl, wpk = float(vals[k]), float(w[k])
     if np.isfinite(wpk) and wpk > 0:
-        # polish the peak frequency (the crossings above are accurate only to sqrt(eps))
-        from scipy.optimize import minimize_scalar
-
-        res = minimize_scalar(lambda x: -sig(np.array([x]))[0], bounds=(0.99 * wpk, 1.01 * wpk),
-                              method="bounded", options={"xatol": 1e-10 * wpk})
-        if -res.fun > gl:
-            gl, wpk = float(-res.fun), float(res.x)
+        gl, wpk = _polish(sig, gl, wpk)
     return gl, wpk
 
 
