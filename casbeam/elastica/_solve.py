@@ -224,10 +224,11 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     prob = _prob(beam, cable, o, n0)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     stats = {"continuation_steps": 0}
-    w, iters, res, branch, lam = _solve_on(prob, p, beam, cable, initial, o, stats)
+    w, iters, res, branch, donor = _solve_on(prob, p, beam, cable, initial, o, stats)
     impl = CollocationImpl(prob, w, p)
-    if lam is not None:          # reuse the initial solution's adjoint (and its point values)
-        impl._adjoint, impl._phi, impl._adjoint_fresh = lam.adjoint(), lam.adjoint_points(), False
+    if donor is not None:        # reuse the initial solution's adjoint (and its point values)
+        impl._adjoint, impl._phi = donor.adjoint(), donor.adjoint_points()
+        impl._adjoint_fresh = False
     if initial is None and not impl.is_stable():
         # from zero load, a path that lost stability at a bifurcation continues on the
         # stable branch the (small) imperfection selects; large continuation steps jump past
@@ -286,7 +287,7 @@ def _estimate(impl, tol_position, refinements):
 
 def _solve_on(prob, p, beam, cable, initial, o, stats):
     """Newton (warm or from the linear solution), falling back to load continuation."""
-    w = lam = None
+    w = donor = None        # donor: the initial solution whose adjoint the estimate reuses
     iters, res = 0, np.inf
     same = initial is not None and _same_problem(initial, beam, cable)
     if initial is not None:
@@ -315,12 +316,12 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
                 initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:
-            lam = initial._impl
+            donor = initial._impl
         # A converged Newton far from its start may have jumped to another equilibrium (at a
         # few N the guyed rod has several): accept it only within the continuation's step bound.
         jumped = ok and np.max(np.abs(w - w0)) > o["max_jump"]
         if not ok or (jumped and o["continuation"] == "auto"):
-            w = lam = None
+            w = donor = None
             if initial is None:
                 w0 = prob.straight()
             else:
@@ -343,7 +344,7 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
     if not res <= o["tol"]:
         raise ConvergenceError("collocation solve failed", residual=res,
                                hint="increase n_intervals or use a sweep with warm starts")
-    return w, iters, res, branch, lam
+    return w, iters, res, branch, donor
 
 
 def _follow_stable_branch(prob, p, o, stats, n_steps=32):
