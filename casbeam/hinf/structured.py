@@ -23,8 +23,10 @@ optimization via quasi-Newton methods", Math. Program. 141):
   unstabilising start (gradient ``Re(conj(Bb' w) (Cb v)^T / (w' v))`` with ``v, w`` the right
   and left eigenvectors of the rightmost eigenvalue);
 * both are minimised by BFGS with the weak Wolfe line search of Lewis & Overton, which
-  converges on nonsmooth functions like these in practice (HIFOO's engine; the gradient
-  sampling polish of HIFOO is not implemented: the iteration stops when BFGS stalls).
+  converges on nonsmooth functions like these in practice (HIFOO's engine); when the line
+  search fails at a kink, gradient-sampling steps (Burke, Lewis & Overton 2005: the
+  least-norm convex combination of gradients sampled nearby) with shrinking radii get it
+  moving again, and BFGS restarts.
 
 Starts: the given controllers, single-model Riccati designs for (a selection of) the plants
 reduced by balanced truncation to the chosen order, and seeded random low-gain controllers
@@ -88,7 +90,9 @@ class StructuredResult(SummaryMixin):
         Wall time [s].
     diagnostics : dict
         ``peak_frequencies`` [rad/s] of every plant, ``active_plants`` (within 1e-3 of the
-        worst), ``stabilisation_failures``.
+        worst), ``stabilisation_failures``, ``stop_reasons`` of every start (``"max_iter"``:
+        more iterations may still improve; the answer is a local optimum in any case, while
+        ``gamma`` is always the verified norm), ``optimiser_gamma``.
 
     Examples
     --------
@@ -318,18 +322,54 @@ def _linesearch(fun, x, f, g, d, max_steps: int = 40):
     return 0.0, x, f, g, False
 
 
-def _bfgs(fun, x0, *, max_iter: int, ftol: float, stop=None):
-    """BFGS on a (nonsmooth) function ``fun(x) -> (f, g)``; returns ``(x, f, iterations)``."""
+def _gs_step(fun, x, f, g, radius, rng, n_samples):
+    """One gradient-sampling step (Burke, Lewis & Overton 2005): the least-norm element of
+    the convex hull of gradients sampled in a ball of ``radius`` is a descent direction of a
+    nonsmooth function near a kink where the single gradient is not.  Returns ``(x, f, g)``
+    after an Armijo backtracking step, or None."""
+    from scipy.optimize import nnls
+
+    G = [g]
+    for _ in range(n_samples):
+        u = rng.standard_normal(x.size)
+        _f, gs = fun(x + radius * u / np.linalg.norm(u))
+        if gs is not None:
+            G.append(gs)
+    G = np.array(G).T
+    # min |G lam|^2 s.t. lam >= 0, sum lam = 1: NNLS with a heavily weighted sum row
+    rho = 1e3 * max(1.0, float(np.abs(G).max()))
+    lam, _r = nnls(np.vstack([G, rho * np.ones((1, G.shape[1]))]),
+                   np.concatenate([np.zeros(x.size), [rho]]))
+    d = -G @ lam
+    dn = float(np.linalg.norm(d))
+    if dn <= 1e-14 * max(1.0, float(np.linalg.norm(g))):
+        return None                           # (radius-)stationary: nothing to gain here
+    t = radius / dn * 4.0
+    for _ in range(30):
+        ft, gt = fun(x + t * d)
+        if ft <= f - _C1 * t * dn * dn and gt is not None:
+            return x + t * d, ft, gt
+        t *= 0.5
+    return None
+
+
+def _bfgs(fun, x0, *, max_iter: int, ftol: float, stop=None, why=None):
+    """BFGS on a (nonsmooth) function ``fun(x) -> (f, g)``; returns ``(x, f, iterations)``
+    and appends the reason it stopped to the list ``why``."""
+    why = [] if why is None else why
     x = np.array(x0, dtype=float)
     f, g = fun(x)
     if g is None or not np.isfinite(f):
+        why.append("no gradient at the start")
         return x, f, 0
     nx = x.size
     H = np.eye(nx) / max(np.linalg.norm(g), 1e-12) * max(np.linalg.norm(x), 1e-3)
     hist = [f]
     it = 0
+    reason = "max_iter"
     for it in range(1, max_iter + 1):
         if stop is not None and stop(f):
+            reason = "target reached"
             break
         d = -H @ g
         if not float(g @ d) < 0:
@@ -337,7 +377,21 @@ def _bfgs(fun, x0, *, max_iter: int, ftol: float, stop=None):
             d = -H @ g
         t, xn, fn, gn, ok = _linesearch(fun, x, f, g, d)
         if not ok or t == 0.0:
-            break
+            # at a kink: gradient-sampling steps with shrinking radii, then BFGS again
+            rng = np.random.default_rng(it)
+            step = None
+            for rad in (1e-2, 1e-3, 1e-4):
+                step = _gs_step(fun, x, f, g, rad * max(np.linalg.norm(x), 1e-3), rng,
+                                min(nx + 1, 12))
+                if step is not None:
+                    break
+            if step is None:
+                reason = "line search and gradient sampling failed (a local minimum)"
+                break
+            x, f, g = step
+            H = np.eye(nx) * max(np.linalg.norm(x), 1e-3) / max(np.linalg.norm(g), 1e-12)
+            hist.append(f)
+            continue
         s, y = xn - x, gn - g
         x, f, g = xn, fn, gn
         sy = float(s @ y)
@@ -349,7 +403,9 @@ def _bfgs(fun, x0, *, max_iter: int, ftol: float, stop=None):
         hist.append(f)
         # stalled: less than ftol relative decrease over the last 10 iterations
         if len(hist) > 10 and hist[-11] - f <= ftol * max(abs(f), 1e-12):
+            reason = "stalled (ftol)"
             break
+    why.append(reason)
     return x, f, it
 
 
@@ -596,7 +652,7 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
         raise ValueError("no starts: give starts, riccati_starts > 0 or n_random > 0")
 
     # ---- optimise from every start
-    start_g, final_g, finals = [], [], []
+    start_g, final_g, finals, stops = [], [], [], []
     iters, stab_fail = 0, 0
     for x0 in x0s:
         x0 = x0 * mask.ravel()
@@ -613,8 +669,11 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
                 stab_fail += 1
                 final_g.append(float("inf"))
                 finals.append(x)
+                stops.append("not stabilised")
                 continue
-        x, f, it = _bfgs(worst_norm, x, max_iter=max_iter, ftol=ftol)
+        why = []
+        x, f, it = _bfgs(worst_norm, x, max_iter=max_iter, ftol=ftol, why=why)
+        stops.append(why[-1])
         iters += it
         final_g.append(f)
         finals.append(x)
@@ -651,6 +710,8 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
     diag = {"peak_frequencies": np.asarray(peaks, dtype=float),
             "active_plants": tuple(int(i) for i in np.flatnonzero(norms >= gam * (1 - 1e-3))),
             "stabilisation_failures": int(stab_fail),
+            # why each start's BFGS stopped ("max_iter": more iterations may still improve)
+            "stop_reasons": tuple(stops),
             # the optimiser's own (uncertified) value of the returned controller's worst norm
             "optimiser_gamma": float(final_g[best]),
             "open_loop_norms": np.asarray(open_norms, dtype=float)}
