@@ -12,12 +12,14 @@ which are affine in (R, S, g): gamma is minimised directly (one SDP).  No rank a
 D12 or D21 (singular problems are fine), but (A, B2) stabilisable and (C2, A) detectable are
 checked first (PBH), with the Riccati path's message.
 
-Conditioning.  The plant is balanced (diagonal state similarity), its control and measurement
-channels are scaled to unit norm (the controller absorbs the scalings) and the performance
-channel is scaled so that gamma is O(1) (one extra SDP when the first optimum is far from 1).
-On singular plants the optimum is an infimum approached as R or S diverge; the SDP is
-therefore solved with R, S bounded (a large, stated cap relative to the scaled data) so that
-the interior-point solver converges.
+Conditioning.  The plant is balanced (diagonal state similarity) and its control and
+measurement channels are scaled to unit norm (the controller absorbs the scalings).  A small
+optimum (< 1e-2) is re-solved with z magnified, so that the solver's absolute tolerances do
+not decide it; a large one is not rescaled (shrinking z shrinks D12 against B2).  On singular
+plants the optimum is an infimum approached as R or S diverge; the SDP is therefore solved with
+R, S bounded (a large, stated cap relative to the scaled data) so that the interior-point
+solver converges.  If it fails, the disturbance channel is normalised too, then the bound is
+tightened, then SCS is tried; if all fail, a SynthesisError says why and what to try.
 
 Reconstruction.  For a relative back-off ``bo`` the level is ``gamma_opt (1 + bo)`` (never an
 absolute term).  The closed-loop Lyapunov matrix X_cl is built from an (R, S) at that level -
@@ -447,11 +449,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
                 "near-unobservable modes, entries spanning many decades). Hint: remove the "
                 "nearly uncontrollable/unobservable modes (minimal realisation), rescale the "
                 "physical units, or try method='riccati' with regularize=...") from None
-        # gamma O(1): re-solve when the optimum is far from 1 in the scaled units (an optimum
-        # at the solver's absolute tolerance, ~0, is magnified 1e3-fold per attempt, at most
-        # 1e4 in all: an optimum that is really 0 must not blow z up)
+        # a small optimum is re-solved with z magnified (1e3-fold per attempt at most, 1e4 in
+        # all: an optimum that really is 0 must not blow z up), so that the solver's absolute
+        # tolerances do not decide it (AC1: 9.5e-7 -> 2.6e-10).  A large one is left alone:
+        # shrinking z shrinks D12 against B2 and makes the problem nearly singular (HF2D13,
+        # gamma 1e5: the SDP optimum was 4x off with z / 1e5)
         new = max(cz * max(g1, 1e-3), 1e-4)
-        if rescales < 3 and not 1e-2 <= g1 <= 1e2 and not tried and new != cz:
+        if rescales < 3 and g1 < 1e-2 and not tried and new != cz:
             cz, rescales = new, rescales + 1
             continue
         break
