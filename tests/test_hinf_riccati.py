@@ -396,3 +396,24 @@ def test_compleib_ac5_claim_against_40_digit_gain():
     # the claim is the double-precision gain at that peak: equal to the exact one within the
     # double-precision error (1e-5 covers the measured 7e-7 with margin; the issue asks 1e-4)
     assert r.gamma == pytest.approx(exact, rel=1e-5)
+
+
+def test_regularize_auto_repairs_an_imaginary_axis_zero():
+    # the plant of test_imaginary_axis_conditions (z2 = [1, -1] x + u, z1 = 0: a zero at s = 0
+    # of the control-to-performance channel) is regular but violates the axis condition;
+    # "auto" regularises and verifies on the original plant
+    A = -np.eye(2)
+    B1 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    C1 = np.array([[0.0, 0.0], [1.0, -1.0]])
+    P = _plant(A, B1, [[0.0], [1.0]], C1, [[1.0, 0.0]], np.zeros((2, 3)), [[0.0], [1.0]],
+               [[0.0, 0.0, 1.0]])
+    with pytest.raises(AssumptionError, match="imaginary-axis"):
+        hinfsyn(P, 1, 1)
+    r = hinfsyn(P, 1, 1, regularize="auto")
+    check_certificate(r, P, 1, 1)
+    # (z += eps u already restores the rank here: the zero came from D12 = [0; 1] leaving u
+    # weighted only through z2, which cancels the x-term at s = 0)
+    assert r.diagnostics["regularize"] > 0.0
+    # K = 0 is stabilising (A = -I) with norm ||[0, 0; 1, -1] (sI + I)^-1 B1|| = sqrt(2) at
+    # w = 0; the optimum cannot be worse than that
+    assert r.gamma <= np.sqrt(2) * (1 + 1e-6)

@@ -445,7 +445,8 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         then verify the controller on the *original* plant: ``gamma`` is its verified closed-loop norm
         there (never above the augmented design's level, since the original loop is a
         sub-block of the augmented one).  ``eps`` is absolute (same units as the plant's
-        signals).  ``"auto"`` designs directly when the plant is regular, and otherwise tries
+        signals).  ``"auto"`` designs directly when the plant is regular (and satisfies the
+        imaginary-axis conditions), and otherwise tries
         ``eps = 10^-k s`` (k = 1..9, ``s`` the norm of the plant's ``[C1, D12]`` and
         ``[B1; D21]`` blocks) until the verified gamma improves by less than 1e-4 (relative)
         from one decade to the next, and keeps the best verified controller.  ``diagnostics``
@@ -499,8 +500,16 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
     # message must name the mode rather than a rank condition
     _check_pbh(balanced(pl0))
     args = (gamma_tol, gamma_min, gamma_max, max_iter)
-    if regularize is None or (auto and _singularity(pl0) is None):
+    if regularize is None:
         return _design(Porig, pl0, nmeas, ncon, t0, *args)
+    if auto and _singularity(pl0) is None:
+        try:
+            return _design(Porig, pl0, nmeas, ncon, t0, *args)
+        except AssumptionError as exc:
+            if "imaginary-axis" not in str(exc):
+                raise
+            # a regular plant with a zero on the axis (an integrator in a weight, say): the
+            # regularised design below adds eps x to z and eps w_x to x', which removes it
     if not auto:
         return _regularized(Porig, pl0, nmeas, ncon, float(regularize), t0, args)
     scale = _reg_scale(pl0)
