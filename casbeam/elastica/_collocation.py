@@ -151,7 +151,7 @@ class Collocation:
         self._precompute(beam)
         self.coll_psi = 4 * self._coll_points() + 2
         self._diag = np.diag_indices(N * d)
-        self._geo_key = self._geo = None
+        self._geo = None
         self._unit = {}
         w = ca.SX.sym("w", self.n)
         p = ca.SX.sym("p", _NP)
@@ -342,8 +342,9 @@ class Collocation:
         E I / E I_root and the span integral A_int(L) - A_int(u) [m^3] at the quadrature
         and collocation points, and the bending part of the reduced energy Hessian."""
         key = (float(p[_LEN]), float(p[_IDX["d_root"]]), float(p[_IDX["d_tip"]]))
-        if self._geo_key == key:
-            return self._geo
+        cached = self._geo          # one (key, arrays) tuple: read once (threads share meshes)
+        if cached is not None and cached[0] == key:
+            return cached[1]
         L, d0, d1 = key
         out = {}
         for which, u in (("q", self.uq), ("c", self.u_coll)):
@@ -360,7 +361,8 @@ class Collocation:
         A = self.A_energy / sqw[None, :]                  # reduced: H -> D^-1/2 H D^-1/2
         out["bending"] = A.T @ ((self.quad_weight * out["c"][0])[:, None] * A)
         out["sqw"] = sqw
-        self._geo_key, self._geo = key, out
+        out["key"] = key
+        self._geo = (key, out)
         return out
 
     def span_at(self, beam, p, s):
@@ -370,7 +372,7 @@ class Collocation:
         span = geo.get(key)
         if span is None:
             if self.linear:
-                L, d0, d1 = self._geo_key
+                L, d0, d1 = geo["key"]
                 u, dd = s / L, d1 - d0
                 span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
                                         + dd**2 * (1 - u**3) / 3)
