@@ -90,10 +90,15 @@ def _env(mode: str) -> dict:
     return env
 
 
-def run_one(workload: str, code: str, mode: str) -> dict:
+def run_one(workload: str, code: str, mode: str, timeout: float = 3600.0) -> dict:
     src = _CHILD.format(root=str(ROOT), old=mode == "old", code=code)
-    proc = subprocess.run([sys.executable, "-c", src], env=_env(mode), capture_output=True,
-                          text=True, timeout=3600)
+    try:
+        proc = subprocess.run([sys.executable, "-c", src], env=_env(mode), capture_output=True,
+                              text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        # the old behaviour can take many minutes: record a lower bound instead of waiting
+        return {"wall_s": float(timeout), "cpu_s": float("nan"), "blas": None,
+                "timed_out": True}
     if proc.returncode != 0:
         raise RuntimeError(f"{workload}/{mode} failed:\n{proc.stderr[-2000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -104,6 +109,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2, help="fresh processes per setting")
     ap.add_argument("--quick", action="store_true", help="Riccati only in the notebook cell")
     ap.add_argument("--only", nargs="*", help="workloads to run")
+    ap.add_argument("--timeout", type=float, default=3600.0,
+                    help="seconds per run; a run cut short counts as a lower bound [s]")
     args = ap.parse_args(argv)
     workloads = {k: (_QUICK.get(k, v) if args.quick else v) for k, v in _WORKLOADS.items()
                  if not args.only or k in args.only}
@@ -115,7 +122,7 @@ def main(argv=None):
             # rotate the order each round so a drift of the machine's load hits all settings
             order = modes[r % 3:] + modes[:r % 3]
             for m in order:
-                res = run_one(w, code, m)
+                res = run_one(w, code, m, args.timeout)
                 raw[w][m].append(res)
                 print(f"  {w:22s} {m:8s} wall {res['wall_s']:7.2f} s  cpu {res['cpu_s']:7.2f} s"
                       f"  blas {res['blas']}", flush=True)
@@ -128,6 +135,7 @@ def main(argv=None):
         s["default_over_cli_cpu"] = best["default"]["cpu_s"] / best["cli"]["cpu_s"]
         s["old_over_cli_cpu"] = best["old"]["cpu_s"] / best["cli"]["cpu_s"]
         s["meets_target_1_5x"] = s["default_over_cli_wall"] <= 1.5
+        s["old_timed_out"] = bool(best["old"].get("timed_out", False))  # old/cli: lower bound
         summary[w] = s
         rows.append((w, f"{s['cli']['wall_s']:.2f}", f"{s['default']['wall_s']:.2f}",
                      f"{s['old']['wall_s']:.2f}", f"{s['default_over_cli_wall']:.2f}",
