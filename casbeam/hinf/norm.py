@@ -165,14 +165,18 @@ def _sweep(resp, poles: np.ndarray, gl: float, wpk: float) -> tuple[float, float
     """Largest gain found by a frequency sweep, a guard for when the Hamiltonian is unreliable.
 
     Frequencies: 0, 100 log-spaced over the poles' range (one decade beyond each end), and
-    7 points within +-2 |Re p| of each pole's damped frequency (a resonance's gain stays
-    above 0.44 of its peak there, so no peak between samples is missed).  Evaluated in
+    7 points within +-2 |Re p| of the damped frequency of each resonant pole (damping ratio
+    below 0.3; the 60 sharpest), where a resonance's gain stays above 0.44 of its peak, so no
+    resonance between samples is missed.  Evaluated in
     O(n^2) each (:meth:`casbeam.lti._Response.sigma_max_many`); every sampled local maximum
     above 0.9 ``gl`` (away from the known peak ``wpk``) is refined by bounded Brent with
     pivoted solves."""
     mag = np.abs(poles)
     lo, hi = max(float(mag.min()), 1e-300) * 1e-1, max(float(mag.max()), 1e-300) * 1e1
-    up = poles[poles.imag >= 0]
+    up = poles[poles.imag > 0]
+    # resonances only (damping ratio < 0.3; the log grid covers the rest), the 60 sharpest
+    ratio = np.abs(up.real) / np.abs(up)
+    up = up[ratio < 0.3][np.argsort(ratio[ratio < 0.3])[:60]]
     cl = (np.abs(up.imag)[:, None] + np.abs(up.real)[:, None]
           * np.array([-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0])[None, :]).ravel()
     w = np.unique(np.concatenate([[0.0], np.geomspace(lo, hi, 100), cl[cl > 0.0]]))
