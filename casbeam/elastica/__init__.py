@@ -41,7 +41,6 @@ Methods
 
 from ._results import (PARAMETERS, ElasticaSensitivity, ElasticaSolution, ElasticaState,
                        ElasticaSweep, ErrorEstimate)
-from ._results import _IDX, _LAM, _LEN, _NP  # noqa: F401  (used by tests and the FE stage)
 from ._solve import solve_elastica, solve_elastica_sweep
 
 __all__ = [
