@@ -18,7 +18,7 @@ from .lmi_multimodel import (
     hinfsyn_multimodel_output,
     hinfsyn_state_feedback,
 )
-from .norm import hinfnorm
+from .norm import NormBracket, hinfnorm, hinfnorm_bracket
 from .plant import disturbance_rejection_plant, mixed_sensitivity_plant
 from .riccati import hinfsyn_riccati
 from .lmi_regions import LMIDesign, h2hinfsyn, hinfsyn_regional, multimodel_state_feedback
@@ -35,6 +35,8 @@ __all__ = [
     "h2hinfsyn",
     "highpass_weight",
     "hinfnorm",
+    "hinfnorm_bracket",
+    "NormBracket",
     "hinfsyn",
     "hinfsyn_lmi",
     "hinfsyn_multimodel",
@@ -76,7 +78,8 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float 
         Relative bisection tolerance of the Riccati method (ignored by ``"lmi"``, whose
         accuracy is the SDP solver's).
     **options
-        Passed to :func:`hinfsyn_riccati` (``gamma_min``, ``gamma_max``, ``max_iter``) or
+        Passed to :func:`hinfsyn_riccati` (``gamma_min``, ``gamma_max``, ``max_iter``,
+        ``regularize`` for singular plants) or
         :func:`hinfsyn_lmi`.
 
     Returns
