@@ -54,8 +54,8 @@ _CABLE_PARAMETERS = {"tension", "anchor_x", "anchor_y", "cable_stiffness"}
 _POSITIVE = {"E", "rho", "d_root", "d_tip"}
 
 
-@dataclass(frozen=True)
-class CalibrationCase:
+@dataclass(frozen=True, repr=False)
+class CalibrationCase(SummaryMixin):
     """One measured configuration: static inputs and measured natural frequencies.
 
     Parameters
@@ -94,6 +94,11 @@ class CalibrationCase:
     tip_mass: float = 0.0
     gravity: float = 9.81
     sigma_hz: Any = None
+
+    def _summary(self):
+        return [("name", self.name), ("measured_hz", self.measured_hz),
+                ("tension_N", None if self.cable is None else self.cable.tension),
+                ("tip_mass_kg", self.tip_mass)]
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name or "@" in self.name:
