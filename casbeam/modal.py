@@ -310,8 +310,9 @@ def _sparse_modes(model, n_modes, tol, sigma):
 def _post(model, K, M, lam, phi, tol, method):
     """Normalise, Rayleigh quotients, degenerate pairs, signs, backward error, planes.
 
-    ``K, M`` are dense arrays (dense path) or the CSR matrices (sparse path); the plane
-    split uses the mass matrix restricted to the in-plane DOFs, extracted once.
+    ``K, M`` are dense arrays (dense path) or the CSR matrices (sparse path).  The plane
+    energies use masked products on the dense path and the two diagonal blocks of ``M``,
+    extracted once, on the sparse path.
     """
     dense = isinstance(K, np.ndarray)
     Mphi = M @ phi
