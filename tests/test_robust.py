@@ -128,6 +128,18 @@ def test_min_pretension_keeps_the_unilateral_cable_taut(design):
         assert max(untaut) < P and P - max(untaut) <= 0.05 * P * (1 + 1e-12)
 
 
+def test_slack_clip_agrees_with_linear_when_the_cable_stays_taut(design):
+    # the nonlinear simulation clips the cable force at -P; at 12 N the random test never
+    # reaches it (pretension needed ~7.7 N), so the clipped loop is the linear loop (exact
+    # piecewise-linear integrator; equal to ~1e-9), while at 0.98 N the cable slackens
+    hi, lo = check_tensions(design.controller, paper.TABLE1_BEAM, paper.cable(2), [12.0, 0.98],
+                            full=True, clipped=True, t_impulse=1.0, random_duration=1.0, **ROD)
+    assert hi.stable and hi.taut and hi.slack_fraction_clipped == 0.0
+    assert hi.rms_ratio_clipped == pytest.approx(hi.rms_ratio, rel=1e-6)
+    assert not lo.taut and lo.slack_fraction_clipped > 0.0
+    assert np.isfinite(lo.rms_ratio_clipped)
+
+
 def test_result_is_picklable_with_short_repr(design):
     r = pickle.loads(pickle.dumps(design))
     assert r.gamma == design.gamma
