@@ -284,8 +284,9 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
                 # the Hamiltonian is too inaccurate to trust "no crossing": sweep the gain
                 swept = True
                 v, wv = _sweep(resp, p, gl, wpk)
-                if v > gam:
+                if v > gl:
                     gl, wpk = v, wv
+                if v > gam:
                     upper = float("inf")
                     continue
             break
