@@ -137,30 +137,54 @@ def pretension(rob):
                 [m.slack_fraction_clipped for m in rob.per_tension]}
 
 
-def tradeoffs():
-    ranges = []
-    for hi in ((2.0, 3.5, 5.0) if QUICK else (0.98, 2.0, 3.0, 4.0, 5.0)):
+def _pad(K, k):
+    """The same transfer function with ``k`` states: a decoupled fast stable state added."""
+    A, B, C, D = K.matrices()
+    while A.shape[0] < k:
+        n = A.shape[0]
+        fast = -10.0 * max(1.0, np.abs(np.linalg.eigvals(A)).max() if n else 1.0)
+        A = np.block([[A, np.zeros((n, 1))], [np.zeros((1, n)), np.array([[fast]])]])
+        B = np.vstack([B, np.zeros((1, B.shape[1]))])
+        C = np.hstack([C, np.zeros((C.shape[0], 1))])
+    return casbeam.LTISystem(A, B, C, D)
+
+
+def _row(r, **extra):
+    return {**extra, "gamma": r.gamma,
+            "worst_settling_s": _worst(r.per_tension, "settling_time_closed_s"),
+            "worst_rms_ratio": _worst(r.per_tension, "rms_ratio"),
+            "all_stable": r.all_stable, "design_time_s": r.design_time_s}
+
+
+def tradeoffs(rob):
+    """Range covered and order vs performance.  Warm starts make each curve consistent: a
+    controller for a wider range is a start for a narrower one (so its gamma cannot be
+    worse), and an order-k controller padded with a decoupled state starts order k + 1."""
+    kw = dict(weights=W, t_impulse=T_IMP, random_duration=T_RND, **ROD)
+    ranges = [_row(rob, range_N=[LO, HI], n_tensions=len(DESIGN_T))]
+    K = rob.controller
+    for hi in ((3.0, 2.0) if QUICK else (4.0, 3.0, 2.0, LO)):
         Ts = np.linspace(LO, hi, 1 if hi == LO else 4)
         try:
-            r = robust_controller(BEAM, CABLE, Ts, order=4, weights=W, t_impulse=T_IMP,
-                                  random_duration=T_RND, **ROD)
-            ranges.append({"range_N": [LO, hi], "gamma": r.gamma,
-                           "worst_settling_s": _worst(r.per_tension, "settling_time_closed_s"),
-                           "worst_rms_ratio": _worst(r.per_tension, "rms_ratio"),
-                           "all_stable": r.all_stable, "design_time_s": r.design_time_s})
+            r = robust_controller(BEAM, CABLE, Ts, order=4, starts=[K], **kw)
+            ranges.append(_row(r, range_N=[LO, hi], n_tensions=len(Ts)))
+            K = r.controller
         except CasbeamError as exc:
             ranges.append({"range_N": [LO, hi], "error": str(exc)})
-    orders = []
-    for k in ((2, 4) if QUICK else (2, 3, 4, 6)):
+    ranges.sort(key=lambda x: x["range_N"][1])
+    orders = [_row(rob, order=4)]
+    prev = None
+    for k in ((2,) if QUICK else (1, 2, 3, 6)):
+        st = [_pad(prev, k)] if prev is not None and prev.nstates < k else []
+        if k == 6:
+            st = [_pad(rob.controller, 6)]
         try:
-            r = robust_controller(BEAM, CABLE, DESIGN_T, order=k, weights=W, t_impulse=T_IMP,
-                                  random_duration=T_RND, **ROD)
-            orders.append({"order": k, "gamma": r.gamma,
-                           "worst_settling_s": _worst(r.per_tension, "settling_time_closed_s"),
-                           "worst_rms_ratio": _worst(r.per_tension, "rms_ratio"),
-                           "all_stable": r.all_stable, "design_time_s": r.design_time_s})
+            r = robust_controller(BEAM, CABLE, DESIGN_T, order=k, starts=st, **kw)
+            orders.append(_row(r, order=k))
+            prev = r.controller
         except CasbeamError as exc:
             orders.append({"order": k, "error": str(exc)})
+    orders.sort(key=lambda x: x["order"])
     return {"range": ranges, "order": orders}
 
 
@@ -286,14 +310,17 @@ def main():
     for m in rob.per_tension:
         print("  ", m, flush=True)
     res = {"quick": QUICK, "robust_vs_schedule": res_rs}
+    write_json("bench_robust", res)          # incremental: a later failure keeps these
     res["grid"] = grid_checks(rob, sch)
     print("grid/random stable:", res["grid"]["robust_grid_all_stable"],
           res["grid"]["robust_random_all_stable"], flush=True)
     res["pretension"] = pretension(rob)
     print("min taut pretension:", res["pretension"]["min_pretension_taut_N"], flush=True)
+    write_json("bench_robust", res)
     res["lmi"] = lmi_additions(rob)
     print("lmi:", {k: v for k, v in res["lmi"].items() if k != "plant"}, flush=True)
-    res["tradeoff"] = tradeoffs()
+    write_json("bench_robust", res)
+    res["tradeoff"] = tradeoffs(rob)
     print("tradeoff:", res["tradeoff"], flush=True)
     res["total_time_s"] = time.perf_counter() - t0
     path = write_json("bench_robust", res)
