@@ -155,6 +155,27 @@ def test_default_weights_are_derived_from_the_rod():
     assert W.perf_dc > 0     # the default path exists for any rod (used when weights=None)
 
 
+def test_full_order_instability_is_not_silent(monkeypatch):
+    # the design models are reduced; if the full-order measurement finds an unstable loop
+    # the result must say so (here the measurement is forced to report one)
+    import dataclasses
+
+    from casbeam import CasbeamWarning
+    from casbeam.control import robust as rb
+
+    real = rb._measure
+
+    def unstable(*a, **k):
+        return dataclasses.replace(real(*a, **k), stable=False)
+
+    monkeypatch.setattr(rb, "_measure", unstable)
+    with pytest.warns(CasbeamWarning, match="destabilises the full-order plant"):
+        r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), [2.0], order=0,
+                              weights=paper_weights(), riccati_starts=0, n_random=1, max_iter=5,
+                              t_impulse=0.5, random_duration=0.5, **ROD)
+    assert not r.all_stable and not r.meets_targets["stable_full_order"]
+
+
 def test_bad_inputs_name_the_argument():
     cab = paper.cable(2)
     with pytest.raises(TypeError, match="beam"):

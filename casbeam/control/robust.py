@@ -311,6 +311,12 @@ def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float
         No controller of this order stabilises every design plant (the message says what
         to try: a higher order, fewer or closer tensions).
 
+    Warns
+    -----
+    CasbeamWarning
+        If the controller destabilises the full-order plant at a design tension (it is
+        still returned, with ``per_tension[i].stable`` False there).
+
     Examples
     --------
     The paper's rod ("as reproduced": 5.1 g dynamic tip mass, cable spring grounded at the
@@ -328,7 +334,7 @@ def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float
     (True, True)
     """
     from ..hinf import hinfsyn_riccati, hinfstruct
-    from ..errors import InaccurateSolutionWarning
+    from ..errors import CasbeamWarning, InaccurateSolutionWarning
     from ..statespace import DesignWeights, design_plant
     from .weights import derive_weights
 
@@ -362,6 +368,13 @@ def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float
     per = tuple(_measure(G, syn.controller, full=True, t_impulse=t_impulse,
                          random_duration=random_duration, dt=dt, random_seed=random_seed,
                          clipped=clipped) for G in fulls)
+    bad = [m.tension for m in per if not m.stable]
+    if bad:
+        # verified on the design models, but the full-order plant is what the rod is
+        warnings.warn(f"robust_controller: the controller is stable on every design model but "
+                      f"destabilises the full-order plant at {bad} N (spillover into modes the "
+                      f"{n_modes}-mode design models omit). Hint: raise n_modes or lower the "
+                      "control weight's crossover", CasbeamWarning, stacklevel=3)
     return RobustDesign(syn.controller, float(syn.gamma), Ts.copy(), syn.norms.copy(), per,
                         int(order), int(n_modes), W, syn, np.asarray(singles, dtype=float),
                         t_design)
