@@ -49,7 +49,9 @@ def _best(fn, repeat=3):
 def main() -> dict:
     warnings.simplefilter("ignore")
     G = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"))
-    _, syn = design_controller(G, method="riccati")
+    # the as-stated plant's tuned weights (the former default), so times compare across runs
+    W = casbeam.paper_weights("as_stated")
+    _, syn = design_controller(G, weights=W, method="riccati")
     K = syn.controller
     rows = {}
     n_states = int(G.n_states + np.shape(K.A)[0])
@@ -77,7 +79,7 @@ def main() -> dict:
     rnd = random_disturbance(t[-1], 1e-3, directions=("x", "y"), seed=0)
     G2 = casbeam.paper_plant("as_stated", outputs=("tip_x", "tip_y"),
                              actuator=casbeam.Actuator(dead_zone=0.2, time_constant=0.005))
-    _, syn2 = design_controller(G2, method="riccati")
+    _, syn2 = design_controller(G2, weights=W, method="riccati")
     t_sw, sw = _best(lambda: simulate_closed_loop(G2, syn2.controller, t=t, disturbance=rnd,
                                                   nonlinear=True, saturate=True), repeat=1)
     rows["deadzone_lag_slack_2s"] = {"exact_switching_s": t_sw,
