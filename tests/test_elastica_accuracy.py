@@ -128,6 +128,8 @@ def test_near_symmetric_compression_continues_to_the_buckled_stable_branch():
                               gravity=0.0)
     assert np.max(np.abs(sw.tip[-1] - sol.tip)) < 1e-9
     assert np.all(sw.stability_margin > 0) and "switched" in sw.branch
+    assert repr(sw).startswith("ElasticaSweep(") and len(repr(sw)) < 400
+    assert pickle.loads(pickle.dumps(sw)).tip == pytest.approx(sw.tip, abs=0)
     # the other side of the imperfection gives the mirror image
     mirror = solve_elastica(UNIFORM, cable=Cable((0.0, -1e-6), 20.0 * EI_U), gravity=0.0)
     assert mirror.tip == pytest.approx([sol.tip[0], -sol.tip[1]], abs=1e-6)
