@@ -46,13 +46,11 @@ _FALLBACK = {
 
 #: gaps in classes owned by other parts of the code base at the time of writing
 #: (xfail, not strict: they pass as soon as the class gets its summary)
-KNOWN_GAPS: dict[str, str] = {
-    "ElasticaState": "elastica: dataclass repr prints the field arrays (397 chars), no HTML",
-    "ElasticaSensitivity": "elastica: dataclass repr prints the field arrays (94 lines), no HTML",
-    "CalibrationCase": "calibration: repr embeds the whole beam and cable (325 chars)",
-    "DesignEvaluation": "control: summary has too many entries (377 chars)",
-    "LTISystem": "lti: no _repr_html_",
-    "HinfResult": "hinf: custom one-line repr but no _repr_html_",
+KNOWN_GAPS: dict[str, tuple[set, str]] = {
+    "ElasticaState": ({"repr", "html"}, "elastica: dataclass repr prints the field arrays, no HTML"),
+    "ElasticaSensitivity": ({"repr", "html"},
+                            "elastica: dataclass repr prints the field arrays, no HTML"),
+    "DesignEvaluation": ({"repr"}, "control: the summary includes the long weights-source text"),
 }
 
 
@@ -94,14 +92,14 @@ def _instance(name):
     return found
 
 
-def _params():
+def _params(check):
     for name in _public_dataclasses():
-        marks = [pytest.mark.xfail(reason=KNOWN_GAPS[name], strict=False)] \
-            if name in KNOWN_GAPS else []
+        checks, reason = KNOWN_GAPS.get(name, (set(), ""))
+        marks = [pytest.mark.xfail(reason=reason, strict=False)] if check in checks else []
         yield pytest.param(name, marks=marks, id=name)
 
 
-@pytest.mark.parametrize("name", list(_params()))
+@pytest.mark.parametrize("name", list(_params("repr")))
 def test_repr_is_one_short_line(name):
     text = repr(_instance(name))
     assert "\n" not in text, f"{name} repr has {text.count(chr(10)) + 1} lines"
@@ -109,7 +107,7 @@ def test_repr_is_one_short_line(name):
     assert text.startswith(name), text[:80]
 
 
-@pytest.mark.parametrize("name", [p for p in _params() if p.values[0] not in INPUTS])
+@pytest.mark.parametrize("name", [p for p in _params("html") if p.values[0] not in INPUTS])
 def test_result_has_an_html_table(name):
     obj = _instance(name)
     html = getattr(obj, "_repr_html_", None)
@@ -119,7 +117,7 @@ def test_result_has_an_html_table(name):
     assert "<td" in text, f"{name}: empty summary table"
 
 
-@pytest.mark.parametrize("name", list(_params()))
+@pytest.mark.parametrize("name", list(_params("pickle")))
 def test_pickle_round_trip(name):
     obj = _instance(name)
     back = pickle.loads(pickle.dumps(obj))
