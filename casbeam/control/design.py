@@ -81,6 +81,12 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
     >>> prob.weights_source[:28]
     "derived from the rod's modes"
     """
+    return _design(plant, weights, n_modes, planes, static_correction, method, check=True)
+
+
+def _design(plant, weights, n_modes, planes, static_correction, method, *, check):
+    """design_controller without the BLAS wrapper; sweeps pass ``check=False`` because they
+    report the full-order stability of every design in their result."""
     if not isinstance(plant, BeamPlant):
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
     if method not in ("lmi", "riccati"):
@@ -89,7 +95,7 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int = 2,
     W = derive_weights(plant, n_modes=n_modes, planes=planes) if weights is None else weights
     prob = design_plant(red, W, plant=plant.full_order())
     res = _synthesise(prob.generalized, method)
-    if red.modes is not None:
+    if check and red.modes is not None:
         _check_full_order(prob.plant, res.controller, red)
     return prob, res
 
@@ -104,7 +110,7 @@ def _check_full_order(full, K, red):
                       f"full-order plant (closed-loop pole with real part {worst:.3g} 1/s): "
                       "spillover into the truncated modes; keep more modes (n_modes), use "
                       "static_correction=True, or penalise control more at high frequency "
-                      "(larger Wu control_hf)", CasbeamWarning, stacklevel=4)
+                      "(larger Wu control_hf)", CasbeamWarning, stacklevel=5)
 
 
 @dataclass(frozen=True, eq=False, repr=False)

@@ -12,7 +12,7 @@ from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import CasbeamError
-from .design import design_controller
+from .design import _design
 from .metrics import _tests, loop_margins
 from .paper_case import _PlantSource
 from .simulation import closed_loop
@@ -328,7 +328,7 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
                 W0, control_dc=W0.control_dc * lam, control_hf=W0.control_hf * lam,
                 source=f"{W0.source}, Wu x {lam:g}")
             try:
-                _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+                _, syn = _design(G, W, n_modes, "in-plane", False, method, check=False)
             except CasbeamError:
                 continue
             m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
@@ -460,7 +460,7 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
     for p in Ps:
         G = src.plant(tension=float(p))
         W = src.weights(G, weights, n_modes)
-        _, syn = design_controller(G, weights=W, n_modes=n_modes, method=method)
+        _, syn = _design(G, W, n_modes, "in-plane", False, method, check=False)
         m, _ = _tests(G, syn.controller, random_duration=random_duration, random_dt=dt,
                       random_seed=random_seed, dt_impulse=dt)
         ctrls.append(syn.controller)
