@@ -22,7 +22,7 @@ from ..errors import CasbeamWarning
 from .metrics import ResponseMetrics, _tests, loop_margins
 from .plant import BeamPlant
 from .simulation import closed_loop
-from .weights import derive_weights, design_plant
+from .weights import _short_source, derive_weights, design_plant
 
 __all__ = [
     "DesignEvaluation",
@@ -178,7 +178,7 @@ class DesignEvaluation(SummaryMixin):
                ("GM [dB]", self.gain_margin_db), ("PM [deg]", self.phase_margin_deg),
                ("peak force [N]", m.peak_force_N)]
         if self.weights_source:
-            out.append(("weights", self.weights_source))
+            out.append(("weights", _short_source(self.weights_source)))
         return out
 
 

@@ -192,8 +192,10 @@ class StoredController(SummaryMixin):
         out = [("states", self.controller.A.shape[0]),
                ("dt [s]", "continuous" if self.dt is None else self.dt)]
         for k in ("gamma", "method", "weights_source"):
-            if k in self.metadata:
-                out.append((k, self.metadata[k]))
+            if self.metadata.get(k) is not None:
+                v = self.metadata[k]
+                # the label only (the full text stays in metadata): before its colon
+                out.append((k, v.split(":", 1)[0] if isinstance(v, str) else v))
         out.append(("path", self.path))
         return out
 

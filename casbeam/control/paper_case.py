@@ -18,7 +18,7 @@ from .components import Actuator, Sensor
 from .design import design_controller
 from .disturbances import random_disturbance
 from .metrics import ResponseMetrics, _tests
-from .weights import derive_weights
+from .weights import _short_source, derive_weights
 from .plant import BeamPlant, beam_plant, rod_plant
 from .simulation import simulate_closed_loop
 
@@ -249,7 +249,8 @@ class DesignCaseResult(SummaryMixin):
         return [("name", self.name), ("gamma", self.gamma), ("stable", m.stable),
                 ("settling open [s]", m.settling_time_open_s),
                 ("settling closed [s]", m.settling_time_closed_s), ("RMS ratio", m.rms_ratio),
-                ("peak force [N]", m.peak_force_N), ("weights", self.weights_source)]
+                ("peak force [N]", m.peak_force_N),
+                ("weights", _short_source(self.weights_source))]
 
 
 def paper_weights(variant: str = "as_reproduced", rod: str = "table1"):

@@ -188,7 +188,7 @@ class DesignProblem(SummaryMixin):
                 ("design modes [rad/s]", self.design.omega),
                 ("generalized states", self.generalized[0].shape[0]),
                 ("open-loop weighted norm", self.open_loop_norm),
-                ("weights", self.weights_source)]
+                ("weights", _short_source(self.weights_source))]
 
 
 @_threads.limited
@@ -226,8 +226,8 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
         raise TypeError(f"G must be a BeamPlant, got {type(G).__name__}")
     from ..hinf import disturbance_rejection_plant  # lti < hinf < control
 
-    W = (replace(DesignWeights(), source="DesignWeights() defaults (the paper's as-stated set, "
-                 "tuned for its 0.965 m rod)") if weights is None else weights)
+    W = (replace(DesignWeights(), source="DesignWeights() defaults: the paper's as-stated set, "
+                 "tuned for its 0.965 m rod") if weights is None else weights)
     if not isinstance(W, DesignWeights):
         raise TypeError(f"weights must be DesignWeights, got {type(W).__name__}")
     perf = [G.output_index(o) for o in W.performance_outputs]
@@ -344,6 +344,11 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
            f"compliance {c_tip:.3g} m/N (Wp DC {W.perf_dc:.3g} /m), cable force scale "
            f"{F:.3g} N (Wu DC {W.control_dc:.3g} /N), noise {W.noise:.3g}")
     return replace(W, source=src)
+
+
+def _short_source(source: str) -> str:
+    """The label of a weights source for one-line summaries (the text before its colon)."""
+    return source.split(":", 1)[0]
 
 
 def _makeweight(dc, wc, mag, hf, order):
