@@ -188,7 +188,8 @@ def test_results_have_short_reprs_and_pickle(carbon, tmp_path):
         assert "<table>" in obj._repr_html_()
         back = pickle.loads(pickle.dumps(obj))
         assert type(back) is type(obj) and repr(back) == r
-    assert G.rod_length == 2.0
+    # the rod length (the plots' linear-range scale) survives reduction and expansion
+    assert G.rod_length == G.reduced(n_modes=3).rod_length == prob.design.full_order().rod_length == 2.0
     back = pickle.loads(pickle.dumps(res))
     np.testing.assert_array_equal(back.controller.A, res.controller.A)
 
