@@ -9,6 +9,7 @@ The length ``L`` is a parameter: one compiled mesh serves every linear-taper rod
 from __future__ import annotations
 
 import math
+import threading
 
 import casadi as ca
 import numpy as np
@@ -106,6 +107,54 @@ def _interior(s_grid, bounds_s):
     return s
 
 
+class _Numeric:
+    """Numeric evaluation of a CasADi Function through its buffer: NumPy in, NumPy out.
+
+    A call with DM arguments converts each NumPy vector (about 25 us each, more than the
+    evaluation of the paper's 196-unknown residual); the buffer reads and writes the arrays
+    in place (a few us).  The evaluation itself is the same code, so results are identical
+    to the DM path.  Buffers hold memory for one evaluation at a time, and meshes are shared
+    between threads: each thread gets its own.
+    """
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.nnz_in = [fn.nnz_in(i) for i in range(fn.n_in())]
+        self.nnz_out = [fn.nnz_out(i) for i in range(fn.n_out())]
+        self.shape_out = [fn.size_out(i) for i in range(fn.n_out())]
+        self.dense = all(fn.sparsity_in(i).is_dense() for i in range(fn.n_in())) and \
+            all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out()))
+        self._local = threading.local()
+
+    def _buffer(self):
+        b = getattr(self._local, "b", None)
+        if b is None:
+            b = self._local.b = self.fn.buffer()
+        return b
+
+    def __call__(self, *args):
+        """Outputs as flat NumPy arrays (column-major for matrices)."""
+        if not self.dense:        # the buffer needs dense arguments; not used by this module
+            return [np.asarray(ca.DM(o).full(), float).ravel(order="F")
+                    for o in self.fn.call(list(args))]
+        buf, ev = self._buffer()
+        ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+        for i, a in enumerate(ins):
+            if a.size != self.nnz_in[i]:
+                raise ValueError(f"argument {i} of {self.fn.name()} has {a.size} entries, "
+                                 f"expected {self.nnz_in[i]}")
+            buf.set_arg(i, memoryview(a))
+        outs = [np.empty(n) for n in self.nnz_out]
+        for i, o in enumerate(outs):
+            buf.set_res(i, memoryview(o))
+        ev()
+        return outs
+
+    def stats(self):
+        """Statistics of this thread's last evaluation (root finders: ``iter_count``)."""
+        return self._buffer()[0].stats()
+
+
 def to_csc(M):
     M = ca.DM(M) if not isinstance(M, ca.DM) else M
     colind, row = M.sparsity().get_ccs()
@@ -170,6 +219,8 @@ class Collocation:
         self.rf = ca.rootfinder("rf", solver, self.g, opts)
         # predictor-corrector steps: a corrector needing many iterations means "step too long"
         self.rf_short = ca.rootfinder("rf_short", solver, self.g, {**opts, "max_iter": 8})
+        self._rf_num, self._rf_short_num = _Numeric(self.rf), _Numeric(self.rf_short)
+        self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
         # tangent of the solution path w(t) for a parameter direction dp
         dpm = ca.MX.sym("dp", _NP)
@@ -180,6 +231,7 @@ class Collocation:
         sel = np.zeros((self.n, 2))
         sel[self.n - 4, 0] = sel[self.n - 3, 1] = 1.0
         self.adjoint_fn = ca.Function("adjoint", [w0, pm], [ca.solve(Jwm.T, ca.DM(sel), "qr")])
+        self._tangent_num, self._adjoint_num = _Numeric(self.tangent_fn), _Numeric(self.adjoint_fn)
         self._interp = {}
 
     def _precompute(self, beam):
@@ -405,7 +457,7 @@ class Collocation:
 
     def adjoint(self, w, p):
         """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
-        return self.adjoint_fn(w, p).full()
+        return np.ascontiguousarray(self._adjoint_num(w, p)[0].reshape(2, self.n).T)
 
     def estimate(self, w, p, phi):
         """Adjoint-weighted defect per interval (2, N) and the largest in-interval defect.
@@ -485,40 +537,34 @@ class Collocation:
         return X.ravel()
 
     def residual_norm(self, w, p):
-        res = float(self.res_norm(w, p))      # NaN anywhere gives NaN
+        res = float(self._res_norm_num(w, p)[0][0])      # NaN anywhere gives NaN
         return res if np.isfinite(res) else np.inf
 
     def jacobians(self, w, p):
         Jw, Jp = self.jac(w, p)
         return to_csc(Jw), to_csc(Jp)
 
-    def newton(self, w0, p, short=False, w0_dm=None):
-        """One root-finder call; returns (w, converged, iterations, residual).
-
-        ``w0_dm``: the start vector already as a CasADi DM (equal to ``w0``)."""
-        rf = self.rf_short if short else self.rf
-        # NumPy -> DM conversion costs more than a small CasADi call: convert once
-        pd = ca.DM(p)
-        wd = rf(ca.DM(w0) if w0_dm is None else w0_dm, pd)
+    def newton(self, w0, p, short=False):
+        """One root-finder call; returns (w, converged, iterations, residual)."""
+        rf = self._rf_short_num if short else self._rf_num
+        w = rf(w0, p)[0]
         its = int(rf.stats().get("iter_count", -1))
         # the residual is checked here: a failed Newton can report a stale success flag
-        res = self.residual_norm(wd, pd)
-        w = np.array(wd.nonzeros())
-        self.last_dm = (w, wd, pd)       # later CasADi calls at this solution reuse them
+        res = self.residual_norm(w, p)
         ok = res <= self.tol and bool(np.all(np.isfinite(w)))
         return w, ok, its, res
 
     def tangent(self, w, p, dp):
-        return np.array(self.tangent_fn(w, p, dp).nonzeros())
+        return self._tangent_num(w, p, dp)[0]
 
     def parameter_tangent(self, w, p, j):
-        """dw/dp_j (nondimensional w), one QR solve; the unit direction DM is cached."""
+        """dw/dp_j (nondimensional w), one QR solve; the unit direction is cached."""
         e = self._unit.get(j)
         if e is None:
-            v = np.zeros(_NP)
-            v[j] = 1.0
-            e = self._unit[j] = ca.DM(v)
-        return np.array(self.tangent_fn(w, p, e).nonzeros())
+            e = np.zeros(_NP)
+            e[j] = 1.0
+            self._unit[j] = e
+        return self._tangent_num(w, p, e)[0]
 
     def interpolation(self, u):
         """Sparse matrix E (len(u), n_points) such that X(u) = E @ X_points."""

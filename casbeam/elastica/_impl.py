@@ -23,9 +23,6 @@ class CollocationImpl:
         self._hess = None
         self._tipf = self._tipj = None
         self._dw = {}
-        dm = getattr(prob, "last_dm", None)
-        # the DM copies of w and p made by the Newton call, if they belong to this solution
-        self._dm = dm[1:] if dm is not None and dm[0] is w else None
 
     def __getstate__(self):
         return {"prob": self.prob, "w": self.w, "p": self.p, "post": self._post,
@@ -64,8 +61,7 @@ class CollocationImpl:
     def dw(self, j):
         """Physical d(states)/dp_j at the grid points, shape (n_points, 4) (cached)."""
         if j not in self._dw:
-            wd, pd = self._dm if self._dm is not None else (self.w, self.p)
-            dwh = self.prob.parameter_tangent(wd, pd, j).reshape(-1, 4)
+            dwh = self.prob.parameter_tangent(self.w, self.p, j).reshape(-1, 4)
             dX = dwh * self.scale
             # the moment unit E I_root / L depends on E and d_root
             if j == _IDX["E"]:
@@ -131,8 +127,7 @@ class CollocationImpl:
     def adjoint(self):
         """Tip adjoint at this solution (computed on first use)."""
         if self._adjoint is None:
-            wd, pd = self._dm if self._dm is not None else (self.w, self.p)
-            self._adjoint = self.prob.adjoint(wd, pd)
+            self._adjoint = self.prob.adjoint(self.w, self.p)
             self._adjoint_fresh = True
         return self._adjoint
 

@@ -307,12 +307,12 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
         if initial is None:
             # start Newton from the linear (tangent) solution of the unloaded rod
             w0 = w0 + prob.tangent(w0, p0, p - p0)
-        w0_dm = None
+        start = w0
         src = initial._impl if initial is not None else None
-        if isinstance(src, CollocationImpl) and src.prob is prob and src._dm is not None and \
+        if isinstance(src, CollocationImpl) and src.prob is prob and \
                 np.array_equal(src.scale, prob.scale(p)):
-            w0_dm = src._dm[0]          # same nondimensional vector: skip the conversion
-        w, ok, iters, res = prob.newton(w0, p, short=initial is None, w0_dm=w0_dm)
+            start = src.w       # same nondimensional vector (w0 = w * scale / scale)
+        w, ok, iters, res = prob.newton(start, p, short=initial is None)
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
                 initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:

@@ -1,0 +1,49 @@
+"""The statics fast path (CasADi buffers, no DM conversion) against the plain DM calls.
+
+The fast path must change no number: the same CasADi evaluation runs on NumPy buffers
+instead of DM copies, so every comparison here is exact (tolerance 0), except where stated.
+"""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import casadi as ca
+import numpy as np
+
+from casbeam import paper, solve_elastica
+
+BEAM = paper.TABLE1_BEAM
+
+
+def _solve(tension, initial=None):
+    return solve_elastica(BEAM, cable=paper.cable(2, tension=tension), tip_mass=paper.TIP_MASS,
+                          initial=initial)
+
+
+def test_buffer_calls_equal_dm_calls():
+    sol = _solve(3.0)
+    impl = sol._impl
+    prob, w, p = impl.prob, impl.w, impl.p
+    # Newton from a perturbed start: the buffer root finder and the DM root finder run the
+    # same code, so the iterates agree bit for bit
+    w0 = w + 1e-3 * np.cos(np.arange(w.size))
+    w_fast, ok, its, res = prob.newton(w0, p)
+    w_dm = np.array(prob.rf(ca.DM(w0), ca.DM(p)).nonzeros())
+    assert ok and its >= 1
+    np.testing.assert_array_equal(w_fast, w_dm)
+    assert res == float(prob.res_norm(ca.DM(w_fast), ca.DM(p)))
+    np.testing.assert_array_equal(prob.adjoint(w, p), prob.adjoint_fn(w, p).full())
+    e = np.zeros(p.size)
+    e[0] = 1.0
+    np.testing.assert_array_equal(prob.parameter_tangent(w, p, 0),
+                                  np.array(prob.tangent_fn(w, p, e).nonzeros()))
+
+
+def test_threads_get_their_own_buffers():
+    # meshes (and their buffers) are shared between threads: concurrent warm solves must
+    # give exactly the sequential answers
+    base = _solve(2.0)
+    tensions = np.linspace(2.0, 3.0, 16)
+    seq = [_solve(t, initial=base).tip for t in tensions]
+    with ThreadPoolExecutor(4) as ex:
+        par = list(ex.map(lambda t: _solve(t, initial=base).tip, tensions))
+    np.testing.assert_array_equal(np.array(par), np.array(seq))
