@@ -490,22 +490,28 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     # 2) regularised reconstruction: z += eps u, y += eps v makes the scaled plant regular
     # (the central Riccati controller is then well defined and cheap); its loop on the
     # original plant is a sub-block of the regularised one, and is verified there
+    # (in the scaled coordinates and in the user's: which regularisation is the smaller
+    # perturbation depends on the units - NN11: 0.0253 scaled, 0.0161 in the user's)
     regs = [(e, 0.0) for e in _REG_EPS] + [(e, ex) for ex in _REG_EPS_X for e in _REG_EPS[:4]]
+    ones = (np.ones(pl.dims[2]), np.ones(pl.dims[4]))
     plain = False
     for eps, eps_x in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else regs):
         if eps_x and plain:
             break                  # the state term is only for imaginary-axis zeros
-        try:
-            r = hinfsyn_riccati(_regularised(pl, eps, eps_x).to_lti(), pl.dims[4], pl.dims[2],
-                                gamma_tol=1e-7)
-            Ak, Bk, Ck, Dk = r.controller.matrices()
-            consider(restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
-                                           su[:, None] * Dk * sy[None, :]), D22),
-                     r.gamma / g1 - 1.0 if g1 > 0 else np.inf, r.gamma,
-                     f"regularised Riccati (eps = {eps:g}" + (f", eps_x = {eps_x:g})" if eps_x else ")"))
-            plain = plain or not eps_x
-        except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
-            last = str(exc)
+        for base, (bu, by), c_b, tag in ((pl, (su, sy), c_g, ""),
+                                         (pl_nod, ones, 1.0, ", user units")):
+            try:
+                r = hinfsyn_riccati(_regularised(base, eps, eps_x).to_lti(), base.dims[4],
+                                    base.dims[2], gamma_tol=1e-7)
+                Ak, Bk, Ck, Dk = r.controller.matrices()
+                consider(restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
+                                               bu[:, None] * Dk * by[None, :]), D22),
+                         r.gamma * c_b / gamma_opt - 1.0 if gamma_opt > 0 else np.inf,
+                         r.gamma * c_b / c_g, f"regularised Riccati (eps = {eps:g}"
+                         + (f", eps_x = {eps_x:g}" if eps_x else "") + tag + ")")
+                plain = plain or not eps_x
+            except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
+                last = str(exc)
     # 3) a maximal-margin bounded interior point at each level (one SDP each)
     cap = 10.0 * max(1.0, np.trace(R1) / R1.shape[0], np.trace(S1) / S1.shape[0])
     # (skipped when stage 1 needed retries and a loop exists: its gamma_opt is then too
