@@ -134,6 +134,15 @@ def test_multimodel_state_feedback_region_and_cross_check():
     assert rr.gamma_bound >= r.gamma_bound * (1 - 1e-5)       # the region costs performance
 
 
+def test_result_pickles_with_a_short_repr():
+    import pickle
+
+    r = hinfsyn_regional(_plant(), 1, 1, zeta_min=0.3, state_feedback=True)
+    r2 = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(r2.controller.D, r.controller.D) and r2.min_damping == r.min_damping
+    assert repr(r).startswith("LMIDesign(") and len(repr(r)) < 250
+
+
 def test_infeasible_region_raises():
     # a mode at -0.1 that the input cannot move: Re s <= -1 is impossible
     P = LTISystem(np.diag([-0.1, -1.0]), [[1.0, 0.0], [1.0, 1.0]],

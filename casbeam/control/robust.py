@@ -16,7 +16,7 @@ import dataclasses
 import time
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -141,7 +141,6 @@ class RobustDesign(SummaryMixin):
     synthesis: object
     single_model_gammas: np.ndarray
     design_time_s: float
-    extra: dict = field(default_factory=dict)
 
     @property
     def all_stable(self) -> bool:
