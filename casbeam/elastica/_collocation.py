@@ -516,10 +516,18 @@ class Collocation:
             _, _, e, dist = self._tip_force_hat(w, p)
             T = lam * p[_IDX["tension"]] / F0
             sqw = geo["sqw"]
-            R = np.vstack([-sqw * sn, sqw * c])                      # reduced dr/dpsi
-            # e points from the tip to the anchor; the potential's gradient uses -e
-            e = np.asarray(e)
-            H += T * (R.T @ ((np.eye(2) - np.outer(e, e)) / dist) @ R)
+            R = np.empty((2, psi.size))                              # reduced dr/dpsi
+            np.multiply(sqw, sn, out=R[0])
+            np.negative(R[0], out=R[0])
+            np.multiply(sqw, c, out=R[1])
+            # e points from the tip to the anchor; the potential's gradient uses -e.  The
+            # projector (I - e e^T) / dist written out (the same floating-point operations
+            # as np.eye(2) - np.outer(e, e), without the array temporaries)
+            ex, ey = e
+            exy = -(ex * ey)
+            proj = np.array([[1.0 - ex * ex, exy], [exy, 1.0 - ey * ey]])
+            proj /= dist
+            H += T * (R.T @ proj @ R)
             diag = diag + T * (e[0] * c + e[1] * sn)
         H[self._diag] += diag
         return H
