@@ -109,6 +109,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2, help="fresh processes per setting")
     ap.add_argument("--quick", action="store_true", help="Riccati only in the notebook cell")
     ap.add_argument("--only", nargs="*", help="workloads to run")
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the other workloads of an existing results file")
     ap.add_argument("--timeout", type=float, default=3600.0,
                     help="seconds per run; a run cut short counts as a lower bound [s]")
     args = ap.parse_args(argv)
@@ -127,13 +129,21 @@ def main(argv=None):
                 print(f"  {w:22s} {m:8s} wall {res['wall_s']:7.2f} s  cpu {res['cpu_s']:7.2f} s"
                       f"  blas {res['blas']}", flush=True)
     summary, rows = {}, []
-    for w in workloads:
+    if args.merge and (RESULTS / "bench_threads.json").is_file():
+        prev = json.loads((RESULTS / "bench_threads.json").read_text())
+        raw = {**{w: r for w, r in prev.get("raw", {}).items() if w not in raw}, **raw}
+    import numpy as np
+
+    for w in raw:
         best = {m: min(raw[w][m], key=lambda d: d["wall_s"]) for m in modes}
         s = {m: {"wall_s": best[m]["wall_s"], "cpu_s": best[m]["cpu_s"]} for m in modes}
-        s["default_over_cli_wall"] = best["default"]["wall_s"] / best["cli"]["wall_s"]
-        s["old_over_cli_wall"] = best["old"]["wall_s"] / best["cli"]["wall_s"]
-        s["default_over_cli_cpu"] = best["default"]["cpu_s"] / best["cli"]["cpu_s"]
-        s["old_over_cli_cpu"] = best["old"]["cpu_s"] / best["cli"]["cpu_s"]
+        # ratios: median over the rounds of the ratio within a round (the settings of one
+        # round run back to back, so they share the machine's load; a ratio of minima over
+        # rounds would compare runs made under different loads)
+        for m in ("default", "old"):
+            for key, tag in (("wall_s", "wall"), ("cpu_s", "cpu")):
+                s[f"{m}_over_cli_{tag}"] = float(np.median(
+                    [a[key] / b[key] for a, b in zip(raw[w][m], raw[w]["cli"])]))
         s["meets_target_1_5x"] = s["default_over_cli_wall"] <= 1.5
         s["old_timed_out"] = bool(best["old"].get("timed_out", False))  # old/cli: lower bound
         summary[w] = s
@@ -141,14 +151,15 @@ def main(argv=None):
                      f"{s['old']['wall_s']:.2f}", f"{s['default_over_cli_wall']:.2f}",
                      f"{s['old_over_cli_wall']:.2f}", f"{s['default_over_cli_cpu']:.2f}",
                      f"{s['old_over_cli_cpu']:.2f}"))
-    print(table(rows, ["workload", "cli [s]", "default [s]", "old [s]", "default/cli",
-                       "old/cli", "cpu default/cli", "cpu old/cli"]))
-    blas = raw[next(iter(workloads))]["default"][0]["blas"]
+    print(table(rows, ["workload", "best cli [s]", "best default [s]", "best old [s]",
+                       "default/cli", "old/cli", "cpu default/cli", "cpu old/cli"]))
+    blas = raw[next(iter(raw))]["default"][0]["blas"]
     path = write_json("bench_threads", {
-        "description": "fresh-process wall/CPU time of each workload (best of repeats): "
-                       "cli = OPENBLAS_NUM_THREADS=1, default = no thread variables, old = "
-                       "no variables and casbeam.set_threads(None)",
-        "repeat": args.repeat, "quick": args.quick, "blas_default_process": blas,
+        "description": "fresh-process wall/CPU time of each workload (best of repeats; ratios: "
+                       "median over rounds of the within-round ratio): cli = "
+                       "OPENBLAS_NUM_THREADS=1, default = no thread variables, old = no "
+                       "variables and casbeam.set_threads(None)",
+        "repeat": {w: len(raw[w]["cli"]) for w in raw}, "quick": args.quick, "blas_default_process": blas,
         "load_average": os.getloadavg(), "total_time_s": time.perf_counter() - t_start,
         "results": summary, "raw": raw})
     _plot(summary)
@@ -172,15 +183,17 @@ def _plot(summary):
             v = [summary[n][m][key] for n in names]
             bars = ax.bar(x + (k - 1) * 0.27, v, 0.27, label=lab)
             if m != "cli":
-                ratio = [summary[n][m][key] / summary[n]["cli"][key] for n in names]
+                tag = "wall" if key == "wall_s" else "cpu"
+                ratio = [summary[n][f"{m}_over_cli_{tag}"] for n in names]
                 for b, r in zip(bars, ratio):
                     ax.annotate(f"{r:.2f}x", (b.get_x() + b.get_width() / 2, b.get_height()),
                                 ha="center", va="bottom", fontsize="x-small")
         ax.set_xticks(x, [n.replace("_", " ") for n in names], fontsize="small")
         ax.set_ylabel(label)
-        ax.grid(alpha=0.3, axis="y")
-    axs[0].set_title("wall time (ratios vs CLI)")
-    axs[1].set_title("CPU time, all threads (ratios vs CLI)")
+        ax.set_yscale("log")  # seconds to minutes: a linear axis hides the short bars
+        ax.grid(alpha=0.3, axis="y", which="both")
+    axs[0].set_title("wall time, best run (labels: median ratio vs CLI)")
+    axs[1].set_title("CPU time, all threads (labels: median ratio vs CLI)")
     axs[1].legend(fontsize="x-small")
     RESULTS.mkdir(exist_ok=True)
     fig.savefig(RESULTS / "bench_threads.png", dpi=110)
