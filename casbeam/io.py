@@ -38,7 +38,7 @@ import scipy.sparse as sp
 
 from . import _threads
 
-__all__ = ["save", "load", "FORMAT_VERSION"]
+__all__ = ["save", "load"]
 
 #: Version of the stored layout (``load`` refuses files of a newer layout).
 FORMAT_VERSION = 1
