@@ -274,6 +274,13 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
                              st, stats, impl, est, branch)
 
 
+def _solve_collocation_kw(beam, *, cable, tip_mass, tip_force, tip_moment, gravity, initial,
+                          **options):
+    # the sweep's per-point call, with validated loads (solve_elastica's keywords)
+    return _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity,
+                              initial=initial, **options)
+
+
 def _estimate(impl, tol_position, refinements):
     from ._results import ErrorEstimate
     contrib, local = impl.post()
@@ -313,13 +320,14 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
                 np.array_equal(src.scale, prob.scale(p)):
             start = src.w       # same nondimensional vector (w0 = w * scale / scale)
         w, ok, iters, res = prob.newton(start, p, short=initial is None)
+        step = float(np.max(np.abs(w - w0))) if ok else np.inf
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
-                initial._impl.prob is prob and np.max(np.abs(w - w0)) <= _ADJOINT_REUSE:
+                initial._impl.prob is prob and step <= _ADJOINT_REUSE:
             donor = initial._impl
         # A converged Newton far from its start may have jumped to another equilibrium (at a
         # few N the guyed rod has several): accept it only within the continuation's step bound.
-        jumped = ok and np.max(np.abs(w - w0)) > o["max_jump"]
+        jumped = ok and step > o["max_jump"]
         if not ok or (jumped and o["continuation"] == "auto"):
             w = donor = None
             if initial is None:
@@ -482,12 +490,21 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     prev, prev_stable = None, True
     opts = dict(options)
     opts.setdefault("check_stability", False)     # reported per point below instead
+    if "method" in opts or "initial" in opts:
+        solve = solve_elastica
+    else:
+        # the rod, loads and anchor are the same at every point and the tensions are checked
+        # above: validate them once (with the first tension) instead of once per point
+        tip_mass, tip_force, tip_moment, gravity = _check_inputs(
+            beam, cable.replace(tension=float(values[0])), tip_mass, tip_force, tip_moment,
+            gravity)
+        solve = _solve_collocation_kw
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableEquilibriumWarning)
         for P in iterator:
             c = cable.replace(tension=float(P))
-            sol = solve_elastica(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
-                                 tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
+            sol = solve(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
+                        tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
             if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
                     not sol._impl.is_stable():
                 # the followed path lost stability: continue on the stable branch next to it
