@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 import warnings
 from numbers import Integral
@@ -274,6 +275,15 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
                              st, stats, impl, est, branch)
 
 
+def _with_tension(cable, tension):
+    """``cable.replace(tension=tension)`` for a tension already checked by the sweep (finite,
+    in [0, 1e12] N, Cable's own range): a copy of the validated cable (every other field
+    kept as validated) without re-running the validation of the anchor and stiffness."""
+    c = copy.copy(cable)
+    object.__setattr__(c, "tension", float(tension))
+    return c
+
+
 def _solve_collocation_kw(beam, *, cable, tip_mass, tip_force, tip_moment, gravity, initial,
                           **options):
     # the sweep's per-point call, with validated loads (solve_elastica's keywords)
@@ -502,7 +512,7 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableEquilibriumWarning)
         for P in iterator:
-            c = cable.replace(tension=float(P))
+            c = _with_tension(cable, P)
             sol = solve(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
                         tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
             if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
