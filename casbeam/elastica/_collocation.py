@@ -144,10 +144,15 @@ class _Numeric:
                 raise ValueError(f"argument {i} of {self.fn.name()} has {a.size} entries, "
                                  f"expected {self.nnz_in[i]}")
             buf.set_arg(i, memoryview(a))
-        outs = [np.empty(n) for n in self.nnz_out]
+        # NaN-filled: an output the evaluation did not write fails the callers' finiteness
+        # and residual checks instead of passing stale memory on
+        outs = [np.full(n, np.nan) for n in self.nnz_out]
         for i, o in enumerate(outs):
             buf.set_res(i, memoryview(o))
         ev()
+        if buf.ret():             # an evaluation error: raise as the DM call does
+            raise RuntimeError(f"CasADi evaluation of {self.fn.name()!r} failed "
+                               f"(return code {buf.ret()})")
         return outs
 
     def stats(self):
