@@ -195,6 +195,12 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
     Ti = 1.0 / t
     A_, B1_, B2_ = A * Ti[:, None] * t[None, :], B1 * Ti[:, None], B2 * Ti[:, None]
     C1_, C2_ = C1 * t[None, :], C2 * t[None, :]
+    # unit-norm control and measurement channels (u = su u', y' = sy y): the beam's sensor
+    # noise weight 1e-4 beside O(1) weights otherwise leaves CLARABEL "inaccurate"
+    su = 1.0 / np.maximum(np.linalg.norm(np.vstack([B2_, D12]), axis=0), 1e-300)
+    sy = 1.0 / np.maximum(np.linalg.norm(np.hstack([C2_, D21]), axis=1), 1e-300)
+    B2_, D12 = B2_ * su[None, :], D12 * su[None, :]
+    C2_, D21 = C2_ * sy[:, None], D21 * sy[:, None]
     eps = 1e-7 * max(1.0, np.linalg.norm(A_, 2))
     cons = []
     I = np.eye(n)
@@ -268,9 +274,10 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
     h2b = float("nan") if Zv is None else float(np.sqrt(max(np.trace(Zv.value), 0.0)))
     if state_feedback:
         Fs = np.asarray(Yv.value) @ np.linalg.inv(np.asarray(Q.value))
-        K = static_gain(Fs * Ti[None, :])          # back to the plant's state coordinates
+        # back to the plant's state coordinates and control units
+        K = static_gain(su[:, None] * Fs * Ti[None, :])
         Acl = A + B2 @ K.D
-        cl = LTISystem(Acl, B1, C1 + D12 @ K.D, D11)
+        cl = LTISystem(Acl, B1, C1 + (D12 / su[None, :]) @ K.D, D11)
     else:
         Xv, Yvv = np.asarray(X.value), np.asarray(Y.value)
         DK = np.asarray(Dh.value)
@@ -283,7 +290,8 @@ def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback,
         BK = np.linalg.solve(N, np.asarray(Bh.value) - Yvv @ B2_ @ DK)
         AK = np.linalg.solve(N, np.asarray(Ah.value) - N @ BK @ C2_ @ Xv - Yvv @ B2_ @ CK
                              - Yvv @ (A_ + B2_ @ DK @ C2_) @ Xv)
-        K = LTISystem(AK, BK, CK, DK)       # acts on y, which the state scaling leaves alone
+        # back to the plant's units (the state scaling leaves y and u alone)
+        K = LTISystem(AK, BK * sy[None, :], su[:, None] * CK, su[:, None] * DK * sy[None, :])
         cl = lft(Pl, K, nmeas, ncon)
     poles = np.linalg.eigvals(cl.A)
     if poles.size and not np.max(poles.real) < 0:
