@@ -150,9 +150,14 @@ def test_result_is_picklable_with_short_repr(design):
     assert len(d["per_tension"]) == len(TENSIONS) and d["order"] == 4
 
 
-def test_default_weights_are_derived_from_the_rod():
-    W = derive_weights(rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=0.98, **ROD))
-    assert W.perf_dc > 0     # the default path exists for any rod (used when weights=None)
+def test_default_weights_are_derived_from_the_middle_tension():
+    Ts = [1.0, 2.0, 3.0]
+    r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), Ts, order=0, riccati_starts=0,
+                          n_random=1, max_iter=5, t_impulse=0.5, random_duration=0.5, **ROD)
+    W = derive_weights(rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=2.0, **ROD))
+    assert r.weights == W
+    # a few iterations from a low-gain static start: the (open-loop stable) rod stays stable
+    assert r.controller.nstates == 0 and r.all_stable
 
 
 def test_full_order_instability_is_not_silent(monkeypatch):
