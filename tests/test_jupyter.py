@@ -50,7 +50,6 @@ KNOWN_GAPS: dict[str, tuple[set, str]] = {
     "ElasticaState": ({"repr", "html"}, "elastica: dataclass repr prints the field arrays, no HTML"),
     "ElasticaSensitivity": ({"repr", "html"},
                             "elastica: dataclass repr prints the field arrays, no HTML"),
-    "DesignEvaluation": ({"repr"}, "control: the summary includes the long weights-source text"),
 }
 
 
