@@ -7,7 +7,7 @@ ratios and writes ``benchmarks/results/bench_elastica.json``.
 Accuracy section (issue 10): the cost of the a posteriori error estimate, adaptive mesh and
 stability check on the paper's configurations (warm and cold) next to the fixed mesh
 (``adaptive=False, check_stability=False``), the one-parameter static derivative at 11
-nodes, and a seeded random-rod campaign against the independent Chebyshev reference of
+nodes, the warm solve and sweep next to their bare root-finder calls (issue 13), and a seeded random-rod campaign against the independent Chebyshev reference of
 ``tests/_elastica_reference.py`` (share within 1e-6 L, estimate / true error, solve times,
 continuation steps).
 
@@ -222,6 +222,38 @@ def run_accuracy(quick=False):
                 campaign=summary, campaign_rods=camp)
 
 
+def run_speedpath(quick=False):
+    """Issue 13: the warm paper solve and the 100-point sweep next to their bare root-finder
+    calls (the CasADi Newton alone, same mesh, same start), i.e. the floor of this
+    formulation; the difference is the estimate, the stability check and the Python around."""
+    import casadi as ca
+    beam = paper.TABLE1_BEAM
+    kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+    prev = solve_elastica(beam, **kw)
+    kw2 = dict(cable=paper.cable(2, 1.01 * paper.cable(2).tension), tip_mass=paper.TIP_MASS)
+    sol = solve_elastica(beam, initial=prev, **kw2)
+    prob, p = sol._impl.prob, sol._impl.p
+    n = 20 if quick else 300
+    warm = process_time(lambda: solve_elastica(beam, initial=prev, **kw2), n=n)
+    rf_buffer = process_time(lambda: prob._rf_num(prev._impl.w, p), n=n)
+    rf_dm = process_time(lambda: prob.rf(ca.DM(prev._impl.w), ca.DM(p)), n=n)
+    P = np.linspace(0, 5, 100)
+    sw = solve_elastica_sweep(beam, P, cable=paper.cable(1), tip_mass=paper.TIP_MASS)
+    path = [(s._impl.prob, s._impl.p) for s in sw.solutions]
+    starts = [sw.solutions[0]._impl.w] + [s._impl.w for s in sw.solutions[:-1]]
+
+    def bare_sweep():
+        for (pr, pp), w0 in zip(path[1:], starts[1:]):
+            pr._rf_num(w0, pp)
+    reps = 3 if quick else 7
+    sweep = process_time(lambda: solve_elastica_sweep(beam, P, cable=paper.cable(1),
+                                                      tip_mass=paper.TIP_MASS), n=1, repeat=reps)
+    sweep_bare = process_time(bare_sweep, n=1, repeat=reps)
+    return dict(warm_s=warm, warm_rootfinder_buffer_s=rf_buffer, warm_rootfinder_dm_s=rf_dm,
+                warm_iterations=sol.stats["iterations"], sweep100_s=sweep,
+                sweep100_rootfinder_s=sweep_bare)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
@@ -262,6 +294,15 @@ def main(argv=None):
     print(f"derivative_at('tension', 11 nodes), cached factorisation: "
           f"{acc['derivative_at_cached_s'] * 1e6:.0f} us; 100-point sweep with stability "
           f"check: {acc['sweep100_s'] * 1e3:.1f} ms")
+    spd = run_speedpath(args.quick)
+    res["speedpath"] = spd
+    print(f"\nwarm paper solve (config 2, +1 % tension, {spd['warm_iterations']} Newton "
+          f"iteration(s)): {spd['warm_s'] * 1e3:.3f} ms; its bare root finder "
+          f"{spd['warm_rootfinder_buffer_s'] * 1e3:.3f} ms (NumPy buffers), "
+          f"{spd['warm_rootfinder_dm_s'] * 1e3:.3f} ms (DM in/out) -> "
+          f"{spd['warm_s'] / spd['warm_rootfinder_dm_s']:.2f}x the DM root finder; "
+          f"100-point sweep {spd['sweep100_s'] * 1e3:.1f} ms, its root-finder calls alone "
+          f"{spd['sweep100_rootfinder_s'] * 1e3:.1f} ms")
     c = acc["campaign"]
     print(f"\nrandom-rod campaign ({c['rods']} rods, {c['compared']} compared with the Chebyshev "
           f"reference): {c['share_within_1e6L'] * 100:.1f} % within 1e-6 L (worst "
