@@ -47,3 +47,19 @@ def test_threads_get_their_own_buffers():
     with ThreadPoolExecutor(4) as ex:
         par = list(ex.map(lambda t: _solve(t, initial=base).tip, tensions))
     np.testing.assert_array_equal(np.array(par), np.array(seq))
+
+
+def test_sweep_equals_chained_public_solves():
+    # the sweep validates the rod and loads once and copies the cable per point; chaining
+    # the public solver by hand (full validation at every point) must give the same numbers
+    from casbeam import solve_elastica_sweep
+    tensions = np.linspace(0.0, 3.0, 7)
+    sw = solve_elastica_sweep(BEAM, tensions, cable=paper.cable(1), tip_mass=paper.TIP_MASS)
+    prev = None
+    for i, t in enumerate(tensions):
+        prev = solve_elastica(BEAM, cable=paper.cable(1, tension=float(t)),
+                              tip_mass=paper.TIP_MASS, initial=prev, check_stability=False)
+        assert sw.solutions[i].cable == prev.cable
+        np.testing.assert_array_equal(sw.tip[i], prev.tip)
+        assert sw.solutions[i].error_estimate.tip == prev.error_estimate.tip
+        assert sw.stability_margin[i] == prev.stability_margin
