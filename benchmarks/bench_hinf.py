@@ -476,6 +476,15 @@ def _crow(r: dict) -> str:
             f"{r.get('verdict', r.get('status', ''))[:60]}")
 
 
+def short_status(r: dict) -> str:
+    """One or two words for a record without a loop (timeout, singular, axis zero, ...)."""
+    st = r.get("status", "")
+    return ("timeout" if st == "timeout" else "skipped" if st.startswith("skipped")
+            else "not stabilisable" if "stabilisable" in st else "not detectable"
+            if "detectable" in st else "singular" if "rank" in st or "nmeas" in st
+            else "axis zero" if "imaginary-axis" in st else "error")
+
+
 def markdown_compleib(recs: list[dict]) -> str:
     """The per-plant table of docs/hinf.md: verified norm (time) per method, or the reason."""
     methods = [m for m in COMPLEIB_METHODS if any(r["method"] == m for r in recs)]
@@ -488,12 +497,7 @@ def markdown_compleib(recs: list[dict]) -> str:
             return "-"
         v = r.get("verdict", "")
         if r.get("closed_loop_norm") is None:
-            st = r.get("status", "")
-            short = ("timeout" if st == "timeout" else "skipped" if st.startswith("skipped")
-                     else "not stabilisable" if "stabilisable" in st else "not detectable"
-                     if "detectable" in st else "singular" if "rank" in st or "nmeas" in st
-                     else "axis zero" if "imaginary-axis" in st else "error")
-            return short
+            return short_status(r)
         t = r.get("wall_time")
         flag = "" if v == "ok" else f" **{v}**"
         return f"{r['closed_loop_norm']:.6g} ({t:.2g} s){flag}" if t else f"{r['closed_loop_norm']:.6g}{flag}"
