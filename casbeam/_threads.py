@@ -9,7 +9,8 @@ points therefore run under a BLAS thread limit, by default one thread, set with
 only while casbeam code runs; the caller's own NumPy work keeps its settings.
 
 Only the outermost casbeam call sets the limit (nested calls cost a counter increment), and
-the threadpoolctl controller is built once (about 3 ms) and reused (about 20 us per call).
+the BLAS libraries are found once (a threadpoolctl scan, about 3 ms) and their thread counts
+are then set directly (a few microseconds per call).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ __all__ = ["get_threads", "set_threads", "blas_threads"]
 _ENV = "CASBEAM_BLAS_THREADS"
 _lock = threading.RLock()
 _depth = 0
-_controller = None
+_libs = None
 _UNSET = object()
 _threads: object = _UNSET   # int >= 1, or None for "leave BLAS alone"
 
@@ -88,13 +89,28 @@ def set_threads(n: int | None) -> int | None:
     return old
 
 
-def _get_controller():
-    global _controller
-    if _controller is None:
+def _blas_libs():
+    """BLAS libraries loaded in the process (threadpoolctl scan once, about 3 ms)."""
+    global _libs
+    if _libs is None:
         from threadpoolctl import ThreadpoolController
 
-        _controller = ThreadpoolController()
-    return _controller
+        _libs = [lib for lib in ThreadpoolController().lib_controllers
+                       if lib.user_api == "blas"]
+    return _libs
+
+
+def _set(n: int) -> list:
+    # Direct get/set on the cached library handles: threadpoolctl's own ``limit`` context
+    # re-reads every library's state and builds objects (20-130 us per call, 10-30 % of a
+    # warm static solve); this costs a few microseconds.
+    saved = []
+    for lib in _blas_libs():
+        current = lib.get_num_threads()
+        if current != n:
+            lib.set_num_threads(n)
+            saved.append((lib, current))
+    return saved
 
 
 @contextmanager
@@ -120,11 +136,12 @@ def blas_threads(n: int | None | object = _UNSET):
         outer = _depth == 0
         _depth += 1
     try:
-        if outer and n is not None:
-            with _get_controller().limit(limits=n, user_api="blas"):
-                yield
-        else:
+        saved = _set(n) if outer and n is not None else []
+        try:
             yield
+        finally:
+            for lib, threads in saved:
+                lib.set_num_threads(threads)
     finally:
         with _lock:
             _depth -= 1

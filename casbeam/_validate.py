@@ -17,12 +17,13 @@ def real_scalar(name: str, value, *, low=None, high=None, low_open=False, high_o
         else:
             raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
     v = float(value)
-    rng = allowed or _range_text(low, high, low_open, high_open)
+    # the range text is built only when raising: this check sits on hot paths (warm solves)
     if not math.isfinite(v):
+        rng = allowed or _range_text(low, high, low_open, high_open)
         raise ValueError(f"{name} must be finite, got {v!r} (allowed: {rng})")
-    if low is not None and (v < low or (low_open and v == low)):
-        raise ValueError(f"{name} = {v!r} is out of range (allowed: {rng})")
-    if high is not None and (v > high or (high_open and v == high)):
+    if (low is not None and (v < low or (low_open and v == low))) or \
+            (high is not None and (v > high or (high_open and v == high))):
+        rng = allowed or _range_text(low, high, low_open, high_open)
         raise ValueError(f"{name} = {v!r} is out of range (allowed: {rng})")
     return v
 
