@@ -46,11 +46,7 @@ _FALLBACK = {
 
 #: gaps in classes owned by other parts of the code base at the time of writing
 #: (xfail, not strict: they pass as soon as the class gets its summary)
-KNOWN_GAPS: dict[str, tuple[set, str]] = {
-    "ElasticaState": ({"repr", "html"}, "elastica: dataclass repr prints the field arrays, no HTML"),
-    "ElasticaSensitivity": ({"repr", "html"},
-                            "elastica: dataclass repr prints the field arrays, no HTML"),
-}
+KNOWN_GAPS: dict[str, tuple[set, str]] = {}
 
 
 def _public_dataclasses():

@@ -77,8 +77,8 @@ class ErrorEstimate(SummaryMixin):
                 ("n_intervals", self.n_intervals), ("refinements", self.refinements)]
 
 
-@dataclass(frozen=True)
-class ElasticaState:
+@dataclass(frozen=True, repr=False)
+class ElasticaState(SummaryMixin):
     """Fields of the static solution at a set of arc lengths (all SI).
 
     Attributes
@@ -121,9 +121,15 @@ class ElasticaState:
     axial_force: np.ndarray
     shear_force: np.ndarray
 
+    def _summary(self):
+        s = np.atleast_1d(self.s)
+        return [("points", s.size), ("s [m]", (float(s.min()), float(s.max()))),
+                ("x [m]", self.x), ("y [m]", self.y), ("max |moment| [N m]",
+                                                      float(np.max(np.abs(self.moment))))]
 
-@dataclass(frozen=True)
-class ElasticaSensitivity:
+
+@dataclass(frozen=True, repr=False)
+class ElasticaSensitivity(SummaryMixin):
     """Exact derivative of an :class:`ElasticaSolution` with respect to one parameter.
 
     The fields have the names of :class:`ElasticaState` and hold ``d field / d p`` on
@@ -156,6 +162,10 @@ class ElasticaSensitivity:
     tip: np.ndarray
     tip_angle: float
     _solution: "ElasticaSolution" = field(repr=False, compare=False)
+
+    def _summary(self):
+        return [("parameter", self.parameter), ("d tip / dp [m/unit]", self.tip),
+                ("d tip angle / dp [rad/unit]", self.tip_angle), ("points", np.size(self.s))]
 
     def evaluate(self, s) -> ElasticaState:
         """Derivatives of all fields at arbitrary arc lengths ``s`` [m]."""
