@@ -417,3 +417,49 @@ def test_regularize_auto_repairs_an_imaginary_axis_zero():
     # K = 0 is stabilising (A = -I) with norm ||[0, 0; 1, -1] (sI + I)^-1 B1|| = sqrt(2) at
     # w = 0; the optimum cannot be worse than that
     assert r.gamma <= np.sqrt(2) * (1 + 1e-6)
+
+
+def _hidden_unstable_plant(seed, which):
+    """A plant whose unstable mode s = 0.5 has a zero input row (``which="B2"``) or a zero
+    output column (``"C2"``) in modal coordinates, hidden by a random similarity and a
+    10^+-4 diagonal state scaling (the transfer function and the PBH verdict are unchanged)."""
+    rng = np.random.default_rng(seed)
+    n = 5
+    A = np.diag([0.5, -1.0, -2.0, -3.0, -4.0]) + np.triu(rng.standard_normal((n, n)), 1)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1, C2 = rng.standard_normal((2, n)), rng.standard_normal((1, n))
+    if which == "B2":
+        # e0' is then a left eigenvector of A (eigenvalue 0.5) with e0' B2 = 0
+        A[0, 1:] = 0.0
+        B2[0] = 0.0
+    else:
+        C2[0, 0] = 0.0                    # e0 is a right eigenvector (A upper triangular)
+    T = rng.standard_normal((n, n)) @ np.diag(10 ** rng.uniform(-4, 4, n))
+    Ti = np.linalg.inv(T)
+    D = np.block([[np.zeros((2, 2)), np.array([[0.0], [1.0]])],
+                  [np.array([[0.0, 1.0]]), np.zeros((1, 1))]])
+    return LTISystem(Ti @ A @ T, Ti @ np.hstack([B1, B2]), np.vstack([C1, C2]) @ T, D)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_pbh_same_verdict_on_both_paths_scaled(seed):
+    """One PBH test (casbeam.hinf._common.pbh_check) for both methods: a truly
+    non-stabilisable / non-detectable mode behind a 1e+-4 scaling raises on both, and the
+    COMPleib plants the old Riccati test called non-stabilisable (NN10) or non-detectable
+    (ROC2) pass it (the LMI path returns stable closed loops on both)."""
+    pytest.importorskip("cvxpy")
+    for which, what in (("B2", "not stabilisable"), ("C2", "not detectable")):
+        P = _hidden_unstable_plant(seed, which)
+        for method, kw in (("riccati", {}), ("riccati", {"regularize": "auto"}), ("lmi", {})):
+            with pytest.raises(AssumptionError, match=rf"{what}: mode s = 0\.5\b"):
+                hinfsyn(P, 1, 1, method=method, **kw)
+
+
+@pytest.mark.parametrize("name", ["NN10", "ROC2"])
+def test_pbh_no_false_positive_on_compleib(name):
+    from casbeam.hinf._common import as_partitioned, pbh_check
+    P, ny, nu = _compleib(name)
+    pbh_check(as_partitioned(P, ny, nu)[1])          # raises AssumptionError on a failure
+    r = hinfsyn(P, ny, nu, method="riccati", regularize="auto")
+    A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
+    assert np.max(np.linalg.eigvals(A).real) < 0.0   # a stabilising controller exists

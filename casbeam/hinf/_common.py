@@ -210,3 +210,59 @@ def result(gamma: float, K: LTISystem, cl: LTISystem, nrm: float, method: str, t
            status: str, diag: dict[str, Any]) -> HinfResult:
     return HinfResult(gamma=float(gamma), controller=K, closed_loop=cl, closed_loop_norm=float(nrm),
                       method=method, solve_time=float(t), status=status, diagnostics=dict(diag))
+
+
+# PBH rank tests (Popov-Belevitch-Hautus), shared by the Riccati and LMI paths so that both
+# give the same verdict and the same message.  A mode s counts as uncontrollable when
+# sigma_min([A - s I, B2]) <= _PBH_RTOL ||[A, B2]||_2 on the scaled data below.  sigma_min is
+# the 2-norm distance to the nearest pair (A + dA, B2 + dB2) for which s is an uncontrollable
+# eigenvalue (Paige 1981; Eising 1984), so the test says "uncontrollable unless a relative
+# change above 1e-9 of the data is needed to make it so": far above the rounding of the
+# computation (n eps ~ 1e-14 on the balanced data, where the eigenvalue s of a simple mode is
+# accurate to the same order), and below the ~1e-8 a defective (Jordan) eigenvalue can be
+# off by, which would otherwise hide a truly uncontrollable double mode.  A controllable mode
+# below 1e-9 would need controller gains ~1e9 times the plant's to move: not stabilisable in
+# any practical sense either.
+_PBH_RTOL = 1e-9
+
+
+def _pbh_scaled(A: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, M)`` after exact (powers of two) scalings that leave the PBH verdict unchanged:
+    unit-norm columns of M (input units are arbitrary), then a state similarity balancing
+    ``[[A, M], [0, 0]]`` with M's column norms (as :func:`casbeam.lti.balance`), so that a
+    realisation scaled by 1e+-4 is tested like a well-scaled one."""
+    from ..lti import balance
+    n = A.shape[0]
+    cn = np.linalg.norm(M, axis=0)
+    cs = np.where(cn > 0.0, 2.0 ** -np.round(np.log2(np.where(cn > 0.0, cn, 1.0))), 1.0)
+    Ms = M * cs[None, :]
+    G, _t = balance(LTISystem(A, Ms, np.zeros((0, n)), np.zeros((0, Ms.shape[1]))))
+    return G.A, G.B
+
+
+def pbh_check(pl: "Plant") -> None:
+    """Raise AssumptionError unless (A, B2) is stabilisable and (C2, A) detectable.
+
+    Both synthesis paths call this before any Riccati equation or SDP; see ``_PBH_RTOL`` for
+    the tolerance.
+    """
+    from ..errors import AssumptionError
+    n = pl.A.shape[0]
+    if n == 0:
+        return
+    for M, rows, msg in ((pl.B2, True, "(A, B2) is not stabilisable: mode s = {} is unstable "
+                          "(Re s >= 0) and uncontrollable from the control input u"),
+                         (pl.C2.T, False, "(C2, A) is not detectable: mode s = {} is unstable "
+                          "(Re s >= 0) and unobservable from the measurement y")):
+        # detectability of (C2, A) is stabilisability of (A', C2')
+        As, Ms = _pbh_scaled(pl.A if rows else pl.A.T, M)
+        lam = np.linalg.eigvals(As)
+        big = float(np.linalg.norm(np.hstack([As, Ms]), 2))
+        # unstable or (to rounding) marginal modes only: the stable ones need no control
+        for s in lam[lam.real >= -_PBH_RTOL * max(float(np.linalg.norm(As, 2)), 1e-300)]:
+            sv = np.linalg.svd(np.hstack([As - s * np.eye(n), Ms]), compute_uv=False)
+            if sv.size < n or sv[n - 1] <= _PBH_RTOL * big:
+                sc = s if rows else s.conjugate()
+                txt = f"{sc.real:.6g}" if sc.imag == 0 else f"{sc:.6g}"
+                raise AssumptionError(msg.format(txt) + "; no controller can stabilise it "
+                                      "(by any method)")

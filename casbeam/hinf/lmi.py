@@ -41,9 +41,10 @@ import scipy.linalg as sla
 
 from .. import _threads
 from .._validate import real_scalar
-from ..errors import AssumptionError, InaccurateSolutionWarning, SynthesisError
+from ..errors import InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem
-from ._common import HinfResult, Plant, as_partitioned, balanced, restore_d22, result, verify
+from ._common import (HinfResult, Plant, as_partitioned, balanced, pbh_check, restore_d22,
+                      result, verify)
 from .riccati import hinfsyn_riccati
 
 __all__ = ["hinfsyn_lmi"]
@@ -269,25 +270,9 @@ def _fixed_lyapunov_controller(cp, pls, X, eps, solver, timing, opts):
 
 
 def _pbh_check(pl: Plant) -> None:
-    """Stabilisability of (A, B2) and detectability of (C2, A) by the PBH rank test (the
-    Riccati path's wording)."""
-    A = pl.A
-    n = A.shape[0]
-    tol = 1e-9 * max(1.0, np.linalg.norm(A, 1))
-    for lam in np.linalg.eigvals(A):
-        if lam.real < -tol:
-            continue
-        for M, rows, msg in ((pl.B2, True, "(A, B2) is not stabilisable: mode s = {} is unstable "
-                              "(Re s >= 0) and uncontrollable from the control input u"),
-                             (pl.C2, False, "(C2, A) is not detectable: mode s = {} is unstable "
-                              "(Re s >= 0) and unobservable from the measurement y")):
-            blk = (np.hstack([A - lam * np.eye(n), M]) if rows
-                   else np.vstack([A - lam * np.eye(n), M]))
-            sv = np.linalg.svd(blk, compute_uv=False)
-            if sv.size < n or sv[n - 1] <= 1e-9 * max(1.0, sv[0]):
-                s = f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
-                raise AssumptionError(msg.format(s) + "; no controller can stabilise it (by "
-                                      "any method)")
+    """Stabilisability of (A, B2) and detectability of (C2, A): the PBH test shared with the
+    Riccati path (:func:`casbeam.hinf._common.pbh_check`), same tolerance and wording."""
+    pbh_check(pl)
 
 
 def _pow2(x: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ from ._common import (
     Plant,
     as_partitioned,
     balanced,
+    pbh_check,
     restore_d22,
     result,
     verify,
@@ -88,19 +89,8 @@ def _pbh_fail(A: np.ndarray, M: np.ndarray, lam: complex, rows: bool) -> bool:
 
 
 def _check_pbh(pl: Plant) -> None:
-    """Stabilisability of (A, B2) and detectability of (C2, A) by the PBH rank tests."""
-    A = pl.A
-    lam = np.linalg.eigvals(A)
-    tol = 1e-9 * max(1.0, np.linalg.norm(A, 1))
-    for l in lam[lam.real >= -tol]:
-        if _pbh_fail(A, pl.B2, l, rows=True):
-            raise AssumptionError(f"(A, B2) is not stabilisable: mode s = {l:.6g} is unstable "
-                                  "(Re s >= 0) and uncontrollable from the control input u; no "
-                                  "controller can stabilise it (by any method)")
-        if _pbh_fail(A.T, pl.C2.T, l.conjugate(), rows=True):
-            raise AssumptionError(f"(C2, A) is not detectable: mode s = {l:.6g} is unstable "
-                                  "(Re s >= 0) and unobservable from the measurement y; no "
-                                  "controller can stabilise it (by any method)")
+    """Stabilisability of (A, B2) and detectability of (C2, A) (the shared PBH test)."""
+    pbh_check(pl)
 
 
 def _check_assumptions(pl: Plant) -> None:
