@@ -41,23 +41,28 @@ from _hinf_reference import Reference  # noqa: E402
 
 #: the last commit before the norm fix (issue 11)
 BASELINE = "010aa53"
+#: the last commit before the mixed-precision refinement of the frequency response (the
+#: wide time-scale-spread closed loops of issue 11's follow-up)
+PREVIOUS = "7d5bd55"
 
 
-def _baseline():
-    """The pre-fix hinfnorm with its own lti module (Hessenberg, no balancing), or None."""
+def _baseline(commit: str = BASELINE):
+    """The hinfnorm of git ``commit`` with its own lti module, or None (default: the pre-fix
+    one: Hessenberg, no balancing)."""
     try:
-        src = {f: subprocess.run(["git", "show", f"{BASELINE}:casbeam/{f}"], cwd=ROOT,
+        src = {f: subprocess.run(["git", "show", f"{commit}:casbeam/{f}"], cwd=ROOT,
                                  capture_output=True, text=True, check=True).stdout
                for f in ("lti.py", "hinf/norm.py")}
     except (OSError, subprocess.CalledProcessError):
         return None
-    lti = types.ModuleType("casbeam._lti_baseline")
+    lti = types.ModuleType(f"casbeam._lti_{commit}")
     lti.__package__ = "casbeam"
+    sys.modules[lti.__name__] = lti      # before exec: dataclasses look their module up
     exec(compile(src["lti.py"], "baseline lti.py", "exec"), lti.__dict__)
-    sys.modules[lti.__name__] = lti
-    norm = types.ModuleType("casbeam.hinf._norm_baseline")
+    norm = types.ModuleType(f"casbeam.hinf._norm_{commit}")
     norm.__package__ = "casbeam.hinf"
-    code = src["hinf/norm.py"].replace("from ..lti import", "from casbeam._lti_baseline import")
+    code = src["hinf/norm.py"].replace("from ..lti import", f"from casbeam._lti_{commit} import")
+    sys.modules[norm.__name__] = norm
     exec(compile(code, "baseline norm.py", "exec"), norm.__dict__)
     return norm.hinfnorm
 
@@ -119,7 +124,7 @@ def cases(quick: bool):
 
 
 def run(quick: bool = False) -> dict:
-    old, peer = _baseline(), _slycot()
+    old, prev, peer = _baseline(), _baseline(PREVIOUS), _slycot()
     recs = []
     for name, systems in cases(quick).items():
         refs = []
@@ -133,6 +138,8 @@ def run(quick: bool = False) -> dict:
         methods = {"new": lambda g: hinfnorm(g)[0], "bracket": lambda g: hinfnorm_bracket(g).lower}
         if old is not None:
             methods["old"] = lambda g: old((g.A, g.B, g.C, g.D))[0]
+        if prev is not None:
+            methods["prev"] = lambda g: prev((g.A, g.B, g.C, g.D))[0]
         if peer is not None:
             methods["slycot"] = peer
         for key, fn in methods.items():
@@ -144,8 +151,10 @@ def run(quick: bool = False) -> dict:
             rec[f"err_{key}"] = float(max(abs(v - r) / r for v, r in zip(vals, refs)))
         if "time_old" in rec:
             rec["speed_ratio_new_over_old"] = rec["time_new"] / rec["time_old"]
+        if "time_prev" in rec:
+            rec["speed_ratio_new_over_prev"] = rec["time_new"] / rec["time_prev"]
         recs.append(rec)
-    return {"baseline_commit": BASELINE, "records": recs}
+    return {"baseline_commit": BASELINE, "previous_commit": PREVIOUS, "records": recs}
 
 
 def main(argv=None):
@@ -156,11 +165,13 @@ def main(argv=None):
         rows.append([r["case"], r["count"],
                      *(f"{1e3 * r[k]:.2f}" if k in r else "-" for k in
                        ("time_old", "time_new", "time_bracket", "time_slycot")),
-                     f"{r['speed_ratio_new_over_old']:.2f}" if "speed_ratio_new_over_old" in r else "-",
+                     *(f"{r[k]:.2f}" if k in r else "-" for k in
+                       ("speed_ratio_new_over_old", "speed_ratio_new_over_prev")),
                      *(f"{r[k]:.1e}" if k in r else "-" for k in
-                       ("err_old", "err_new", "err_bracket", "err_slycot"))])
+                       ("err_old", "err_prev", "err_new", "err_bracket", "err_slycot"))])
     print(table(rows, ["case", "k", "old ms", "new ms", "bracket ms", "slycot ms", "new/old",
-                       "err old", "err new", "err bracket", "err slycot"]))
+                       "new/prev", "err old", "err prev", "err new", "err bracket",
+                       "err slycot"]))
     write_json("bench_hinfnorm", res)
     recs = res["records"]
     series = {}

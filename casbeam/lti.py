@@ -568,6 +568,9 @@ class _Response:
 
     #: complex entries per batch of (j w I - A) matrices (16 bytes each: 32 MB)
     _BATCH = 2_000_000
+    #: extended-precision complex type of the refinement residual (complex256 on x86 Linux,
+    #: plain complex128 where long double is double: the refinement is then a no-op step)
+    _EXT = np.clongdouble
 
     def __init__(self, g: "LTISystem", balanced: bool = False):
         gb = balance(g)[0] if g.nstates and not balanced else g
@@ -587,8 +590,21 @@ class _Response:
         for i in range(0, w.size, step):
             wk = w[i:i + step]
             M = (1j * wk)[:, None, None] * eye - self.A
-            X = np.linalg.solve(M, np.broadcast_to(self.B, (wk.size, n, m)))
-            out[i:i + step] = self.C @ X + self.D
+            Bk = np.broadcast_to(self.B, (wk.size, n, m))
+            X = np.linalg.solve(M, Bk)
+            # One step of mixed-precision iterative refinement (Wilkinson; Higham, Accuracy
+            # and Stability of Numerical Algorithms, 2nd ed., ch. 12).  A backward-stable
+            # solve is only accurate to eps cond(j w I - A), and a closed loop with time
+            # scales spread by 1e7 (a controller pole at -4e7 rad/s next to a 1 rad/s
+            # plant) has cond ~ 1e8 at low frequency: 1e-8 relative noise in the gain, which
+            # a flat H-infinity peak cannot rise above.  M is exact in double (balancing is
+            # by powers of two, j w adds an exact imaginary part), so the residual and
+            # C X + D in extended precision (64-bit mantissa on x86) give the gain to about
+            # eps + cond^2 eps^2, i.e. working accuracy up to cond ~ 1e7..1e11.
+            Xl = X.astype(self._EXT)
+            R = Bk.astype(self._EXT) - M.astype(self._EXT) @ Xl
+            Xl += np.linalg.solve(M, R.astype(complex)).astype(self._EXT)
+            out[i:i + step] = (self.C.astype(self._EXT) @ Xl + self.D).astype(complex)
         return out
 
     def sigma_max_many(self, w) -> np.ndarray:

@@ -243,3 +243,116 @@ def test_sharp_peaks_are_certified():
         hinfnorm(g)
     b = hinfnorm_bracket(g)
     assert b.certified and b.relative_width <= 2e-10 * (1 + 1e-6)
+
+
+# ------------------------------------------- wide time-scale spread: a 40-digit reference
+#
+# Closed loops of near-optimal designs can have a controller pole at -1e7..-4e7 rad/s next
+# to a plant at ~1 rad/s.  cond(j w I - A) is then 1e8..1e11, so any double-precision solve
+# gives the gain only to eps * cond ~ 1e-8..1e-5 relative: the gain of such a loop is flat
+# to ~1e-8 over decades, the noise creates false maxima, and the pre-fix hinfnorm returned
+# the noisy gain (NN3: 1.2e-5 off for the independent double-precision reference).  The
+# reference here is 40-digit mpmath on the exact (double) matrices, maximised by golden
+# section in log frequency, which shares nothing with casbeam.
+#
+# Tolerance 1e-8 relative: the issue's accuracy target.  It is also what the mechanism can
+# deliver: the mixed-precision refinement of the response limits the error to about
+# eps_long_double * cond(j w I - A) ~ 1e-19 * 1e11 = 1e-8 (measured: 2e-9 on NN3, 1e-11 on
+# the random d22 loop, < 1e-9 on the synthetic one), against 1e-8..1e-5 before.
+
+
+def _mp_gain(A, B, C, D, w, mp):
+    n = A.shape[0]
+    M = mp.matrix(n, n)
+    for i in range(n):
+        for j in range(n):
+            M[i, j] = mp.mpc(-A[i, j], w if i == j else 0.0)
+    G = mp.matrix(D.tolist())
+    Cm = mp.matrix(C.tolist())
+    for j in range(B.shape[1]):
+        G[:, j] = G[:, j] + Cm * mp.lu_solve(M, mp.matrix(B[:, j].tolist()))
+    if min(G.rows, G.cols) == 1:
+        return mp.sqrt(sum(abs(G[i, j]) ** 2 for i in range(G.rows) for j in range(G.cols)))
+    ev = mp.eighe(G.H * G, eigvals_only=True)
+    return mp.sqrt(max(mp.re(e) for e in ev))
+
+
+def _mp_norm(A, B, C, D, starts):
+    """Largest 40-digit gain found by golden section over [w/10, 10 w] (log frequency) from
+    each start frequency (rad/s)."""
+    mp = pytest.importorskip("mpmath")
+    A, B, C, D = (np.asarray(x, float) for x in (A, B, C, D))
+    best = mp.mpf(0)
+    with mp.workdps(40):
+        for w0 in starts:
+            f = (lambda t: _mp_gain(A, B, C, D, float(np.exp(t)), mp))
+            a, b = np.log(w0) - np.log(10.0), np.log(w0) + np.log(10.0)
+            r = (np.sqrt(5.0) - 1.0) / 2.0
+            x1, x2 = b - r * (b - a), a + r * (b - a)
+            f1, f2 = f(x1), f(x2)
+            for _ in range(70):                   # 0.618^70 * 4.6 ~ 1e-14 in log w
+                if f1 < f2:
+                    a, x1, f1 = x1, x2, f2
+                    x2 = a + r * (b - a)
+                    f2 = f(x2)
+                else:
+                    b, x2, f2 = x2, x1, f1
+                    x1 = b - r * (b - a)
+                    f1 = f(x1)
+            best = max(best, f1, f2, _mp_gain(A, B, C, D, float(w0), mp))
+        best = max(best, _mp_gain(A, B, C, D, 0.0, mp))
+    return float(best)
+
+
+def _check_spread_loop(A, B, C, D, starts):
+    g = LTISystem(A, B, C, D)
+    nrm, w = hinfnorm(g)
+    ref = _mp_norm(A, B, C, D, list(starts) + ([w] if 0.0 < w < np.inf else []))
+    assert nrm == pytest.approx(ref, rel=1e-8)        # see the block comment above
+    b = hinfnorm_bracket(g)
+    assert b.lower == pytest.approx(ref, rel=1e-8)
+
+
+def _lmi_loop(P, ny, nu):
+    from _compleib import closed_loop
+    from casbeam.hinf import hinfsyn
+    pytest.importorskip("cvxpy")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InaccurateSolutionWarning)
+        K = hinfsyn(LTISystem(*P), ny, nu, method="lmi").controller
+    return closed_loop(P, (K.A, K.B, K.C, K.D), ny, nu)
+
+
+def test_wide_spread_compleib_nn3_lmi_loop():
+    from _compleib import load
+    loop = _lmi_loop(*load("NN3"))
+    p = np.linalg.eigvals(loop[0])
+    assert np.max(p.real) < 0.0
+    # the gain is flat over decades around 1..10 rad/s: start the reference there
+    _check_spread_loop(*loop, starts=[0.3, 3.0, 30.0])
+
+
+def test_wide_spread_random_d22_lmi_loop():
+    from _compleib import random_plant
+    loop = _lmi_loop(*random_plant(1, "d22"))
+    p = np.abs(np.linalg.eigvals(loop[0]))
+    assert p.max() / p.min() > 1e6          # the feature under test: a controller pole ~1e7
+    _check_spread_loop(*loop, starts=[0.1, 1.0, 10.0])
+
+
+def test_wide_spread_synthetic_lightly_damped():
+    """A zeta = 1e-3 resonance at 2 rad/s and a pole at -4e7 rad/s mixed by a random
+    similarity: cond(j w I - A) ~ 1e10 at the peak, where plain double precision loses 1e-6."""
+    rng = np.random.default_rng(7)
+    wn, z = 2.0, 1e-3
+    Am = np.zeros((4, 4))
+    Am[:2, :2] = [[0.0, wn], [-wn, -2 * z * wn]]
+    Am[2, 2], Am[3, 3] = -0.7, -4e7
+    T = rng.standard_normal((4, 4)) + 3.0 * np.eye(4)
+    A = T @ Am @ np.linalg.inv(T)
+    B = T @ rng.standard_normal((4, 2))
+    C = rng.standard_normal((2, 4)) @ np.linalg.inv(T)
+    D = 0.1 * rng.standard_normal((2, 2))
+    p = np.abs(np.linalg.eigvals(A))
+    assert p.max() / p.min() > 1e7
+    _check_spread_loop(A, B, C, D, starts=[wn * np.sqrt(1 - 2 * z * z)])
