@@ -561,15 +561,14 @@ class _Response:
     scaled realisation (a state similarity 10^+-6, say) otherwise loses digits in any
     orthogonal reduction or pivoted solve, because rounding errors are relative to the
     largest entries.  Each frequency is then one LU solve of ``(j w I - A) X = B`` with
-    partial pivoting, batched over frequencies.
+    partial pivoting (batched) and one step of extended-precision refinement.
     """
 
     __slots__ = ("A", "B", "C", "D", "n", "_hess")
 
     #: complex entries per batch of (j w I - A) matrices (16 bytes each: 32 MB)
     _BATCH = 2_000_000
-    #: extended-precision complex type of the refinement residual (complex256 on x86 Linux,
-    #: plain complex128 where long double is double: the refinement is then a no-op step)
+    #: refinement precision (complex256 on x86 Linux; where long double is double, no gain)
     _EXT = np.clongdouble
 
     def __init__(self, g: "LTISystem", balanced: bool = False):
@@ -592,15 +591,11 @@ class _Response:
             M = (1j * wk)[:, None, None] * eye - self.A
             Bk = np.broadcast_to(self.B, (wk.size, n, m))
             X = np.linalg.solve(M, Bk)
-            # One step of mixed-precision iterative refinement (Wilkinson; Higham, Accuracy
-            # and Stability of Numerical Algorithms, 2nd ed., ch. 12).  A backward-stable
-            # solve is only accurate to eps cond(j w I - A), and a closed loop with time
-            # scales spread by 1e7 (a controller pole at -4e7 rad/s next to a 1 rad/s
-            # plant) has cond ~ 1e8 at low frequency: 1e-8 relative noise in the gain, which
-            # a flat H-infinity peak cannot rise above.  M is exact in double (balancing is
-            # by powers of two, j w adds an exact imaginary part), so the residual and
-            # C X + D in extended precision (64-bit mantissa on x86) give the gain to about
-            # eps + cond^2 eps^2, i.e. working accuracy up to cond ~ 1e7..1e11.
+            # Mixed-precision refinement (Higham, Accuracy and Stability, 2nd ed., ch. 12): a
+            # solve is accurate to eps cond(j w I - A) only, ~1e-8..1e-5 on loops with time
+            # scales spread by 1e7, noise a flat peak cannot rise above.  M is exact in
+            # double (power-of-two balancing), so one step with the residual and C X + D in
+            # long double gives the gain to ~eps_ld cond (1e-19 x cond).
             Xl = X.astype(self._EXT)
             R = Bk.astype(self._EXT) - M.astype(self._EXT) @ Xl
             Xl += np.linalg.solve(M, R.astype(complex)).astype(self._EXT)

@@ -304,6 +304,12 @@ def _mp_norm(A, B, C, D, starts):
     return float(best)
 
 
+# the 1e-8 accuracy on these loops needs an extended long double (x86: 64-bit mantissa);
+# where long double is double the response is as accurate as a plain pivoted solve
+_EXTENDED = pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18,
+                               reason="long double is not extended precision here")
+
+
 def _check_spread_loop(A, B, C, D, starts):
     g = LTISystem(A, B, C, D)
     nrm, w = hinfnorm(g)
@@ -323,6 +329,7 @@ def _lmi_loop(P, ny, nu):
     return closed_loop(P, (K.A, K.B, K.C, K.D), ny, nu)
 
 
+@_EXTENDED
 def test_wide_spread_compleib_nn3_lmi_loop():
     from _compleib import load
     loop = _lmi_loop(*load("NN3"))
@@ -332,6 +339,7 @@ def test_wide_spread_compleib_nn3_lmi_loop():
     _check_spread_loop(*loop, starts=[0.3, 3.0, 30.0])
 
 
+@_EXTENDED
 def test_wide_spread_random_d22_lmi_loop():
     from _compleib import random_plant
     loop = _lmi_loop(*random_plant(1, "d22"))
@@ -340,6 +348,7 @@ def test_wide_spread_random_d22_lmi_loop():
     _check_spread_loop(*loop, starts=[0.1, 1.0, 10.0])
 
 
+@_EXTENDED
 def test_wide_spread_synthetic_lightly_damped():
     """A zeta = 1e-3 resonance at 2 rad/s and a pole at -4e7 rad/s mixed by a random
     similarity: cond(j w I - A) ~ 1e10 at the peak, where plain double precision loses 1e-6."""

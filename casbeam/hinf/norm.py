@@ -4,8 +4,10 @@ Numerical safeguards, each against a failure seen on real plants:
 
 * the state is balanced by an exact diagonal similarity (:func:`casbeam.lti.balance`) before
   anything else, so a realisation scaled by 10^+-6 gives the same digits as a well-scaled one;
-* the frequency response is evaluated by pivoted solves on the balanced realisation
-  (:class:`casbeam.lti._Response`);
+* the frequency response is evaluated by pivoted solves on the balanced realisation with
+  one step of mixed-precision iterative refinement (:class:`casbeam.lti._Response`), so
+  closed loops whose time scales are spread by 1e7 (cond(j w I - A) up to ~1e11) still give
+  the gain to ~1e-9 instead of the 1e-8..1e-5 rounding noise that hides a flat peak;
 * each crossing peak is refined by bounded Brent maximisation inside its crossing interval,
   so the iteration usually ends after two Hamiltonian eigenvalue problems;
 * the imaginary-axis test is widened by each eigenvalue's own rounding error, estimated by
