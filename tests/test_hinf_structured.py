@@ -125,8 +125,11 @@ def test_fast_norm_agrees_with_hinfnorm():
         D = 0.1 * rng.standard_normal((2, 2))
         ref = hinfnorm(LTISystem(A, B, C, D))[0]
         got = _fast_norm(A, B, C, D)[0]
-        # the fast norm is an evaluated gain (a lower bound): 1e-8 below at most
-        assert ref * (1 - 1e-8) <= got <= ref * (1 + 1e-9)
+        # both are evaluated gains; at a resonance of damping zeta the evaluation of
+        # G(j w) itself is only good to ~cond(j w - A) eps ~ (|A| / (zeta w)) eps: up to
+        # ~2e-9 here (modal form, pivoted solve and balanced solve differ by that much),
+        # so the two may differ by 1e-8 either way, not more
+        assert ref * (1 - 1e-8) <= got <= ref * (1 + 1e-8)
 
 
 def _spring_family(ks):
