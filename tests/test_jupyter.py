@@ -42,6 +42,13 @@ _FALLBACK = {
     "ModalDamping": lambda: cb.ModalDamping(0.02),
     "RayleighDamping": lambda: cb.RayleighDamping(),
     "PretensionResult": lambda: cb.min_pretension_taut(random_duration=1.0),
+    # the smallest design of robust_controller's own docstring example (a few s)
+    "RobustDesign": lambda: cb.robust_controller(
+        cb.paper.TABLE1_BEAM, cb.paper.cable(2), [1.0, 3.0], order=2, tip_mass=cb.paper.TIP_MASS,
+        fe_options={"tip_mass": cb.paper.REPRODUCED_TIP_MASS,
+                    "cable_ground": cb.paper.REPRODUCED_CABLE_GROUND},
+        weights=cb.paper_weights(), n_random=0, riccati_starts=1, max_iter=60, t_impulse=2.0,
+        random_duration=2.0),
 }
 
 #: gaps in classes owned by other parts of the code base at the time of writing

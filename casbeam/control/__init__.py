@@ -11,6 +11,7 @@ Modules (lower ones never import higher ones):
 ``design``         :func:`design_controller` and :func:`evaluate_design` for any rod
 ``paper_case``     the paper's design case, one caller of the generic API
 ``robustness``     one controller over tensions, the taut-cable pretension, tension schedules
+``robust``         one fixed-order multi-model H-infinity controller over a tension range
 ``export``         save/load a controller (.npz, .mat, .json), discretisation (ZOH, Tustin)
 ``plots``          the paper's Figures 9-12 and the robustness figure
 """
@@ -18,7 +19,7 @@ Modules (lower ones never import higher ones):
 from importlib import import_module as _imp
 
 _MODULES = ("components", "plant", "weights", "disturbances", "simulation", "metrics",
-            "design", "paper_case", "robustness", "export", "plots")
+            "design", "paper_case", "robustness", "robust", "export", "plots")
 
 __all__ = []
 for _name in _MODULES:
