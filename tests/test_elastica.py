@@ -14,6 +14,8 @@ from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 from casbeam import (PARAMETERS, AccuracyWarning, Cable, ConvergenceError, TaperedBeam, paper, solve_elastica,
                      solve_elastica_sweep)
 
+from _elastica_inputs import with_parameter
+
 UNIFORM = TaperedBeam(1.0, 0.01, 0.01, 1.0e9, 1000.0)
 EI_U = float(UNIFORM.EI(0.0))
 
@@ -166,22 +168,7 @@ def test_sensitivity_matches_central_finite_differences(param, table1_beam):
     h = 1e-5 * max(abs(val), 1e-2 if param != "E" else 1.0)
 
     def tip_at(v):
-        kw = dict(base)
-        beam = table1_beam
-        if param in ("E", "rho", "d_root", "d_tip"):
-            beam = beam.replace(**{param: v})
-        elif param == "tension":
-            kw["cable"] = base["cable"].replace(tension=v)
-        elif param in ("anchor_x", "anchor_y"):
-            a = list(base["cable"].anchor)
-            a[param == "anchor_y"] = v
-            kw["cable"] = base["cable"].replace(anchor=tuple(a))
-        elif param in ("tip_force_x", "tip_force_y"):
-            f = list(base["tip_force"])
-            f[param == "tip_force_y"] = v
-            kw["tip_force"] = tuple(f)
-        else:
-            kw[param] = v
+        beam, kw = with_parameter(table1_beam, base, param, v)
         s = solve_elastica(beam, initial=sol, **kw)
         return np.concatenate([s.tip, [s.tip_angle], s.evaluate([0.5]).moment])
 

@@ -7,6 +7,8 @@ import pytest
 
 from casbeam import PARAMETERS, paper, solve_elastica
 
+from _elastica_inputs import with_parameter
+
 BASE = dict(cable=paper.cable(3), tip_mass=paper.TIP_MASS, tip_force=(0.05, -0.02),
             tip_moment=0.003)
 
@@ -17,22 +19,7 @@ def sol():
 
 
 def _resolve(sol, param, v):
-    kw = dict(BASE)
-    beam = sol.beam
-    if param in ("E", "rho", "d_root", "d_tip"):
-        beam = beam.replace(**{param: v})
-    elif param == "tension":
-        kw["cable"] = BASE["cable"].replace(tension=v)
-    elif param in ("anchor_x", "anchor_y"):
-        a = list(BASE["cable"].anchor)
-        a[param == "anchor_y"] = v
-        kw["cable"] = BASE["cable"].replace(anchor=tuple(a))
-    elif param in ("tip_force_x", "tip_force_y"):
-        f = list(BASE["tip_force"])
-        f[param == "tip_force_y"] = v
-        kw["tip_force"] = tuple(f)
-    else:
-        kw[param] = v
+    beam, kw = with_parameter(sol.beam, BASE, param, v)
     # same mesh as sol (fixed), so the difference quotient differentiates the same discretisation
     return solve_elastica(beam, initial=sol, adaptive=False, n_intervals=sol.stats["n_intervals"],
                           **kw)
