@@ -478,7 +478,7 @@ def robust_min_pretension(controller, beam, cable, *, tip_mass: float = 0.0,
     True
     """
     from ..lti import as_lti
-    from ..simulate import PretensionResult
+    from .robustness import PretensionResult, _smallest_taut
 
     _check_inputs(beam, cable)
     try:
@@ -508,18 +508,9 @@ def robust_min_pretension(controller, beam, cable, *, tip_mass: float = 0.0,
         cache[p] = m
         return m.taut
 
-    lo = 0.0
-    while not taut(P):
-        lo, P = P, 2.0 * P
-        if P > p_max:
-            return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
-    hi = P
-    while lo > 0 and hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if taut(mid):
-            hi = mid
-        else:
-            lo = mid
+    hi = _smallest_taut(taut, P, p_max, rtol)
+    if hi is None:
+        return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
     m = cache[hi]
     return PretensionResult(float(hi), float(m.rms_ratio),
                             bool(m.rms_ratio <= ROBUST_TARGETS["rms_ratio_max"]), True,

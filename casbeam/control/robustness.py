@@ -238,6 +238,28 @@ class PretensionResult(SummaryMixin):
 
 
 @_threads.limited
+def _smallest_taut(taut, start, p_max, rtol):
+    """Smallest tension for which ``taut(p)`` holds, to relative accuracy ``rtol`` [N].
+
+    Doubles from ``start`` until ``taut`` holds, then bisects between the last tension that
+    failed and the first that held (``taut`` is assumed monotone). Returns None when the
+    doubling passes ``p_max`` first; ``start`` itself taut returns ``start``.
+    """
+    lo, P = 0.0, start
+    while not taut(P):
+        lo, P = P, 2.0 * P
+        if P > p_max:
+            return None
+    hi = P
+    while lo > 0 and hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if taut(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
 def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati", *,
                         rod="table1", cable=None, tip_mass: float = 0.0, plant_factory=None,
                         plant_options: dict | None = None, weights=None, n_modes: int = 2,
@@ -351,19 +373,9 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
         ok = m.stable and m.min_pretension_taut_N <= p
         return bool(ok and (m.rms_ratio <= rms_target or not require_rms_target))
 
-    lo = 0.0
-    while not taut(P):
-        lo = P
-        P *= 2.0
-        if P > p_max:
-            return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
-    hi = P
-    while lo > 0 and hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if taut(mid):
-            hi = mid
-        else:
-            lo = mid
+    hi = _smallest_taut(taut, P, p_max, rtol)
+    if hi is None:
+        return PretensionResult(float("nan"), float("nan"), False, False, tuple(hist))
     m = cache[hi]
     return PretensionResult(float(hi), float(m.rms_ratio), bool(m.rms_ratio <= rms_target), True,
                             tuple(hist))
