@@ -32,7 +32,7 @@ this; their implementation lives in ``casbeam._studies`` (+ ``_study_plots``) an
 without an import cycle).
 """
 
-from . import _calibration, _studies, _study_plots, _tension
+from . import _calibration, _sensitivity_core, _studies, _study_plots, _tension
 from ._sensitivity_core import (  # noqa: F401  (private helpers kept importable here)
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
@@ -48,14 +48,7 @@ from ._sensitivity_core import (  # noqa: F401  (private helpers kept importable
     mode_shape_sensitivity,
 )
 
-__all__ = [
-    "SENSITIVITY_PARAMETERS",
-    "FrequencySensitivity",
-    "ModeShapeSensitivity",
-    "frequency_sensitivities",
-    "frequency_sensitivity",
-    "mode_shape_sensitivity",
-]
+__all__ = list(_sensitivity_core.__all__)
 
 for _mod in (_studies, _study_plots, _calibration, _tension):
     for _name in _mod.__all__:
