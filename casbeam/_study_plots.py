@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ._plot import UNITS
 from ._plot import axes as _axes
 from ._studies import StudyResult
 from .modal import ModalResult
@@ -34,11 +35,7 @@ def _xvalues(study: StudyResult):
 
 
 def _label(name):
-    units = {"tension": "N", "tip_mass": "kg", "E": "Pa", "rho": "kg/m^3", "anchor_x": "m",
-             "anchor_y": "m", "d_root": "m", "d_tip": "m", "gravity": "m/s^2",
-             "cable_stiffness": "N/m", "tip_moment": "N m", "tip_force_x": "N",
-             "tip_force_y": "N", "nu": "-"}
-    return f"{name} [{units.get(name, '-')}]"
+    return f"{name} [{UNITS.get(name, '-')}]"
 
 
 def plot_study_frequencies(study: StudyResult, ax=None, *, branches=None):

@@ -521,7 +521,9 @@ def _sweep(args) -> int:
         ax.set_title(f"{Path(case.path).name}: frequencies vs {name}")
         fig.savefig(args.plot, dpi=110, bbox_inches="tight")
         plt.close(fig)
-    unit = _UNITS.get(name, "SI")
+    from ._plot import UNITS
+
+    unit = UNITS.get(name, "SI")
     planes = study.branch_planes
     print(f"{name + f' [{unit}]':>14}  " + "  ".join(
         f"f{b + 1} [Hz] {'ip' if planes[b] == 'in-plane' else 'op'}".rjust(11)
@@ -533,11 +535,6 @@ def _sweep(args) -> int:
           + (f"; wrote {args.out}" if args.out else "")
           + (f" and {args.plot}" if args.plot else "") + ")")
     return 0
-
-
-_UNITS = {"tension": "N", "tip_mass": "kg", "tip_force_x": "N", "tip_force_y": "N",
-          "tip_moment": "N m", "E": "Pa", "rho": "kg/m^3", "gravity": "m/s^2", "anchor_x": "m",
-          "anchor_y": "m", "d_root": "m", "d_tip": "m", "cable_stiffness": "N/m", "nu": "-"}
 
 
 def _study_rows(study):

@@ -12,6 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ._plot import UNITS
 from ._plot import axes as _axes
 
 __all__ = ["plot_frequency_branches", "plot_shape", "plot_shapes", "plot_tip_path"]
@@ -140,12 +141,6 @@ def plot_tip_path(sweep, ax=None, *, which: str = "xy", **line_kw):
     return ax
 
 
-_UNITS = {"tension": "N", "tip_mass": "kg", "E": "Pa", "rho": "kg/m^3", "anchor_x": "m",
-          "anchor_y": "m", "d_root": "m", "d_tip": "m", "gravity": "m/s^2",
-          "cable_stiffness": "N/m", "tip_moment": "N m", "tip_force_x": "N", "tip_force_y": "N",
-          "nu": "-"}
-
-
 def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: bool = False,
                             legend: bool = True, label_ends: bool = True):
     """Frequency branches of a 1D study with a legend by mode and plane, and mode labels.
@@ -218,7 +213,7 @@ def plot_frequency_branches(study, ax=None, *, values=None, branches=None, log: 
         ax.plot(vals, y[:, b], color=colour, ls=ls, lw=1.6, label=f"mode {b + 1} ({pl})")
         ends.append((b, pl, colour))
     name = study.parameter if isinstance(study.parameter, str) else "parameter"
-    ax.set_xlabel(f"{name} [{_UNITS.get(name, '-')}]")
+    ax.set_xlabel(f"{name} [{UNITS.get(name, '-')}]")
     if values is None:
         ax.set_ylabel("frequency [Hz]")
     if log:
