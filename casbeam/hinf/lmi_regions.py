@@ -171,15 +171,21 @@ def _solve(prob, solver: str, what: str, stacklevel: int = 5) -> str:
     return prob.status
 
 
-def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback, solver,
-            method):
-    cp = _cvxpy()
-    t0 = time.perf_counter()
+def _region_options(solver, zeta_min, alpha):
+    """Validated ``(solver, zeta_min, alpha)`` of the regional designs (solver upper-cased)."""
     if not isinstance(solver, str) or solver.upper() not in _SOLVERS:
         raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
     solver = solver.upper()
     zeta_min = real_scalar("zeta_min", zeta_min, low=0.0, high=1.0, high_open=True)
     alpha = real_scalar("alpha", alpha, low=0.0)
+    return solver, zeta_min, alpha
+
+
+def _design(P, nmeas, ncon, *, hinf, h2, gamma, zeta_min, alpha, state_feedback, solver,
+            method):
+    cp = _cvxpy()
+    t0 = time.perf_counter()
+    solver, zeta_min, alpha = _region_options(solver, zeta_min, alpha)
     try:
         Pl = as_lti(P)
     except TypeError as exc:
@@ -475,11 +481,7 @@ def multimodel_state_feedback(plants, ncon: int, *, nmeas: int = 0, zeta_min: fl
     """
     cp = _cvxpy()
     t0 = time.perf_counter()
-    if not isinstance(solver, str) or solver.upper() not in _SOLVERS:
-        raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
-    solver = solver.upper()
-    zeta_min = real_scalar("zeta_min", zeta_min, low=0.0, high=1.0, high_open=True)
-    alpha = real_scalar("alpha", alpha, low=0.0)
+    solver, zeta_min, alpha = _region_options(solver, zeta_min, alpha)
     if isinstance(plants, (str, bytes)) or not hasattr(plants, "__len__") or len(plants) < 1:
         raise ValueError(f"plants must be a non-empty sequence of plants, got {plants!r}")
     from ..lti import balance
