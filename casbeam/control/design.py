@@ -19,7 +19,7 @@ import numpy as np
 from .. import _threads
 from .._display import SummaryMixin
 from ..errors import CasbeamWarning
-from .metrics import ResponseMetrics, _tests, loop_margins
+from .metrics import ResponseMetrics, _metrics_attribute, _tests, loop_margins
 from .plant import BeamPlant
 from .simulation import closed_loop
 from .weights import _short_source, derive_weights, design_plant
@@ -156,12 +156,7 @@ class DesignEvaluation(SummaryMixin):
         yield self.responses
 
     def __getattr__(self, item):
-        if item.startswith("_") or item == "metrics":
-            raise AttributeError(item)
-        m = self.__dict__.get("metrics")
-        if m is not None and hasattr(m, item):
-            return getattr(m, item)
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {item!r}")
+        return _metrics_attribute(self, item)
 
     def as_dict(self) -> dict:
         """Flat dict of plain numbers (metrics, margins, weights source)."""

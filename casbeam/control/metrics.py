@@ -156,6 +156,17 @@ class ResponseMetrics(SummaryMixin):
 
 
 @_threads.limited
+def _metrics_attribute(obj, item):
+    """``__getattr__`` of the results that hold a ``metrics`` (ResponseMetrics) field: a
+    metric name (``settling_time_closed_s``, ``rms_ratio``, ...) reads it from ``metrics``."""
+    if item.startswith("_") or item == "metrics":
+        raise AttributeError(item)
+    m = obj.__dict__.get("metrics")
+    if m is not None and hasattr(m, item):
+        return getattr(m, item)
+    raise AttributeError(f"{type(obj).__name__!r} object has no attribute {item!r}")
+
+
 def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "y",
                      t_impulse: float = 6.0, dt_impulse: float = 1e-3,
                      random: Disturbance | None = None, random_duration: float = 10.0,

@@ -17,7 +17,7 @@ from .._display import SummaryMixin
 from .components import Actuator, Sensor
 from .design import design_controller
 from .disturbances import random_disturbance
-from .metrics import ResponseMetrics, _tests
+from .metrics import ResponseMetrics, _metrics_attribute, _tests
 from .weights import _short_source, derive_weights
 from .plant import BeamPlant, beam_plant, rod_plant
 from .simulation import simulate_closed_loop
@@ -201,12 +201,7 @@ class DesignCaseResult(SummaryMixin):
 
     def __getattr__(self, item):
         # delegate metric names (settling_time_closed_s, rms_ratio, ...) to metrics
-        if item.startswith("_") or item == "metrics":
-            raise AttributeError(item)
-        m = self.__dict__.get("metrics")
-        if m is not None and hasattr(m, item):
-            return getattr(m, item)
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {item!r}")
+        return _metrics_attribute(self, item)
 
     @property
     def controller(self):
