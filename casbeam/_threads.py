@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import os
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -89,14 +90,22 @@ def set_threads(n: int | None) -> int | None:
     return old
 
 
+_scanned_modules = -1
+
+
 def _blas_libs():
-    """BLAS libraries loaded in the process (threadpoolctl scan once, about 3 ms)."""
-    global _libs
-    if _libs is None:
+    """BLAS libraries loaded in the process (a threadpoolctl scan, about 3 ms).
+
+    The scan is repeated when modules were imported since the last one (a new extension may
+    have brought its own BLAS); otherwise the cached handles are used.
+    """
+    global _libs, _scanned_modules
+    if _libs is None or len(sys.modules) != _scanned_modules:
         from threadpoolctl import ThreadpoolController
 
         _libs = [lib for lib in ThreadpoolController().lib_controllers
-                       if lib.user_api == "blas"]
+                 if lib.user_api == "blas"]
+        _scanned_modules = len(sys.modules)
     return _libs
 
 

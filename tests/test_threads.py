@@ -9,18 +9,23 @@ from casbeam import _threads
 
 
 def _blas_threads():
-    return sorted({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
+    """Thread count of every loaded BLAS library, by file."""
+    return {lib["filepath"]: lib["num_threads"] for lib in threadpool_info()
+            if lib["user_api"] == "blas"}
 
 
 def test_limit_applies_inside_and_is_restored_after():
     probe = _threads.limited(_blas_threads)
     with threadpool_limits(limits=2, user_api="blas"):   # the caller's own setting
+        # (a library started with OPENBLAS_NUM_THREADS=1 may not go above 1: compare with
+        # what the caller actually has, not with 2)
+        before = _blas_threads()
         old = casbeam.set_threads(1)
         try:
-            assert probe() == [1]
-            assert _blas_threads() == [2]                 # restored for the caller's own work
+            assert set(probe().values()) == {1}
+            assert _blas_threads() == before              # restored for the caller's own work
             casbeam.set_threads(None)                     # "leave BLAS alone"
-            assert probe() == [2]
+            assert probe() == before
         finally:
             casbeam.set_threads(old)
 
@@ -36,7 +41,8 @@ def test_nested_calls_keep_the_outer_limit_and_exceptions_restore():
             return inner()
 
     with threadpool_limits(limits=2, user_api="blas"):
-        assert outer() == [1]
+        before = _blas_threads()
+        assert set(outer().values()) == {1}
 
         @_threads.limited
         def fails():
@@ -44,7 +50,15 @@ def test_nested_calls_keep_the_outer_limit_and_exceptions_restore():
 
         with pytest.raises(RuntimeError):
             fails()
-        assert _blas_threads() == [2] and _threads._depth == 0
+        assert _blas_threads() == before and _threads._depth == 0
+
+
+def test_a_blas_loaded_after_the_first_call_is_limited_too(monkeypatch):
+    _threads.limited(lambda: None)()                      # the cache exists
+    monkeypatch.setattr(_threads, "_scanned_modules", -5)  # as if a module was imported since
+    probe = _threads.limited(_blas_threads)
+    with threadpool_limits(limits=2, user_api="blas"):
+        assert set(probe().values()) == {1}
 
 
 @pytest.mark.parametrize("bad, exc", [(0, ValueError), (-1, ValueError), (1.5, TypeError),
