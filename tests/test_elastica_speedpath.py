@@ -8,6 +8,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from casbeam import paper, solve_elastica
 
@@ -60,6 +61,34 @@ def test_sweep_equals_chained_public_solves():
         prev = solve_elastica(BEAM, cable=paper.cable(1, tension=float(t)),
                               tip_mass=paper.TIP_MASS, initial=prev, check_stability=False)
         assert sw.solutions[i].cable == prev.cable
-        np.testing.assert_array_equal(sw.tip[i], prev.tip)
-        assert sw.solutions[i].error_estimate.tip == prev.error_estimate.tip
-        assert sw.stability_margin[i] == prev.stability_margin
+        # the sweep starts Newton from an extrapolation of its last points (the chained
+        # solves from the last point alone), so the two converge to the same equilibrium
+        # along different Newton paths: equal to the solver's tolerance, not bit for bit.
+        # Both residuals are <= 1e-12 (nondimensional, tol 1e-10 * 1e-2), which moves the
+        # tip by about 1e-12 L (measured: 1.0e-12 m); 5e-12 m leaves rounding room while a
+        # different equilibrium or a validation difference (mm, or exact inequality of the
+        # cable) still fails
+        np.testing.assert_allclose(sw.tip[i], prev.tip, rtol=0, atol=5e-12)
+        # the estimate (about 5e-11 m here) weights the defects, which include the Newton
+        # residual: it moves by that residual's size (measured 3e-13 m), 5e-12 m allowed
+        assert abs(sw.solutions[i].error_estimate.tip - prev.error_estimate.tip) <= 5e-12
+        # the lowest eigenvalue of the energy Hessian (condition ~1e6) moves by the state
+        # change times its conditioning: measured 2e-12 relative, 1e-10 allowed
+        assert sw.stability_margin[i] == pytest.approx(prev.stability_margin, rel=1e-10)
+
+
+def test_sweep_predictor_cuts_newton_iterations_not_accuracy():
+    # the sweep's Newton starts from a degree-4 extrapolation of its last five points: on the
+    # paper's 0.05 N steps the start error is ~1e-6 (vs 1e-2 from the last point), so Newton
+    # needs 2 iterations (residual check included) where it needed 4 -- and every point
+    # is still the equilibrium an independent cold solve (from the unloaded rod) finds
+    from casbeam import solve_elastica_sweep
+    tensions = np.linspace(0.0, 5.0, 100)
+    sw = solve_elastica_sweep(BEAM, tensions, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+    its = np.array([s.stats["iterations"] for s in sw.solutions])
+    assert np.all(its[5:] <= 2), its
+    for i in (7, 50, 99):
+        cold = _solve(float(tensions[i]))
+        # both meet the Newton tolerance (residual <= 1e-12): tips agree to ~1e-12 L
+        np.testing.assert_allclose(sw.tip[i], cold.tip, rtol=0, atol=5e-12)
+        np.testing.assert_allclose(sw.solutions[i].psi, cold.psi, rtol=0, atol=1e-11)

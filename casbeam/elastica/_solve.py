@@ -214,7 +214,7 @@ def _prob(beam, cable, o, n_intervals):
 
 
 def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *, initial=None,
-                       **options):
+                       predictor=None, **options):
     o = collocation_options(options, beam.length)
     t0 = time.perf_counter()
     # a warm start from a finer adaptive mesh starts on that mesh
@@ -225,7 +225,7 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     prob = _prob(beam, cable, o, n0)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     stats = {"continuation_steps": 0}
-    w, iters, res, branch, donor = _solve_on(prob, p, beam, cable, initial, o, stats)
+    w, iters, res, branch, donor = _solve_on(prob, p, beam, cable, initial, o, stats, predictor)
     impl = CollocationImpl(prob, w, p)
     if donor is not None:        # reuse the initial solution's adjoint (and its point values)
         impl._adjoint, impl._phi = donor.adjoint(), donor.adjoint_points()
@@ -285,10 +285,10 @@ def _with_tension(cable, tension):
 
 
 def _solve_collocation_kw(beam, *, cable, tip_mass, tip_force, tip_moment, gravity, initial,
-                          **options):
+                          predictor=None, **options):
     # the sweep's per-point call, with validated loads (solve_elastica's keywords)
     return _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity,
-                              initial=initial, **options)
+                              initial=initial, predictor=predictor, **options)
 
 
 def _estimate(impl, tol_position, refinements):
@@ -302,8 +302,13 @@ def _estimate(impl, tol_position, refinements):
                          refinements, per)
 
 
-def _solve_on(prob, p, beam, cable, initial, o, stats):
-    """Newton (warm or from the linear solution), falling back to load continuation."""
+def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
+    """Newton (warm or from the linear solution), falling back to load continuation.
+
+    ``predictor`` (optional): ``(prob, w)``, a better Newton start than ``initial`` on the
+    same nondimensional mesh (the sweep's extrapolation); the jump check still measures
+    from ``initial``.
+    """
     w = donor = None        # donor: the initial solution whose adjoint the estimate reuses
     iters, res = 0, np.inf
     same = initial is not None and _same_problem(initial, beam, cable)
@@ -329,6 +334,8 @@ def _solve_on(prob, p, beam, cable, initial, o, stats):
         if isinstance(src, CollocationImpl) and src.prob is prob and \
                 np.array_equal(src.scale, prob.scale(p)):
             start = src.w       # same nondimensional vector (w0 = w * scale / scale)
+            if predictor is not None and predictor[0] is prob:
+                start = predictor[1]
         w, ok, iters, res = prob.newton(start, p, short=initial is None)
         step = float(np.max(np.abs(w - w0))) if ok else np.inf
         # a small warm step reuses the initial solution's adjoint for the error estimate
@@ -422,6 +429,52 @@ def _switch_branch(impl, stats=None):
     return None
 
 
+#: sweep points the Newton predictor extrapolates from (degree 4): its start error on the
+#: paper's 0.05 N steps is about 1e-7..1e-6 (measured), where Newton needs two iterations
+#: instead of four from the last point alone (error 1e-2)
+_PREDICT_POINTS = 5
+#: largest sum of |Lagrange weights| accepted (31 for five equal steps): uneven steps
+#: that would amplify the points' rounding more drop the oldest points instead
+_PREDICT_GAIN = 40.0
+
+
+def _extrapolate(history, P):
+    """Newton start at tension P from the last sweep points: Lagrange extrapolation of the
+    nondimensional vectors in the tension, ``(prob, w)`` or None.
+
+    Points on another mesh than the last one (an adaptive refinement in between) or with a
+    repeated tension are not used.  The start only changes Newton's path, not the
+    equilibrium it converges to (the jump check still measures from the last point).
+    """
+    if len(history) < 2:
+        return None
+    # a sweep keeps the rod, so points on one mesh share the nondimensional scale too
+    prob = history[-1][1].prob
+    T, W = [], []
+    for Pk, impl in reversed(history):
+        if impl.prob is not prob or Pk in T:
+            break
+        T.append(Pk)
+        W.append(impl.w)
+    while len(T) >= 2:
+        # plain floats: five points cost a few us, NumPy's per-call overhead would not
+        lag = []
+        for i, Ti in enumerate(T):
+            li = 1.0
+            for k, Tk in enumerate(T):
+                if k != i:
+                    li *= (P - Tk) / (Ti - Tk)
+            lag.append(li)
+        if sum(abs(v) for v in lag) <= _PREDICT_GAIN:
+            w = lag[0] * W[0]
+            for li, wk in zip(lag[1:], W[1:]):
+                w += li * wk
+            return prob, w
+        T.pop()
+        W.pop()
+    return None
+
+
 def _same_problem(initial, beam, cable):
     return initial.beam.length == beam.length and (initial.cable is None) == (cable is None)
 
@@ -496,7 +549,7 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     if progress:
         from tqdm.auto import tqdm
         iterator = tqdm(values, desc="elastica sweep", unit="pt")
-    sols, signs, margins, switched = [], [], [], []
+    sols, signs, margins, switched, history = [], [], [], [], []
     prev, prev_stable = None, True
     opts = dict(options)
     opts.setdefault("check_stability", False)     # reported per point below instead
@@ -513,8 +566,11 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
         warnings.simplefilter("ignore", UnstableEquilibriumWarning)
         for P in iterator:
             c = _with_tension(cable, P)
+            extra = {}
+            if solve is _solve_collocation_kw:
+                extra["predictor"] = _extrapolate(history, float(P))
             sol = solve(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
-                        tip_moment=tip_moment, gravity=gravity, initial=prev, **opts)
+                        tip_moment=tip_moment, gravity=gravity, initial=prev, **extra, **opts)
             if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
                     not sol._impl.is_stable():
                 # the followed path lost stability: continue on the stable branch next to it
@@ -528,6 +584,12 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
                                             "zero-load branch (switched to the stable branch "
                                             "where the followed path lost stability)")
                     switched.append(float(P))
+                    history.clear()      # a new branch: extrapolate from its points only
+            if isinstance(sol._impl, CollocationImpl):
+                history.append((float(P), sol._impl))
+                del history[:-_PREDICT_POINTS]
+            else:
+                history.clear()
             sols.append(sol)
             if check_branch:
                 ev = np.linalg.eigvalsh(sol._impl.reduced_hessian())
