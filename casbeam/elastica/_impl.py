@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dsyevr as _syevr
 
 from ._model import area_integral_and_gradient, state, tip_force_jacobian
 from ._results import _IDX, _LAM, _LEN, ElasticaSensitivity, ElasticaState
@@ -20,7 +21,7 @@ class CollocationImpl:
         self._adjoint = adjoint
         self._adjoint_fresh = adjoint is None
         self._phi = None
-        self._hess = None
+        self._hess = self._stable = None
         self._tipf = self._tipj = None
         self._dw = {}
 
@@ -160,12 +161,35 @@ class CollocationImpl:
         return self._hess
 
     def is_stable(self):
-        """Positive definiteness of the energy Hessian (a Cholesky attempt, cheap)."""
-        _, info = _potrf(self.reduced_hessian(), lower=1, clean=0)
-        return info == 0
+        """Positive definiteness of the energy Hessian (a Cholesky attempt, cheap; cached)."""
+        if self._stable is None:
+            _, info = _potrf(self.reduced_hessian(), lower=1, clean=0)
+            self._stable = info == 0
+        return self._stable
 
     def stability_margin(self):
-        return float(np.linalg.eigvalsh(self.reduced_hessian())[0])
+        return self.branch_check()[0]
+
+    def branch_check(self):
+        """(lowest eigenvalue of the energy Hessian, sign of its determinant).
+
+        A stable point (Cholesky succeeds: every eigenvalue positive, sign +1) needs only
+        the lowest eigenvalue: LAPACK's dsyevr for that one eigenvalue at full bisection
+        accuracy (abstol 2 safmin) agrees with the full ``eigvalsh`` to its rounding level,
+        ``eps * |H|`` (measured 3e-14 on the paper's rod, |H| ~ 1e5) and saves the
+        eigenvalues nobody reads; an unstable one counts its negative eigenvalues.
+        """
+        H = self.reduced_hessian()
+        if self.is_stable():
+            ev, _, _, _, info = _syevr(H, compute_v=0, range="I", il=1, iu=1, lower=1,
+                                       abstol=_SAFMIN2)
+            if info == 0:
+                return float(ev[0]), 1
+        ev = np.linalg.eigvalsh(H)
+        return float(ev[0]), -1 if np.count_nonzero(ev < 0) % 2 else 1
+
+
+_SAFMIN2 = 2.0 * np.finfo(float).tiny
 
 
 def prob_L(impl):

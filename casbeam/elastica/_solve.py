@@ -592,11 +592,11 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
                 history.clear()
             sols.append(sol)
             if check_branch:
-                ev = np.linalg.eigvalsh(sol._impl.reduced_hessian())
-                sol._cache["stability_margin"] = float(ev[0])
-                margins.append(float(ev[0]))
-                signs.append(-1 if np.count_nonzero(ev < 0) % 2 else 1)
-                prev_stable = ev[0] > 0
+                margin, sign = sol._impl.branch_check()
+                sol._cache["stability_margin"] = margin
+                margins.append(margin)
+                signs.append(sign)
+                prev_stable = margin > 0
             else:
                 signs.append(0)
             prev = sol
