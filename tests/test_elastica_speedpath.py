@@ -92,3 +92,25 @@ def test_sweep_predictor_cuts_newton_iterations_not_accuracy():
         # both meet the Newton tolerance (residual <= 1e-12): tips agree to ~1e-12 L
         np.testing.assert_allclose(sw.tip[i], cold.tip, rtol=0, atol=5e-12)
         np.testing.assert_allclose(sw.solutions[i].psi, cold.psi, rtol=0, atol=1e-11)
+
+
+def test_branch_check_lowest_eigenvalue_matches_full_spectrum():
+    # the sweep's margin comes from LAPACK's single-eigenvalue dsyevr after a Cholesky
+    # test; the reference is NumPy's full symmetric spectrum (a different LAPACK driver).
+    # Agreement to 1e-10 relative: the rounding level eps * |H| / lambda_min of this
+    # Hessian (|H| ~ 1e5, lambda_min ~ 0.2) is ~1e-10
+    import copy
+    for config in (1, 2, 3, 6):
+        impl = solve_elastica(BEAM, cable=paper.cable(config), tip_mass=paper.TIP_MASS)._impl
+        ev = np.linalg.eigvalsh(impl.reduced_hessian())
+        margin, sign = impl.branch_check()
+        assert sign == 1 and ev[0] > 0
+        assert margin == pytest.approx(ev[0], rel=1e-10)
+        # an indefinite Hessian (two eigenvalues shifted below zero): Cholesky fails, the
+        # full spectrum gives the margin and the determinant's sign (+1: an even count)
+        bad = copy.copy(impl)
+        bad._hess = impl.reduced_hessian() - 0.5 * (ev[1] + ev[2]) * np.eye(ev.size)
+        bad._stable = None
+        m_bad, s_bad = bad.branch_check()
+        assert not bad.is_stable() and s_bad == 1
+        assert m_bad == pytest.approx(ev[0] - 0.5 * (ev[1] + ev[2]), rel=1e-10)
