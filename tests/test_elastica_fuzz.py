@@ -97,3 +97,18 @@ def test_continuation_never_lets_nan_through():
     beam = TaperedBeam(1.0, 0.01, 0.001, 1e9, 1000.0)
     sol = solve_elastica(beam, tip_moment=8.0 * float(beam.EI(1.0)), gravity=0.0)
     assert np.all(np.isfinite(sol.x)) and sol.stats["residual"] < 1e-10
+
+
+def test_sweep_with_a_baseline_solver():
+    # the baselines have no energy Hessian: the branch check must say so, not fail inside
+    from casbeam import solve_elastica_sweep
+
+    with pytest.raises(ValueError, match="check_branch=True needs method='collocation'"):
+        solve_elastica_sweep(paper.TABLE1_BEAM, [0.0, 0.5], cable=paper.cable(2),
+                             tip_mass=0.015, method="shooting")
+    sw = solve_elastica_sweep(paper.TABLE1_BEAM, [0.0, 0.5], cable=paper.cable(2),
+                              tip_mass=0.015, method="shooting", check_branch=False)
+    ref = solve_elastica_sweep(paper.TABLE1_BEAM, [0.0, 0.5], cable=paper.cable(2),
+                               tip_mass=0.015)
+    # shooting vs collocation agree to 1e-8 m on the paper's rod (README / bench_elastica)
+    np.testing.assert_allclose(sw.tip, ref.tip, atol=1e-8)

@@ -552,7 +552,12 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
     sols, signs, margins, switched, history = [], [], [], [], []
     prev, prev_stable = None, True
     opts = dict(options)
-    opts.setdefault("check_stability", False)     # reported per point below instead
+    if opts.get("method", "collocation") == "collocation":
+        opts.setdefault("check_stability", False)     # reported per point below instead
+    elif check_branch:
+        raise ValueError(f"check_branch=True needs method='collocation' (the stability margin "
+                         f"is the collocation energy Hessian's), got method={opts['method']!r}; "
+                         "pass check_branch=False for the baseline solvers")
     if "method" in opts or "initial" in opts:
         solve = solve_elastica
     else:
