@@ -161,9 +161,24 @@ def limited(func):
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        global _depth
         if _depth:  # already inside a casbeam call: the limit is set
             return func(*args, **kwargs)
-        with blas_threads():
-            return func(*args, **kwargs)
+        # blas_threads() written out: a generator context manager costs about 2 us per call
+        # on entry points that take 0.3 ms (warm static solves)
+        n = get_threads()
+        with _lock:
+            outer = _depth == 0
+            _depth += 1
+        try:
+            saved = _set(n) if outer and n is not None else ()
+            try:
+                return func(*args, **kwargs)
+            finally:
+                for lib, threads in saved:
+                    lib.set_num_threads(threads)
+        finally:
+            with _lock:
+                _depth -= 1
 
     return wrapper

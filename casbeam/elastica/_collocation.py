@@ -204,7 +204,6 @@ class Collocation:
         self.quad_weight = np.repeat(self.h, d) * np.tile(self.b, N)   # L2 mass (diagonal)
         self._precompute(beam)
         self.coll_psi = 4 * self._coll_points() + 2
-        self._diag = np.diag_indices(N * d)
         self._geo = None
         self._unit = {}
         w = ca.SX.sym("w", self.n)
@@ -214,6 +213,10 @@ class Collocation:
         self.res_norm = ca.Function("res_norm", [w, p], [ca.norm_inf(g)])
         Jw, Jp = ca.jacobian(g, w), ca.jacobian(g, p)
         self.jac = ca.Function("elastica_jac", [w, p], [Jw, Jp])
+        jac_w = ca.Function("elastica_jac_w", [w, p], [Jw])
+        # the root finder's auxiliary output is the residual norm at the solution it returns
+        # (the same evaluation as res_norm, without a second call: about 15 us per solve)
+        g_aux = ca.Function("g_aux", [w, p], [g, ca.norm_inf(g)])
         opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
         if solver == "kinsol":
             opts["linear_solver_type"] = "dense"
@@ -221,9 +224,9 @@ class Collocation:
             opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
             if solver == "newton":
                 opts["line_search"] = False
-        self.rf = ca.rootfinder("rf", solver, self.g, opts)
+        self.rf = ca.rootfinder("rf", solver, g_aux, opts)
         # predictor-corrector steps: a corrector needing many iterations means "step too long"
-        self.rf_short = ca.rootfinder("rf_short", solver, self.g, {**opts, "max_iter": 8})
+        self.rf_short = ca.rootfinder("rf_short", solver, g_aux, {**opts, "max_iter": 8})
         self._rf_num, self._rf_short_num = _Numeric(self.rf), _Numeric(self.rf_short)
         self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
@@ -235,7 +238,11 @@ class Collocation:
         # adjoint of the tip position (x, y), for the a posteriori error estimate
         sel = np.zeros((self.n, 2))
         sel[self.n - 4, 0] = sel[self.n - 3, 1] = 1.0
-        self.adjoint_fn = ca.Function("adjoint", [w0, pm], [ca.solve(Jwm.T, ca.DM(sel), "qr")])
+        # J^-T e from the QR factors of J itself (a transposed solve): factoring J^T instead
+        # costs 1.7x as much on this sparsity (more fill)
+        lin = ca.Linsol("adjoint_qr", "qr", jac_w.sparsity_out(0))
+        self.adjoint_fn = ca.Function("adjoint", [w0, pm],
+                                      [lin.solve(jac_w(w0, pm), ca.DM(sel), True)])
         self._tangent_num, self._adjoint_num = _Numeric(self.tangent_fn), _Numeric(self.adjoint_fn)
         self._interp = {}
 
@@ -414,12 +421,23 @@ class Collocation:
                 ratio = self._ratio_q if which == "q" else self._ratio_c
                 span = self._aint_L - (self._aint_q if which == "q" else self._aint_c)
             out[which] = (ratio, span)
+        out["q_inv"] = 1.0 / out["q"][0]
+        out["EI0"] = np.pi * d0**4 / 64          # E I_root / E [m^4]
         sqw = np.sqrt(self.quad_weight)
         A = self.A_energy / sqw[None, :]                  # reduced: H -> D^-1/2 H D^-1/2
         out["bending"] = A.T @ ((self.quad_weight * out["c"][0])[:, None] * A)
         out["sqw"] = sqw
         out["key"] = key
         self._geo = (key, out)
+        return out
+
+    def grid_span(self, p):
+        """(s, A_int(L) - A_int(s)) on the solution grid [m, m^3], cached per rod."""
+        geo = self._geometry(p)
+        out = geo.get("grid")
+        if out is None:
+            s = self.u_grid * p[_LEN]
+            out = geo["grid"] = (s, self.span_at(self._beam if not self.linear else None, p, s))
         return out
 
     def span_at(self, beam, p, s):
@@ -439,13 +457,6 @@ class Collocation:
                 geo[key] = span
         return span
 
-    def _ratio_span(self, p, u, which):
-        """E I / E I_root and the weight beyond u / (E I_root / L^2) at numeric points u."""
-        F0 = float(self._scales(p)[3])
-        wline = p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]]
-        ratio, span = self._geometry(p)[which]
-        return ratio, wline * span / F0
-
     def _tip_force_hat(self, w, p):
         L = p[_LEN]
         F0 = p[_IDX["E"]] * np.pi * p[_IDX["d_root"]] ** 4 / 64 / L**2
@@ -464,37 +475,47 @@ class Collocation:
         """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
         return np.ascontiguousarray(self._adjoint_num(w, p)[0].reshape(2, self.n).T)
 
-    def estimate(self, w, p, phi):
-        """Adjoint-weighted defect per interval (2, N) and the largest in-interval defect.
+    def estimate(self, w, p, phi_w):
+        """Adjoint-weighted defect per interval (N, 2) and the largest in-interval defect.
 
         The tip error is ``int phi . (X_h' - f(X_h)) du`` with phi the adjoint of the tip
         position.  phi comes from the discrete adjoint ``lam = J^-T e_tip``: at a collocation
         point its multiplier is ``b_j phi``, at a mesh point the continuity multiplier is
         phi itself (phi_m(0) = 0: the clamp moment is free); the d + 2 values per interval
-        are interpolated (``phi`` here: those values at the points, from
-        :meth:`adjoint_at_points`) and the product integrated with a Gauss rule of d + 3
-        points.  Nondimensional (lengths / L).
+        are interpolated and the product integrated with a Gauss rule of d + 3 points
+        (``phi_w`` here: phi at those points times the quadrature weights, from
+        :meth:`adjoint_at_points`, shape (N, 4 m, 2)).  Nondimensional (lengths / L).
         """
-        N, m = self.N, len(self.xq)
-        nq = N * m
+        nq = self.N * len(self.xq)
         both = self.EDq @ w.reshape(-1, 4)             # values and derivatives at the points
-        Xq, dXq = both[:nq], both[nq:]
-        ratio, wspan = self._ratio_span(p, self.uq, "q")
+        Xq, R = both[:nq], both[nq:]                   # R becomes the defect, in place
+        geo = self._geometry(p)
+        inv_ratio, span = geo["q_inv"], geo["q"][1]
+        lam, F0 = p[_LAM], geo["EI0"] * p[_IDX["E"]] / p[_LEN] ** 2
         fx, fyL, _, _ = self._tip_force_hat(w, p)
         psi = Xq[:, 2]
         c, sn = np.cos(psi), np.sin(psi)
-        dXq[:, 0] -= c
-        dXq[:, 1] -= sn
-        dXq[:, 2] -= Xq[:, 3] / ratio
-        dXq[:, 3] -= fx * sn - (fyL - wspan) * c
-        weighted = (dXq.ravel() * self.w_defect)[:, None] * phi
-        contrib = weighted.reshape(N, m * 4, 2).sum(axis=1).T           # (2, N)
-        local = self.hQ @ dXq[:, :2]
-        return contrib, float(np.sqrt(np.max(local[:, 0]**2 + local[:, 1]**2)))
+        R[:, 0] -= c
+        R[:, 1] -= sn
+        R[:, 2] -= Xq[:, 3] * inv_ratio
+        # f_m = fx sin psi - (fy(L) - W(u)) cos psi, with W the weight beyond u
+        t = span * (lam * p[_IDX["rho"]] * p[_IDX["gravity"]] / F0)
+        t -= fyL
+        t *= c
+        sn *= fx
+        t += sn
+        R[:, 3] -= t
+        contrib = np.matmul(R.reshape(self.N, 1, -1), phi_w).reshape(self.N, 2)
+        local = self.hQ @ R[:, :2]
+        local *= local
+        return contrib, math.sqrt(float(local.sum(axis=1).max()))
 
     def adjoint_at_points(self, lam):
-        """phi at the estimate's quadrature points from the discrete adjoint (cacheable)."""
-        return self.G_adj @ lam
+        """phi times the defect's quadrature weights at the estimate's points, from the
+        discrete adjoint, shape (N, 4 m, 2) (cacheable: warm starts reuse it)."""
+        phi = self.G_adj @ lam
+        phi *= self.w_defect[:, None]
+        return phi.reshape(self.N, -1, 2)
 
     def energy_hessian(self, w, p):
         """Reduced Hessian of the total potential / (E I_root / L) by psi at the collocation
@@ -508,33 +529,33 @@ class Collocation:
         """
         psi = w[self.coll_psi]
         geo = self._geometry(p)
-        _, wspan = self._ratio_span(p, None, "c")
         c, sn = np.cos(psi), np.sin(psi)
-        lam, F0 = p[_LAM], float(self._scales(p)[3])
+        lam, E = p[_LAM], p[_IDX["E"]]
+        F0 = geo["EI0"] * E / p[_LEN] ** 2
         fxd = lam * p[_IDX["tip_force_x"]] / F0
         fyd = lam * (p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]) / F0
         # d2 r / dpsi_i^2 = -wgt_i (cos, sin): minus the dead-load work, plus self weight
-        # (the reduced form divides the diagonal by the weights)
-        diag = fxd * c + (fyd - wspan) * sn
+        # (the reduced form divides the diagonal by the weights); W / F0 is the weight beyond
+        diag = geo["c"][1] * (-lam * p[_IDX["rho"]] * p[_IDX["gravity"]] / F0)
+        diag += fyd
+        diag *= sn
+        diag += fxd * c
         H = geo["bending"].copy()
         if self.has_cable:
             _, _, e, dist = self._tip_force_hat(w, p)
             T = lam * p[_IDX["tension"]] / F0
-            sqw = geo["sqw"]
-            R = np.empty((2, psi.size))                              # reduced dr/dpsi
-            np.multiply(sqw, sn, out=R[0])
-            np.negative(R[0], out=R[0])
-            np.multiply(sqw, c, out=R[1])
-            # e points from the tip to the anchor; the potential's gradient uses -e.  The
-            # projector (I - e e^T) / dist written out (the same floating-point operations
-            # as np.eye(2) - np.outer(e, e), without the array temporaries)
-            ex, ey = e
-            exy = -(ex * ey)
-            proj = np.array([[1.0 - ex * ex, exy], [exy, 1.0 - ey * ey]])
-            proj /= dist
-            H += T * (R.T @ proj @ R)
-            diag = diag + T * (e[0] * c + e[1] * sn)
-        H[self._diag] += diag
+            # e points from the tip to the anchor.  The cable term is T R^T (I - e e^T) R /
+            # dist with R = sqrt(wgt) (-sin, cos) the reduced dr/dpsi; I - e e^T = n n^T
+            # (n the unit normal of e), so it is the rank-one T / dist v v^T with
+            # v = R^T n = sqrt(wgt) (e . (cos, sin)): the same matrix to rounding, one
+            # outer product instead of two 2 x n products
+            u = e[0] * c
+            u += e[1] * sn
+            v = geo["sqw"] * u
+            H += np.outer(v, v * (T / dist))
+            u *= T
+            diag += u
+        H.reshape(-1)[::psi.size + 1] += diag        # the diagonal, as a strided view
         return H
 
     # -- numerics ------------------------------------------------------------------------------
@@ -560,11 +581,14 @@ class Collocation:
     def newton(self, w0, p, short=False):
         """One root-finder call; returns (w, converged, iterations, residual)."""
         rf = self._rf_short_num if short else self._rf_num
-        w = rf(w0, p)[0]
+        w, r = rf(w0, p)
         its = int(rf.stats().get("iter_count", -1))
-        # the residual is checked here: a failed Newton can report a stale success flag
-        res = self.residual_norm(w, p)
-        ok = res <= self.tol and bool(np.all(np.isfinite(w)))
+        # the residual is checked here (the root finder's auxiliary output: the residual norm
+        # at the returned w): a failed Newton can report a stale success flag
+        res = float(r[0])
+        if not math.isfinite(res):
+            res = math.inf
+        ok = res <= self.tol and bool(np.isfinite(w).all())
         return w, ok, its, res
 
     def tangent(self, w, p, dp):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dsyevr as _syevr
@@ -38,25 +40,22 @@ class CollocationImpl:
         return self._fields(sol.beam, s, self.prob.interpolation_cached(s / prob_L(self)))
 
     def evaluate_grid(self, beam):
-        return self._fields(beam, self.prob.u_grid * prob_L(self), None)
+        s, span = self.prob.grid_span(self.p)
+        return self._fields(beam, s, None, span)
 
     def evaluate_states(self, u):
         """Physical (x, y, psi, m) at normalised arc lengths u, shape (len(u), 4)."""
         return self.prob.interpolation(np.clip(u, 0.0, 1.0)) @ self.Xp
 
-    def _fields(self, beam, s, E):
+    def _fields(self, beam, s, E, span=None):
         X = self.Xp if E is None else E @ self.Xp
         p = self.p
-        fx = p[_IDX["tip_force_x"]]
-        fyL = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
-        if self.prob.has_cable:
-            vx, vy = p[_IDX["anchor_x"]] - self.Xp[-1, 0], p[_IDX["anchor_y"]] - self.Xp[-1, 1]
-            dist = np.hypot(vx, vy)
-            fx, fyL = fx + p[_IDX["tension"]] * vx / dist, fyL + p[_IDX["tension"]] * vy / dist
-        lam = p[_LAM]
-        span = self.prob.span_at(beam, p, s)
-        fy = lam * fyL - lam * p[_IDX["rho"]] * p[_IDX["gravity"]] * span
-        return state(s, X.T, np.full_like(s, lam * fx), fy)
+        fx, fyL = self._tip_force()
+        if span is None:
+            span = self.prob.span_at(beam, p, s)
+        fy = span * (-p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]])
+        fy += fyL
+        return state(s, X.T, np.full_like(s, fx), fy)
 
     # -- derivatives ---------------------------------------------------------------------------
     def dw(self, j):
@@ -112,8 +111,15 @@ class CollocationImpl:
     def _tip_force(self):
         """Tip force (fx, fy(L)) [N] times the load factor."""
         if self._tipf is None:
-            f, _, _ = tip_force_jacobian(self.Xp[-1, :2], self.p, self.prob.has_cable)
-            self._tipf = (float(f[0]), float(f[1]))
+            p = self.p
+            fx = p[_IDX["tip_force_x"]]
+            fy = p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]
+            if self.prob.has_cable:
+                P = p[_IDX["tension"]]
+                vx, vy = p[_IDX["anchor_x"]] - self.Xp[-1, 0], p[_IDX["anchor_y"]] - self.Xp[-1, 1]
+                dist = math.hypot(vx, vy)
+                fx, fy = fx + P * (vx / dist), fy + P * (vy / dist)
+            self._tipf = (float(p[_LAM] * fx), float(p[_LAM] * fy))
         return self._tipf
 
     def _tip_force_derivative(self, j, drL):
@@ -173,18 +179,22 @@ class CollocationImpl:
     def branch_check(self):
         """(lowest eigenvalue of the energy Hessian, sign of its determinant).
 
-        A stable point (Cholesky succeeds: every eigenvalue positive, sign +1) needs only
-        the lowest eigenvalue: LAPACK's dsyevr for that one eigenvalue at full bisection
-        accuracy (abstol 2 safmin) agrees with the full ``eigvalsh`` to its rounding level,
+        A stable point (every eigenvalue positive, sign +1: the lowest one is, and so is the
+        Cholesky attempt when one ran first) needs only the lowest eigenvalue: LAPACK's
+        dsyevr for that one eigenvalue at full bisection accuracy (abstol 2 safmin) agrees
+        with the full ``eigvalsh`` to its rounding level,
         ``eps * |H|`` (measured 3e-14 on the paper's rod, |H| ~ 1e5) and saves the
         eigenvalues nobody reads; an unstable one counts its negative eigenvalues.
         """
         H = self.reduced_hessian()
-        if self.is_stable():
+        if self._stable is not False:
             ev, _, _, _, info = _syevr(H, compute_v=0, range="I", il=1, iu=1, lower=1,
                                        abstol=_SAFMIN2)
             if info == 0:
-                return float(ev[0]), 1
+                if self._stable is None:       # no Cholesky yet: the eigenvalue decides
+                    self._stable = bool(ev[0] > 0)
+                if self._stable and ev[0] > 0:
+                    return float(ev[0]), 1
         ev = np.linalg.eigvalsh(H)
         return float(ev[0]), -1 if np.count_nonzero(ev < 0) % 2 else 1
 

@@ -101,20 +101,21 @@ def state(s, X, fx, fy) -> ElasticaState:
 def assemble_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity, method, st, stats,
                       impl, error_estimate=None, branch="zero-load branch"):
     """ElasticaSolution from the state ``st`` on the solution grid."""
-    tip = np.array([st.x[-1], st.y[-1]])
+    tx, ty = float(st.x[-1]), float(st.y[-1])
+    tip = np.array((tx, ty))
     if cable is not None:
-        vec = np.asarray(cable.anchor) - tip
-        length = float(np.hypot(*vec))
+        vx, vy = cable.anchor[0] - tx, cable.anchor[1] - ty
+        length = math.hypot(vx, vy)
         if length < 1e-9 * beam.length:
             raise ConvergenceError("the tip reached the cable anchor (zero cable length)",
                                    hint="move the anchor away from the rod")
-        direction = vec / length
-        beta = float(np.arctan2(direction[1], direction[0]))
+        direction = np.array((vx / length, vy / length))
+        beta = math.atan2(direction[1], direction[0])
     else:
         direction, length, beta = None, None, None
     return ElasticaSolution(beam, cable, tip_mass, tip_force, tip_moment, gravity,
                             st.s, st.x, st.y, st.psi, st.moment, st.force_x, st.force_y,
                             st.axial_force, st.shear_force, tip, float(st.psi[-1]), beta,
-                            direction, length, np.array([-st.force_x[0], -st.force_y[0]]),
+                            direction, length, np.array((-st.force_x[0], -st.force_y[0])),
                             float(-st.moment[0]), method, True, stats, error_estimate, branch,
                             impl)

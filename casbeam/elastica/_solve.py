@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import copy
+import math
 import time
 import warnings
 from numbers import Integral
@@ -19,7 +19,7 @@ from ._collocation import problem
 from ._continuation import continuation
 from ._impl import CollocationImpl
 from ._model import assemble_solution
-from ._results import _IDX, _LAM, ElasticaSolution, ElasticaSweep, parameter_vector
+from ._results import _IDX, _LAM, _LEN, ElasticaSolution, ElasticaSweep, parameter_vector
 
 _DEFAULTS = dict(n_intervals=8, degree=5, scheme="legendre", grading=1.6, solver="newton",
                  tol=1e-10, max_iter=30, continuation="auto", max_jump=0.5, adaptive=True,
@@ -47,7 +47,7 @@ def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
     tip_moment = _v.real_scalar("tip_moment", tip_moment, low=-1e12, high=1e12)
     gravity = _v.real_scalar("gravity", gravity, low=0.0, high=1e4)
     if cable is not None:
-        gap = np.hypot(cable.anchor[0] - beam.length, cable.anchor[1])
+        gap = math.hypot(cable.anchor[0] - beam.length, cable.anchor[1])
         if gap < 1e-9 * beam.length:
             raise ValueError(f"cable anchor {cable.anchor} coincides with the undeformed tip "
                              f"({beam.length}, 0.0): the cable direction is undefined")
@@ -279,8 +279,9 @@ def _with_tension(cable, tension):
     """``cable.replace(tension=tension)`` for a tension already checked by the sweep (finite,
     in [0, 1e12] N, Cable's own range): a copy of the validated cable (every other field
     kept as validated) without re-running the validation of the anchor and stiffness."""
-    c = copy.copy(cable)
-    object.__setattr__(c, "tension", float(tension))
+    c = object.__new__(type(cable))       # copy.copy without its reduce protocol (~4 us)
+    c.__dict__.update(cable.__dict__)
+    c.__dict__["tension"] = float(tension)
     return c
 
 
@@ -293,11 +294,13 @@ def _solve_collocation_kw(beam, *, cable, tip_mass, tip_force, tip_moment, gravi
 
 def _estimate(impl, tol_position, refinements):
     from ._results import ErrorEstimate
-    contrib, local = impl.post()
-    L = impl.scale[0]
-    vec = contrib.sum(axis=1) * L
-    tip = float(np.hypot(*vec))
-    per = np.hypot(contrib[0], contrib[1]) * L
+    contrib, local = impl.post()                    # (N, 2) nondimensional, and the max
+    L = impl.p[_LEN]
+    vx, vy = contrib.sum(axis=0)
+    vec = np.array((vx * L, vy * L))
+    tip = math.hypot(vec[0], vec[1])
+    per = np.hypot(contrib[:, 0], contrib[:, 1])
+    per *= L
     return ErrorEstimate(tip, vec, tip + local * L, float(tol_position), impl.prob.N,
                          refinements, per)
 
@@ -312,9 +315,17 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
     w = donor = None        # donor: the initial solution whose adjoint the estimate reuses
     iters, res = 0, np.inf
     same = initial is not None and _same_problem(initial, beam, cable)
-    if initial is not None:
-        w0 = _warm_vector(prob, initial._impl if isinstance(initial._impl, CollocationImpl)
-                          else initial, p)
+    src = initial._impl if initial is not None else None
+    if not isinstance(src, CollocationImpl):
+        src = None
+    # the initial solution on this mesh with the same nondimensional scale (rod length, E,
+    # root diameter): its vector is the start as it is, and its parameters are p0
+    native = same and src is not None and src.prob is prob and _same_scale(src.p, p)
+    if native:
+        w0, p0 = src.w, src.p
+        branch = initial.branch
+    elif initial is not None:
+        w0 = _warm_vector(prob, src if src is not None else initial, p)
         p0 = parameter_vector(initial.beam, initial.cable, initial.tip_mass, initial.tip_force,
                               initial.tip_moment, initial.gravity)
         if initial.cable is None and cable is not None:  # the old solution had no cable
@@ -330,18 +341,13 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
             # start Newton from the linear (tangent) solution of the unloaded rod
             w0 = w0 + prob.tangent(w0, p0, p - p0)
         start = w0
-        src = initial._impl if initial is not None else None
-        if isinstance(src, CollocationImpl) and src.prob is prob and \
-                np.array_equal(src.scale, prob.scale(p)):
-            start = src.w       # same nondimensional vector (w0 = w * scale / scale)
-            if predictor is not None and predictor[0] is prob:
-                start = predictor[1]
+        if native and predictor is not None and predictor[0] is prob:
+            start = predictor[1]
         w, ok, iters, res = prob.newton(start, p, short=initial is None)
         step = float(np.max(np.abs(w - w0))) if ok else np.inf
         # a small warm step reuses the initial solution's adjoint for the error estimate
-        if ok and initial is not None and isinstance(initial._impl, CollocationImpl) and \
-                initial._impl.prob is prob and step <= _ADJOINT_REUSE:
-            donor = initial._impl
+        if ok and src is not None and src.prob is prob and step <= _ADJOINT_REUSE:
+            donor = src
         # A converged Newton far from its start may have jumped to another equilibrium (at a
         # few N the guyed rod has several): accept it only within the continuation's step bound.
         jumped = ok and step > o["max_jump"]
@@ -466,13 +472,18 @@ def _extrapolate(history, P):
                     li *= (P - Tk) / (Ti - Tk)
             lag.append(li)
         if sum(abs(v) for v in lag) <= _PREDICT_GAIN:
-            w = lag[0] * W[0]
-            for li, wk in zip(lag[1:], W[1:]):
-                w += li * wk
-            return prob, w
+            return prob, np.dot(lag, W)
         T.pop()
         W.pop()
     return None
+
+
+def _same_scale(p0, p):
+    """Whether two parameter vectors share the nondimensional units (L, E, d_root)."""
+    return p0[_LEN] == p[_LEN] and p0[_E] == p[_E] and p0[_D0] == p[_D0]
+
+
+_E, _D0 = _IDX["E"], _IDX["d_root"]
 
 
 def _same_problem(initial, beam, cable):
@@ -576,6 +587,9 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
                 extra["predictor"] = _extrapolate(history, float(P))
             sol = solve(beam, cable=c, tip_mass=tip_mass, tip_force=tip_force,
                         tip_moment=tip_moment, gravity=gravity, initial=prev, **extra, **opts)
+            if check_branch and isinstance(sol._impl, CollocationImpl):
+                # the lowest eigenvalue first: it decides stability too (no Cholesky)
+                margin, sign = sol._impl.branch_check()
             if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
                     not sol._impl.is_stable():
                 # the followed path lost stability: continue on the stable branch next to it
@@ -590,6 +604,7 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
                                             "where the followed path lost stability)")
                     switched.append(float(P))
                     history.clear()      # a new branch: extrapolate from its points only
+                    margin, sign = impl_b.branch_check()
             if isinstance(sol._impl, CollocationImpl):
                 history.append((float(P), sol._impl))
                 del history[:-_PREDICT_POINTS]
@@ -597,7 +612,6 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
                 history.clear()
             sols.append(sol)
             if check_branch:
-                margin, sign = sol._impl.branch_check()
                 sol._cache["stability_margin"] = margin
                 margins.append(margin)
                 signs.append(sign)
