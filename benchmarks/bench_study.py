@@ -7,6 +7,10 @@ timed here through the public API (so the same script measures an older checkout
 subprocess with ``--old REV``) and against a *floor*: a minimal implementation of the same
 physics written below (dense assembly, Gauss-integrated taper, dense ``eigh``, complex-step
 dK, eigenvalue derivatives) that shares no code with casbeam and is checked to agree with it.
+The statics floor is the bare CasADi Newton on the same mesh from the same start (NumPy
+buffers, no error estimate, stability check or solution object); the sweep row is the
+100-point tension sweep 0..5 N with the branch check, its floor the bare Newton calls from
+each previous point.
 
 Also: the 10,000-element model (assembly, eigen, sensitivities), the overhead of the
 ``_threads.limited`` decorator, and a 100-point study serial / 2 processes / dask LocalCluster
@@ -172,6 +176,13 @@ def measure(quick: bool) -> dict:
     s_nodes = np.asarray(model.s_nodes)
     out = {"casbeam": cb.__file__}
     out["warm_static"] = _median(warm)
+    # 100-point tension sweep with the branch check (stability margin at every point)
+    P = np.linspace(0.0, 5.0, 100)
+
+    def sweep():
+        return cb.solve_elastica_sweep(beam, P, cable=paper.cable(1), tip_mass=paper.TIP_MASS)
+    sweep_sol = sweep()
+    out["static_sweep"] = _median(sweep, min_time=0.0, repeat=9 if not quick else 3)
     out["fe_assembly"] = _median(lambda: cb.build_fe_model(st))
     out["eigen"] = _median(lambda: cb.modal_analysis(model, 10))
 
@@ -243,7 +254,22 @@ def measure(quick: bool) -> dict:
     E = np.random.default_rng(1).standard_normal((s_nodes.size * 4, n_unk))
     b = np.ones(n_unk)
     out["floor_static_derivative"] = _median(lambda: E @ sla.lu_solve(lu, b))
-    out["floor_warm_static"] = float("nan")
+    # statics floor: the bare CasADi Newton (same mesh, same start, NumPy buffers), i.e.
+    # the solve without the error estimate, the stability check and the solution object
+    impl = getattr(base, "_impl", None)
+    prob = getattr(impl, "prob", None)
+    p2 = getattr(st._impl, "p", None)
+    if prob is not None and hasattr(prob, "_rf_num"):
+        out["floor_warm_static"] = _median(lambda: prob._rf_num(impl.w, p2))
+        path = [(s_._impl.prob, s_._impl.p) for s_ in sweep_sol.solutions]
+        starts = [s_._impl.w for s_ in sweep_sol.solutions[:-1]]
+
+        def bare_sweep():
+            for (pr, pp), w0 in zip(path[1:], starts):
+                pr._rf_num(w0, pp)
+        out["floor_static_sweep"] = _median(bare_sweep, min_time=0.0)
+    else:
+        out["floor_warm_static"] = out["floor_static_sweep"] = float("nan")
     out["floor_whole_point"] = out["floor_point_after_statics"] + out["floor_static_derivative"]
     # decorator overhead: a limited no-op vs the bare call
     try:
@@ -311,7 +337,9 @@ def study_scaling(quick: bool) -> dict:
     return out
 
 
-STAGES = [("warm static solve", "warm_static"), ("FE assembly (10 el.)", "fe_assembly"),
+STAGES = [("warm static solve", "warm_static"),
+          ("static sweep, 100 points (branch check)", "static_sweep"),
+          ("FE assembly (10 el.)", "fe_assembly"),
           ("eigen-solve + post-processing", "eigen"),
           ("10 frequency sensitivities (tension)", "sensitivities"),
           ("static derivative at the FE nodes", "static_derivative"),

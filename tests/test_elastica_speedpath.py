@@ -114,3 +114,63 @@ def test_branch_check_lowest_eigenvalue_matches_full_spectrum():
         m_bad, s_bad = bad.branch_check()
         assert not bad.is_stable() and s_bad == 1
         assert m_bad == pytest.approx(ev[0] - 0.5 * (ev[1] + ev[2]), rel=1e-10)
+
+
+def test_adjoint_from_transposed_qr_solve_equals_dense_solve():
+    # the tip adjoint J^-T e_tip comes from a transposed solve with the QR factors of J
+    # itself; reference: NumPy's dense LU of J^T (CasADi's Jacobian as a dense matrix).
+    # cond(J) here is ~1e5 (measured), so both solves agree to ~eps * cond ~ 1e-11
+    # relative; 1e-9 leaves rounding room while a wrong transpose (J^-1 e) fails by O(1)
+    for config in (1, 6):
+        impl = _solve(float(paper.cable(config).tension))._impl
+        prob, w, p = impl.prob, impl.w, impl.p
+        J = prob.jacobians(w, p)[0].toarray()
+        e = np.zeros((prob.n, 2))
+        e[prob.n - 4, 0] = e[prob.n - 3, 1] = 1.0
+        ref = np.linalg.solve(J.T, e)
+        lam = prob.adjoint(w, p)
+        assert np.max(np.abs(lam - ref)) <= 1e-9 * np.max(np.abs(ref))
+        assert np.max(np.abs(np.linalg.solve(J, e) - ref)) > 1e-3 * np.max(np.abs(ref))
+
+
+def test_energy_hessian_cable_term_is_the_projector_form():
+    # the cable's part of the reduced energy Hessian is built as the rank-one
+    # T/dist v v^T (I - e e^T = n n^T); reference: the two-factor form
+    # T/dist R^T (I - e e^T) R + T diag(e . (cos, sin)) with R = sqrt(wgt) (-sin, cos),
+    # evaluated here from the state.  Same matrix to rounding: 1e-12 of |H|
+    sol = _solve(4.0)
+    impl = sol._impl
+    prob, w, p = impl.prob, impl.w, impl.p
+    H = prob.energy_hessian(w, p)
+    p0 = p.copy()
+    p0[0] = 0.0                                   # tension (index 0) off, same state
+    H0 = prob.energy_hessian(w, p0)
+    psi = w[prob.coll_psi]
+    sqw = np.sqrt(prob.quad_weight)
+    R = np.vstack([-sqw * np.sin(psi), sqw * np.cos(psi)])
+    L = sol.beam.length
+    r = np.array([w[-4], w[-3]])
+    d = np.array(sol.cable.anchor) / L - r
+    dist = np.linalg.norm(d)
+    e = d / dist
+    EI0 = sol.beam.E * np.pi * sol.beam.d_root ** 4 / 64
+    T = sol.cable.tension / (EI0 / L**2)
+    ref = T / dist * R.T @ (np.eye(2) - np.outer(e, e)) @ R \
+        + T * np.diag(e[0] * np.cos(psi) + e[1] * np.sin(psi))
+    assert np.max(np.abs((H - H0) - ref)) <= 1e-12 * np.max(np.abs(H))
+    # symmetric to rounding (the LAPACK drivers read one triangle)
+    assert np.max(np.abs(H - H.T)) <= 1e-14 * np.max(np.abs(H))
+
+
+def test_branch_check_odd_negative_count_gives_negative_sign():
+    # one eigenvalue shifted below zero: the determinant's sign is -1, the margin the
+    # shifted lowest eigenvalue (rounding level 1e-10 relative, see above)
+    import copy
+    impl = _solve(3.0)._impl
+    ev = np.linalg.eigvalsh(impl.reduced_hessian())
+    bad = copy.copy(impl)
+    bad._hess = impl.reduced_hessian() - 0.5 * (ev[0] + ev[1]) * np.eye(ev.size)
+    bad._stable = None
+    margin, sign = bad.branch_check()
+    assert sign == -1 and not bad.is_stable()
+    assert margin == pytest.approx(ev[0] - 0.5 * (ev[0] + ev[1]), rel=1e-10)

@@ -552,7 +552,9 @@ class Collocation:
             u = e[0] * c
             u += e[1] * sn
             v = geo["sqw"] * u
-            H += np.outer(v, v * (T / dist))
+            vv = np.outer(v, v)                        # exactly symmetric, then scaled
+            vv *= T / dist
+            H += vv
             u *= T
             diag += u
         H.reshape(-1)[::psi.size + 1] += diag        # the diagonal, as a strided view
