@@ -245,6 +245,12 @@ class Collocation:
                                       [lin.solve(jac_w(w0, pm), ca.DM(sel), True)])
         self._tangent_num, self._adjoint_num = _Numeric(self.tangent_fn), _Numeric(self.adjoint_fn)
         self._interp = {}
+        self.max_iter = max_iter
+        # plain Newton steps in one call (built on first use): the warm-start fast path
+        self._jac_g = ca.Function("elastica_jac_g", [w, p], [Jw, g])
+        self._hess_parts_fn = ca.Function("hess_parts", [w, p], [self._hessian_parts_sym(w, p)])
+        self._fixed = {}
+        self._fixed_lock = threading.Lock()
 
     def _precompute(self, beam):
         """Constant matrices of the estimate and of the energy Hessian (NumPy)."""
@@ -517,6 +523,41 @@ class Collocation:
         phi *= self.w_defect[:, None]
         return phi.reshape(self.N, -1, 2)
 
+    def _hessian_parts_sym(self, w, p):
+        """[v, diag, k] of ``H = bending + k v v^T + diag(diag)`` (see :meth:`energy_hessian`,
+        the same formula) as one CasADi column, for the solve that ends in it."""
+        nc = self.N * self.degree
+        psi = w[self.coll_psi]
+        c, sn = ca.cos(psi), ca.sin(psi)
+        lam, E, d0, L = p[_LAM], p[_IDX["E"]], p[_IDX["d_root"]], p[_LEN]
+        F0 = E * np.pi * d0**4 / 64 / L**2
+        fxd = lam * p[_IDX["tip_force_x"]] / F0
+        fyd = lam * (p[_IDX["tip_force_y"]] - p[_IDX["tip_mass"]] * p[_IDX["gravity"]]) / F0
+        wspan = self._weight_span_sym(p, self.u_coll) / F0
+        diag = fxd * c + (fyd - wspan) * sn
+        if self.has_cable:
+            vx = p[_IDX["anchor_x"]] / L - w[self.n - 4]
+            vy = p[_IDX["anchor_y"]] / L - w[self.n - 3]
+            dist = ca.sqrt(vx**2 + vy**2)
+            T = lam * p[_IDX["tension"]] / F0
+            u = (vx / dist) * c + (vy / dist) * sn
+            v = ca.DM(np.sqrt(self.quad_weight)) * u
+            k = T / dist
+            diag = diag + T * u
+        else:
+            v, k = ca.DM.zeros(nc), ca.DM(0.0)
+        return ca.vertcat(v, diag, k)
+
+    def hessian_from_parts(self, parts, p):
+        """The reduced energy Hessian from :meth:`newton_steps`' parts (NumPy, 5 operations)."""
+        nc = self.N * self.degree
+        v = parts[:nc]
+        H = np.outer(v, v)                         # exactly symmetric, then scaled
+        H *= parts[-1]
+        H += self._geometry(p)["bending"]
+        H.reshape(-1)[::nc + 1] += parts[nc:2 * nc]
+        return H
+
     def energy_hessian(self, w, p):
         """Reduced Hessian of the total potential / (E I_root / L) by psi at the collocation
         points, ``D^-1/2 H D^-1/2`` with D the quadrature weights (the L2 metric of the
@@ -592,6 +633,55 @@ class Collocation:
             res = math.inf
         ok = res <= self.tol and bool(np.isfinite(w).all())
         return w, ok, its, res
+
+    def _fixed_steps(self, k):
+        fn = self._fixed.get(k)
+        if fn is None:
+            with self._fixed_lock:
+                fn = self._fixed.get(k)
+                if fn is None:
+                    wm, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
+                    lin = ca.Linsol(f"newton{k}_qr", "qr", self._jac_g.sparsity_out(0))
+                    w, its, abstol = wm, 1, self.tol * 1e-2
+                    for _ in range(k):
+                        # the root finder's iteration: J and g at w, the QR step taken only
+                        # while the residual is above its tolerance (a select: a
+                        # short-circuit branch would redo the QR's symbolic analysis per
+                        # call, 1.7x the cost)
+                        J, g = self._jac_g(w, pm)
+                        more = ca.norm_inf(g) > abstol
+                        w = ca.if_else(more, w - lin.solve(J, g), w)
+                        its = its + more
+                    fn = _Numeric(ca.Function(f"newton{k}", [wm, pm],
+                                              [w, self.res_norm(w, pm), its,
+                                               self._hess_parts_fn(w, pm)]))
+                    self._fixed[k] = fn
+        return fn
+
+    def newton_steps(self, w0, p, k):
+        """Up to ``k`` Newton iterations in one CasADi call, then the residual check; the
+        warm-start fast path.  Returns (w, converged, iterations, residual) like
+        :meth:`newton`, which continues (from the k-th iterate when it is finite) if the
+        residual is not yet below the root finder's own tolerance ``tol * 1e-2``, plus the
+        energy Hessian's state-dependent parts at the solution (:meth:`hessian_from_parts`;
+        None after a fallback).
+
+        The iterations are the root finder's (residual test, then the QR solve of the same
+        Jacobian, no line search), so the iterates are bit for bit the same; what is saved
+        is the last iteration's Jacobian evaluation (the root finder evaluates J to test
+        the residual; here a residual evaluation does) and the statistics call (together
+        about 15 us of a 0.1 ms solve).  Iterations are counted as the root finder counts
+        them: residual tests until one passes.
+        """
+        if self.solver != "newton" or self.max_iter < k + 1:
+            return self.newton(w0, p) + (None,)
+        w, r, its, parts = self._fixed_steps(k)(w0, p)
+        res, its = float(r[0]), int(its[0])
+        finite = bool(np.isfinite(w).all())
+        if finite and res <= self.tol * 1e-2:
+            return w, True, its, res, parts
+        w2, ok, its2, res = self.newton(w if finite and math.isfinite(res) else w0, p)
+        return w2, ok, k + max(its2, 0), res, None
 
     def tangent(self, w, p, dp):
         return self._tangent_num(w, p, dp)[0]

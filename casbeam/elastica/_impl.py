@@ -23,7 +23,7 @@ class CollocationImpl:
         self._adjoint = adjoint
         self._adjoint_fresh = adjoint is None
         self._phi = None
-        self._hess = self._stable = None
+        self._hess = self._stable = self._hess_parts = None
         self._tipf = self._tipj = None
         self._dw = {}
 
@@ -163,7 +163,10 @@ class CollocationImpl:
     def reduced_hessian(self):
         """Energy Hessian in the L2 metric of the angle (mesh-independent eigenvalues)."""
         if self._hess is None:
-            self._hess = self.prob.energy_hessian(self.w, self.p)
+            if self._hess_parts is not None:    # computed with the solve (one CasADi call)
+                self._hess = self.prob.hessian_from_parts(self._hess_parts, self.p)
+            else:
+                self._hess = self.prob.energy_hessian(self.w, self.p)
         return self._hess
 
     def is_stable(self):

@@ -225,8 +225,10 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     prob = _prob(beam, cable, o, n0)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     stats = {"continuation_steps": 0}
-    w, iters, res, branch, donor = _solve_on(prob, p, beam, cable, initial, o, stats, predictor)
+    w, iters, res, branch, donor, parts = _solve_on(prob, p, beam, cable, initial, o, stats,
+                                                    predictor)
     impl = CollocationImpl(prob, w, p)
+    impl._hess_parts = parts
     if donor is not None:        # reuse the initial solution's adjoint (and its point values)
         impl._adjoint, impl._phi = donor.adjoint(), donor.adjoint_points()
         impl._adjoint_fresh = False
@@ -312,7 +314,7 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
     same nondimensional mesh (the sweep's extrapolation); the jump check still measures
     from ``initial``.
     """
-    w = donor = None        # donor: the initial solution whose adjoint the estimate reuses
+    w = donor = parts = parts_w = None  # donor: the initial solution whose adjoint is reused
     iters, res = 0, np.inf
     same = initial is not None and _same_problem(initial, beam, cable)
     src = initial._impl if initial is not None else None
@@ -343,7 +345,20 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
         start = w0
         if native and predictor is not None and predictor[0] is prob:
             start = predictor[1]
-        w, ok, iters, res = prob.newton(start, p, short=initial is None)
+        if native and np.array_equal(p, p0):
+            # the same parameters on the same mesh: the initial solution itself, verified
+            # by its residual (a re-solve, e.g. when loading a saved solution)
+            res = prob.residual_norm(w0, p)
+            w, ok, iters = w0, res <= o["tol"], 0
+            if not ok:
+                w, ok, iters, res = prob.newton(w0, p)
+        elif native:
+            # a warm step: two Newton steps from the initial solution (the 0.05 N steps of
+            # a study converge in two), one from the sweep's extrapolated start
+            w, ok, iters, res, parts = prob.newton_steps(start, p, 1 if start is not w0 else 2)
+            parts_w = w
+        else:
+            w, ok, iters, res = prob.newton(start, p, short=initial is None)
         step = float(np.max(np.abs(w - w0))) if ok else np.inf
         # a small warm step reuses the initial solution's adjoint for the error estimate
         if ok and src is not None and src.prob is prob and step <= _ADJOINT_REUSE:
@@ -375,7 +390,9 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
     if not res <= o["tol"]:
         raise ConvergenceError("collocation solve failed", residual=res,
                                hint="increase n_intervals or use a sweep with warm starts")
-    return w, iters, res, branch, donor
+    if parts is not None and w is not parts_w:
+        parts = None            # the Hessian parts belong to the fixed-step result only
+    return w, iters, res, branch, donor, parts
 
 
 def _follow_stable_branch(prob, p, o, stats, n_steps=32):
