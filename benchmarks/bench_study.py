@@ -375,14 +375,14 @@ def _best(runs):
     return out
 
 
-def main(quick: bool, old: str | None):
+def main(quick: bool, old: str | None, runs: int = 2):
     from _common import plot, table, write_json
 
     if old:
-        # old and new alternate, each in its own process, twice: same load for both
+        # old and new alternate, each in its own process (--runs times): same load for both
         told, tnew = _tree(old), HERE.parent
         runs_old, runs_new = [], []
-        for _ in range(2):
+        for _ in range(runs):
             runs_old.append(_measure_in(told, quick))
             runs_new.append(_measure_in(tnew, quick))
         ref, new = _best(runs_old), _best(runs_new)
@@ -433,6 +433,8 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--old", default=None,
                     help="git revision (or checkout directory) to compare against")
+    ap.add_argument("--runs", type=int, default=2,
+                    help="alternating old/new measurement processes each (per-stage minimum)")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -440,4 +442,4 @@ if __name__ == "__main__":
         print(json.dumps(measure(a.quick), default=float))
     else:
         sys.path.insert(0, str(HERE))
-        main(a.quick, a.old)
+        main(a.quick, a.old, a.runs)

@@ -4,6 +4,7 @@ The fast path must change no number: the same CasADi evaluation runs on NumPy bu
 instead of DM copies, so every comparison here is exact (tolerance 0), except where stated.
 """
 
+import copy
 from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
@@ -174,3 +175,44 @@ def test_branch_check_odd_negative_count_gives_negative_sign():
     margin, sign = bad.branch_check()
     assert sign == -1 and not bad.is_stable()
     assert margin == pytest.approx(ev[0] - 0.5 * (ev[0] + ev[1]), rel=1e-10)
+
+
+@pytest.mark.parametrize("dT", [1e-6, 1e-3, 1e-2, 1e-1, 1.0])
+@pytest.mark.parametrize("k", [1, 2])
+def test_newton_steps_are_the_root_finders_iterates(dT, k):
+    # the warm path's Newton (up to k iterations in one CasADi call, then the root finder
+    # if needed) against the root finder alone from the same start: the same iterates, so
+    # the same vector bit for bit and the same iteration count, whether the k iterations
+    # suffice (small steps) or the root finder continues (1 N needs 6 iterations)
+    base = _solve(3.0)
+    prob, w0 = base._impl.prob, base._impl.w
+    p = _solve(3.0 + dT, initial=base)._impl.p
+    w_rf, ok_rf, its_rf, res_rf = prob.newton(w0, p)
+    w, ok, its, res, parts = prob.newton_steps(w0, p, k)
+    assert ok and ok_rf and its == its_rf and res == res_rf
+    np.testing.assert_array_equal(w, w_rf)
+    # the Hessian parts come with the fixed-step result only, and then equal the NumPy
+    # formula's Hessian (the same arithmetic in another evaluator: rounding level)
+    if its <= k + 1:
+        H = prob.hessian_from_parts(parts, p)
+        H_ref = prob.energy_hessian(w, p)
+        assert np.max(np.abs(H - H_ref)) <= 1e-14 * np.max(np.abs(H_ref))
+    else:
+        assert parts is None
+
+
+def test_resolve_at_unchanged_parameters_is_verified_not_assumed():
+    import dataclasses
+    sol = _solve(3.0)
+    again = _solve(3.0, initial=sol)
+    # the initial solution itself, its residual re-checked: no Newton iteration
+    assert again.stats["iterations"] == 0 and again.stats["residual"] <= 1e-10
+    np.testing.assert_array_equal(again.tip, sol.tip)
+    # an initial whose vector is off (here perturbed by 1e-6) fails the residual check and
+    # is solved again: back on the equilibrium to the Newton tolerance (1e-12 L)
+    impl = copy.copy(sol._impl)
+    impl.w = sol._impl.w + 1e-6 * np.sin(np.arange(sol._impl.w.size))
+    bad = dataclasses.replace(sol, _impl=impl)
+    fixed = _solve(3.0, initial=bad)
+    assert fixed.stats["iterations"] >= 2
+    np.testing.assert_allclose(fixed.tip, sol.tip, rtol=0, atol=1e-11)
