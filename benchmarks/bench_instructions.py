@@ -5,7 +5,8 @@ within minutes, which hides the 10-30 % changes of a speed pass.
 ``valgrind --tool=callgrind`` counts executed instructions instead. For the same binary
 and inputs the count repeats whatever else the machine is doing. It does not see cache
 misses, so it complements the timed benchmarks (``bench_study``, ``bench_elastica``) and
-does not replace them.
+does not replace them.  The hash seed is fixed (``PYTHONHASHSEED=0``): with random seeds the
+count of the same code moves by a few per cent.
 
 Each workload runs in a fresh interpreter under callgrind twice: once with N repetitions
 after a warm-up, once with 0. The difference divided by N is the cost of one call, with
@@ -80,8 +81,9 @@ def _tree(rev: str) -> Path:
 
 
 def _count(tree: Path, driver: Path, mode: str, n: int) -> int:
+    # a fixed hash seed: string hashing and dict layout otherwise move the count by a few %
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
-           "CASBEAM_BLAS_THREADS": "1"}
+           "CASBEAM_BLAS_THREADS": "1", "PYTHONHASHSEED": "0"}
     res = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
                           sys.executable, str(driver), mode, str(n)], env=env, cwd=str(tree),
                          capture_output=True, text=True, check=True)
