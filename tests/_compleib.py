@@ -53,7 +53,7 @@ def closed_loop(P, K, nmeas: int, ncon: int):
     """``(A, B, C, D)`` of F_l(P, K), ``u = K y``, written out here (no casbeam code)."""
     A, B, C, D = (np.asarray(M, float) for M in P)
     AK, BK, CK, DK = (np.atleast_2d(np.asarray(M, float)) for M in K)
-    n, nk = A.shape[0], AK.shape[0]
+    nk = AK.shape[0]
     m1, p1 = B.shape[1] - ncon, C.shape[0] - nmeas
     B1, B2, C1, C2 = B[:, :m1], B[:, m1:], C[:p1], C[p1:]
     D11, D12, D21, D22 = D[:p1, :m1], D[:p1, m1:], D[p1:, :m1], D[p1:, m1:]

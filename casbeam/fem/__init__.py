@@ -40,7 +40,7 @@ The subpackage: ``_elements`` (element matrices, frames, scatter), ``_model``
 (:class:`FEModel`, builders, derivatives), ``_accuracy`` (mesh error estimate, auto mesh).
 """
 
-from . import _elements, _model
+from . import _elements
 from ._model import (
     DOF_COMPONENTS,
     MAX_ELEMENT_TURN,
@@ -52,7 +52,9 @@ from ._model import (
     fe_matrix_derivatives,
 )
 
-__all__ = list(_model.__all__)
+__all__ = ["DOF_COMPONENTS", "MAX_ELEMENT_TURN", "MAX_ELEMENTS", "FEModel",
+           "StaticNotConvergedError", "build_fe_model", "build_fe_model_from_geometry",
+           "fe_matrix_derivatives"]
 
 # private names older code and tests reach for (kept importable from casbeam.fem)
 _gauss = _elements.gauss

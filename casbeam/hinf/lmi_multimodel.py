@@ -13,12 +13,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
 from .. import _threads
 from .._display import SummaryMixin
 from .._validate import real_scalar
 from ..errors import SynthesisError
+from ._common import HinfResult
 from ..lti import LTISystem, as_lti, balance, is_stable, static_gain
 from ._common import NORM_RTOL, Plant, as_partitioned, result, verify
 from .lmi import (
