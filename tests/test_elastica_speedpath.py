@@ -216,3 +216,29 @@ def test_resolve_at_unchanged_parameters_is_verified_not_assumed():
     fixed = _solve(3.0, initial=bad)
     assert fixed.stats["iterations"] >= 2
     np.testing.assert_allclose(fixed.tip, sol.tip, rtol=0, atol=1e-11)
+
+
+@pytest.mark.parametrize("case", ["no cable", "stepped profile"])
+def test_warm_path_hessian_parts_off_the_paper_rod(case):
+    # the Hessian parts of the warm Newton call on problems other than the paper's guyed
+    # linear taper: no cable (the rank-one term vanishes; a tip force and self weight
+    # remain) and a stepped profile (tabulated, non-linear taper: the weight beyond s comes
+    # from the profile's own area integral).  Reference: the NumPy formula at the same
+    # state; rounding level, 1e-13 of |H|
+    from casbeam import Cable, TaperedBeam
+    if case == "no cable":
+        beam, kw = BEAM, dict(tip_force=(0.0, -1.0), tip_mass=0.01)
+        kw2 = dict(tip_force=(0.0, -1.002), tip_mass=0.01)
+    else:
+        beam = TaperedBeam.from_profile(1.2, ([0.0, 0.6, 0.6, 1.2], [0.01, 0.01, 0.006, 0.006]),
+                                        70e9, 2700.0)
+        kw = dict(cable=Cable(anchor=(0.9, -0.6), tension=2.0), tip_mass=0.02)
+        kw2 = dict(cable=Cable(anchor=(0.9, -0.6), tension=2.02), tip_mass=0.02)
+    base = solve_elastica(beam, **kw)
+    warm = solve_elastica(beam, initial=base, **kw2)
+    impl = warm._impl
+    assert impl._hess_parts is not None          # the fast path ran
+    H = impl.reduced_hessian()
+    H_ref = impl.prob.energy_hessian(impl.w, impl.p)
+    assert np.max(np.abs(H - H_ref)) <= 1e-13 * np.max(np.abs(H_ref))
+    assert warm.stable == base.stable
