@@ -17,6 +17,8 @@ noted):
 * ``resolve``: the same solve at unchanged parameters (e.g. loading a saved solution).
 * ``sweep``: the 100-point tension sweep 0..5 N with the branch check (config 1).
 * ``study_point``: a warm solve, the FE model, 10 modes and their 10 tension sensitivities.
+* ``study``: a 100-point tension study 0..5 N with 10 modes and their sensitivities
+  (``tension_sweep``, serial).
 
 Usage: python benchmarks/bench_instructions.py [--old REV] [--quick]
 ``REV`` is a git revision (checked out as a detached worktree in /tmp) or a directory;
@@ -57,6 +59,8 @@ elif mode == "resolve":
     f = lambda: cb.solve_elastica(beam, cable=cable, tip_mass=paper.TIP_MASS, initial=base)
 elif mode == "sweep":
     f = lambda: cb.solve_elastica_sweep(beam, P, cable=paper.cable(1), tip_mass=paper.TIP_MASS)
+elif mode == "study":
+    f = lambda: cb.tension_sweep(beam, P, cable=cable, tip_mass=paper.TIP_MASS, n_modes=10)
 else:
     def f():
         st = cb.solve_elastica(beam, cable=c2, tip_mass=paper.TIP_MASS, initial=base)
@@ -69,7 +73,7 @@ for _ in range(n):
 '''
 
 #: repetitions per workload (the sweep is 100 solves per repetition)
-REPS = {"warm": 60, "resolve": 60, "sweep": 3, "study_point": 30}
+REPS = {"warm": 60, "resolve": 60, "sweep": 3, "study_point": 30, "study": 1}
 
 
 def _tree(rev: str) -> Path:

@@ -19,7 +19,7 @@ from . import _threads
 from . import _validate as _v
 from ._display import SummaryMixin
 from .beam import Cable, TaperedBeam
-from .elastica import solve_elastica
+from .elastica._solve import solve_elastica_chained
 from .fem import build_fe_model
 from .fem._model import _check_n_elements
 from .modal import modal_analysis, track_modes
@@ -283,13 +283,13 @@ def _run_chunk(task):
 
 def _run_points(inputs, fe_options, static_options, n_elements, n_modes, names, points,
                 sens_params, s_shape):
-    prev = None
+    history = []        # (values, solution) of the last points: warm start and predictor
     out = []
     for vals in points:
         inp, fo = inputs, fe_options
         for nm, v in zip(names, vals):
             inp, fo = _set_parameter(inp, fo, nm, v)
-        st = solve_elastica(**inp, initial=prev, **static_options)
+        st = solve_elastica_chained(inp, history, vals, static_options)
         model = build_fe_model(st, n_elements=n_elements, **fo)
         modal = modal_analysis(model, n_modes=n_modes)
         sens = frequency_sensitivities(st, sens_params, modal=modal, **fo) if sens_params else {}
@@ -301,7 +301,6 @@ def _run_points(inputs, fe_options, static_options, n_elements, n_modes, names, 
             "modal": dataclasses.replace(modal, model=light),
             "dfdp": {p: np.asarray(d.dfdp) for p, d in sens.items()},
             "degenerate": sorted({i for d in sens.values() for g in d.degenerate_groups for i in g})})
-        prev = st
     return out
 
 

@@ -24,6 +24,7 @@ class CollocationImpl:
         self._adjoint_fresh = adjoint is None
         self._phi = None
         self._hess = self._stable = self._hess_parts = None
+        self.iterations = None      # Newton iterations of the warm step that found it, if one
         self._tipf = self._tipj = None
         self._dw = {}
 

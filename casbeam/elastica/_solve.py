@@ -194,6 +194,14 @@ def solve_elastica(beam: TaperedBeam, *, cable: Cable | None = None, tip_mass: f
     >>> bool(sol.error_estimate.tip < 1e-8 * paper.TABLE1_BEAM.length), sol.stable
     (True, True)
     """
+    return _solve_elastica(beam, cable, tip_mass, tip_force, tip_moment, gravity, method, initial,
+                           None, options)
+
+
+def _solve_elastica(beam, cable, tip_mass, tip_force, tip_moment, gravity, method, initial,
+                    predictor, options):
+    # solve_elastica's body; ``predictor`` (internal: parameter studies) is a Newton start
+    # ``(prob, w)`` extrapolated from earlier points, as in solve_elastica_sweep
     tip_mass, tip_force, tip_moment, gravity = _check_inputs(beam, cable, tip_mass, tip_force,
                                                              tip_moment, gravity)
     if method not in ("collocation", "shooting", "solve_bvp"):
@@ -202,10 +210,46 @@ def solve_elastica(beam: TaperedBeam, *, cable: Cable | None = None, tip_mass: f
         raise TypeError(f"initial must be an ElasticaSolution, got {type(initial).__name__}")
     args = (beam, cable, tip_mass, tip_force, tip_moment, gravity)
     if method == "collocation":
-        return _solve_collocation(*args, initial=initial, **options)
+        return _solve_collocation(*args, initial=initial, predictor=predictor, **options)
     from .baselines import solve_scipy_bvp, solve_shooting
     fn = solve_shooting if method == "shooting" else solve_scipy_bvp
     return fn(*args, initial=initial, **options)
+
+
+def solve_elastica_chained(inputs: dict, history: list, values: tuple,
+                           options: dict) -> ElasticaSolution:
+    """Next point of a parameter path (internal: studies).
+
+    :func:`solve_elastica` with ``**inputs`` and ``**options``, warm-started from the last
+    solution in ``history`` (a list of ``(values, solution)``, appended to here).  When the
+    point differs from the last one in one parameter only, Newton starts from the sweep's
+    extrapolation of the previous points on that line (same as
+    :func:`solve_elastica_sweep`: two iterations instead of four on the paper's 0.05 N
+    steps); the equilibrium is the same, to the solver's tolerance.
+    """
+    initial = history[-1][1] if history else None
+    predictor = None
+    if history and inputs.get("method", "collocation") == "collocation":
+        last = history[-1][0]
+        diff = [k for k, (a, b) in enumerate(zip(values, last)) if a != b]
+        if len(diff) == 1:
+            i = diff[0]
+            line = []
+            for v, sol in reversed(history):
+                if not isinstance(sol._impl, CollocationImpl) or \
+                        any(a != b for k, (a, b) in enumerate(zip(v, values)) if k != i):
+                    break
+                line.append((float(v[i]), sol._impl))
+            line.reverse()
+            predictor = _extrapolate(line, float(values[i]))
+    kw = dict(inputs)
+    args = [kw.pop(k, d) for k, d in
+            (("beam", None), ("cable", None), ("tip_mass", 0.0), ("tip_force", (0.0, 0.0)),
+             ("tip_moment", 0.0), ("gravity", 9.81), ("method", "collocation"))]
+    sol = _solve_elastica(*args, initial, predictor, {**kw, **options})
+    history.append((tuple(values), sol))
+    del history[:-_PREDICT_POINTS]
+    return sol
 
 
 def _prob(beam, cable, o, n_intervals):
@@ -229,6 +273,7 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
                                                     predictor)
     impl = CollocationImpl(prob, w, p)
     impl._hess_parts = parts
+    impl.iterations = iters if initial is not None else None    # a warm step's Newton count
     if donor is not None:        # reuse the initial solution's adjoint (and its point values)
         impl._adjoint, impl._phi = donor.adjoint(), donor.adjoint_points()
         impl._adjoint_fresh = False
@@ -352,9 +397,13 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
             w, ok, iters = w0, res <= o["tol"], 0
             if not ok:
                 w, ok, iters, res = prob.newton(w0, p)
-        elif native:
-            # a warm step: two Newton steps from the initial solution (the 0.05 N steps of
-            # a study converge in two), one from the sweep's extrapolated start
+        elif native and (src.iterations is None or
+                         src.iterations <= (2 if start is not w0 else 3)):
+            # a warm step: up to two Newton iterations from the initial solution, one from the
+            # sweep's extrapolated start, in one call; taken when the step that produced the
+            # initial solution converged that fast (a chain of equal steps repeats its
+            # iteration count: at 1 N a 0.02 N step of the paper's rod needs three, where
+            # the root finder alone is cheaper than two steps and a fallback)
             w, ok, iters, res, parts = prob.newton_steps(start, p, 1 if start is not w0 else 2)
             parts_w = w
         else:
