@@ -242,3 +242,28 @@ def test_warm_path_hessian_parts_off_the_paper_rod(case):
     H_ref = impl.prob.energy_hessian(impl.w, impl.p)
     assert np.max(np.abs(H - H_ref)) <= 1e-13 * np.max(np.abs(H_ref))
     assert warm.stable == base.stable
+
+
+def test_study_chain_predictor_same_equilibria_fewer_iterations():
+    # studies chain their static solves (solve_elastica_chained): along a line of the
+    # path Newton starts from the sweep's extrapolation.  Reference: plain warm-started
+    # public solves.  Same equilibria to the Newton tolerance (5e-12 m, as for the sweep);
+    # never more Newton iterations than the plain chain, fewer once three points are on
+    # the line (measured: 3 instead of 4 on 0.1 N steps, 2 instead of 3 on 1 g steps), and
+    # a turn of the path (another parameter changes) restarts the line, still correct
+    from casbeam.elastica._solve import solve_elastica_chained
+    inputs = dict(beam=BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+    path = [(t, 0.015) for t in np.linspace(1.0, 2.0, 11)] + \
+        [(2.0, m) for m in (0.016, 0.017, 0.018, 0.019, 0.020, 0.021)]
+    history, prev = [], None
+    for k, (t, m) in enumerate(path):
+        inp = dict(inputs, cable=paper.cable(2, tension=float(t)), tip_mass=m)
+        sol = solve_elastica_chained(inp, history, (t, m), {})
+        ref = solve_elastica(**inp, initial=prev)
+        np.testing.assert_allclose(sol.tip, ref.tip, rtol=0, atol=5e-12)
+        its, its_ref = sol.stats["iterations"], ref.stats["iterations"]
+        assert its <= its_ref, (k, its, its_ref)
+        if k in range(3, 11) or k >= 14:
+            assert its < its_ref, (k, its, its_ref)
+        prev = ref
+    assert len(history) == 5 and history[-1][0] == path[-1]
