@@ -83,3 +83,15 @@ def plot(name, series, *, xlabel, ylabel, logx=False, logy=True, title=None, kin
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def checkout(rev: str) -> Path:
+    """Checkout directory of ``rev`` (a path as is, else a detached git worktree in /tmp)."""
+    import subprocess
+
+    tree = Path(rev) if Path(rev).is_dir() else Path(f"/tmp/casbeam_bench_{rev}")
+    if not tree.exists():
+        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], check=True,
+                       cwd=Path(__file__).resolve().parent.parent, capture_output=True)
+    return tree
+

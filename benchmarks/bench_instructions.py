@@ -41,7 +41,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _common import plot, table, write_json  # noqa: E402
+from _common import checkout, plot, table, write_json  # noqa: E402
 
 DRIVER = r'''
 import sys
@@ -76,14 +76,6 @@ for _ in range(n):
 REPS = {"warm": 60, "resolve": 60, "sweep": 3, "study_point": 30, "study": 1}
 
 
-def _tree(rev: str) -> Path:
-    tree = Path(rev) if Path(rev).is_dir() else Path(f"/tmp/casbeam_bench_{rev}")
-    if not tree.exists():
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], check=True,
-                       cwd=HERE.parent, capture_output=True)
-    return tree
-
-
 def _count(tree: Path, driver: Path, mode: str, n: int) -> int:
     # a fixed hash seed: string hashing and dict layout otherwise move the count by a few %
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
@@ -105,7 +97,7 @@ def per_call(tree: Path, driver: Path, mode: str, n: int) -> float:
 def main(old: str, quick: bool) -> dict:
     if shutil.which("valgrind") is None:
         raise SystemExit("valgrind is not installed (Debian: apt-get install valgrind)")
-    trees = {"old": _tree(old), "new": HERE.parent}
+    trees = {"old": checkout(old), "new": HERE.parent}
     with tempfile.TemporaryDirectory() as tmp:
         driver = Path(tmp) / "driver.py"
         driver.write_text(DRIVER)

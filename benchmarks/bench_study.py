@@ -346,15 +346,6 @@ STAGES = [("warm static solve", "warm_static"),
           ("whole study point", "whole_point")]
 
 
-def _tree(rev: str) -> Path:
-    """Checkout directory of ``rev`` (a path as is, else a detached git worktree in /tmp)."""
-    tree = Path(rev) if Path(rev).is_dir() else Path(f"/tmp/casbeam_bench_{rev}")
-    if not tree.exists():
-        subprocess.run(["git", "worktree", "add", "--detach", str(tree), rev], check=True,
-                       cwd=HERE.parent, capture_output=True)
-    return tree
-
-
 def _measure_in(tree: Path, quick: bool) -> dict:
     """Stage times of the casbeam in ``tree``, measured in a fresh subprocess."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
@@ -376,11 +367,11 @@ def _best(runs):
 
 
 def main(quick: bool, old: str | None, runs: int = 2):
-    from _common import plot, table, write_json
+    from _common import checkout, plot, table, write_json
 
     if old:
         # old and new alternate, each in its own process (--runs times): same load for both
-        told, tnew = _tree(old), HERE.parent
+        told, tnew = checkout(old), HERE.parent
         runs_old, runs_new = [], []
         for _ in range(runs):
             runs_old.append(_measure_in(told, quick))

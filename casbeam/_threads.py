@@ -139,18 +139,33 @@ def blas_threads(n: int | None | object = _UNSET):
     >>> x.tolist()
     [1.0, 1.0, 1.0]
     """
+    saved = _enter(get_threads() if n is _UNSET else _parse(n, "n"))
+    try:
+        yield
+    finally:
+        _exit(saved)
+
+
+def _enter(n):
+    """Count one more casbeam call; the outermost sets ``n`` threads.  Returns what
+    :func:`_exit` restores."""
     global _depth
-    n = get_threads() if n is _UNSET else _parse(n, "n")
     with _lock:
         outer = _depth == 0
         _depth += 1
     try:
-        saved = _set(n) if outer and n is not None else []
-        try:
-            yield
-        finally:
-            for lib, threads in saved:
-                lib.set_num_threads(threads)
+        return _set(n) if outer and n is not None else ()
+    except BaseException:
+        with _lock:
+            _depth -= 1
+        raise
+
+
+def _exit(saved):
+    global _depth
+    try:
+        for lib, threads in saved:
+            lib.set_num_threads(threads)
     finally:
         with _lock:
             _depth -= 1
@@ -161,24 +176,14 @@ def limited(func):
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        global _depth
         if _depth:  # already inside a casbeam call: the limit is set
             return func(*args, **kwargs)
-        # blas_threads() written out: a generator context manager costs about 2 us per call
-        # on entry points that take 0.3 ms (warm static solves)
-        n = get_threads()
-        with _lock:
-            outer = _depth == 0
-            _depth += 1
+        # _enter/_exit directly: blas_threads()'s generator context manager costs about
+        # 2 us per call on entry points that take 0.3 ms (warm static solves)
+        saved = _enter(get_threads())
         try:
-            saved = _set(n) if outer and n is not None else ()
-            try:
-                return func(*args, **kwargs)
-            finally:
-                for lib, threads in saved:
-                    lib.set_num_threads(threads)
+            return func(*args, **kwargs)
         finally:
-            with _lock:
-                _depth -= 1
+            _exit(saved)
 
     return wrapper
