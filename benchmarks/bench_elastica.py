@@ -235,12 +235,13 @@ def run_speedpath(quick=False):
     prob, p = sol._impl.prob, sol._impl.p
     n = 20 if quick else 300
     warm = process_time(lambda: solve_elastica(beam, initial=prev, **kw2), n=n)
-    rf_buffer = process_time(lambda: prob._rf_num(prev._impl.w, p), n=n)
-    rf_dm = process_time(lambda: prob.rf(ca.DM(prev._impl.w), ca.DM(p)), n=n)
+    z0 = prev._impl.w[prob.z_idx]       # the root finder's (condensed) unknowns
+    rf_buffer = process_time(lambda: prob._rf_num(z0, p), n=n)
+    rf_dm = process_time(lambda: prob.rf(ca.DM(z0), ca.DM(p)), n=n)
     P = np.linspace(0, 5, 100)
     sw = solve_elastica_sweep(beam, P, cable=paper.cable(1), tip_mass=paper.TIP_MASS)
     path = [(s._impl.prob, s._impl.p) for s in sw.solutions]
-    starts = [sw.solutions[0]._impl.w] + [s._impl.w for s in sw.solutions[:-1]]
+    starts = [s._impl.w[s._impl.prob.z_idx] for s in [sw.solutions[0], *sw.solutions[:-1]]]
 
     def bare_sweep():
         for (pr, pp), w0 in zip(path[1:], starts[1:]):

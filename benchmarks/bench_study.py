@@ -152,6 +152,13 @@ def _forget(st):
             c.clear()
 
 
+def _newton_start(prob, w):
+    # the root finder's unknowns: the condensed vector since the condensed Newton (its
+    # entries of w), the full vector before
+    idx = getattr(prob, "z_idx", None)
+    return w if idx is None else w[idx]
+
+
 def _static_derivative(st, s):
     if hasattr(type(st), "derivative_at"):
         return st.derivative_at("tension", s)
@@ -260,9 +267,10 @@ def measure(quick: bool) -> dict:
     prob = getattr(impl, "prob", None)
     p2 = getattr(st._impl, "p", None)
     if prob is not None and hasattr(prob, "_rf_num"):
-        out["floor_warm_static"] = _median(lambda: prob._rf_num(impl.w, p2))
+        w_start = _newton_start(prob, impl.w)
+        out["floor_warm_static"] = _median(lambda: prob._rf_num(w_start, p2))
         path = [(s_._impl.prob, s_._impl.p) for s_ in sweep_sol.solutions]
-        starts = [s_._impl.w for s_ in sweep_sol.solutions[:-1]]
+        starts = [_newton_start(s_._impl.prob, s_._impl.w) for s_ in sweep_sol.solutions[:-1]]
 
         def bare_sweep():
             for (pr, pp), w0 in zip(path[1:], starts):

@@ -29,7 +29,8 @@ def test_buffer_calls_equal_dm_calls():
     # same code, so the iterates agree bit for bit
     w0 = w + 1e-3 * np.cos(np.arange(w.size))
     w_fast, ok, its, res = prob.newton(w0, p)
-    w_dm = np.array(prob.rf(ca.DM(w0), ca.DM(p))[0].nonzeros())
+    z_dm = prob.rf(ca.DM(w0[prob.z_idx]), ca.DM(p))[0]
+    w_dm = np.array(prob.expand(z_dm, ca.DM(p))[0].nonzeros())
     assert ok and its >= 1
     np.testing.assert_array_equal(w_fast, w_dm)
     assert res == float(prob.res_norm(ca.DM(w_fast), ca.DM(p)))

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from . import _condensed
 from ._results import _IDX, _LAM, _LEN, _NP
 
 #: quadrature points per interval of the error estimate (exact beyond the defect's degree)
@@ -24,11 +25,13 @@ _EXTRA_QUAD = 3
 def collocation_points(degree: int, scheme: str) -> np.ndarray:
     if scheme == "legendre":
         return np.sort(0.5 * (np.polynomial.legendre.leggauss(degree)[0] + 1.0))
-    # Radau IIA: roots of P_d - P_{d-1} on [-1, 1] mapped to [0, 1]; includes the right end
+    # Radau IIA: roots of P_d - P_{d-1} on [-1, 1] (one of them +1) mapped to [0, 1], so the
+    # last point is the interval end (mapping by (1 - r) / 2 put one on the start instead,
+    # a duplicate node of the interval's start value: singular matrices)
     c = np.zeros(degree + 1)
     c[degree], c[degree - 1] = 1.0, -1.0
     r = np.polynomial.legendre.legroots(c)
-    return np.sort(0.5 * (1.0 - r))
+    return np.sort(0.5 * (1.0 + r))
 
 
 def _barycentric_weights(nodes):
@@ -214,9 +217,19 @@ class Collocation:
         Jw, Jp = ca.jacobian(g, w), ca.jacobian(g, p)
         self.jac = ca.Function("elastica_jac", [w, p], [Jw, Jp])
         jac_w = ca.Function("elastica_jac_w", [w, p], [Jw])
+        # Newton runs on the condensed system (x, y, m eliminated inside the intervals:
+        # 76 instead of 196 unknowns on the paper's mesh, half the QR work); its solution
+        # is expanded to w and verified by the full residual
+        self.z_idx = _condensed.z_index(N, d)
+        self.nz = len(self.z_idx)
+        z = ca.SX.sym("z", self.nz)
+        gz, wz = self._condensed(z, p)
+        self.gz = ca.Function("gz", [z, p], [gz])
+        self.expand = ca.Function("expand", [z, p], [wz, ca.norm_inf(self.g(wz, p))])
+        self._expand_num = _Numeric(self.expand)
+        self._jac_gz = ca.Function("elastica_jac_gz", [z, p], [ca.jacobian(gz, z), gz])
         # the root finder's auxiliary output is the residual norm at the solution it returns
-        # (the same evaluation as res_norm, without a second call: about 15 us per solve)
-        g_aux = ca.Function("g_aux", [w, p], [g, ca.norm_inf(g)])
+        gz_aux = ca.Function("gz_aux", [z, p], [gz, ca.norm_inf(gz)])
         opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
         if solver == "kinsol":
             opts["linear_solver_type"] = "dense"
@@ -224,9 +237,9 @@ class Collocation:
             opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
             if solver == "newton":
                 opts["line_search"] = False
-        self.rf = ca.rootfinder("rf", solver, g_aux, opts)
+        self.rf = ca.rootfinder("rf", solver, gz_aux, opts)
         # predictor-corrector steps: a corrector needing many iterations means "step too long"
-        self.rf_short = ca.rootfinder("rf_short", solver, g_aux, {**opts, "max_iter": 8})
+        self.rf_short = ca.rootfinder("rf_short", solver, gz_aux, {**opts, "max_iter": 8})
         self._rf_num, self._rf_short_num = _Numeric(self.rf), _Numeric(self.rf_short)
         self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
@@ -247,7 +260,6 @@ class Collocation:
         self._interp = {}
         self.max_iter = max_iter
         # plain Newton steps in one call (built on first use): the warm-start fast path
-        self._jac_g = ca.Function("elastica_jac_g", [w, p], [Jw, g])
         self._hess_parts_fn = ca.Function("hess_parts", [w, p], [self._hessian_parts_sym(w, p)])
         self._fixed = {}
         self._fixed_lock = threading.Lock()
@@ -260,7 +272,10 @@ class Collocation:
         self.xq, self.wq = 0.5 * (xq + 1), 0.5 * wq
         Lq = lagrange_matrix(self.tau, self.xq)                     # (m, d+1)
         Dq = _lagrange_derivative_at(self.tau, self.xq)             # (m, d+1)
-        self.Pq = lagrange_matrix(np.concatenate([self.tau, [1.0]]), self.xq)   # (m, d+2)
+        # phi in the interval interpolates the start, the collocation points and the end
+        # (d + 2 nodes); with Radau the last collocation point is the end, which it serves
+        self._phi_nodes = self.tau if self.scheme == "radau" else np.concatenate([self.tau, [1.0]])
+        self.Pq = lagrange_matrix(self._phi_nodes, self.xq)           # (m, d+2) or (m, d+1)
         self.Qint = _integration_matrix(self.xq)                     # (m, m)
         rows = N * m
         self.Eq = np.zeros((rows, self.n_points))
@@ -283,7 +298,7 @@ class Collocation:
         G = np.zeros((N, m, 4, self.n))
         for kk in range(N):
             for c in range(4):
-                for i in range(d + 2):
+                for i in range(len(self._phi_nodes)):
                     if i == 0:
                         if kk == 0:
                             if c == 3:
@@ -349,12 +364,26 @@ class Collocation:
             fy = fy + p[_IDX["tension"]] * dy / dist
         return lam * fx, lam * fy
 
+    def _interval_data(self, p):
+        """(E I / E I_root, weight beyond / F0) at the collocation points, d x N each, and the
+        scales (M0, F0) (CasADi expressions of the parameters)."""
+        d, N = self.degree, self.N
+        _, _, M0, F0 = self._scales(p)
+        u_c = self.u_coll
+        if self.linear:
+            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
+            ratio_all = ((d0 + (d1 - d0) * ca.DM(u_c)) / d0) ** 4
+        else:
+            ratio_all = ca.DM(1.0 / self._ratio4[self._coll_points()])
+        wspan_all = self._weight_span_sym(p, u_c) / F0
+        return ca.reshape(ratio_all, d, N), ca.reshape(wspan_all, d, N), M0, F0
+
     def _residual(self, w, p):
         """Nondimensional collocation residual; the per-interval part is one mapped function."""
         d, N = self.degree, self.N
         Xall = ca.reshape(w, 4, -1)
         fx, fyL = self._tip_force(Xall[0:2, -1], p)
-        _, _, M0, F0 = self._scales(p)
+        ratio_all, wspan_all, M0, F0 = self._interval_data(p)
         # per-interval residual, built once and mapped over the N intervals (build time
         # independent of N)
         Xk = ca.SX.sym("Xk", 4, d + 1)
@@ -377,17 +406,16 @@ class Collocation:
         idx = np.arange(N)[:, None] * (d + 1) + np.arange(d + 1)[None, :]
         Xk_all = ca.horzcat(*[Xall[:, int(i)] for i in idx.ravel()])         # 4 x N(d+1)
         Xn_all = ca.horzcat(*[Xall[:, int((k + 1) * (d + 1))] for k in range(N)])
-        u_c = np.concatenate([self.bounds[k] + self.h[k] * self.tau[1:] for k in range(N)])
-        if self.linear:
-            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
-            ratio_all = ((d0 + (d1 - d0) * ca.DM(u_c)) / d0) ** 4
-        else:
-            ratio_all = ca.DM(1.0 / self._ratio4[self._coll_points()])
-        wspan_all = self._weight_span_sym(p, u_c) / F0
-        out = mapped(Xk_all, Xn_all, ca.DM(self.h).T, ca.reshape(ratio_all, d, N),
-                     ca.reshape(wspan_all, d, N), fx / F0, fyL / F0)
+        out = mapped(Xk_all, Xn_all, ca.DM(self.h).T, ratio_all, wspan_all, fx / F0, fyL / F0)
         return ca.vertcat(Xall[0:3, 0], ca.vec(out),
                           Xall[3, -1] - p[_LAM] * p[_IDX["tip_moment"]] / M0)
+
+    def _condensed(self, z, p):
+        """Condensed residual and the expanded full vector (see :mod:`._condensed`)."""
+        fx, fyL = self._tip_force(z[-2:], p)
+        ratio_all, wspan_all, M0, F0 = self._interval_data(p)
+        return _condensed.build(self, ratio_all, wspan_all, fx / F0, fyL / F0, p, z,
+                                p[_LAM] * p[_IDX["tip_moment"]] / M0)
 
     def _coll_points(self):
         d = self.degree
@@ -622,12 +650,14 @@ class Collocation:
         return to_csc(Jw), to_csc(Jp)
 
     def newton(self, w0, p, short=False):
-        """One root-finder call; returns (w, converged, iterations, residual)."""
+        """One root-finder call on the condensed system from ``w0`` (full vector); returns
+        (w, converged, iterations, residual) with the full residual of the expanded w."""
         rf = self._rf_short_num if short else self._rf_num
-        w, r = rf(w0, p)
+        z, _ = rf(w0[self.z_idx], p)
         its = int(rf.stats().get("iter_count", -1))
-        # the residual is checked here (the root finder's auxiliary output: the residual norm
-        # at the returned w): a failed Newton can report a stale success flag
+        # the residual is checked here, on the full system at the expanded solution: a
+        # failed Newton can report a stale success flag
+        w, r = self._expand_num(z, p)
         res = float(r[0])
         if not math.isfinite(res):
             res = math.inf
@@ -641,19 +671,20 @@ class Collocation:
                 fn = self._fixed.get(k)
                 if fn is None:
                     wm, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
-                    lin = ca.Linsol(f"newton{k}_qr", "qr", self._jac_g.sparsity_out(0))
-                    w, its, abstol = wm, 1, self.tol * 1e-2
+                    lin = ca.Linsol(f"newton{k}_qr", "qr", self._jac_gz.sparsity_out(0))
+                    z, its, abstol = wm[self.z_idx], 1, self.tol * 1e-2
                     for _ in range(k):
-                        # the root finder's iteration: J and g at w, the QR step taken only
+                        # the root finder's iteration: J and g at z, the QR step taken only
                         # while the residual is above its tolerance (a select: a
                         # short-circuit branch would redo the QR's symbolic analysis per
                         # call, 1.7x the cost)
-                        J, g = self._jac_g(w, pm)
+                        J, g = self._jac_gz(z, pm)
                         more = ca.norm_inf(g) > abstol
-                        w = ca.if_else(more, w - lin.solve(J, g), w)
+                        z = ca.if_else(more, z - lin.solve(J, g), z)
                         its = its + more
+                    w, res = self.expand(z, pm)
                     fn = _Numeric(ca.Function(f"newton{k}", [wm, pm],
-                                              [w, self.res_norm(w, pm), its,
+                                              [w, res, ca.norm_inf(self.gz(z, pm)), its,
                                                self._hess_parts_fn(w, pm)]))
                     self._fixed[k] = fn
         return fn
@@ -675,10 +706,10 @@ class Collocation:
         """
         if self.solver != "newton" or self.max_iter < k + 1:
             return self.newton(w0, p) + (None,)
-        w, r, its, parts = self._fixed_steps(k)(w0, p)
+        w, r, rz, its, parts = self._fixed_steps(k)(w0, p)
         res, its = float(r[0]), int(its[0])
         finite = bool(np.isfinite(w).all())
-        if finite and res <= self.tol * 1e-2:
+        if finite and rz[0] <= self.tol * 1e-2 and res <= self.tol:
             return w, True, its, res, parts
         w2, ok, its2, res = self.newton(w if finite and math.isfinite(res) else w0, p)
         return w2, ok, k + max(its2, 0), res, None
