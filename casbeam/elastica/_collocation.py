@@ -110,6 +110,13 @@ def _interior(s_grid, bounds_s):
     return s
 
 
+_F64 = np.dtype(float)
+# FunctionBuffer's argument and result setters without their Python wrapper methods (about
+# 0.5 us each, seven per warm solve); the wrappers where the module does not have them
+_set_arg = getattr(ca._casadi, "FunctionBuffer_set_arg", None) or ca.FunctionBuffer.set_arg
+_set_res = getattr(ca._casadi, "FunctionBuffer_set_res", None) or ca.FunctionBuffer.set_res
+
+
 class _Numeric:
     """Numeric evaluation of a CasADi Function through its buffer: NumPy in, NumPy out.
 
@@ -127,6 +134,9 @@ class _Numeric:
         self.shape_out = [fn.size_out(i) for i in range(fn.n_out())]
         self.dense = all(fn.sparsity_in(i).is_dense() for i in range(fn.n_in())) and \
             all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out()))
+        ends = np.cumsum([0] + self.nnz_out)
+        self._out_slices = list(zip(ends[:-1].tolist(), ends[1:].tolist()))
+        self._nnz_total = int(ends[-1])
         self._local = threading.local()
 
     def _buffer(self):
@@ -141,17 +151,23 @@ class _Numeric:
             return [np.asarray(ca.DM(o).full(), float).ravel(order="F")
                     for o in self.fn.call(list(args))]
         buf, ev = self._buffer()
-        ins = [np.ascontiguousarray(a, dtype=float) for a in args]
-        for i, a in enumerate(ins):
-            if a.size != self.nnz_in[i]:
+        nnz_in = self.nnz_in
+        for i, a in enumerate(args):
+            if type(a) is not np.ndarray or a.dtype != _F64 or not a.flags.c_contiguous:
+                a = np.ascontiguousarray(a, dtype=float)
+            if a.size != nnz_in[i]:
                 raise ValueError(f"argument {i} of {self.fn.name()} has {a.size} entries, "
-                                 f"expected {self.nnz_in[i]}")
-            buf.set_arg(i, memoryview(a))
+                                 f"expected {nnz_in[i]}")
+            # the caller's arrays are read, never written (CasADi inputs are const)
+            _set_arg(buf, i, memoryview(a))
         # NaN-filled: an output the evaluation did not write fails the callers' finiteness
-        # and residual checks instead of passing stale memory on
-        outs = [np.full(n, np.nan) for n in self.nnz_out]
+        # and residual checks instead of passing stale memory on.  One block, split into
+        # disjoint views (one allocation instead of one per output)
+        block = np.empty(self._nnz_total)
+        block.fill(np.nan)
+        outs = [block[a:b] for a, b in self._out_slices]
         for i, o in enumerate(outs):
-            buf.set_res(i, memoryview(o))
+            _set_res(buf, i, memoryview(o))
         ev()
         if buf.ret():             # an evaluation error: raise as the DM call does
             raise RuntimeError(f"CasADi evaluation of {self.fn.name()!r} failed "

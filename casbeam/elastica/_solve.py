@@ -390,7 +390,8 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
         start = w0
         if native and predictor is not None and predictor[0] is prob:
             start = predictor[1]
-        if native and np.array_equal(p, p0):
+        # (bytes compare: 0.1 us against 1.4 for array_equal; -0.0 vs 0.0 only costs a Newton)
+        if native and p.tobytes() == p0.tobytes():
             # the same parameters on the same mesh: the initial solution itself, verified
             # by its residual (a re-solve, e.g. when loading a saved solution)
             res = prob.residual_norm(w0, p)
