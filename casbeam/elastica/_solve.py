@@ -243,13 +243,26 @@ def solve_elastica_chained(inputs: dict, history: list, values: tuple,
             line.reverse()
             predictor = _extrapolate(line, float(values[i]))
     kw = dict(inputs)
-    args = [kw.pop(k, d) for k, d in
-            (("beam", None), ("cable", None), ("tip_mass", 0.0), ("tip_force", (0.0, 0.0)),
-             ("tip_moment", 0.0), ("gravity", 9.81), ("method", "collocation"))]
+    args = [kw.pop("beam", None)] + [kw.pop(k, d) for k, d in _positional_defaults()]
     sol = _solve_elastica(*args, initial, predictor, {**kw, **options})
     history.append((tuple(values), sol))
     del history[:-_PREDICT_POINTS]
     return sol
+
+
+def _positional_defaults():
+    """(name, default) of solve_elastica's keywords that _solve_elastica takes by position
+    (cable .. method), read from solve_elastica's own signature."""
+    global _POSITIONAL
+    if _POSITIONAL is None:
+        import inspect
+        params = inspect.signature(solve_elastica).parameters
+        names = ("cable", "tip_mass", "tip_force", "tip_moment", "gravity", "method")
+        _POSITIONAL = tuple((n, params[n].default) for n in names)
+    return _POSITIONAL
+
+
+_POSITIONAL = None
 
 
 def _prob(beam, cable, o, n_intervals):
