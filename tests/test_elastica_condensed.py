@@ -98,3 +98,23 @@ def test_radau_scheme_agrees_with_legendre(degree):
     gap = np.max(np.abs(rad.tip - leg.tip))
     assert gap <= 2.0 * (rad.error_estimate.tip + leg.error_estimate.tip)
     assert rad.stats["scheme"] == "radau"
+
+
+@pytest.mark.filterwarnings("ignore::casbeam.AccuracyWarning")
+@pytest.mark.parametrize("case", ["paper, config 2", "degree 8, no cable", "stepped profile"])
+def test_condensed_tangent_is_the_full_systems(case):
+    # the solution path's tangent dw/dp_j from the condensed system (its QR, then the
+    # expansion's directional derivative) against the full system's -J^-1 dg/dp_j (SciPy
+    # LU, full CasADi Jacobians) for every parameter: at a solution w = expand(z, p)
+    # identically, so the two agree to the residual times cond(J) (about 1e4), measured
+    # <= 7.8e-14 of |dw| on these three problems; 1e-10 allowed
+    from casbeam.elastica._results import _NP
+    beam, loads, opts = CASES[case]
+    sol = solve_elastica(beam, **loads, **opts)
+    prob, w, p = sol._impl.prob, sol._impl.w, sol._impl.p
+    Jw, Jp = prob.jacobians(w, p)
+    lu = spla.splu(Jw.tocsc())
+    for j in range(_NP):
+        ref = -lu.solve(Jp[:, j].toarray().ravel())
+        dw = prob.parameter_tangent(w, p, j)
+        assert np.max(np.abs(dw - ref)) <= 1e-10 * max(np.max(np.abs(ref)), 1e-300), j

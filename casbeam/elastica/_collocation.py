@@ -259,11 +259,20 @@ class Collocation:
         self._rf_num, self._rf_short_num = _Numeric(self.rf), _Numeric(self.rf_short)
         self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
-        # tangent of the solution path w(t) for a parameter direction dp
+        # tangent of the solution path w(t) for a parameter direction dp, on the condensed
+        # system (half the QR work): dz = -Jz^-1 (dgz/dp) dp, then the expansion's
+        # directional derivative.  At a solution, w = expand(z, p) identically, so this is
+        # the full system's tangent (to the residual's level)
         dpm = ca.MX.sym("dp", _NP)
-        Jwm, Jpm = self.jac(w0, pm)
+        dz_s, dp_s = ca.SX.sym("dz", self.nz), ca.SX.sym("dp", _NP)
+        tan_parts = ca.Function("tangent_parts", [z, p, dp_s],
+                                [ca.jacobian(gz, z), ca.jtimes(gz, p, dp_s)])
+        expand_dir = ca.Function("expand_dir", [z, p, dz_s, dp_s],
+                                 [ca.jtimes(wz, ca.vertcat(z, p), ca.vertcat(dz_s, dp_s))])
+        zm0 = w0[self.z_idx]
+        Jzm, gpm = tan_parts(zm0, pm, dpm)
         self.tangent_fn = ca.Function("tangent", [w0, pm, dpm],
-                                      [-ca.solve(Jwm, ca.mtimes(Jpm, dpm), "qr")])
+                                      [expand_dir(zm0, pm, -ca.solve(Jzm, gpm, "qr"), dpm)])
         # adjoint of the tip position (x, y), for the a posteriori error estimate
         sel = np.zeros((self.n, 2))
         sel[self.n - 4, 0] = sel[self.n - 3, 1] = 1.0
