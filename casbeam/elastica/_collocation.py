@@ -169,7 +169,8 @@ class Collocation:
         self.gz = ca.Function("gz", [z, p], [gz])
         self.expand = ca.Function("expand", [z, p], [wz, ca.norm_inf(self.g(wz, p))])
         self._expand_num = _Numeric(self.expand)
-        self._jac_gz = ca.Function("elastica_jac_gz", [z, p], [ca.jacobian(gz, z), gz])
+        Jz = ca.jacobian(gz, z)
+        self._jac_gz = ca.Function("elastica_jac_gz", [z, p], [Jz, gz])
         # the root finder's auxiliary output is the residual norm at the solution it returns
         gz_aux = ca.Function("gz_aux", [z, p], [gz, ca.norm_inf(gz)])
         opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
@@ -191,8 +192,7 @@ class Collocation:
         # the full system's tangent (to the residual's level)
         dpm = ca.MX.sym("dp", _NP)
         dz_s, dp_s = ca.SX.sym("dz", self.nz), ca.SX.sym("dp", _NP)
-        tan_parts = ca.Function("tangent_parts", [z, p, dp_s],
-                                [ca.jacobian(gz, z), ca.jtimes(gz, p, dp_s)])
+        tan_parts = ca.Function("tangent_parts", [z, p, dp_s], [Jz, ca.jtimes(gz, p, dp_s)])
         expand_dir = ca.Function("expand_dir", [z, p, dz_s, dp_s],
                                  [ca.jtimes(wz, ca.vertcat(z, p), ca.vertcat(dz_s, dp_s))])
         zm0 = w0[self.z_idx]
@@ -225,8 +225,8 @@ class Collocation:
         Dq = _lagrange_derivative_at(self.tau, self.xq)             # (m, d+1)
         # phi in the interval interpolates the start, the collocation points and the end
         # (d + 2 nodes); with Radau the last collocation point is the end, which it serves
-        self._phi_nodes = self.tau if self.scheme == "radau" else np.concatenate([self.tau, [1.0]])
-        self.Pq = lagrange_matrix(self._phi_nodes, self.xq)           # (m, d+2) or (m, d+1)
+        phi_nodes = self.tau if self.scheme == "radau" else np.concatenate([self.tau, [1.0]])
+        self.Pq = lagrange_matrix(phi_nodes, self.xq)           # (m, d+2) or (m, d+1)
         self.Qint = _integration_matrix(self.xq)                     # (m, m)
         rows = N * m
         self.Eq = np.zeros((rows, self.n_points))
@@ -249,7 +249,7 @@ class Collocation:
         G = np.zeros((N, m, 4, self.n))
         for kk in range(N):
             for c in range(4):
-                for i in range(len(self._phi_nodes)):
+                for i in range(len(phi_nodes)):
                     if i == 0:
                         if kk == 0:
                             if c == 3:

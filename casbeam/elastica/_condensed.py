@@ -13,7 +13,7 @@ is psi at every grid point and (m, x, y) at the interval starts and the tip:
 paper's mesh), with the same Jacobian block structure per interval.  The system is an
 exact reformulation (the eliminated block is constant and invertible), so it has the same
 solutions, and a Newton step on it costs about half as much: the sparse QR of the
-Jacobian dominates, and its fill is 1288 + 823 nonzeros at 116 unknowns and less here,
+Jacobian dominates, and its fill (R + V) is 736 + 518 nonzeros on the paper's mesh
 against 2193 + 1191 for the full system.
 
 The unknowns are ordered interval by interval, ``(psi_0 .. psi_d, m_0, x_0, y_0)``, then
@@ -81,10 +81,8 @@ def build(prob, ratio_all, wspan_all, fx, fy, p, z, tip_moment):
     mapped = cell.map(N)
     Zs = ca.reshape(z[:N * (d + 4)], d + 4, N)
     tip = z[N * (d + 4):]
-    nxt = [Zs[0, k + 1] for k in range(N - 1)], [Zs[d + 1, k + 1] for k in range(N - 1)]
-    Zn_all = ca.vertcat(ca.horzcat(*nxt[0], tip[0]), ca.horzcat(*nxt[1], tip[1]),
-                        ca.horzcat(*[Zs[d + 2, k + 1] for k in range(N - 1)], tip[2]),
-                        ca.horzcat(*[Zs[d + 3, k + 1] for k in range(N - 1)], tip[3]))
+    # each interval's next start (psi, m, x, y): the following interval's, the tip's last
+    Zn_all = ca.horzcat(Zs[[0, d + 1, d + 2, d + 3], 1:], tip)
     out, blocks = mapped(Zs, Zn_all, ca.DM(prob.h).T, ratio_all, wspan_all, fx, fy)
     residual = ca.vertcat(Zs[0, 0], Zs[d + 2, 0], Zs[d + 3, 0], ca.vec(out),
                           tip[1] - tip_moment)

@@ -29,7 +29,6 @@ class _Numeric:
         self.fn = fn
         self.nnz_in = [fn.nnz_in(i) for i in range(fn.n_in())]
         self.nnz_out = [fn.nnz_out(i) for i in range(fn.n_out())]
-        self.shape_out = [fn.size_out(i) for i in range(fn.n_out())]
         self.dense = all(fn.sparsity_in(i).is_dense() for i in range(fn.n_in())) and \
             all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out()))
         ends = np.cumsum([0] + self.nnz_out)

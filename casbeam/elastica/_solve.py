@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 import warnings
@@ -198,6 +199,12 @@ def solve_elastica(beam: TaperedBeam, *, cable: Cable | None = None, tip_mass: f
                            None, options)
 
 
+#: (name, default) of solve_elastica's keywords that _solve_elastica takes by position,
+#: read from its own signature (studies unpack their input dicts with them)
+_POSITIONAL = tuple((n, inspect.signature(solve_elastica).parameters[n].default)
+                    for n in ("cable", "tip_mass", "tip_force", "tip_moment", "gravity", "method"))
+
+
 def _solve_elastica(beam, cable, tip_mass, tip_force, tip_moment, gravity, method, initial,
                     predictor, options):
     # solve_elastica's body; ``predictor`` (internal: parameter studies) is a Newton start
@@ -243,26 +250,13 @@ def solve_elastica_chained(inputs: dict, history: list, values: tuple,
             line.reverse()
             predictor = _extrapolate(line, float(values[i]))
     kw = dict(inputs)
-    args = [kw.pop("beam", None)] + [kw.pop(k, d) for k, d in _positional_defaults()]
+    args = [kw.pop("beam", None)] + [kw.pop(k, d) for k, d in _POSITIONAL]
     sol = _solve_elastica(*args, initial, predictor, {**kw, **options})
     history.append((tuple(values), sol))
     del history[:-_PREDICT_POINTS]
     return sol
 
 
-def _positional_defaults():
-    """(name, default) of solve_elastica's keywords that _solve_elastica takes by position
-    (cable .. method), read from solve_elastica's own signature."""
-    global _POSITIONAL
-    if _POSITIONAL is None:
-        import inspect
-        params = inspect.signature(solve_elastica).parameters
-        names = ("cable", "tip_mass", "tip_force", "tip_moment", "gravity", "method")
-        _POSITIONAL = tuple((n, params[n].default) for n in names)
-    return _POSITIONAL
-
-
-_POSITIONAL = None
 
 
 def _prob(beam, cable, o, n_intervals):
