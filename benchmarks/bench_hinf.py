@@ -135,7 +135,7 @@ def beam_design_records() -> list[dict]:
     weights); stored under the JSON key ``"beam"`` (not in ``records``: no model order).
     """
     import casbeam
-    from casbeam.simulate import design_controller, paper_weights
+    from casbeam.control import design_controller, paper_weights
     prob, _ = design_controller(casbeam.paper_plant("as_reproduced"),
                                 weights=paper_weights("as_reproduced"), method="riccati")
     P = LTISystem(*prob.generalized)

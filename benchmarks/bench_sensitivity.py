@@ -15,7 +15,7 @@ from _common import median_time, plot, table, write_json
 
 import casbeam as cb
 from casbeam import paper
-from casbeam._studies import _chunk_size
+from casbeam.sensitivity.studies import _chunk_size
 
 
 def main(quick: bool):

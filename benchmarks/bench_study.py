@@ -294,7 +294,8 @@ def measure(quick: bool) -> dict:
 def study_scaling(quick: bool) -> dict:
     """100-point tension study: serial, 2 processes, dask LocalCluster (default chunking)."""
     import casbeam as cb
-    from casbeam import _studies, paper
+    from casbeam import paper
+    from casbeam.sensitivity import studies as _studies
 
     P = np.linspace(0.0, 6.0, 40 if quick else 100)
     kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS)

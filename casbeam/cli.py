@@ -637,7 +637,7 @@ _EPILOG = "Case files are TOML in SI units (m, N, Pa, kg); see `casbeam cases`."
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from ._version import __version__
 
     ap = argparse.ArgumentParser(
         prog="casbeam", epilog=_EPILOG,

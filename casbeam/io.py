@@ -147,6 +147,17 @@ class _Encoder:
 
 
 # ------------------------------------------------------------------------------ decoding
+#: Modules whose classes moved in 0.2.0: files written by 0.1.0 name the old module.
+_MOVED_MODULES = {
+    "casbeam._sensitivity_core": "casbeam.sensitivity.core",
+    "casbeam._studies": "casbeam.sensitivity.studies",
+    "casbeam._study_plots": "casbeam.sensitivity.plots",
+    "casbeam._calibration": "casbeam.sensitivity.calibration",
+    "casbeam._tension": "casbeam.sensitivity.tension",
+    "casbeam.paper": "casbeam.reproduction",  # PaperCase, TableComparison
+}
+
+
 class _Decoder:
     def __init__(self, arrays, path):
         self.arrays = arrays
@@ -204,6 +215,7 @@ class _Decoder:
         # only casbeam's own classes are ever rebuilt: a file cannot name arbitrary code
         if not (mod == "casbeam" or mod.startswith("casbeam.")) or not qual:
             raise self.bad(f"class {name!r} is not a casbeam class")
+        mod = _MOVED_MODULES.get(mod, mod)
         try:
             cls = importlib.import_module(mod)
             for part in qual.split("."):
@@ -342,8 +354,8 @@ def save(result, path) -> Path:
     >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
     ...                              tip_mass=0.015)
     >>> path = os.path.join(tempfile.mkdtemp(), "statics.npz")
-    >>> _ = casbeam.save(sol, path)
-    >>> back = casbeam.load(path)
+    >>> _ = casbeam.io.save(sol, path)
+    >>> back = casbeam.io.load(path)
     >>> bool(np.array_equal(back.tip, sol.tip)), back.evaluate([0.5]).x.shape   # [m]
     (True, (1,))
     """
@@ -393,8 +405,8 @@ def load(path):
     ...                              tip_mass=0.015)
     >>> modes = casbeam.modal_analysis(casbeam.build_fe_model(sol), n_modes=4)
     >>> path = os.path.join(tempfile.mkdtemp(), "modes.json")
-    >>> _ = casbeam.save(modes, path)
-    >>> back = casbeam.load(path)
+    >>> _ = casbeam.io.save(modes, path)
+    >>> back = casbeam.io.load(path)
     >>> type(back).__name__, bool(np.array_equal(back.frequencies_hz, modes.frequencies_hz))
     ('ModalResult', True)
     """

@@ -199,7 +199,7 @@ def static_gain(D) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import static_gain
+    >>> from casbeam.lti import static_gain
     >>> static_gain([[2.0, 0.0]]).shape    # (outputs, inputs)
     (1, 2)
     """
@@ -261,7 +261,7 @@ def as_lti(obj: Any) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import as_lti
+    >>> from casbeam.lti import as_lti
     >>> as_lti(([[-1.0]], [[1.0]], [[1.0]], [[0.0]])).nstates
     1
     >>> as_lti(2.0).shape    # a scalar is a 1x1 static gain
@@ -315,9 +315,10 @@ def series(sys1, sys2) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import series, static_gain
+    >>> from casbeam.lti import series, static_gain
     >>> float(dcgain(series(g, static_gain([[3.0]])))[0, 0])
     3.0
     """
@@ -336,9 +337,10 @@ def parallel(sys1, sys2) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import parallel
+    >>> from casbeam.lti import parallel
     >>> float(dcgain(parallel(g, g))[0, 0])
     2.0
     """
@@ -355,9 +357,10 @@ def append(*systems) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import append
+    >>> from casbeam.lti import append
     >>> append(g, g).shape
     (2, 2)
     """
@@ -422,9 +425,10 @@ def feedback(sys1, sys2, sign: int = -1) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import feedback, static_gain
+    >>> from casbeam.lti import feedback, static_gain
     >>> float(dcgain(feedback(g, static_gain([[1.0]])))[0, 0])    # 1 / (s + 2)
     0.5
     """
@@ -456,7 +460,8 @@ def partition(P, nmeas: int, ncon: int):
     Examples
     --------
     >>> import numpy as np
-    >>> from casbeam import LTISystem, partition
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import partition
     >>> P = LTISystem([[-1.0]], [[1.0, 2.0]], [[3.0], [4.0]], np.zeros((2, 2)))
     >>> A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas=1, ncon=1)
     >>> float(B2[0, 0]), float(C2[0, 0])
@@ -474,9 +479,10 @@ def poles(sys) -> np.ndarray:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import poles
+    >>> from casbeam.lti import poles
     >>> poles(g).real.tolist()
     [-1.0]
     """
@@ -541,9 +547,10 @@ def is_stable(sys, margin: float = 0.0) -> bool:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import is_stable
+    >>> from casbeam.lti import is_stable
     >>> is_stable(g), is_stable(g, margin=2.0)
     (True, False)
     """
@@ -676,9 +683,10 @@ def freqresp(sys, w) -> np.ndarray:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import freqresp
+    >>> from casbeam.lti import freqresp
     >>> round(float(abs(freqresp(g, [1.0])[0, 0, 0])), 6)    # 1 / sqrt(2) at w = 1 rad/s
     0.707107
     """
@@ -693,9 +701,10 @@ def sigma(sys, w) -> np.ndarray:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import sigma
+    >>> from casbeam.lti import sigma
     >>> sigma(g, [0.0, 1e6]).round(6).tolist()
     [[1.0], [1e-06]]
     """
@@ -713,7 +722,8 @@ def dcgain(sys) -> np.ndarray:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
     >>> dcgain(g).tolist()
     [[1.0]]
@@ -734,9 +744,10 @@ def h2norm(sys) -> float:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import h2norm
+    >>> from casbeam.lti import h2norm
     >>> round(h2norm(g), 6)    # sqrt(1/2)
     0.707107
     """
@@ -754,9 +765,10 @@ def similarity_transform(sys, T) -> LTISystem:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
-    >>> from casbeam import similarity_transform
+    >>> from casbeam.lti import similarity_transform
     >>> h = similarity_transform(g, [[2.0]])
     >>> float(h.B[0, 0]), float(h.C[0, 0]), float(dcgain(h)[0, 0])    # same input-output map
     (0.5, 2.0, 1.0)
@@ -779,7 +791,8 @@ def balance(sys) -> tuple[LTISystem, np.ndarray]:
 
     Examples
     --------
-    >>> from casbeam import LTISystem, balance, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import balance, dcgain
     >>> gb, t = balance(LTISystem([[-1.0]], [[1e3]], [[1e-3]], [[0.0]]))
     >>> float(dcgain(gb)[0, 0])    # input-output map unchanged
     1.0

@@ -30,6 +30,7 @@ from ._display import SummaryMixin
 from .errors import ConvergenceError, InaccurateSolutionWarning
 from .fem import FEModel
 from .fem import _elements as _fe_elements
+from .fem._model import _refined as _refined_fe_model
 
 __all__ = ["DENSE_MAX_DOF", "ModalResult", "ModeTracks", "mac", "modal_analysis", "track_modes"]
 
@@ -363,9 +364,7 @@ def _post(model, K, M, lam, phi, tol, method):
 
 def _frequency_error(model, res) -> np.ndarray:
     """Richardson estimate [Hz] of the discretisation error of ``res``'s frequencies."""
-    from .fem._accuracy import refined  # noqa: PLC0415
-
-    fine = refined(model, 2)
+    fine = _refined_fe_model(model, 2)
     k = res.n_modes
     f2 = modal_analysis(fine, min(k, fine.n_dof)).frequencies_hz
     q = 2.0**RICHARDSON_RATE
@@ -394,7 +393,7 @@ def mac(phi_a, phi_b, M=None) -> np.ndarray | float:
     Examples
     --------
     >>> import numpy as np
-    >>> from casbeam import mac
+    >>> from casbeam.modal import mac
     >>> float(mac(np.array([1.0, 2.0]), np.array([-2.0, -4.0])))    # same shape up to scale
     1.0
     >>> float(mac(np.array([1.0, 0.0]), np.array([0.0, 1.0])))     # orthogonal

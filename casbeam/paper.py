@@ -1,9 +1,11 @@
-"""Data of the reference paper, verbatim, and its reproduction.
+"""Data of the reference paper, verbatim, and the assumptions that reproduce it.
 
 "Modelling and control of a long flexible guyed structure" (fiberglass rod
 bent by a pulling cable, FE modal analysis, H-infinity control).  Everything
 here is in SI units.  Values the paper does not state are marked ``None``
 (tensions of configurations 4 and 5) until inferred by the modal work.
+This module is data only (no solver calls): the computations that reproduce the paper
+live in :mod:`casbeam.reproduction` and the control case in :mod:`casbeam.control.paper_case`.
 
 Departures from the printed text (typos) are documented in ``docs/paper.md``:
 Table 1's "Cross section diameter 3" is the tip diameter D2; eq. 8's ``D_a``
@@ -20,6 +22,8 @@ __all__ = [
     "TABLE1_BEAM", "CONTROL_BEAM", "CABLE_ANCHOR", "CABLE_STIFFNESS", "TIP_MASS",
     "CONFIG_TENSIONS", "TABLE2", "TABLE2_PLANES", "TABLE3", "RAYLEIGH_SIGMA", "RAYLEIGH_TAU",
     "DESIGN_MODES_RAD_S", "HINF_NORM_OPEN", "HINF_NORM_CLOSED", "table1_beam", "cable",
+    "INFERRED_TENSIONS", "REPRODUCED_CABLE_GROUND", "REPRODUCED_TIP_MASS", "VARIANTS",
+    "config_tension",
 ]
 
 #: Table 1 rod: L = 0.965 m, D 8.1 -> 1.5 mm, E = 35 GPa, rho = 2150 kg/m^3.
@@ -114,33 +118,14 @@ def cable(config: int, tension: float | None = None) -> Cable:
     return Cable(anchor=CABLE_ANCHOR, tension=p, stiffness=CABLE_STIFFNESS)
 
 
-# =====================================================================================
-# Reproduction of Table 2 (FE natural frequencies) and comparison with Table 3.
-# The found assumption set and the remaining error are documented in docs/paper.md.
-# =====================================================================================
-from dataclasses import dataclass as _dataclass  # noqa: E402
-from dataclasses import field as _field  # noqa: E402
+# The "as reproduced" assumption set: the values that reproduce Table 2 (fitted by
+# casbeam.reproduction.fit_reproduction, documented in docs/paper.md).
 
-__all__ += [
-    "INFERRED_TENSIONS",
-    "REPRODUCED_CABLE_GROUND",
-    "REPRODUCED_TIP_MASS",
-    "VARIANTS",
-    "PaperCase",
-    "TableComparison",
-    "compare_tables",
-    "config_tension",
-    "fit_reproduction",
-    "model_modes",
-    "paper_case",
-    "reproduce_table2",
-]
-
-#: Names of the two assumption sets of :func:`paper_case`.
+#: Names of the two assumption sets of :func:`casbeam.reproduction.paper_case`.
 VARIANTS = ("as_stated", "as_reproduced")
 
 #: Cable tensions of configs 4 and 5 [N], inferred by least squares against Table 2 with the
-#: "as_reproduced" assumptions (recomputed by :func:`fit_reproduction`; between configs 3 and 6).
+#: "as_reproduced" assumptions (recomputed by :func:`casbeam.reproduction.fit_reproduction`; between configs 3 and 6).
 INFERRED_TENSIONS: dict[int, float] = {4: 3.0710, 5: 4.1374}
 
 #: Dynamic tip mass [kg] that reproduces Table 2 (fitted together with INFERRED_TENSIONS): about
@@ -152,45 +137,6 @@ REPRODUCED_TIP_MASS = 0.005142
 REPRODUCED_CABLE_GROUND = (0.0, 0.0)
 
 
-@_dataclass(frozen=True)
-class PaperCase:
-    """Inputs of the static and FE stages for one configuration of the paper.
-
-    Attributes
-    ----------
-    config : int
-        Configuration 1-6.
-    variant : str
-        "as_stated" or "as_reproduced".
-    beam : TaperedBeam
-    cable : Cable or None
-        None for config 1 (0 N: no cable, as the degenerate pairs of Table 2 show).
-    static_tip_mass : float
-        Tip mass loading the statics [kg].
-    fe_options : dict
-        Keywords for :func:`casbeam.build_fe_model` (tip_mass, cable_ground, prestress, n_elements).
-    """
-
-    config: int
-    variant: str
-    beam: TaperedBeam
-    cable: Cable | None
-    static_tip_mass: float
-    fe_options: dict = _field(default_factory=dict)
-
-    def solve(self, **options):
-        """Static solution (:func:`casbeam.solve_elastica`) of this case."""
-        from .elastica import solve_elastica
-        return solve_elastica(self.beam, cable=self.cable, tip_mass=self.static_tip_mass,
-                              **options)
-
-    def fe_model(self, static=None, **overrides):
-        """FE model on the static solution (computed if not given)."""
-        from .fem import build_fe_model
-        static = self.solve() if static is None else static
-        return build_fe_model(static, **{**self.fe_options, **overrides})
-
-
 def config_tension(config: int, tensions: dict | None = None) -> float:
     """Cable tension of ``config`` [N]: stated, or inferred (configs 4, 5)."""
     if config not in CONFIG_TENSIONS:
@@ -199,190 +145,3 @@ def config_tension(config: int, tensions: dict | None = None) -> float:
         return float(tensions[config])
     t = CONFIG_TENSIONS[config]
     return float(INFERRED_TENSIONS[config] if t is None else t)
-
-
-def paper_case(config: int, variant: str = "as_reproduced", *, n_elements: int = 10,
-               tip_mass: float | None = None, tensions: dict | None = None) -> PaperCase:
-    """Inputs of configuration ``config`` under an assumption set.
-
-    Parameters
-    ----------
-    config : int
-        1-6 (tensions 0, 0.980, 2.015, inferred, inferred, 5.000 N).
-    variant : {"as_stated", "as_reproduced"}
-        "as_stated": Table 1 rod, 15 g tip mass in statics and dynamics, cable spring
-        (1 kN/m) grounded at the cable anchor.  "as_reproduced": the same statics, but a
-        dynamic tip mass of :data:`REPRODUCED_TIP_MASS` and the spring grounded at the base
-        (:data:`REPRODUCED_CABLE_GROUND`); reproduces Table 2 to 1.7 % RMS.
-    n_elements : int
-        FE mesh (paper: 10).
-    tip_mass : float, optional
-        Override of the dynamic tip mass [kg].
-    tensions : dict, optional
-        Override tensions {config: N}.
-
-    Returns
-    -------
-    PaperCase
-
-    Examples
-    --------
-    >>> from casbeam import paper
-    >>> paper.paper_case(2, "as_stated").cable.tension
-    0.98
-    """
-    if variant not in VARIANTS:
-        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-    T = config_tension(config, tensions)
-    cab = None if T == 0.0 else Cable(anchor=CABLE_ANCHOR, tension=T, stiffness=CABLE_STIFFNESS)
-    if variant == "as_stated":
-        opts = {"tip_mass": TIP_MASS, "cable_ground": "anchor"}
-    else:
-        opts = {"tip_mass": REPRODUCED_TIP_MASS, "cable_ground": REPRODUCED_CABLE_GROUND}
-    if tip_mass is not None:
-        opts["tip_mass"] = tip_mass
-    opts.update(prestress=False, n_elements=n_elements)
-    return PaperCase(config=config, variant=variant, beam=TABLE1_BEAM, cable=cab,
-                     static_tip_mass=TIP_MASS, fe_options=opts)
-
-
-def model_modes(config: int, variant: str = "as_reproduced", n_modes: int = 16, **case_kw):
-    """ModalResult of one configuration (statics + FE + modes)."""
-    from .modal import modal_analysis
-    case = paper_case(config, variant, **case_kw)
-    return modal_analysis(case.fe_model(), n_modes)
-
-
-def _plane_matched(result, config: int) -> np.ndarray:
-    out = np.full(10, np.nan)
-    c = config - 1
-    for plane in ("in-plane", "out-of-plane"):
-        rows = np.flatnonzero(TABLE2_PLANES[:, c] == plane)
-        f = np.asarray(result.frequencies_hz)[np.asarray(result.planes) == plane]
-        if f.size < rows.size:
-            raise ValueError(f"config {config}: only {f.size} {plane} modes among the computed "
-                             f"ones, need {rows.size}; raise n_modes")
-        out[rows] = f[:rows.size]
-    return out
-
-
-def reproduce_table2(variant: str = "as_reproduced", *, n_elements: int = 10,
-                     tip_mass: float | None = None, tensions: dict | None = None) -> np.ndarray:
-    """Model counterpart of Table 2, shape (10, 6) [Hz], rows matched to the paper's rows by plane.
-
-    The i-th in-plane model mode of a configuration goes to the i-th row marked "*" (XY)
-    of that column of Table 2, the i-th out-of-plane mode to the i-th unmarked row.
-
-    Parameters
-    ----------
-    variant : {"as_stated", "as_reproduced"}
-        See :func:`paper_case`.
-    n_elements, tip_mass, tensions
-        Passed to :func:`paper_case`.
-
-    Examples
-    --------
-    >>> from casbeam import paper
-    >>> t = paper.reproduce_table2("as_reproduced")      # doctest: +SKIP
-    >>> paper.compare_tables(t).rms_percent < 2.0        # doctest: +SKIP
-    True
-    """
-    cols = [_plane_matched(model_modes(c, variant, 16, n_elements=n_elements, tip_mass=tip_mass,
-                                       tensions=tensions), c) for c in range(1, 7)]
-    return np.stack(cols, axis=1)
-
-
-@_dataclass(frozen=True)
-class TableComparison:
-    """Percent errors of a (10, 6) model table against a paper table (NaN entries skipped).
-
-    Attributes
-    ----------
-    model, reference : ndarray (10, 6)
-        Model and paper frequencies [Hz].
-    percent_error : ndarray (10, 6)
-        ``100 (model / reference - 1)``, NaN where the reference has no value.
-    rms_percent : float
-        RMS over all available entries.
-    rms_per_config : ndarray (6,)
-    rms_per_mode : ndarray (10,)
-        NaN for a row without any reference value.
-    max_abs_percent : float
-    n_entries : int
-    """
-
-    model: np.ndarray
-    reference: np.ndarray
-    percent_error: np.ndarray
-    rms_percent: float
-    rms_per_config: np.ndarray
-    rms_per_mode: np.ndarray
-    max_abs_percent: float
-    n_entries: int
-
-    def table(self) -> str:
-        """Plain-text table: model [Hz] (percent error) per mode and config."""
-        lines = ["mode " + "".join(f"{'config ' + str(c):>20}" for c in range(1, 7))]
-        for i in range(10):
-            cells = []
-            for j in range(6):
-                e = self.percent_error[i, j]
-                txt = "   n/a" if np.isnan(e) else f"{e:+6.2f}"
-                cells.append(f"{self.model[i, j]:9.2f} ({txt}%)")
-            lines.append(f"{i + 1:4d} " + " ".join(f"{c:>19}" for c in cells))
-        lines.append(f"RMS {self.rms_percent:.2f} % over {self.n_entries} entries, max |e| "
-                     f"{self.max_abs_percent:.2f} %")
-        return "\n".join(lines)
-
-
-def _rms(a, axis=None):
-    with np.errstate(invalid="ignore"):
-        n = np.sum(~np.isnan(a), axis=axis)
-        s = np.nansum(a**2, axis=axis)
-        return np.where(n > 0, np.sqrt(s / np.maximum(n, 1)), np.nan)
-
-
-def compare_tables(model, reference=None) -> TableComparison:
-    """Compare a (10, 6) plane-matched model table with Table 2 (default) or Table 3.
-
-    Table 3 (measured) has no plane marks; its rows are taken to be in the planes of the
-    same rows of Table 2 (the paper's text describes the modes in that order).
-    """
-    m = np.asarray(model, dtype=float)
-    ref = TABLE2 if reference is None else np.asarray(reference, dtype=float)
-    if m.shape != (10, 6) or ref.shape != (10, 6):
-        raise ValueError(f"model and reference must have shape (10, 6), got {m.shape}, "
-                         f"{ref.shape}")
-    err = 100.0 * (m / ref - 1.0)
-    return TableComparison(model=m, reference=ref, percent_error=err,
-                           rms_percent=float(_rms(err)), rms_per_config=_rms(err, axis=0),
-                           rms_per_mode=_rms(err, axis=1),
-                           max_abs_percent=float(np.nanmax(np.abs(err))),
-                           n_entries=int(np.sum(~np.isnan(err))))
-
-
-def fit_reproduction(n_elements: int = 10) -> dict:
-    """Re-run the least-squares fit of the dynamic tip mass and the tensions of configs 4, 5.
-
-    Minimises the percent errors of all 60 Table 2 entries under the "as_reproduced"
-    assumptions (spring grounded at the base, stated E, diameters, cable stiffness,
-    15 g in the statics) over (tip mass, T4, T5).
-
-    Returns
-    -------
-    dict with "tip_mass" [kg], "tensions" {4: N, 5: N}, "rms_percent", "max_abs_percent".
-    """
-    from scipy.optimize import least_squares
-
-    def resid(q):
-        t = reproduce_table2("as_reproduced", n_elements=n_elements, tip_mass=q[0],
-                             tensions={4: q[1], 5: q[2]})
-        return (t / TABLE2 - 1.0).ravel()
-
-    sol = least_squares(resid, [REPRODUCED_TIP_MASS, INFERRED_TENSIONS[4], INFERRED_TENSIONS[5]],
-                        bounds=([0.0, 0.5, 0.5], [0.03, 6.0, 6.0]), x_scale=[2e-3, 0.5, 0.5],
-                        diff_step=1e-4)
-    return {"tip_mass": float(sol.x[0]),
-            "tensions": {4: float(sol.x[1]), 5: float(sol.x[2])},
-            "rms_percent": float(100 * np.sqrt(np.mean(sol.fun**2))),
-            "max_abs_percent": float(100 * np.max(np.abs(sol.fun)))}

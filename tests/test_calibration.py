@@ -5,7 +5,7 @@ import pytest
 
 import casbeam as cb
 from casbeam import paper
-from casbeam._calibration import _Model
+from casbeam.sensitivity.calibration import _Model
 
 CONFIGS = (2, 3, 6)
 

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from casbeam import cli, paper
+from casbeam import cli, paper, reproduction
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def test_reproduce_writes_report_and_contract_numbers(report):
     # Table 2 reproduced within the 2 % RMS goal
     assert res["table2_rms_percent"] < 2.0
     # best model vs the experiments beats the paper's own model (19.9 % RMS)
-    assert res["table3_rms_percent"] < paper.compare_tables(paper.TABLE2, paper.TABLE3).rms_percent
+    assert res["table3_rms_percent"] < reproduction.compare_tables(paper.TABLE2, paper.TABLE3).rms_percent
     for method in ("lmi", "riccati"):
         c = res["control"][method]
         assert c["gamma"] > 0
@@ -81,7 +81,7 @@ def test_design_command_matches_the_library(capsys):
     assert cli.main(["design", case, "--json", "--method", "riccati"]) == 0
     out = json.loads(capsys.readouterr().out)
     # the case file is the paper's config 2 with the text's parameters ("as stated")
-    ref = __import__("casbeam").simulate.paper_design_case("as_stated", "riccati")
+    ref = __import__("casbeam").control.paper_design_case("as_stated", "riccati")
     assert out["stable"] and out["closed_loop_norm"] <= out["gamma"] * (1 + 1e-6)
     assert out["settling_time_open_s"] == pytest.approx(ref.settling_time_open_s, rel=1e-6)
     assert out["gamma"] == pytest.approx(ref.gamma, rel=1e-6)

@@ -1,7 +1,7 @@
 """Controller export: save/load round trips (.npz, .mat, .json) and discretisation (ZOH, Tustin).
 
 References shared with no code of casbeam.control.export: the continuous step response from a
-matrix exponential (scipy.linalg.expm), the frequency response from casbeam.freqresp, and the
+matrix exponential (scipy.linalg.expm), the frequency response from casbeam.lti.freqresp, and the
 Tustin frequency-warping identity.
 """
 
@@ -59,9 +59,9 @@ def test_round_trip_random_controllers_is_exact(tmp_path, suffix):
         for k in "ABCD":
             np.testing.assert_array_equal(getattr(s.controller, k), getattr(K, k))
         assert s.dt is None and s.metadata["i"] == i and s.metadata["time"] == "continuous"
-        # stored response sample = the controller's response computed by casbeam.freqresp
+        # stored response sample = the controller's response computed by casbeam.lti.freqresp
         # (a different code path): same formula, round-off only (1e-10 relative)
-        ref = cb.freqresp(K, s.omega)
+        ref = cb.lti.freqresp(K, s.omega)
         assert np.max(np.abs(s.response - ref)) <= 1e-10 * np.max(np.abs(ref))
 
 
@@ -78,18 +78,15 @@ def test_design_round_trip_keeps_metadata(tmp_path, suffix, paper_design):
     assert m["casbeam_version"] == cb.__version__
     # the synthesis result comes back whole: same gamma, and its closed loop has the same
     # H-infinity norm (recomputed independently from the stored matrices, 1e-9 relative)
-    r2 = cb.HinfResult.load(path) if hasattr(cb, "HinfResult") else \
-        __import__("casbeam.hinf", fromlist=["HinfResult"]).HinfResult.load(path)
+    r2 = cb.load_hinf_result(path)
     assert r2.gamma == res.gamma
     assert abs(cb.hinfnorm(r2.closed_loop)[0] - res.closed_loop_norm) <= 1e-9 * res.gamma
 
 
-def test_hinfresult_save_method(tmp_path, paper_design):
-    from casbeam.hinf import HinfResult
-
+def test_hinfresult_round_trip(tmp_path, paper_design):
     _, res = paper_design
-    p = res.save(tmp_path / "K.mat")
-    r2 = HinfResult.load(p)
+    p = cb.save_controller(res, tmp_path / "K.mat")
+    r2 = cb.load_hinf_result(p)
     np.testing.assert_array_equal(r2.controller.A, res.controller.A)
     assert r2.closed_loop_norm == res.closed_loop_norm
 
@@ -163,7 +160,7 @@ def test_tustin_is_the_warped_continuous_response_random_campaign():
         dt = float(rng.uniform(1e-3, 2e-2))
         Kd = cb.discretize_controller(K, dt, "tustin")
         w = np.linspace(0.01, 0.9, 40) * np.pi / dt
-        ref = cb.freqresp(K, 2.0 / dt * np.tan(w * dt / 2))
+        ref = cb.lti.freqresp(K, 2.0 / dt * np.tan(w * dt / 2))
         got = Kd.frequency_response(w)
         assert np.max(np.abs(got - ref)) <= 1e-9 * np.max(np.abs(ref))
 
@@ -181,13 +178,13 @@ def test_discrete_matches_continuous_below_nyquist_over_10(method):
         K = _random_controller(rng, int(rng.integers(1, 6)), max_pole=np.pi / dt / 20)
         Kd = cb.discretize_controller(K, dt, method)
         w = np.logspace(-2, 0, 50) * np.pi / dt / 10
-        H = cb.freqresp(K, w)[:, 0, 0]
+        H = cb.lti.freqresp(K, w)[:, 0, 0]
         Hd = Kd.frequency_response(w)[:, 0, 0]
         pmax = np.max(np.abs(np.linalg.eigvals(K.A)))
         bound = (w + pmax) * dt * np.max(np.abs(H))
         assert np.all(np.abs(Hd - H) <= bound)
         # the static gain is preserved exactly by both maps (z = 1 <-> s = 0)
-        np.testing.assert_allclose(Kd.dc_gain(), cb.dcgain(K), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(Kd.dc_gain(), cb.lti.dcgain(K), rtol=1e-10, atol=1e-12)
 
 
 def _sampled_loop_radius(prob, Kd):
@@ -213,7 +210,7 @@ def test_discretised_paper_controller_keeps_the_sampled_loop_stable(paper_design
         # residualising keeps the static gain exactly (x_fast' = 0); the round-off is that of
         # the Schur/Sylvester split of poles 2e5 and ~1e2 rad/s apart and of (I - Ad)^-1
         # (measured 4e-9 relative), so 1e-7
-        np.testing.assert_allclose(Kd.dc_gain(), cb.dcgain(res.controller), rtol=1e-7)
+        np.testing.assert_allclose(Kd.dc_gain(), cb.lti.dcgain(res.controller), rtol=1e-7)
     # kept and ZOH-sampled, that mode destabilises the 1 kHz loop (radius 1.004): the reason
     # residualising is the default; the user is warned
     with pytest.warns(CasbeamWarning, match="Nyquist"):

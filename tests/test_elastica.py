@@ -11,7 +11,8 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from casbeam import (PARAMETERS, AccuracyWarning, Cable, ConvergenceError, TaperedBeam, paper, solve_elastica,
+from casbeam.elastica import PARAMETERS
+from casbeam import (AccuracyWarning, Cable, ConvergenceError, TaperedBeam, paper, solve_elastica,
                      solve_elastica_sweep)
 
 from _elastica_inputs import with_parameter

@@ -5,7 +5,8 @@ import pickle
 import numpy as np
 import pytest
 
-from casbeam import PARAMETERS, paper, solve_elastica
+from casbeam import paper, solve_elastica
+from casbeam.elastica import PARAMETERS
 
 from _elastica_inputs import with_parameter
 

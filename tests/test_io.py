@@ -68,8 +68,8 @@ def _same_arrays(a, b, path="result"):
 
 @pytest.mark.parametrize("suffix", [".npz", ".json"])
 def test_statics_round_trip(tmp_path, statics, suffix):
-    path = cb.save(statics, tmp_path / f"sol{suffix}")
-    back = cb.load(path)
+    path = cb.io.save(statics, tmp_path / f"sol{suffix}")
+    back = cb.io.load(path)
     assert type(back) is cb.ElasticaSolution
     for k in _FIELDS:
         np.testing.assert_array_equal(getattr(back, k), getattr(statics, k), err_msg=k)
@@ -91,7 +91,7 @@ def test_statics_with_profile_and_no_cable(tmp_path):
     rod = cb.TaperedBeam.from_profile(1.2, ([0.0, 0.6, 0.6, 1.2], [0.01, 0.01, 0.006, 0.006]),
                                       70e9, 2700.0)
     sol = cb.solve_elastica(rod, tip_mass=0.02)
-    back = cb.load(cb.save(sol, tmp_path / "stepped.json"))
+    back = cb.io.load(cb.io.save(sol, tmp_path / "stepped.json"))
     assert back.cable is None
     np.testing.assert_array_equal(back.beam.diameter(np.array([0.3, 0.9])), [0.01, 0.006])
     np.testing.assert_array_equal(back.tip, sol.tip)
@@ -106,7 +106,7 @@ def test_statics_on_other_meshes_round_trip(tmp_path, options):
                             **options)
     with warnings.catch_warnings():
         warnings.simplefilter("error", cb.InaccurateSolutionWarning)
-        back = cb.load(cb.save(sol, tmp_path / "sol.npz"))
+        back = cb.io.load(cb.io.save(sol, tmp_path / "sol.npz"))
     s = np.linspace(0.0, paper.TABLE1_BEAM.length, 41)
     np.testing.assert_allclose(back.evaluate(s).x, sol.evaluate(s).x, rtol=0, atol=1e-14)
     assert back.error_estimate.tip == sol.error_estimate.tip
@@ -115,19 +115,19 @@ def test_statics_on_other_meshes_round_trip(tmp_path, options):
 def test_tampered_statics_warn(tmp_path, statics):
     # a file whose fields no longer satisfy the equations (an edited digit, another casbeam):
     # load keeps the stored numbers but must say that it could not reproduce them
-    path = cb.save(statics, tmp_path / "sol.json")
+    path = cb.io.save(statics, tmp_path / "sol.json")
     body = json.loads(path.read_text())
     flds = body["result"]["fields"]
     flds["y"]["__ndarray__"] = [v + 1e-4 for v in flds["y"]["__ndarray__"]]
     path.write_text(json.dumps(body))
     with pytest.warns(cb.InaccurateSolutionWarning, match="reproduced only to"):
-        back = cb.load(path)
+        back = cb.io.load(path)
     np.testing.assert_allclose(back.y, statics.y + 1e-4, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".json"])
 def test_modal_result_round_trip(tmp_path, modes, suffix):
-    back = cb.load(cb.save(modes, tmp_path / f"modes{suffix}"))
+    back = cb.io.load(cb.io.save(modes, tmp_path / f"modes{suffix}"))
     _same_arrays(modes, back)
     # the stored FE model is a working one: the eigenproblem again gives the same modes
     again = cb.modal_analysis(back.model, n_modes=6)
@@ -141,10 +141,10 @@ def test_study_and_map_round_trip(tmp_path):
                           (np.array([0.5, 1.0]), np.array([0.01, 0.02])), cable=paper.cable(2),
                           n_modes=4)
     for obj, name in ((st, "study.npz"), (mp, "map.json")):
-        back = cb.load(cb.save(obj, tmp_path / name))
+        back = cb.io.load(cb.io.save(obj, tmp_path / name))
         _same_arrays(obj, back)
     # a container of results is stored too
-    both = cb.load(cb.save({"study": st, "note": "tension 0-2 N"}, tmp_path / "both.npz"))
+    both = cb.io.load(cb.io.save({"study": st, "note": "tension 0-2 N"}, tmp_path / "both.npz"))
     np.testing.assert_array_equal(both["study"].frequencies_hz, st.frequencies_hz)
     assert both["note"] == "tension 0-2 N"
 
@@ -152,16 +152,16 @@ def test_study_and_map_round_trip(tmp_path):
 def test_design_round_trip(tmp_path):
     G = cb.paper_plant()
     prob, res = cb.design_controller(G)
-    back = cb.load(cb.save(res, tmp_path / "hinf.npz"))
+    back = cb.io.load(cb.io.save(res, tmp_path / "hinf.npz"))
     _same_arrays(res, back)
     assert back.gamma == res.gamma and back.controller.A.shape == res.controller.A.shape
     # the whole design (problem with its plant and weights) and its evaluation with responses
     ev = cb.evaluate_design(G, (prob, res), t_impulse=1.0, random_duration=1.0)
     for obj, name in (((prob, res), "design.json"), (ev, "evaluation.npz")):
-        _same_arrays(obj, cb.load(cb.save(obj, tmp_path / name)))
+        _same_arrays(obj, cb.io.load(cb.io.save(obj, tmp_path / name)))
     # a loaded plant is a working one: the stored controller closes the loop to the same
     # metrics (the same simulation on bit-identical matrices)
-    prob2, res2 = cb.load(tmp_path / "design.json")
+    prob2, res2 = cb.io.load(tmp_path / "design.json")
     ev2 = cb.evaluate_design(prob2.plant, res2.controller, t_impulse=1.0, random_duration=1.0,
                              margins=False)
     assert ev2.rms_ratio == pytest.approx(ev.rms_ratio, rel=1e-12)
@@ -169,41 +169,41 @@ def test_design_round_trip(tmp_path):
 
 def test_bad_paths_and_files(tmp_path, statics):
     with pytest.raises(ValueError, match="path must end in .json or .npz"):
-        cb.save(statics, tmp_path / "sol.pkl")
+        cb.io.save(statics, tmp_path / "sol.pkl")
     with pytest.raises(FileNotFoundError):
-        cb.load(tmp_path / "missing.npz")
+        cb.io.load(tmp_path / "missing.npz")
     np.savez(tmp_path / "plain.npz", x=np.ones(3))
     with pytest.raises(ValueError, match="not a casbeam result file"):
-        cb.load(tmp_path / "plain.npz")
+        cb.io.load(tmp_path / "plain.npz")
     (tmp_path / "other.json").write_text('{"a": 1}')
     with pytest.raises(ValueError, match="not a casbeam result file"):
-        cb.load(tmp_path / "other.json")
+        cb.io.load(tmp_path / "other.json")
     # a file naming a class outside casbeam is refused, never imported
     evil = {"format": "casbeam-result", "version": 1,
             "result": {"__dataclass__": "os:system", "fields": {}}}
     (tmp_path / "evil.json").write_text(json.dumps(evil))
     with pytest.raises(ValueError, match="not a casbeam class"):
-        cb.load(tmp_path / "evil.json")
+        cb.io.load(tmp_path / "evil.json")
     newer = {"format": "casbeam-result", "version": 99, "result": None}
     (tmp_path / "newer.json").write_text(json.dumps(newer))
     with pytest.raises(ValueError, match="upgrade casbeam"):
-        cb.load(tmp_path / "newer.json")
+        cb.io.load(tmp_path / "newer.json")
 
 
 def test_not_data_is_refused_naming_the_field(tmp_path):
     rod = cb.TaperedBeam.from_profile(1.0, lambda s: 0.01 - 0.004 * np.asarray(s), 70e9, 2700.0)
     sol = cb.solve_elastica(rod, tip_mass=0.01)
     with pytest.raises(TypeError, match="beam.profile"):
-        cb.save(sol, tmp_path / "callable.json")
+        cb.io.save(sol, tmp_path / "callable.json")
     with pytest.raises(TypeError, match=r"result\['f'\]"):
-        cb.save({"f": print}, tmp_path / "f.json")
+        cb.io.save({"f": print}, tmp_path / "f.json")
 
 
 def test_save_does_not_mutate(tmp_path, statics):
     before = statics.y.copy(), dict(statics.stats)
-    cb.save(statics, tmp_path / "a.npz")
+    cb.io.save(statics, tmp_path / "a.npz")
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a faithful file loads without any warning
-        cb.load(tmp_path / "a.npz")
+        cb.io.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(statics.y, before[0])
     assert statics.stats == before[1]

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import casbeam
-from casbeam import paper
+from casbeam import paper, reproduction
 
 
 @pytest.fixture(scope="module")
 def tables():
-    return {v: paper.reproduce_table2(v) for v in paper.VARIANTS}
+    return {v: reproduction.reproduce_table2(v) for v in paper.VARIANTS}
 
 
 def test_contract_shapes():
@@ -22,7 +22,7 @@ def test_contract_shapes():
 def test_as_reproduced_matches_table2(tables):
     t = tables["as_reproduced"]
     assert t.shape == (10, 6) and np.all(np.isfinite(t))
-    cmp = paper.compare_tables(t)
+    cmp = reproduction.compare_tables(t)
     # independent recomputation of the RMS over all 60 entries
     rms = 100 * np.sqrt(np.mean((t / paper.TABLE2 - 1) ** 2))
     assert cmp.rms_percent == pytest.approx(rms, rel=1e-12) and cmp.n_entries == 60
@@ -36,7 +36,7 @@ def test_as_reproduced_matches_table2(tables):
 
 def test_as_stated_is_far_from_table2(tables):
     t = tables["as_stated"]
-    cmp = paper.compare_tables(t)
+    cmp = reproduction.compare_tables(t)
     # the measured fact of the issue: with Table 1 and 15 g the first bending mode is ~2.7 Hz,
     # not the paper's 4.40 Hz (the tip mass dominates the first mode)
     assert t[0, 0] == pytest.approx(2.68, abs=0.02)
@@ -59,7 +59,7 @@ def test_plane_matching(tables):
 
 def test_table3_comparison(tables):
     for v, want in (("as_stated", 13.87), ("as_reproduced", 19.75)):
-        cmp = paper.compare_tables(tables[v], paper.TABLE3)
+        cmp = reproduction.compare_tables(tables[v], paper.TABLE3)
         assert cmp.n_entries == 47
         # measured values; 0.1 % absolute margin for solver-level changes
         assert cmp.rms_percent == pytest.approx(want, abs=0.1)
@@ -68,7 +68,7 @@ def test_table3_comparison(tables):
 
 
 def test_fit_recovers_published_constants():
-    fit = paper.fit_reproduction()
+    fit = reproduction.fit_reproduction()
     # the constants were produced by this fit; least_squares converges to ~1e-6 relative
     assert fit["tip_mass"] == pytest.approx(paper.REPRODUCED_TIP_MASS, rel=2e-3)
     assert fit["tensions"][4] == pytest.approx(paper.INFERRED_TENSIONS[4], rel=2e-3)
@@ -79,19 +79,19 @@ def test_fit_recovers_published_constants():
 
 
 def test_paper_case_inputs():
-    c = paper.paper_case(3, "as_reproduced")
+    c = reproduction.paper_case(3, "as_reproduced")
     assert c.cable.tension == 2.015 and c.static_tip_mass == paper.TIP_MASS
     assert c.fe_options["cable_ground"] == paper.REPRODUCED_CABLE_GROUND
-    s = paper.paper_case(4, "as_stated")
+    s = reproduction.paper_case(4, "as_stated")
     assert s.cable.tension == paper.INFERRED_TENSIONS[4] and s.fe_options["tip_mass"] == 0.015
-    assert paper.paper_case(1).cable is None
+    assert reproduction.paper_case(1).cable is None
     m = c.fe_model()
     assert isinstance(m, casbeam.FEModel) and m.n_elements == 10
     np.testing.assert_allclose(m.spring_direction[:2], -m.node_coords[-1, :2]
                                / np.linalg.norm(m.node_coords[-1, :2]), atol=1e-12)
     with pytest.raises(ValueError, match="variant"):
-        paper.paper_case(2, "as_guessed")
+        reproduction.paper_case(2, "as_guessed")
     with pytest.raises(ValueError, match="config"):
-        paper.paper_case(7)
+        reproduction.paper_case(7)
     with pytest.raises(ValueError, match="shape"):
-        paper.compare_tables(np.zeros((9, 6)))
+        reproduction.compare_tables(np.zeros((9, 6)))

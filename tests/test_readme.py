@@ -33,3 +33,23 @@ def test_readme_commands_exist():
         known = {s for a in sub.choices[name]._actions for s in a.option_strings}
         for opt in options:
             assert opt in known, f"README: `casbeam {name} ... {opt}` is not an option"
+
+
+def test_readme_lists_the_public_namespace():
+    # the README's namespace table is the user's index of the top level: it must list every
+    # name of casbeam.__all__ and nothing that is not there
+    if not README.is_file():
+        pytest.skip("README.md not found")
+    import types
+
+    import casbeam
+
+    text = README.read_text()
+    section = text.split("## The public namespace", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "`" in line]
+    listed = {n for line in rows for n in re.findall(r"`([A-Za-z_][A-Za-z0-9_]*)`",
+                                                     line.split("|")[3])}
+    public = {n for n in casbeam.__all__ if n != "__version__"
+              and not isinstance(getattr(casbeam, n), types.ModuleType)}
+    assert public - listed == set(), "names missing from the README table"
+    assert listed - public == set(), "README table lists names casbeam does not export"

@@ -8,7 +8,7 @@ import scipy.linalg as sla
 
 import casbeam as cb
 from casbeam import paper
-from casbeam.sensitivity import _get_parameter, _set_parameter, _static_inputs
+from casbeam.sensitivity.core import _get_parameter, _set_parameter, _static_inputs
 
 TOL = 1e-13  # static residual for the FD re-solves: keeps statics noise far below 1e-6
 
@@ -24,11 +24,15 @@ def _accurate_freqs(static, fe_options, n_modes=10):
     K, M = m.K.toarray(), m.M.toarray()
     out = []
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # K - lam M is singular by design
+        warnings.simplefilter("ignore")  # K - sigma M is nearly singular by design
         for i in range(n_modes):
             lam, phi = r.eigenvalues[i], r.mode_shapes[:, i]
             for _ in range(2):
-                x = sla.solve(K - lam * M, M @ phi, assume_a="sym")
+                # shift 1e-9 below lam: an exactly singular K - lam M (a converged eigenvalue;
+                # newer SciPy raises on it) is avoided while one step still amplifies the
+                # wanted eigenspace ~1e9 times over its neighbours
+                sigma = lam * (1.0 - 1e-9)
+                x = sla.solve(K - sigma * M, M @ phi, assume_a="sym")
                 phi = x / np.sqrt(x @ M @ x)
                 lam = phi @ K @ phi
             out.append(np.sqrt(lam) / (2 * np.pi))

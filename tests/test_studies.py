@@ -108,11 +108,9 @@ def test_bad_input():
 
 
 # ---------------------------------------------------------------------------------- issues 12, 13
-import ast  # noqa: E402
 import pickle  # noqa: E402
-from pathlib import Path  # noqa: E402
 
-from casbeam import _studies  # noqa: E402
+from casbeam.sensitivity import studies as _studies  # noqa: E402
 
 
 def test_dask_local_cluster_equals_serial(sweep):
@@ -177,19 +175,6 @@ def test_study_results_pickle_with_short_repr(sweep):
     back = pickle.loads(pickle.dumps(sweep))
     np.testing.assert_array_equal(back.frequencies_hz, sweep.frequencies_hz)
     assert "\n" not in repr(sweep) and "<table>" in sweep._repr_html_()
-
-
-def test_no_import_cycle_between_sensitivity_and_studies():
-    # _studies/_calibration build on _sensitivity_core only; the public module imports all
-    root = Path(cb.__file__).parent
-
-    def imported(name):
-        tree = ast.parse((root / name).read_text())
-        return {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level}
-
-    for name in ("_studies.py", "_study_plots.py", "_calibration.py", "_tension.py"):
-        assert "sensitivity" not in imported(name)
-    assert not {"_studies", "_calibration", "sensitivity"} & imported("_sensitivity_core.py")
 
 
 def test_study_mesh_is_validated_up_front():

@@ -16,16 +16,127 @@ Modules (lower ones never import higher ones):
 ``plots``          the paper's Figures 9-12 and the robustness figure
 """
 
-from importlib import import_module as _imp
+from .components import (
+    Actuator as Actuator,
+    ModalDamping as ModalDamping,
+    RayleighDamping as RayleighDamping,
+    Sensor as Sensor,
+)
+from .plant import (
+    rod_plant as rod_plant,
+    BeamPlant as BeamPlant,
+    SecondOrderModel as SecondOrderModel,
+    append_actuator as append_actuator,
+    beam_plant as beam_plant,
+    modal_reduce as modal_reduce,
+    plant_from_arrays as plant_from_arrays,
+    plant_from_control as plant_from_control,
+    plant_to_control as plant_to_control,
+    structural_model as structural_model,
+)
+from .weights import (
+    derive_weights as derive_weights,
+    DesignProblem as DesignProblem,
+    DesignWeights as DesignWeights,
+    design_plant as design_plant,
+)
+from .disturbances import (
+    Disturbance as Disturbance,
+    band_limited_noise as band_limited_noise,
+    impulse_disturbance as impulse_disturbance,
+    random_disturbance as random_disturbance,
+    series_disturbance as series_disturbance,
+)
+from .simulation import (
+    ClosedLoop as ClosedLoop,
+    SimulationResult as SimulationResult,
+    TimeResponse as TimeResponse,
+    closed_loop as closed_loop,
+    simulate_closed_loop as simulate_closed_loop,
+    simulate_linear as simulate_linear,
+)
+from .metrics import (
+    ResponseMetrics as ResponseMetrics,
+    h2_norm as h2_norm,
+    loop_margins as loop_margins,
+    response_metrics as response_metrics,
+    settling_time as settling_time,
+)
+from .design import (
+    DesignEvaluation as DesignEvaluation,
+    design_controller as design_controller,
+    evaluate_design as evaluate_design,
+)
+from .paper_case import (
+    DesignCaseResult as DesignCaseResult,
+    PAPER_TARGETS as PAPER_TARGETS,
+    paper_design_case as paper_design_case,
+    paper_fe_model as paper_fe_model,
+    paper_plant as paper_plant,
+    paper_weights as paper_weights,
+)
+from .robustness import (
+    PretensionResult as PretensionResult,
+    RobustnessResult as RobustnessResult,
+    ScheduleResult as ScheduleResult,
+    min_pretension_taut as min_pretension_taut,
+    robustness_sweep as robustness_sweep,
+    tension_schedule as tension_schedule,
+)
+from .robust import (
+    ROBUST_TARGETS as ROBUST_TARGETS,
+    RobustDesign as RobustDesign,
+    TensionMetrics as TensionMetrics,
+    check_tensions as check_tensions,
+    robust_controller as robust_controller,
+    robust_min_pretension as robust_min_pretension,
+)
+from .export import (
+    DiscreteController as DiscreteController,
+    StoredController as StoredController,
+    discretize_controller as discretize_controller,
+    load_controller as load_controller,
+    load_hinf_result as load_hinf_result,
+    save_controller as save_controller,
+)
+from .plots import (
+    plot_impulse as plot_impulse,
+    plot_random as plot_random,
+    plot_robustness as plot_robustness,
+    plot_singular_values as plot_singular_values,
+    plot_weights as plot_weights,
+)
 
-_MODULES = ("components", "plant", "weights", "disturbances", "simulation", "metrics",
-            "design", "paper_case", "robustness", "robust", "export", "plots")
-
-__all__ = []
-for _name in _MODULES:
-    _mod = _imp(f".{_name}", __name__)
-    for _sym in getattr(_mod, "__all__", ()):
-        globals()[_sym] = getattr(_mod, _sym)
-        __all__.append(_sym)
-
-del _imp, _name, _mod, _sym
+__all__ = [
+    # components
+    "Actuator", "ModalDamping", "RayleighDamping", "Sensor",
+    # plant
+    "rod_plant", "BeamPlant", "SecondOrderModel", "append_actuator", "beam_plant", "modal_reduce",
+    "plant_from_arrays", "plant_from_control", "plant_to_control", "structural_model",
+    # weights
+    "derive_weights", "DesignProblem", "DesignWeights", "design_plant",
+    # disturbances
+    "Disturbance", "band_limited_noise", "impulse_disturbance", "random_disturbance",
+    "series_disturbance",
+    # simulation
+    "ClosedLoop", "SimulationResult", "TimeResponse", "closed_loop", "simulate_closed_loop",
+    "simulate_linear",
+    # metrics
+    "ResponseMetrics", "h2_norm", "loop_margins", "response_metrics", "settling_time",
+    # design
+    "DesignEvaluation", "design_controller", "evaluate_design",
+    # paper_case
+    "DesignCaseResult", "PAPER_TARGETS", "paper_design_case", "paper_fe_model", "paper_plant",
+    "paper_weights",
+    # robustness
+    "PretensionResult", "RobustnessResult", "ScheduleResult", "min_pretension_taut",
+    "robustness_sweep", "tension_schedule",
+    # robust
+    "ROBUST_TARGETS", "RobustDesign", "TensionMetrics", "check_tensions", "robust_controller",
+    "robust_min_pretension",
+    # export
+    "DiscreteController", "StoredController", "discretize_controller", "load_controller",
+    "save_controller",
+    # plots
+    "plot_impulse", "plot_random", "plot_robustness", "plot_singular_values", "plot_weights",
+]

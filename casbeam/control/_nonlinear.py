@@ -6,16 +6,14 @@ See :mod:`casbeam.control.simulation` for the method notes; the public entry poi
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from ..errors import CasbeamError
 
-if TYPE_CHECKING:  # annotations only: simulation imports this module
-    from .simulation import ClosedLoop
+# ``cl`` below is always a casbeam.control.simulation.ClosedLoop; it is not imported here
+# (simulation imports this module, and modules import in one direction only).
 
 
 class _Region:
@@ -55,7 +53,7 @@ class _Region:
         return Phi[:n, :n] @ X + Phi[:n, n:] @ Ue
 
 
-def _loop_parts(cl: ClosedLoop, saturate: bool):
+def _loop_parts(cl, saturate: bool):
     """Pieces of a closed loop shared by the nonlinear integrators.
 
     Returns (plant, n_disturbances, plant ABCD (first order), controller ABCD, lag time
@@ -72,7 +70,7 @@ def _loop_parts(cl: ClosedLoop, saturate: bool):
             0.5 * P.actuator.dead_zone, fmin)
 
 
-def _simulate_switching(cl: ClosedLoop, t, U, x0, saturate):
+def _simulate_switching(cl, t, U, x0, saturate):
     """Exact integration of the piecewise-linear loop (dead zone, slack clip, lag).
 
     The dead zone and the clip are continuous piecewise-linear functions, so on
@@ -276,7 +274,7 @@ def _crosses_inside(R, X, Ue, elems, key, left, taus):
     return False
 
 
-def _simulate_nonlinear(cl: ClosedLoop, t, U, x0, saturate, rtol, atol):
+def _simulate_nonlinear(cl, t, U, x0, saturate, rtol, atol):
     """Radau integration of the loop with dead zone / lag / slack clip (see module notes)."""
     # full order (closed_loop used full_order)
     P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, half, f_min = _loop_parts(cl, saturate)

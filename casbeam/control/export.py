@@ -33,6 +33,7 @@ from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import CasbeamWarning
+from ..hinf import HinfResult
 from ..lti import LTISystem
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "StoredController",
     "discretize_controller",
     "load_controller",
+    "load_hinf_result",
     "save_controller",
 ]
 
@@ -423,6 +425,51 @@ def load_controller(path) -> StoredController:
 
 
 # ---------------------------------------------------------------------------- private
+
+def load_hinf_result(path) -> HinfResult:
+    """Read back an H-infinity synthesis result written by :func:`save_controller`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.npz``, ``.mat`` or ``.json`` file written from an ``HinfResult`` (or a design).
+
+    Returns
+    -------
+    HinfResult
+        Its controller, weighted closed loop, gamma, method and status as saved.
+
+    Raises
+    ------
+    ValueError
+        If the file holds a controller but not the synthesis data (use
+        :func:`load_controller`).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from casbeam import hinfsyn, save_controller, load_hinf_result
+    >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    >>> r = hinfsyn(P, 1, 1)
+    >>> path = save_controller(r, os.path.join(tempfile.mkdtemp(), "K.json"))
+    >>> r2 = load_hinf_result(path)
+    >>> r2.gamma == r.gamma, r2.method, r2.closed_loop.nstates == r.closed_loop.nstates
+    (True, 'riccati', True)
+    """
+    s = load_controller(path)
+    m = s.metadata
+    if s.closed_loop is None or m.get("gamma") is None or s.dt is not None:
+        raise ValueError(f"{path}: holds a controller but not an H-infinity synthesis "
+                         "result (use casbeam.load_controller)")
+    return HinfResult(gamma=float(m["gamma"]), controller=s.controller, closed_loop=s.closed_loop,
+                      closed_loop_norm=float(m.get("closed_loop_norm") or float("nan")),
+                      method=str(m.get("method", "unknown")),
+                      solve_time=float(m.get("solve_time") or float("nan")),
+                      status=str(m.get("status", "loaded")),
+                      diagnostics={"loaded_from": str(path)})
+
+
 def _controller_abcd(obj, name):
     """(A, B, C, D, dt) of anything that holds a controller; dt None when continuous."""
     if isinstance(obj, tuple) and len(obj) == 2 and hasattr(obj[1], "controller"):
@@ -493,7 +540,7 @@ def _closed_loop_of(obj):
 
 
 def _collect_metadata(obj) -> dict:
-    from .. import __version__
+    from .._version import __version__
 
     meta = {"casbeam_version": __version__,
             "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

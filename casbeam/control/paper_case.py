@@ -13,7 +13,9 @@ import numpy as np
 
 from .. import _threads
 from .. import _validate as _v
+from .. import paper as _paper
 from .._display import SummaryMixin
+from ..reproduction import paper_case
 from .components import Actuator, Sensor
 from .design import design_controller
 from .disturbances import random_disturbance
@@ -46,7 +48,7 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     Parameters
     ----------
     variant : {"as_stated", "as_reproduced"}
-        The assumption sets of :func:`casbeam.paper.paper_case`:
+        The assumption sets of :func:`casbeam.reproduction.paper_case`:
         ``"as_stated"`` the paper's data verbatim (15 g tip mass, 1 kN/m cable
         spring grounded at the anchor, 10 elements, no prestress);
         ``"as_reproduced"`` the variant that matches Table 2 (5.1 g dynamic tip
@@ -70,8 +72,6 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     """
     import dataclasses
 
-    from .. import paper as _paper  # data module (imports beam only)
-
     if variant not in _VARIANTS:
         raise ValueError(f"variant must be one of {_VARIANTS}, got {variant!r}")
     if rod not in _RODS:
@@ -79,7 +79,7 @@ def paper_fe_model(variant: str = "as_reproduced", *, config: int = 2, rod: str 
     tensions = None
     if tension is not None:
         tensions = {int(config): _v.nonnegative("tension", tension)}
-    case = _paper.paper_case(config, variant, n_elements=n_elements, tensions=tensions)
+    case = paper_case(config, variant, n_elements=n_elements, tensions=tensions)
     if rod == "control":
         case = dataclasses.replace(case, beam=_paper.CONTROL_BEAM)
     if case.cable is None:
@@ -410,8 +410,6 @@ class _PlantSource:
 
     @property
     def default_tension(self):
-        from .. import paper as _paper
-
         if self.kind == "paper":
             return _paper.CONFIG_TENSIONS[2]
         if self.kind == "rod":

@@ -200,13 +200,9 @@ def _plant(beam, cable, tension: float, opts: dict):
 
 def _measure(G, K, *, full: bool, t_impulse, random_duration, dt, random_seed,
              clipped: bool) -> TensionMetrics:
-    from ..simulate import (
-        closed_loop,
-        loop_margins,
-        random_disturbance,
-        response_metrics,
-        simulate_closed_loop,
-    )
+    from .disturbances import random_disturbance
+    from .metrics import loop_margins, response_metrics
+    from .simulation import closed_loop, simulate_closed_loop
 
     cl = closed_loop(G, K)
     pole = float(np.max(np.linalg.eigvals(cl.A).real))
@@ -334,8 +330,7 @@ def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float
     """
     from ..hinf import hinfsyn_riccati, hinfstruct
     from ..errors import CasbeamWarning, InaccurateSolutionWarning
-    from ..statespace import DesignWeights, design_plant
-    from .weights import derive_weights
+    from .weights import DesignWeights, derive_weights, design_plant
 
     t0 = time.perf_counter()
     _check_inputs(beam, cable)

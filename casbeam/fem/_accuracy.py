@@ -30,10 +30,12 @@ RATE = 2.0
 _START = 10  # the paper's mesh: "auto" never returns fewer elements
 
 
-def refined(model, factor: int = 2):
-    """The model rebuilt on its static solution with every element split in ``factor``."""
-    from ._model import _build_on_static  # noqa: PLC0415  (sibling, import cycle at load)
+def refined(model, build_on_static, factor: int = 2):
+    """The model rebuilt on its static solution with every element split in ``factor``.
 
+    ``build_on_static(static, s_nodes, options)`` is the FE builder of ``_model`` (passed in,
+    so that this module does not import the one that calls it).
+    """
     if model.static is None or model._options is None:
         raise ValueError("a frequency error estimate needs an FEModel built by "
                          "build_fe_model(static, ...) (it re-meshes the static shape); this "
@@ -42,7 +44,7 @@ def refined(model, factor: int = 2):
     t = np.arange(1, factor) / factor
     inner = (s[:-1, None] + t[None, :] * np.diff(s)[:, None]).ravel()
     s_fine = np.sort(np.concatenate([s, inner]))
-    return _build_on_static(model.static, s_fine, model._options)
+    return build_on_static(model.static, s_fine, model._options)
 
 
 def lowest_frequencies(model, k: int) -> np.ndarray:
@@ -69,15 +71,16 @@ def richardson(f_coarse, f_fine, rate=RATE):
     return d * q / (q - 1.0), d / (q - 1.0)
 
 
-def auto_model(static, options, rtol: float, n_check: int):
+def auto_model(static, options, rtol: float, n_check: int, build_on_static, max_elements: int):
     """Uniform mesh from 10 elements up, doubled until the lowest ``n_check`` frequencies'
-    estimated relative error is <= ``rtol``; the estimate is stored on the model."""
-    from ._model import MAX_ELEMENTS, _build_on_static  # noqa: PLC0415
+    estimated relative error is <= ``rtol``; the estimate is stored on the model.
 
+    ``build_on_static`` and ``max_elements`` come from ``_model`` (see :func:`refined`).
+    """
     L = static.beam.length
 
     def build(n):
-        return _build_on_static(static, np.linspace(0.0, L, n + 1), options)
+        return build_on_static(static, np.linspace(0.0, L, n + 1), options)
 
     n = _START
     coarse = build(n)
@@ -100,11 +103,11 @@ def auto_model(static, options, rtol: float, n_check: int):
             return _with_error(coarse, rel_c)
         if np.max(rel_f) <= rtol:
             return _with_error(fine, rel_f)
-        if 4 * n > MAX_ELEMENTS:
+        if 4 * n > max_elements:
             warnings.warn(
                 f"n_elements='auto': the estimated relative frequency error is still "
                 f"{np.max(rel_f):.1e} > frequency_rtol = {rtol:.1e} with {2 * n} elements "
-                f"(the mesh budget MAX_ELEMENTS = {MAX_ELEMENTS} is reached); returning that "
+                f"(the mesh budget MAX_ELEMENTS = {max_elements} is reached); returning that "
                 "mesh. Loosen frequency_rtol or check the static solution",
                 InaccurateSolutionWarning, stacklevel=4)
             return _with_error(fine, rel_f)

@@ -15,6 +15,7 @@ from .. import _validate as _v
 from .._display import SummaryMixin
 from ..beam import TaperedBeam
 from ..errors import ConvergenceError, InaccurateSolutionWarning
+from . import _accuracy
 from . import _elements as _el
 
 __all__ = [
@@ -562,8 +563,8 @@ def build_fe_model(
                     n_modes_checked, (int, np.integer)) or not 1 <= n_modes_checked <= 100:
                 raise ValueError(f"n_modes_checked must be an integer in 1..100, got "
                                  f"{n_modes_checked!r}")
-            from ._accuracy import auto_model  # noqa: PLC0415  (sibling module, same stage)
-            return auto_model(static, options, rtol, int(n_modes_checked))
+            return _accuracy.auto_model(static, options, rtol, int(n_modes_checked),
+                                        _build_on_static, MAX_ELEMENTS)
         _check_n_elements(n_elements)
         s = np.linspace(0.0, L, int(n_elements) + 1)
         model = _build_on_static(static, s, options)
@@ -775,3 +776,9 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
                    cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces)
     kv, mv = _el.values(p, model.orientation, model.n_gauss, model.prestress)
     return np.imag(kv) / h, np.imag(mv) / h
+
+
+def _refined(model, factor: int = 2):
+    """``model`` rebuilt on its static solution with every element split in ``factor``
+    (the finer mesh of the modal stage's Richardson error estimate)."""
+    return _accuracy.refined(model, _build_on_static, factor)

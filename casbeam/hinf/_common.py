@@ -75,56 +75,6 @@ class HinfResult(SummaryMixin):
                 ("controller_order", self.controller.nstates), ("status", self.status),
                 ("solve_time [s]", self.solve_time)]
 
-    def save(self, path, *, metadata: dict | None = None, overwrite: bool = True):
-        """Write the controller, its closed loop and metadata to ``.npz``/``.mat``/``.json``.
-
-        See :func:`casbeam.save_controller` (this is ``save_controller(self, path, ...)``);
-        :meth:`load` reads it back.
-
-        Examples
-        --------
-        >>> import os, tempfile
-        >>> from casbeam import hinfsyn
-        >>> from casbeam.hinf import HinfResult
-        >>> P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
-        ...      [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
-        >>> r = hinfsyn(P, 1, 1)
-        >>> path = r.save(os.path.join(tempfile.mkdtemp(), "K.json"))
-        >>> r2 = HinfResult.load(path)
-        >>> r2.gamma == r.gamma, r2.method, r2.closed_loop.nstates == r.closed_loop.nstates
-        (True, 'riccati', True)
-        """
-        # the file formats belong to the control layer; imported when called (lazily) so
-        # that hinf does not depend on control at import time
-        from ..control.export import save_controller
-
-        return save_controller(self, path, metadata=metadata, overwrite=overwrite)
-
-    @classmethod
-    def load(cls, path) -> "HinfResult":
-        """Read a result written by :meth:`save` (ValueError if the file lacks the synthesis data).
-
-        Examples
-        --------
-        See :meth:`save`.
-
-        >>> HinfResult.load.__name__
-        'load'
-        """
-        from ..control.export import load_controller
-
-        s = load_controller(path)
-        m = s.metadata
-        if s.closed_loop is None or m.get("gamma") is None or s.dt is not None:
-            raise ValueError(f"{path}: holds a controller but not an H-infinity synthesis "
-                             "result (use casbeam.load_controller)")
-        return cls(gamma=float(m["gamma"]), controller=s.controller, closed_loop=s.closed_loop,
-                   closed_loop_norm=float(m.get("closed_loop_norm") or float("nan")),
-                   method=str(m.get("method", "unknown")),
-                   solve_time=float(m.get("solve_time") or float("nan")),
-                   status=str(m.get("status", "loaded")),
-                   diagnostics={"loaded_from": str(path)})
-
 
 @dataclass(frozen=True)
 class Plant:

@@ -442,7 +442,8 @@ def balanced_truncation(sys, order: int) -> LTISystem:
     Examples
     --------
     >>> import numpy as np
-    >>> from casbeam import LTISystem, dcgain
+    >>> from casbeam import LTISystem
+    >>> from casbeam.lti import dcgain
     >>> g = LTISystem(np.diag([-1.0, -100.0]), [[1.0], [1.0]], [[1.0, 1.0]], [[0.0]])
     >>> g1 = balanced_truncation(g, 1)                # drops the fast pole
     >>> g1.nstates, round(float(dcgain(g1)[0, 0]), 2)  # DC gain of g: 1.01

@@ -84,7 +84,8 @@ def lowpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) ->
 
     Examples
     --------
-    >>> from casbeam import lowpass_weight, dcgain
+    >>> from casbeam import lowpass_weight
+    >>> from casbeam.lti import dcgain
     >>> W = lowpass_weight(100.0, 10.0, 0.1)    # |W(j 10 rad/s)| = 1
     >>> float(dcgain(W)[0, 0]), float(W.D[0, 0])
     (100.0, 0.1)
@@ -104,7 +105,8 @@ def highpass_weight(dc_gain: float, crossover, hf_gain: float, order: int = 1) -
 
     Examples
     --------
-    >>> from casbeam import highpass_weight, dcgain
+    >>> from casbeam import highpass_weight
+    >>> from casbeam.lti import dcgain
     >>> W = highpass_weight(0.1, 100.0, 10.0)    # |W(j 100 rad/s)| = 1
     >>> round(float(dcgain(W)[0, 0]), 12), float(W.D[0, 0])
     (0.1, 10.0)

@@ -1,7 +1,7 @@
-"""Plots of parameter studies and of 3D mode shapes (private module).
+"""Plots of parameter studies and of 3D mode shapes.
 
 Public names are re-exported by :mod:`casbeam.sensitivity`; split from
-:mod:`casbeam._studies` (the study engine and its results) to keep modules small.
+:mod:`casbeam.sensitivity.studies` (the study engine and its results) to keep modules small.
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-from ._plot import UNITS
-from ._plot import axes as _axes
-from ._studies import StudyResult
-from .modal import ModalResult
+from .._plot import UNITS
+from .._plot import axes as _axes
+from .studies import StudyResult
+from ..modal import ModalResult
 
 __all__ = [
     "plot_mode_shape_3d",

@@ -1,7 +1,7 @@
-"""Tension from measured frequencies and tension for a target tip position (private module).
+"""Tension from measured frequencies and tension for a target tip position.
 
 Public names are re-exported by :mod:`casbeam.sensitivity`; built on
-:mod:`casbeam._calibration` (split from it to keep modules small).
+:mod:`casbeam.sensitivity.calibration` (split from it to keep modules small).
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from . import _threads
-from . import _validate as _v
-from ._calibration import CalibrationCase, CalibrationResult, _Model, calibrate
-from ._display import SummaryMixin
-from .beam import Cable, TaperedBeam
-from .elastica import solve_elastica
+from .. import _threads
+from .. import _validate as _v
+from .calibration import CalibrationCase, CalibrationResult, _Model, calibrate
+from .._display import SummaryMixin
+from ..beam import Cable, TaperedBeam
+from ..elastica import solve_elastica
 
 __all__ = ["TensionEstimate", "TipPositioning", "identify_tension", "tension_for_tip"]
 

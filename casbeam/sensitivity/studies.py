@@ -1,7 +1,7 @@
-"""Parameter studies: frequency branches along a path in parameter space (private module).
+"""Parameter studies: frequency branches along a path in parameter space.
 
 Public names are re-exported by :mod:`casbeam.sensitivity`; this module builds on
-:mod:`casbeam._sensitivity_core` only (no import cycle).
+:mod:`casbeam.sensitivity.core` only (no import cycle).
 """
 
 from __future__ import annotations
@@ -15,15 +15,15 @@ from typing import Any
 
 import numpy as np
 
-from . import _threads
-from . import _validate as _v
-from ._display import SummaryMixin
-from .beam import Cable, TaperedBeam
-from .elastica._solve import solve_elastica_chained
-from .fem import build_fe_model
-from .fem._model import _check_n_elements
-from .modal import modal_analysis, track_modes
-from ._sensitivity_core import (
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..beam import Cable, TaperedBeam
+from ..elastica._solve import solve_elastica_chained
+from ..fem import build_fe_model
+from ..fem._model import _check_n_elements
+from ..modal import modal_analysis, track_modes
+from .core import (
     SENSITIVITY_PARAMETERS,
     _check_fe_options,
     _get_parameter,
@@ -568,7 +568,7 @@ def parameter_map(beam: TaperedBeam, parameters: tuple, values: tuple, *, cable=
     ----------
     beam : TaperedBeam
     parameters : (str, str)
-        Two distinct names of :data:`casbeam.PARAMETERS` (e.g. "tension" [N],
+        Two distinct names of :data:`casbeam.elastica.PARAMETERS` (e.g. "tension" [N],
         "tip_mass" [kg]).
     values : (array_like (n1,), array_like (n2,))
         Grid values of each parameter [SI units of the parameter].

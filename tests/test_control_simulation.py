@@ -1,4 +1,4 @@
-"""Tests of casbeam.simulate: linear and nonlinear paths, disturbances, metrics, paper case."""
+"""Tests of casbeam.control (simulation, disturbances, metrics, the paper case): linear and nonlinear paths, disturbances, metrics, paper case."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from casbeam.errors import CasbeamError
-from casbeam.simulate import (
+from casbeam.control import (
     PAPER_TARGETS,
     band_limited_noise,
     closed_loop,
@@ -20,7 +20,7 @@ from casbeam.simulate import (
     simulate_closed_loop,
     simulate_linear,
 )
-from casbeam.statespace import Actuator, DesignWeights, RayleighDamping, plant_from_arrays
+from casbeam.control import Actuator, DesignWeights, RayleighDamping, plant_from_arrays
 
 # ----------------------------------------------------------------------------- small plants
 _m, _k = 0.7, 250.0
@@ -304,10 +304,6 @@ def test_spillover_is_visible():
 @pytest.fixture(scope="module")
 def reproduced():
     """As-reproduced config-2 designs, both methods (cached for the module)."""
-    import casbeam
-
-    if not hasattr(casbeam.paper, "paper_case"):
-        pytest.skip("the 'as_reproduced' variant (casbeam.paper.paper_case) is not available")
     return {m: paper_design_case("as_reproduced", m) for m in ("riccati", "lmi")}
 
 
@@ -343,7 +339,7 @@ def test_as_reproduced_lmi_vs_riccati(reproduced):
 
 # ----------------------------------------------------------------------------- margins, sweeps
 def test_loop_margins_analytic_single_mode():
-    from casbeam.simulate import loop_margins
+    from casbeam.control import loop_margins
 
     G = _one_mode()
     c = _DAMP.sigma * _m + _DAMP.tau * _k
@@ -369,7 +365,7 @@ def test_loop_margins_analytic_single_mode():
 def test_loop_margins_gain_margin_third_order():
     from scipy.optimize import brentq
 
-    from casbeam.simulate import loop_margins
+    from casbeam.control import loop_margins
 
     G = _one_mode()
     c = _DAMP.sigma * _m + _DAMP.tau * _k
@@ -386,7 +382,7 @@ def test_loop_margins_gain_margin_third_order():
 
 
 def test_robustness_sweep_consistent_with_case(reproduced):
-    from casbeam.simulate import robustness_sweep
+    from casbeam.control import robustness_sweep
 
     r = reproduced["riccati"]
     rb = robustness_sweep(r.controller, variant="as_reproduced", configs=(2,))
@@ -403,7 +399,7 @@ def test_plot_functions_draw_the_responses(reproduced):
     mpl.use("Agg")
     import matplotlib.pyplot as plt
 
-    from casbeam.simulate import plot_impulse, plot_random, plot_singular_values, plot_weights
+    from casbeam.control import plot_impulse, plot_random, plot_singular_values, plot_weights
 
     r = reproduced["riccati"]
     fig, axs = plt.subplots(2, 2)
@@ -423,7 +419,7 @@ def test_plot_functions_draw_the_responses(reproduced):
 
 
 def test_sensor_noise_reproducible_and_scaled():
-    from casbeam.statespace import Sensor
+    from casbeam.control import Sensor
 
     G = _two_mass()
     Gn = type(G)(**{**G.__dict__, "sensor": Sensor(noise_rms=1e-3)})

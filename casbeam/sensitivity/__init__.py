@@ -1,4 +1,4 @@
-"""Exact frequency sensitivities, parameter studies and calibration (issue 4).
+"""Exact frequency sensitivities, parameter studies and calibration.
 
 The whole chain ``parameter -> elastica -> deformed mesh -> K, M -> eigenvalues`` is
 differentiated exactly:
@@ -26,32 +26,54 @@ Such clusters are listed in :attr:`FrequencySensitivity.degenerate_groups`.
 Parameter studies (:func:`parameter_study`, :func:`tension_sweep`,
 :func:`parameter_map`) and inverse problems (:func:`calibrate`,
 :func:`calibrate_paper`, :func:`identify_tension`, :func:`tension_for_tip`) build on
-this; their implementation lives in ``casbeam._studies`` (+ ``_study_plots``) and
-``casbeam._calibration`` (+ ``_tension``), and the sensitivities themselves in
-``casbeam._sensitivity_core`` (which they build on, so this public module imports them all
-without an import cycle).
+this.  One module per concern, each building only on the ones above it:
+
+``core``         :func:`frequency_sensitivity`, mode-shape derivatives, degenerate pairs
+``studies``      :func:`parameter_study`, :func:`tension_sweep`, :func:`parameter_map`
+``plots``        plots of studies and of 3D mode shapes
+``calibration``  :func:`calibrate`, :func:`predict`, the paper's calibration
+``tension``      :func:`identify_tension` and :func:`tension_for_tip` (built on calibration)
 """
 
-from . import _calibration, _sensitivity_core, _studies, _study_plots, _tension
-from ._sensitivity_core import (  # noqa: F401  (private helpers kept importable here)
+from .calibration import (
+    CalibrationCase,
+    CalibrationResult,
+    PaperCalibration,
+    Prediction,
+    calibrate,
+    calibrate_paper,
+    predict,
+)
+from .core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
     FrequencySensitivity,
     ModeShapeSensitivity,
-    _check_fe_options,
-    _get_parameter,
-    _set_parameter,
-    _static_inputs,
-    _static_options,
     frequency_sensitivities,
     frequency_sensitivity,
     mode_shape_sensitivity,
 )
+from .plots import (
+    plot_mode_shape_3d,
+    plot_study_frequencies,
+    plot_study_sensitivities,
+    plot_study_shapes,
+)
+from .studies import StudyMap, StudyResult, parameter_map, parameter_study, tension_sweep
+from .tension import TensionEstimate, TipPositioning, identify_tension, tension_for_tip
 
-__all__ = list(_sensitivity_core.__all__)
-
-for _mod in (_studies, _study_plots, _calibration, _tension):
-    for _name in _mod.__all__:
-        globals()[_name] = getattr(_mod, _name)
-    __all__ += list(_mod.__all__)
-del _mod, _name
+__all__ = [
+    # core
+    "GAP_RTOL", "SENSITIVITY_PARAMETERS", "FrequencySensitivity", "ModeShapeSensitivity",
+    "frequency_sensitivities", "frequency_sensitivity", "mode_shape_sensitivity",
+    # studies
+    "StudyMap", "StudyResult", "parameter_map", "parameter_study", "tension_sweep",
+    # plots
+    "plot_mode_shape_3d", "plot_study_frequencies", "plot_study_sensitivities",
+    "plot_study_shapes",
+    # calibration
+    "CalibrationCase", "CalibrationResult", "PaperCalibration", "Prediction", "calibrate",
+    "calibrate_paper", "predict",
+    # tension
+    "TensionEstimate", "TipPositioning", "identify_tension", "tension_for_tip",
+]

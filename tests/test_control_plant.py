@@ -1,4 +1,4 @@
-"""Tests of casbeam.statespace: the beam plant, damping, actuator and modal reduction.
+"""Tests of casbeam.control.plant: the beam plant, damping, actuator and modal reduction.
 
 Most checks run on a small, independent straight-cantilever FE model written
 here (Hermite beam elements, 6 DOFs per node) that exposes the FEModel
@@ -14,7 +14,7 @@ import types
 import numpy as np
 import pytest
 
-from casbeam.statespace import (
+from casbeam.control import (
     Actuator,
     BeamPlant,
     ModalDamping,
@@ -109,10 +109,14 @@ def cant_cable():
 def test_static_compliance_matches_euler_bernoulli(cant):
     G = beam_plant(cant, disturbances=("y", "z"), outputs=("tip_y", "tip_z"))
     dc = G.dc_gain()
-    # Hermite elements are nodally exact for tip loads: only round-off of the
-    # condition number (~1e8 for 12 elements) separates us from L^3 / (3 EI).
-    assert dc[0, 0] == pytest.approx(cant.L**3 / (3 * cant.EIz), rel=1e-9)
-    assert dc[1, 1] == pytest.approx(cant.L**3 / (3 * cant.EIy), rel=1e-9)
+    # Hermite elements are nodally exact for tip loads: only round-off separates us from
+    # L^3 / (3 EI).  A backward-stable solve of K x = f is accurate to ~eps * cond(K) (K mixes
+    # EA = 1e5 with EI = 2: cond ~ 1e8); 20 eps cond leaves room for the modal route that
+    # dc_gain takes (eigendecomposition, then a sum over modes) on any BLAS.
+    tol = 20 * np.finfo(float).eps * np.linalg.cond(cant.K)
+    assert 1e-9 < tol < 1e-6  # guard: the bound is meaningful for this model
+    assert dc[0, 0] == pytest.approx(cant.L**3 / (3 * cant.EIz), rel=tol)
+    assert dc[1, 1] == pytest.approx(cant.L**3 / (3 * cant.EIy), rel=tol)
     assert abs(dc[0, 1]) < 1e-12  # the planes are decoupled on a straight beam
 
 
@@ -285,7 +289,7 @@ def test_beam_plant_type(cant):
 
 # ----------------------------------------------------------------------------- design plant
 def test_design_weights_magnitudes():
-    from casbeam.statespace import DesignWeights
+    from casbeam.control import DesignWeights
 
     for order in (1, 2):
         w = DesignWeights(perf_order=order, control_order=order)
@@ -301,7 +305,7 @@ def test_design_weights_magnitudes():
 
 
 def test_design_plant_blocks_match_weighted_plant(cant_cable):
-    from casbeam.statespace import DesignWeights, design_plant
+    from casbeam.control import DesignWeights, design_plant
 
     G = beam_plant(cant_cable, outputs=("tip_x", "tip_y", "cable")).reduced(
         planes="in-plane", n_modes=2)
@@ -337,11 +341,13 @@ def test_design_plant_blocks_match_weighted_plant(cant_cable):
 def test_static_shares_sum_to_one_and_collocated_nonnegative(cant_cable):
     G = beam_plant(cant_cable)
     sh = G.static_shares("u", "sensor")
-    # spectral identity K^-1 = sum phi phi^T / w^2: exact up to round-off
-    assert sh.sum() == pytest.approx(1.0, rel=1e-10)
+    # spectral identity K^-1 = sum phi phi^T / w^2: exact up to round-off, which for the
+    # mass-normalised eigenvectors of (K, M) is ~eps * cond(K) relative on K^-1's entries
+    tol = 20 * np.finfo(float).eps * np.linalg.cond(cant_cable.K)
+    assert sh.sum() == pytest.approx(1.0, rel=tol)
     # collocated force/displacement pair: every residue is a square (>= 0)
     assert np.all(sh >= -1e-12)
     shy = G.static_shares("w_y", "tip_y")
-    assert shy.sum() == pytest.approx(1.0, rel=1e-10)
+    assert shy.sum() == pytest.approx(1.0, rel=tol)
     # a straight cantilever's first bending mode carries ~97 % of the tip compliance
     assert shy[G.mode_planes == "in-plane"][0] == pytest.approx(0.97, abs=0.01)

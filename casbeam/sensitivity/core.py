@@ -1,9 +1,7 @@
-"""Exact frequency sensitivities: results, helpers and the public functions (private module).
+"""Exact frequency sensitivities: results, parameter plumbing and the public functions.
 
-The public names are re-exported by :mod:`casbeam.sensitivity`; :mod:`casbeam._studies` and
-:mod:`casbeam._calibration` build on this module (and only on it), so that the public module
-imports all three without an import cycle.  The method is described in
-:mod:`casbeam.sensitivity`.
+The other modules of :mod:`casbeam.sensitivity` (studies, calibration) build on this one;
+the method is described in :mod:`casbeam.sensitivity`.
 """
 
 from __future__ import annotations
@@ -16,14 +14,14 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import _threads
-from . import _validate as _v
-from ._display import SummaryMixin
-from .elastica import PARAMETERS as _STATIC_PARAMETERS
-from .errors import CasbeamError
-from .fem import FEModel, build_fe_model
-from .fem._model import _dense_derivatives
-from .modal import ModalResult, modal_analysis
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..elastica import PARAMETERS as _STATIC_PARAMETERS
+from ..errors import CasbeamError
+from ..fem import FEModel, build_fe_model
+from ..fem._model import _dense_derivatives
+from ..modal import ModalResult, modal_analysis
 
 __all__ = [
     "SENSITIVITY_PARAMETERS",

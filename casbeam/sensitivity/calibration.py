@@ -1,7 +1,7 @@
-"""Inverse problems: model updating, tension identification, tip positioning (private module).
+"""Inverse problems: model updating, tension identification, tip positioning.
 
 Public names are re-exported by :mod:`casbeam.sensitivity`; this module builds on
-:mod:`casbeam._sensitivity_core` only (no import cycle).
+:mod:`casbeam.sensitivity.core` only (no import cycle).
 """
 
 from __future__ import annotations
@@ -14,15 +14,15 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from . import _threads
-from . import _validate as _v
-from ._display import SummaryMixin
-from .beam import Cable, TaperedBeam
-from .elastica import solve_elastica
-from .errors import CasbeamError, ConvergenceError
-from .fem import build_fe_model, fe_matrix_derivatives
-from .modal import modal_analysis
-from ._sensitivity_core import (
+from .. import _threads
+from .. import _validate as _v
+from .._display import SummaryMixin
+from ..beam import Cable, TaperedBeam
+from ..elastica import solve_elastica
+from ..errors import CasbeamError, ConvergenceError
+from ..fem import build_fe_model, fe_matrix_derivatives
+from ..modal import modal_analysis
+from .core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
     _check_fe_options,
@@ -648,11 +648,11 @@ class PaperCalibration(SummaryMixin):
 
 
 def _paper_cases(configs, target, tensions, tip_mass, beam=None):
-    from . import paper
+    from .. import paper
     data = paper.TABLE3 if target == "table3" else paper.TABLE2
     out = []
     for c in configs:
-        # 0 N (config 1): no cable at all, as in paper.paper_case - the degenerate XY/XZ
+        # 0 N (config 1): no cable at all, as in reproduction.paper_case - the degenerate XY/XZ
         # pairs of Table 2 and the unresolved pairs of Table 3 show no spring acted
         cab = None if tensions[c] == 0.0 else paper.cable(c, tension=tensions[c])
         out.append(CalibrationCase(str(c), beam or paper.TABLE1_BEAM, data[:, c - 1],
@@ -712,7 +712,7 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
     >>> round(pc.held_out.rms_percent, 1), round(pc.paper_rms_percent, 1)
     (6.9, 19.0)
     """
-    from . import paper
+    from .. import paper
     if target not in ("table3", "table2"):
         raise ValueError(f"target must be 'table3' or 'table2', got {target!r}")
     fit = tuple(int(c) for c in fit_configs)
