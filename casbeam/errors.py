@@ -16,6 +16,8 @@ __all__ = [
     "CasbeamError",
     "CasbeamWarning",
     "ConvergenceError",
+    "DesignError",
+    "DesignWarning",
     "InaccurateSolutionWarning",
     "NoEquilibriumError",
     "SynthesisError",
@@ -79,6 +81,25 @@ class SynthesisError(CasbeamError):
     >>> from casbeam import CasbeamError, SynthesisError
     >>> issubclass(SynthesisError, CasbeamError)
     True
+    """
+
+
+class DesignError(CasbeamError):
+    """No controller meets the design targets; the message names the physical limit.
+
+    Raised by the automatic design when every candidate fails the verification gate
+    (:func:`casbeam.control.verification.verify_controller`), e.g. when keeping the cable
+    taut under the design disturbance needs more pretension than the rod has.
+
+    Examples
+    --------
+    >>> from casbeam.errors import CasbeamError, DesignError
+    >>> try:
+    ...     raise DesignError("keeping the cable taut needs 14.9 N of pretension; "
+    ...                       "this rod has 3 N")
+    ... except CasbeamError as err:
+    ...     print(type(err).__name__)
+    DesignError
     """
 
 
@@ -162,6 +183,24 @@ class NoEquilibriumError(ConvergenceError):
         self.load_factor = float(load_factor)
         self.tension = float(tension)
         super().__init__(message, residual=residual, hint=hint)
+
+
+class DesignWarning(CasbeamWarning):
+    """A controller misses a design target (stability, margin, RMS, compliance, slack, ...).
+
+    Issued by :func:`casbeam.control.verification.verify_controller` with the measured
+    numbers and what to try; the result still carries every number.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from casbeam.errors import CasbeamWarning, DesignWarning
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warnings.warn("RMS ratio 1.37 >= 1", DesignWarning)
+    >>> issubclass(caught[0].category, CasbeamWarning)
+    True
+    """
 
 
 class AccuracyWarning(CasbeamWarning):

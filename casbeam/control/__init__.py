@@ -12,6 +12,8 @@ Modules (lower ones never import higher ones):
 ``paper_case``     the paper's design case, one caller of the generic API
 ``robustness``     one controller over tensions, the taut-cable pretension, tension schedules
 ``robust``         one fixed-order multi-model H-infinity controller over a tension range
+``verification``   the gate every controller passes: margins, RMS, compliance, slack, sampling
+``lqg``            the LQG (H2-optimal) yardstick at equal actuator force
 ``export``         save/load a controller (.npz, .mat, .json), discretisation (ZOH, Tustin)
 ``plots``          the paper's Figures 9-12 and the robustness figure
 """
@@ -91,6 +93,19 @@ from .robust import (
     robust_controller as robust_controller,
     robust_min_pretension as robust_min_pretension,
 )
+from .verification import (
+    DESIGN_TARGETS as DESIGN_TARGETS,
+    ControllerVerification as ControllerVerification,
+    verify_controller as verify_controller,
+)
+from .lqg import (
+    SENSOR_NOISE as SENSOR_NOISE,
+    LQGController as LQGController,
+    LQGYardstick as LQGYardstick,
+    lqg_controller as lqg_controller,
+    lqg_efficiency as lqg_efficiency,
+    lqg_yardstick as lqg_yardstick,
+)
 from .export import (
     DiscreteController as DiscreteController,
     StoredController as StoredController,
@@ -134,6 +149,9 @@ __all__ = [
     # robust
     "ROBUST_TARGETS", "RobustDesign", "TensionMetrics", "check_tensions", "robust_controller",
     "robust_min_pretension",
+    # verification, lqg
+    "DESIGN_TARGETS", "ControllerVerification", "verify_controller", "SENSOR_NOISE",
+    "LQGController", "LQGYardstick", "lqg_controller", "lqg_efficiency", "lqg_yardstick",
     # export
     "DiscreteController", "StoredController", "discretize_controller", "load_controller",
     "save_controller",

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.integrate import solve_ivp
 
 from ..errors import CasbeamError
 
@@ -276,6 +275,8 @@ def _crosses_inside(R, X, Ue, elems, key, left, taus):
 
 def _simulate_nonlinear(cl, t, U, x0, saturate, rtol, atol):
     """Radau integration of the loop with dead zone / lag / slack clip (see module notes)."""
+    from scipy.integrate import solve_ivp  # lazily: it pulls in scipy.optimize
+
     # full order (closed_loop used full_order)
     P, nw, (As, Bs, Cs, Ds), (Ak, Bk, Ck, Dk), lag, g, half, f_min = _loop_parts(cl, saturate)
     ns, nk = As.shape[0], Ak.shape[0]

@@ -6,7 +6,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal as _sig
 
 from .. import _validate as _v
 from .._display import SummaryMixin
@@ -154,6 +153,8 @@ def band_limited_noise(n_samples: int, dt: float, *, n_channels: int = 1, rms: f
     bw = _v.real_scalar("bandwidth", bandwidth, low=0.0, high=nyq, low_open=True, high_open=True)
     rng = np.random.default_rng(seed)
     white = rng.standard_normal((n, k))
+    from scipy import signal as _sig  # lazily: scipy.signal costs ~0.6 s to import
+
     sos = _sig.butter(int(order), bw / nyq, output="sos")
     col = _sig.sosfiltfilt(sos, white, axis=0)
     now = np.sqrt(np.mean(col**2, axis=0))

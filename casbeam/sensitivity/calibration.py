@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .. import _threads
 from .. import _validate as _v
@@ -510,6 +509,8 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
             Jv = np.vstack([J[c.name] for c in cases])
             cache[key] = ((fv - meas)[ok] / sig[ok], (Jv[ok] / sig[ok, None]) * scale[None, :])
         return cache[key]
+
+    from scipy.optimize import least_squares  # lazily: slow to import
 
     sol = least_squares(lambda x: both(x)[0], theta0 / scale, jac=lambda x: both(x)[1],
                         bounds=(lo / scale, hi / scale), method="trf", x_scale=1.0,

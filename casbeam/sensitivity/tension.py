@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .. import _threads
 from .. import _validate as _v
@@ -253,6 +252,8 @@ def tension_for_tip(beam: TaperedBeam, cable: Cable, *, target_xy=None, target_y
         if optimise_anchor:
             J = np.vstack([J, np.c_[np.zeros((2, 1)), wreg * np.eye(2)]])
         return J
+
+    from scipy.optimize import least_squares  # lazily: slow to import
 
     sol = least_squares(fun, z0 / sc, jac=jac, bounds=(lb / sc, ub / sc), method="trf",
                         xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=100)
