@@ -466,12 +466,15 @@ def design_case(case, *, method: str = "riccati", out=None) -> dict:
                                           ("wu_crossover", "control_crossover"),
                                           ("noise_gain", "noise")) if src in ctl}
     weights = DesignWeights(**wkw) if wkw else None
-    planes = ctl.get("planes", "in-plane")
-    prob, syn = design_controller(plant, weights=weights,
-                                          n_modes=int(ctl.get("modes", 2)),
-                                          planes=None if planes == "any" else planes,
-                                          method=method)
-    ev = evaluate_design(plant, (prob, syn))
+    # what the case does not fix is searched by design_controller (weights, design model)
+    kw = {}
+    if "modes" in ctl:
+        kw["n_modes"] = int(ctl["modes"])
+    if "planes" in ctl:
+        kw["planes"] = None if ctl["planes"] == "any" else ctl["planes"]
+    design = design_controller(plant, weights=weights, method=method, **kw)
+    prob, syn = design
+    ev = evaluate_design(plant, design)
     if given:
         source = f"from the case file ([control] {', '.join(given)}"
         source += "; the others: DesignWeights() defaults)" if len(given) < 5 else ")"
@@ -480,10 +483,12 @@ def design_case(case, *, method: str = "riccati", out=None) -> dict:
         source = f"no weights in [control]: {prob.weights_source}"
     res = {"case": case.path, "method": method, "weights": source, "gamma": float(syn.gamma),
            "closed_loop_norm": float(syn.closed_loop_norm),
-           "controller_order": int(np.shape(syn.controller.A)[0])}
+           "controller_order": int(np.shape(design.controller.A)[0]),
+           "verified": bool(design.passed), "verification": design.verification.as_dict(),
+           "lqg_efficiency": float(design.efficiency)}
     res.update({k: v for k, v in ev.as_dict().items() if k != "weights_source"})
     if out is not None:
-        save_controller((prob, syn), out, overwrite=True,
-                                metadata={"case": str(case.path), "weights_source": source})
+        save_controller(design, out, overwrite=True,
+                        metadata={"case": str(case.path), "weights_source": source})
         res["controller_file"] = str(out)
     return res

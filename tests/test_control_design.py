@@ -65,8 +65,8 @@ def test_derived_design_is_invariant_under_rescaling(k_scale, m_scale):
     # must not change.  Tolerance 1e-5: the bisection of hinfsyn stops at a relative gap of
     # about 1e-6 of gamma on each problem.
     base, scaled = _chain(), _chain(k_scale, m_scale)
-    pb, rb = cb.design_controller(base, n_modes=4)
-    ps, rs = cb.design_controller(scaled, n_modes=4)
+    pb, rb = cb.design_controller(base, n_modes=4, yardstick=False)
+    ps, rs = cb.design_controller(scaled, n_modes=4, yardstick=False)
     f = np.sqrt(k_scale / m_scale)
     Wb, Ws = pb.weights, ps.weights
     assert Ws.perf_crossover == pytest.approx(f * Wb.perf_crossover, rel=1e-10)
@@ -78,18 +78,20 @@ def test_derived_design_is_invariant_under_rescaling(k_scale, m_scale):
 
 
 def test_carbon_rod_gets_a_meaningful_design(carbon):
-    # the issue's case: a 2 m carbon rod.  Derived weights: stable on the full-order plant,
-    # RMS ratio well below 1 (measured 0.30) and better than the paper's tuned set applied
-    # blindly (measured 0.63), settling shortened at least 3x (3.4 s -> 0.66 s)
+    # the issue's case: a 2 m carbon rod.  The automatic design: stable on the full-order
+    # plant, RMS ratio well below 1 within the 5 N pretension's force budget (measured 0.42)
+    # and better than the paper's tuned set applied blindly (measured 0.63), settling
+    # shortened at least 3x (3.4 s -> 0.59 s)
     G, (prob, res), ev = carbon
-    assert ev.stable and ev.weights_source.startswith("derived from the rod's modes")
-    assert ev.rms_ratio < 0.4
+    assert ev.stable and ev.weights_source.startswith("automatic design")
+    assert "derived from the rod's modes" in ev.weights_source
+    assert ev.rms_ratio < 0.45
     assert ev.settling_time_closed_s < ev.settling_time_open_s / 3
     assert ev.gain_margin_db > 3.0 and ev.phase_margin_deg > 30.0
     paper = cb.evaluate_design(G, cb.design_controller(G, weights=cb.paper_weights()),
                                margins=False, t_impulse=1.0, random_duration=6.0)
     assert ev.rms_ratio < paper.rms_ratio
-    assert "derived" in repr(ev) and "\n" not in repr(ev)
+    assert "automatic design" in repr(ev) and "\n" not in repr(ev)
 
 
 def test_evaluation_is_named_and_still_unpacks(carbon):
@@ -127,7 +129,8 @@ def test_min_pretension_of_a_tension_independent_plant_is_its_peak_force():
     rtol = 0.01
     G = _chain(pretension=1.0)
     # all 4 modes in the design model: with 2 the chain's close modes spill over (unstable)
-    ev = cb.evaluate_design(G, cb.design_controller(G, n_modes=4), margins=False,
+    W = cb.derive_weights(G, n_modes=4)       # the static force scale: tension-independent
+    ev = cb.evaluate_design(G, cb.design_controller(G, weights=W, n_modes=4), margins=False,
                             t_impulse=1.0, random_duration=6.0)
     F = ev.min_pretension_taut_N
     assert ev.stable and 0.1 < F < 10.0
@@ -251,3 +254,165 @@ def test_robustness_plot_separates_units_and_marks_unstable_points():
     # the unstable point is not drawn as a number (inf) on either axis
     assert np.isnan(axes[1].get_lines()[0].get_ydata()[1])
     plt.close("all")
+
+
+# ----------------------------------------------------------------------------- automatic design
+# The issue's rods: the paper's rod as Table 1 states it (15 g tip, no clamp spring) at 0.98,
+# 3 and 5 N, and a 1.5 m GFRP whip.  Each default design is checked here with a closed loop
+# built from the plant's matrices (no casbeam closed_loop), white tip forces for the RMS
+# (the gate uses the band-limited random test, so the two RMS ratios differ a little), and a
+# frequency grid for the modulus margin.
+import scipy.linalg as sla  # noqa: E402
+
+from casbeam.control.design import ControllerDesign  # noqa: E402
+from casbeam.errors import DesignError, DesignWarning  # noqa: E402
+
+GFRP = cb.TaperedBeam(length=1.5, d_root=0.010, d_tip=0.004, E=40e9, rho=1900.0)
+GFRP_CABLE = cb.Cable(anchor=(0.5, -0.4), tension=3.0, stiffness=2000.0)
+
+
+def _rods():
+    from casbeam import paper
+    from casbeam.control.plant import rod_plant
+
+    out = {f"paper {T:g} N": rod_plant(paper.TABLE1_BEAM, paper.cable(2), tip_mass=0.015,
+                                       tension=T) for T in (0.98, 3.0, 5.0)}
+    out["gfrp"] = rod_plant(GFRP, GFRP_CABLE, tip_mass=0.030)
+    return out
+
+
+@pytest.fixture(scope="module")
+def auto():
+    res = {}
+    for name, G in _rods().items():
+        try:
+            res[name] = (G, cb.design_controller(G))
+        except DesignError as err:  # noqa: PERF203
+            res[name] = (G, err)
+    return res
+
+
+def _loop(G, K):
+    """Full-order closed loop by hand: x' = A x + Bw w + Bu u, y = Cy x, u = K y."""
+    A, B, C, D = G.full_order().abcd
+    nw = G.n_disturbances
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(m, float)) for m in (K.A, K.B, K.C, K.D))
+    assert np.all(D[-1, nw:] == 0.0)  # no static correction in the full model: D_yu = 0
+    n, nk = A.shape[0], Ak.shape[0]
+    Bu, Cy = B[:, nw:], C[-1:]
+    Acl = np.block([[A + Bu @ Dk @ Cy, Bu @ Ck], [Bk @ Cy, Ak]])
+    Bcl = np.vstack([B[:, :nw], np.zeros((nk, nw))])
+    tips = [G.output_index(o) for o in ("tip_x", "tip_y", "tip_z")]
+    Ct = np.hstack([C[tips], np.zeros((3, nk))])
+    Cu = np.hstack([Dk @ Cy, Ck])
+    return Acl, Bcl, Ct, Cu, (A, B[:, :nw], C[tips])
+
+
+def _check_design(G, d):
+    Acl, Bcl, Ct, Cu, (A, Bw, Ctip) = _loop(G, d.controller)
+    assert np.linalg.eigvals(Acl).real.max() < 0.0
+    Pc = sla.solve_continuous_lyapunov(Acl, -Bcl @ Bcl.T)
+    Po = sla.solve_continuous_lyapunov(A, -Bw @ Bw.T)
+    rms = np.sqrt(np.trace(Ct @ Pc @ Ct.T) / np.trace(Ctip @ Po @ Ctip.T))
+    # modulus margin min |1 - G_yu K| on a grid with the plant's own frequencies
+    w = np.unique(np.concatenate([np.geomspace(1.0, 1e5, 4000), G.omega_full]))
+    Gf = G.full_order()
+    g = np.array([(Gf.C[-1] @ np.linalg.solve(1j * x * np.eye(A.shape[0]) - A, Gf.B[:, -1]))
+                  for x in w[::4]])
+    K = d.controller
+    k = np.array([(np.atleast_2d(K.C) @ np.linalg.solve(1j * x * np.eye(K.A.shape[0]) - K.A,
+                                                          K.B))[0, 0] + K.D[0, 0]
+                  for x in w[::4]])
+    mm = np.min(np.abs(1.0 - g * k))
+    return rms, mm, Acl
+
+
+def _sampled_radius(G, K, dt=1e-3):
+    A, B, C, _ = G.full_order().abcd
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n:] = A, B[:, -1:]
+    E = sla.expm(M * dt)
+    Ad, Bd = E[:n, :n], E[:n, n:]
+    nk = K.A.shape[0]
+    Mk = np.zeros((nk + 1, nk + 1))
+    Mk[:nk, :nk], Mk[:nk, nk:] = K.A, K.B
+    Ek = sla.expm(Mk * dt)
+    Akd, Bkd = Ek[:nk, :nk], Ek[:nk, nk:]
+    Cy = C[-1:]
+    Acl = np.block([[Ad + Bd @ K.D @ Cy, Bd @ K.C], [Bkd @ Cy, Akd]])
+    return np.abs(np.linalg.eigvals(Acl)).max()
+
+
+@pytest.mark.parametrize("name", ["paper 0.98 N", "paper 3 N", "paper 5 N", "gfrp"])
+def test_default_design_passes_the_gate_or_names_the_limit(auto, name):
+    from casbeam.control.lqg import lqg_yardstick
+
+    G, d = auto[name]
+    if isinstance(d, DesignError):
+        # refused: only where the best linear controller with a third of the pretension as
+        # force RMS cannot reach RMS ratio 0.6 either (measured: 0.94 at 3 N, 0.98 at 5 N)
+        assert "pretension" in str(d) and f"this rod has {G.pretension:.3g} N" in str(d)
+        y = lqg_yardstick(G, actuator_rms=G.pretension / 3.0)
+        assert y.rms_ratio > 0.6
+        assert len(d.candidates) >= 10
+        return
+    assert d.passed and d.verification.stable
+    rms, mm, _ = _check_design(G, d)
+    # independent RMS (white forces) close to the gate's (band-limited); both below 0.9-ish
+    assert rms < 0.95 and abs(rms - d.rms_ratio) < 0.05
+    assert mm >= 0.5 * (1 - 1e-3) and d.verification.modulus_margin >= 0.5
+    assert d.verification.compliance_ratio <= 1.1
+    assert d.verification.impulse_peak_ratio <= 1.0
+    assert d.verification.slack_probability <= d.verification.targets["slack_probability_max"]
+    assert d.efficiency < 1.3                    # measured 1.00-1.05
+    assert _sampled_radius(G, d.controller) < 1.0
+
+
+def test_the_gfrp_whip_gets_a_useful_controller(auto):
+    # LQG at a third of the pretension reaches 0.59 here, so a refusal is not acceptable;
+    # measured: RMS ratio 0.64, LQG efficiency 1.05, modulus margin 0.93, compliance 1.0x
+    # (the issue's nominal design: GM 3.6 dB, compliance 3.1x, slack 25 %)
+    G, d = auto["gfrp"]
+    assert isinstance(d, ControllerDesign)
+    assert d.rms_ratio < 0.7 and d.verification.modulus_margin > 0.8
+    assert d.verification.compliance_ratio < 1.05
+
+
+def test_the_paper_rod_at_098_N_is_controlled_within_its_force_budget(auto):
+    # measured: RMS ratio 0.88 with 0.32 N RMS of cable force (budget 0.98 / 3 = 0.327 N),
+    # as good as the LQG at that force (efficiency 1.00)
+    G, d = auto["paper 0.98 N"]
+    assert isinstance(d, ControllerDesign)
+    assert d.verification.force_rms_N <= G.pretension / 3.0 * (1 + 1e-9)
+    assert d.rms_ratio < 0.9 and d.efficiency < 1.1
+
+
+def test_design_keeps_the_trade_off_and_still_unpacks(auto):
+    G, d = auto["gfrp"]
+    prob, res = d
+    assert prob is d.problem and res is d.synthesis and d[1] is res and d.gamma == res.gamma
+    rows = d.trade_off()
+    assert 10 <= len(rows) <= 60                      # a few dozen syntheses
+    assert {"n_modes", "control_scale", "rms_ratio", "modulus_margin", "passed"} <= set(rows[0])
+    passed = [c for c in d.candidates if c.passed]
+    assert passed and min(c.verification.rms_ratio for c in passed) == d.rms_ratio
+    r = repr(d)
+    assert "\n" not in r and len(r) < 700 and "<table>" in d._repr_html_()
+    ev = cb.evaluate_design(G, d, margins=False, t_impulse=1.0, random_duration=2.0)
+    assert ev.weights_source.startswith("automatic design") and ev.stable
+
+
+def test_design_with_a_sample_time_limits_the_controller_poles():
+    G = _rods()["gfrp"]
+    d = cb.design_controller(G, dt=2e-3, yardstick=False)
+    v = d.verification
+    assert v.sampled_stable and v.controller_fastest_pole_rad_s <= 0.5 * np.pi / 2e-3
+    assert d.passed and _sampled_radius(G, d.controller, 2e-3) < 1.0
+
+
+def test_explicit_design_is_single_and_gated():
+    G = _rods()["paper 3 N"]
+    with pytest.warns(DesignWarning, match="target"):
+        d = cb.design_controller(G, n_modes=2, yardstick=False)
+    assert len(d.candidates) == 1 and not d.passed

@@ -65,6 +65,7 @@ from .metrics import (
     settling_time as settling_time,
 )
 from .design import (
+    ControllerDesign as ControllerDesign,
     DesignEvaluation as DesignEvaluation,
     design_controller as design_controller,
     evaluate_design as evaluate_design,
@@ -139,7 +140,7 @@ __all__ = [
     # metrics
     "ResponseMetrics", "h2_norm", "loop_margins", "response_metrics", "settling_time",
     # design
-    "DesignEvaluation", "design_controller", "evaluate_design",
+    "ControllerDesign", "DesignEvaluation", "design_controller", "evaluate_design",
     # paper_case
     "DesignCaseResult", "PAPER_TARGETS", "paper_design_case", "paper_fe_model", "paper_plant",
     "paper_weights",

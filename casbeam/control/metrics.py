@@ -203,12 +203,22 @@ def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "
 
     Examples
     --------
-    >>> from casbeam import paper_plant, design_controller
+    The paper's tuned weights (they reach its RMS target with more cable force than the
+    0.98 N pretension gives, and the design warns so) against the automatic design, which
+    keeps the cable taut:
+
+    >>> import warnings
+    >>> from casbeam import paper_plant, paper_weights, design_controller
     >>> G = paper_plant()                          # config 2 (0.98 N), full order
-    >>> prob, res = design_controller(G)           # 2 in-plane modes, Riccati
-    >>> m = response_metrics(G, res.controller, t_impulse=2.0, random_duration=2.0)
-    >>> m.stable, bool(m.rms_ratio < 0.22)          # the issue's RMS target
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     tuned = design_controller(G, weights=paper_weights())
+    >>> m = response_metrics(G, tuned.controller, t_impulse=2.0, random_duration=2.0)
+    >>> m.stable, bool(m.rms_ratio < 0.22)          # the paper's RMS target
     (True, True)
+    >>> auto = response_metrics(G, design_controller(G).controller, random_duration=2.0)
+    >>> auto.stable, bool(auto.rms_ratio < 0.9), bool(auto.min_pretension_taut_N < 0.98 * 1.5)
+    (True, True, True)
     """
     return _tests(plant, controller, impulse_direction=impulse_direction, t_impulse=t_impulse,
                   dt_impulse=dt_impulse, random=random, random_duration=random_duration,

@@ -411,13 +411,16 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
 
     Examples
     --------
-    A 1 N s tip impulse; the controller damps the tip motion within 1.5 s:
+    A 1 N s tip impulse; the paper's tuned controller damps the tip motion within 1.5 s
+    (it needs more cable force than the 0.98 N pretension gives: the design warns so):
 
-    >>> import numpy as np
-    >>> from casbeam import (paper_plant, design_controller, simulate_closed_loop,
-    ...                      impulse_disturbance)
+    >>> import numpy as np, warnings
+    >>> from casbeam import (paper_plant, paper_weights, design_controller,
+    ...                      simulate_closed_loop, impulse_disturbance)
     >>> G = paper_plant()
-    >>> prob, res = design_controller(G)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     prob, res = design_controller(G, weights=paper_weights())
     >>> t = np.arange(0.0, 2.0, 1e-3)                                      # [s]
     >>> imp = impulse_disturbance("y")
     >>> op = simulate_closed_loop(G, None, t=t, disturbance=imp)

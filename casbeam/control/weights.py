@@ -252,15 +252,21 @@ def design_plant(G: BeamPlant, weights: DesignWeights | None = None, *,
 #: Ratios of :func:`derive_weights`, read off the paper's tuned "as reproduced" design (Table 1
 #: rod, config 2: design modes 37.7 and 155 rad/s, static tip compliance 0.0873 m/N, cable
 #: force scale 3.16 N, whose tuned weights are Wp DC 30 /m at 200 rad/s, Wu DC 0.3 /N at
-#: 100 rad/s, noise 1e-4 m).  With them derive_weights reproduces that set within 15 %.
+#: 100 rad/s, noise 1e-4 m).  With ``force_rms="static"`` derive_weights reproduces that set
+#: within 15 %.
 _DERIVE = {"perf_crossover": 1.3, "perf_dc": 3.0, "perf_hf": 1e-3, "control_crossover": 0.65,
            "control_dc": 1.0, "control_hf": 10.0, "noise": 4e-3}
+
+#: Force RMS budget of a cable actuator as a fraction of its pretension: ``P0 / 3`` keeps a
+#: Gaussian cable force above ``-P0`` 99.87 % of the time (the gate's slack target 1.35e-3).
+TAUT_SIGMAS = 3.0
 
 
 @_threads.limited
 def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "in-plane",
-                   disturbance: float = 1.0, performance_outputs=None) -> DesignWeights:
-    """Design weights scaled to a rod's own modes, compliance and cable force.
+                   disturbance: float = 1.0, performance_outputs=None,
+                   force_rms="static") -> DesignWeights:
+    """Design weights scaled to a rod's own modes, compliance and cable-force budget.
 
     The weights of the paper's tuned design expressed as ratios (``_DERIVE``), applied to
     this plant, so the weighted problem has the same shape for any rod:
@@ -270,10 +276,27 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
       ``3 / (disturbance * c_tip)`` [1/m] with ``c_tip`` the static compliance from the tip
       forces to the performance outputs [m/N] (a weighted output of 1 is a third of the
       static deflection under the disturbance), high-frequency gain ``1e-3`` of DC;
-    * ``Wu`` DC ``1 / F`` [1/N] with ``F = disturbance * c_ws / c_us`` the cable force whose
-      static sensor reading equals the disturbance's (the force scale of the cable actuator),
+    * ``Wu`` DC ``1 / F`` [1/N] with ``F`` the force scale of the cable actuator (below),
       ``3 / F`` at ``0.65 w_n``, high-frequency ``10 / F``;
-    * sensor noise ``4e-3 * disturbance * c_ws`` [sensor units] (0.4 % of the static reading).
+    * sensor noise ``4e-3 * disturbance * c_ws`` [sensor units] (0.4 % of the static reading
+      ``c_ws`` of the disturbance).
+
+    With ``force_rms="pretension"`` (what :func:`casbeam.design_controller` uses) the force
+    scale ``F`` is the force a cable can actually apply: a cable only pulls, so the dynamic force must stay above ``-P0`` (``P0`` the pretension, [N]); for a
+    Gaussian force that means an RMS of at most ``P0 / 3`` (slack 0.135 % of the time), and
+    ``F = disturbance * P0 / 3`` [N].
+
+    Why not the paper's force scale: the first version used ``F = disturbance * c_ws / c_us``,
+    the cable force whose static sensor reading equals the disturbance's.  That is a unit,
+    not a limit: it ignores the pretension, so on the paper's rod as Table 1 states it (15 g
+    tip) the derived designs asked for 4-10 N RMS of cable force against 0.98-5 N of
+    pretension (slack most of the time, the linear model invalid), and at that authority the
+    near-optimal central controller had unstable and fast (1e4-1e7 rad/s) poles that
+    destabilised the full-order plant.  The force scale is the level of the problem; the
+    ratios above only shape it.  ``force_rms="static"`` (the default, kept so sweeps such as
+    :func:`casbeam.min_pretension_taut` design the same controller at every pretension) is
+    the former scale; it reproduces the paper's tuned set, which ignores slack.  A number [N]
+    sets ``F``.
 
     Parameters
     ----------
@@ -285,6 +308,10 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
         Disturbance scale [N], > 0 (the static weight ``Wd``).
     performance_outputs : sequence of str, optional
         Default: the tip displacements along the plant's disturbance directions.
+    force_rms : "static", "pretension" or float
+        The force scale ``F`` [N]: the static sensor equivalence (default), the pretension's
+        budget ``P0 / 3`` (the static scale when the plant has no pretension), or a given RMS
+        force budget.
 
     Returns
     -------
@@ -293,19 +320,27 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
 
     Examples
     --------
-    On the paper's rod the derived set is close to the tuned one (``paper_weights()``: Wp DC
-    30 /m at 200 rad/s, Wu DC 0.3 /N at 100 rad/s):
+    On the paper's rod the static scale gives a set close to the tuned one
+    (``paper_weights()``: Wp DC 30 /m at 200 rad/s, Wu DC 0.3 /N at 100 rad/s); the
+    pretension's scale is the 0.98 N pretension's force budget, 0.327 N RMS:
 
     >>> from casbeam import paper_plant, derive_weights
     >>> W = derive_weights(paper_plant())
     >>> round(W.perf_crossover, -1), round(W.control_crossover, -1), round(W.control_dc, 2)
     (200.0, 100.0, 0.32)
+    >>> round(1 / derive_weights(paper_plant(), force_rms="pretension").control_dc, 3)  # F [N]
+    0.327
     >>> W.source.startswith("derived from the rod's modes")
     True
     """
     if not isinstance(plant, BeamPlant):
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
     wd = _v.positive("disturbance", disturbance)
+    if not (isinstance(force_rms, str) and force_rms in ("pretension", "static")):
+        if isinstance(force_rms, (str, bool)):
+            raise ValueError(f"force_rms must be 'pretension', 'static' or a force [N] > 0, "
+                             f"got {force_rms!r}")
+        force_rms = _v.positive("force_rms", force_rms)
     idx = _select_modes(plant.omega_full, plant.mode_planes, None, planes, n_modes)
     w_n = float(plant.omega_full[idx].max())
     full = plant.full_order()
@@ -332,7 +367,16 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
         raise ValueError(f"the sensor does not see the actuator or the disturbance statically "
                          f"(|u -> sensor| = {c_us:.3g}, |w -> sensor| = {c_ws:.3g}); derived "
                          "weights need both, give weights")
-    F = wd * c_ws / c_us
+    pre = plant.pretension
+    if force_rms == "pretension" and pre is not None and pre > 0:
+        F = wd * float(pre) / TAUT_SIGMAS
+        f_txt = f"cable force budget {F:.3g} N RMS (pretension {float(pre):.4g} N / 3)"
+    elif isinstance(force_rms, str):
+        F = wd * c_ws / c_us
+        f_txt = f"cable force scale {F:.3g} N (static sensor equivalence)"
+    else:
+        F = float(force_rms)
+        f_txt = f"cable force budget {F:.3g} N RMS (given)"
     r = _DERIVE
     W = DesignWeights(perf_dc=r["perf_dc"] / (wd * c_tip), perf_crossover=r["perf_crossover"] * w_n,
                       perf_hf=r["perf_dc"] * r["perf_hf"] / (wd * c_tip),
@@ -341,8 +385,8 @@ def derive_weights(plant: BeamPlant, *, n_modes: int = 2, planes: str | None = "
                       noise=r["noise"] * wd * c_ws, performance_outputs=outs)
     src = (f"derived from the rod's modes: highest design mode {w_n:.4g} rad/s (Wp crossover "
            f"{W.perf_crossover:.4g}, Wu crossover {W.control_crossover:.4g} rad/s), static tip "
-           f"compliance {c_tip:.3g} m/N (Wp DC {W.perf_dc:.3g} /m), cable force scale "
-           f"{F:.3g} N (Wu DC {W.control_dc:.3g} /N), noise {W.noise:.3g}")
+           f"compliance {c_tip:.3g} m/N (Wp DC {W.perf_dc:.3g} /m), {f_txt} "
+           f"(Wu DC {W.control_dc:.3g} /N), noise {W.noise:.3g}")
     return replace(W, source=src)
 
 
