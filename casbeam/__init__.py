@@ -43,6 +43,8 @@ from .errors import (
     InaccurateSolutionWarning as InaccurateSolutionWarning,
     NoEquilibriumError as NoEquilibriumError,
     SynthesisError as SynthesisError,
+    UnitsWarning as UnitsWarning,
+    UnstableSystemWarning as UnstableSystemWarning,
     UnstableEquilibriumWarning as UnstableEquilibriumWarning,
 )
 
@@ -253,7 +255,7 @@ __all__ = [
     "get_threads", "set_threads", "blas_threads",
     # errors
     "AccuracyWarning", "AssumptionError", "CasbeamError", "CasbeamWarning", "DesignError", "DesignWarning", "ConvergenceError",
-    "InaccurateSolutionWarning", "NoEquilibriumError", "SynthesisError",
+    "InaccurateSolutionWarning", "NoEquilibriumError", "SynthesisError", "UnitsWarning", "UnstableSystemWarning",
     "UnstableEquilibriumWarning",
     # beam
     "TaperedBeam", "Cable",

@@ -13,14 +13,16 @@ All quantities are SI: metres, newtons, pascals, kilograms.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from . import _validate as _v
+from .errors import UnitsWarning
 
-__all__ = ["TaperedBeam", "Cable"]
+__all__ = ["TaperedBeam", "Cable", "MAX_PROFILE_POINTS", "unit_hints", "load_hints"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _MAX_LENGTH = 1.0e4          # m
@@ -28,6 +30,96 @@ _E_RANGE = (1.0e3, 1.0e15)   # Pa: soft gels to 1000 x diamond (scaled studies)
 _MAX_RHO = 1.0e8             # kg/m^3 (osmium: 2.3e4; scaled studies go beyond)
 _MAX_TENSION = 1.0e12        # N
 _MAX_ANCHOR = 1.0e6          # m
+#: largest profile table (points): the statics align a collocation interval with every
+#: segment, and a mesh has at most 256 intervals (a 2001-point table hung the solver)
+MAX_PROFILE_POINTS = 257
+
+
+def unit_hints(length=None, d_root=None, d_tip=None, E=None, rho=None) -> dict:
+    """Hints for beam values that are valid numbers but look like a wrong unit (SI expected).
+
+    Parameters
+    ----------
+    length, d_root, d_tip : float, optional
+        [m].
+    E : float, optional
+        [Pa].
+    rho : float, optional
+        [kg/m^3].
+
+    Returns
+    -------
+    dict
+        ``{field: message}``; each message says what is implausible and "did you mean ...?".
+        The CLI prefixes them with the file and ``[beam]``; :class:`TaperedBeam` warns them as
+        :class:`~casbeam.errors.UnitsWarning`.
+
+    Examples
+    --------
+    >>> from casbeam.beam import unit_hints
+    >>> unit_hints(E=40e3)["E"]
+    'E = 40000 Pa is implausibly small for a rod (< 1e8 Pa); did you mean E = 4e+10 Pa (40000 MPa)?'
+    """
+    real = lambda v: isinstance(v, (int, float, np.floating, np.integer)) and \
+        not isinstance(v, bool) and np.isfinite(v)  # noqa: E731
+    out = {}
+    if real(E) and 0 < E < 1e8:
+        # a structural material below 0.1 GPa is rubber or a unit slip (GPa or MPa typed)
+        if E < 1e3:
+            mean = f"did you mean E = {E * 1e9:.3g} Pa ({E:g} GPa)?"
+        elif E < 1e6:
+            mean = f"did you mean E = {E * 1e6:.3g} Pa ({E:g} MPa)?"
+        else:
+            mean = "did you mean GPa or MPa? (E is in Pa: 70e9 for aluminium)"
+        out["E"] = f"E = {E:g} Pa is implausibly small for a rod (< 1e8 Pa); {mean}"
+    for key, d in (("d_root", d_root), ("d_tip", d_tip)):
+        if real(d) and real(length) and length > 0 and (d > 0.5 or d > length / 10):
+            # read as mm only when that gives a rod diameter (>= 0.1 mm); otherwise a stubby
+            # column the slender-rod model does not describe
+            mean = (f"did you mean {key} = {d / 1000:g} m ({d:g} mm)?" if d >= 0.1 else
+                    "the model assumes a slender rod (diameters in m)")
+            out[key] = (f"{key} = {d:g} m is larger than "
+                        f"{'0.5 m' if d > 0.5 else f'L/10 = {length / 10:g} m'}, outside "
+                        f"slender-rod theory; {mean}")
+    if real(rho) and rho > 0 and not 100.0 <= rho <= 25000.0:
+        guess, unit = (rho * 1000.0, "g/cm^3") if rho < 100.0 else (rho / 1000.0, "g/m^3")
+        out["rho"] = (f"rho = {rho:g} kg/m^3 is outside the range of solids (100-25000 "
+                      f"kg/m^3); did you mean rho = {guess:g} kg/m^3 ({rho:g} {unit})?")
+    if real(length) and length > 50.0 and real(d_root) and d_root > 0 and \
+            length / d_root > 1e4 and length / 1000 / d_root >= 10:
+        out["length"] = (f"length = {length:g} m is {length / d_root:.3g} root diameters, "
+                         f"thinner than a fishing line; did you mean length = "
+                         f"{length / 1000:g} m ({length:g} mm)?")
+    return out
+
+
+def load_hints(beam, tip_mass=0.0, tension=0.0, gravity=9.81) -> dict:
+    """Hints for loads that are valid but implausible next to the rod (a unit slip).
+
+    A tip mass above 100 times the rod's mass (grams typed as kg), and a cable tension above
+    1000 times both the rod's weight and its bending scale ``E I_root / L^2`` [N].
+
+    Examples
+    --------
+    >>> from casbeam import paper
+    >>> from casbeam.beam import load_hints
+    >>> print(load_hints(paper.TABLE1_BEAM, tip_mass=30.0)["tip_mass"])   # doctest: +ELLIPSIS
+    tip_mass = 30 kg is 6...x the rod's mass (0.0... kg); did you mean tip_mass = 0.03 kg (30 g)?
+    """
+    out = {}
+    mass = beam.mass
+    if tip_mass > 100.0 * mass:
+        out["tip_mass"] = (f"tip_mass = {tip_mass:g} kg is {tip_mass / mass:.3g}x the rod's mass "
+                           f"({mass:.3g} kg); did you mean tip_mass = {tip_mass / 1000:g} kg "
+                           f"({tip_mass:g} g)?")
+    EI_L2 = float(beam.EI(0.0)) / beam.length**2
+    weight = mass * max(gravity, 9.81)
+    if tension > 1000.0 * max(EI_L2, weight):
+        out["tension"] = (f"tension = {tension:g} N is {tension / EI_L2:.3g} E I_root / L^2 "
+                          f"({EI_L2:.3g} N) and {tension / weight:.3g}x the rod's weight: far "
+                          f"beyond bending the rod; did you mean tension = {tension / 1000:g} N "
+                          f"({tension:g} mN), or a unit slip in E or the diameters?")
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +143,8 @@ class TaperedBeam:
         General diameter profile.  A callable maps arc length(s) [m] to
         diameter(s) [m] (vectorised); a table is a pair of equal-length arrays
         ``(s, D)`` with ``s`` non-decreasing from 0 to ``length`` and linear
-        interpolation in between (repeat an ``s`` value to make a step).  When a
+        interpolation in between (repeat an ``s`` value to make a step), at most
+        :data:`MAX_PROFILE_POINTS` (257) points.  When a
         profile is given, ``d_root`` and ``d_tip`` must match its end values;
         use :meth:`from_profile` to have them filled in.
 
@@ -86,9 +179,17 @@ class TaperedBeam:
         L = self.length
         set_("d_root", _v.real_scalar("d_root", self.d_root, low=0.0, low_open=True, high=L))
         set_("d_tip", _v.real_scalar("d_tip", self.d_tip, low=0.0, low_open=True, high=L))
-        set_("E", _v.real_scalar("E", self.E, low=_E_RANGE[0], high=_E_RANGE[1]))
+        try:
+            set_("E", _v.real_scalar("E", self.E, low=_E_RANGE[0], high=_E_RANGE[1]))
+        except ValueError as exc:
+            hint = unit_hints(E=self.E).get("E")      # e.g. E = 35 (GPa typed)
+            if hint is None:
+                raise
+            raise ValueError(f"{exc}; {hint.split('; ')[-1]}") from None
         set_("rho", _v.real_scalar("rho", self.rho, low=0.0, low_open=True, high=_MAX_RHO))
         set_("nu", _v.real_scalar("nu", self.nu, low=-1.0, high=0.5, low_open=True))
+        for msg in unit_hints(L, self.d_root, self.d_tip, self.E, self.rho).values():
+            warnings.warn(msg, UnitsWarning, stacklevel=4)
         prof = self.profile
         if prof is None:
             return
@@ -108,6 +209,11 @@ class TaperedBeam:
             if s_tab.shape != d_tab.shape or s_tab.size < 2:
                 raise ValueError("profile s and D must have the same length >= 2, got "
                                  f"{s_tab.size} and {d_tab.size}")
+            if s_tab.size > MAX_PROFILE_POINTS:
+                raise ValueError(f"profile table has {s_tab.size} points, out of range "
+                                 f"(allowed: 2..{MAX_PROFILE_POINTS}: the statics put a "
+                                 "collocation interval on every segment); resample the table, "
+                                 "or pass a smooth callable (e.g. a scipy interpolator)")
             if np.any(np.diff(s_tab) < 0):
                 raise ValueError("profile s must be non-decreasing")
             if abs(s_tab[0]) > 1e-12 * self.length or abs(s_tab[-1] - self.length) > 1e-9 * self.length:
@@ -234,13 +340,25 @@ class TaperedBeam:
             d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
             u = s_arr / L
             out = np.pi / 4.0 * L * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3.0)
-        else:
-            if self._table is not None:
-                nodes = self.breakpoints
-            else:  # smooth callable: composite Gauss on a fine grid
-                nodes = np.linspace(0.0, self.length, 129)
+        elif self._table is not None:
+            out = self._table_area_integral(s_arr)
+        else:  # smooth callable: composite Gauss on a fine grid
+            nodes = np.linspace(0.0, self.length, 129)
             out = np.array([self._integrate_area(nodes, si) for si in s_arr])
         return out.reshape(np.shape(s)) if np.ndim(s) else float(out[0])
+
+    def _table_area_integral(self, s_arr):
+        """Exact ``int_0^s pi D^2 / 4`` of the piecewise-linear table, vectorised [m^3]."""
+        st, dt = self._table
+        h = np.diff(st)
+        seg = np.pi / 4.0 * h * (dt[:-1] ** 2 + dt[:-1] * dt[1:] + dt[1:] ** 2) / 3.0
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        k = np.clip(np.searchsorted(st, s_arr, side="right") - 1, 0, len(h) - 1)
+        x = np.clip(s_arr - st[k], 0.0, None)
+        slope = np.divide(dt[k + 1] - dt[k], h[k], out=np.zeros_like(x), where=h[k] > 0)
+        # int_0^x (D_k + slope u)^2 du
+        part = dt[k] ** 2 * x + dt[k] * slope * x**2 + slope**2 * x**3 / 3.0
+        return cum[k] + np.pi / 4.0 * part
 
     def _integrate_area(self, nodes, s_end):
         total = 0.0

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CasbeamError, CasbeamWarning
+from .errors import CasbeamError, CasbeamWarning, UnitsWarning
 
 __all__ = ["main", "load_case", "Case", "CaseError", "CaseWarning"]
 
@@ -166,32 +166,11 @@ def _plausibility(b: dict) -> dict:
     Works on the raw file values (before the beam is built), so the hint can also complete
     the error when the value is out of the beam's range.  Returns ``{key: message}``.
     """
-    out = {}
-    L = b.get("length")
-    E, rho = b.get("E"), b.get("rho")
-    if isinstance(E, Real) and 0 < E < 1e8:
-        # a structural material below 0.1 GPa is rubber or a unit slip (GPa or MPa typed)
-        if E < 1e3:
-            mean = f"did you mean E = {E * 1e9:.3g} Pa ({E:g} GPa)?"
-        elif E < 1e6:
-            mean = f"did you mean E = {E * 1e6:.3g} Pa ({E:g} MPa)?"
-        else:
-            mean = "did you mean GPa or MPa? (E is in Pa: 70e9 for aluminium)"
-        out["E"] = f"[beam] E = {E:g} Pa is implausibly small for a rod (< 1e8 Pa); {mean}"
-    for key in ("d_root", "d_tip"):
-        d = b.get(key)
-        if isinstance(d, Real) and isinstance(L, Real) and L > 0 and (d > 0.5 or d > L / 10):
-            # read as mm only when that gives a rod diameter (>= 0.1 mm); otherwise a stubby
-            # column the slender-rod model does not describe
-            mean = (f"did you mean {key} = {d / 1000:g} m ({d:g} mm)?" if d >= 0.1 else
-                    "the model assumes a slender rod (diameters in m)")
-            out[key] = (f"[beam] {key} = {d:g} m is larger than "
-                        f"{'0.5 m' if d > 0.5 else f'L/10 = {L / 10:g} m'}, outside slender-rod "
-                        f"theory; {mean}")
-    if isinstance(rho, Real) and rho > 0 and not 100.0 <= rho <= 25000.0:
-        guess, unit = (rho * 1000.0, "g/cm^3") if rho < 100.0 else (rho / 1000.0, "g/m^3")
-        out["rho"] = (f"[beam] rho = {rho:g} kg/m^3 is outside the range of solids (100-25000 "
-                      f"kg/m^3); did you mean rho = {guess:g} kg/m^3 ({rho:g} {unit})?")
+    # the same hints as the Python API's (casbeam.beam.unit_hints), prefixed with the section
+    from .beam import unit_hints
+
+    hints = unit_hints(*(b.get(k) for k in ("length", "d_root", "d_tip", "E", "rho")))
+    out = {k: f"[beam] {v}" for k, v in hints.items()}
     return out
 
 
@@ -257,7 +236,10 @@ def load_case(path, *, check_units: bool = True) -> Case:
 
     def build(section, fn):
         try:
-            return fn()
+            with warnings.catch_warnings():
+                # reported below as CaseWarnings naming the file (the same texts)
+                warnings.simplefilter("ignore", UnitsWarning)
+                return fn()
         except (ValueError, TypeError) as exc:
             text = str(exc)
             hint = next((h for k, h in hints.items() if section == "beam" and k in text), None)
@@ -314,6 +296,13 @@ def load_case(path, *, check_units: bool = True) -> Case:
         raise CaseError(f"{path}: [mesh] prestress must be true or false, got {mesh['prestress']!r}")
     control = dict(data.get("control", {}))
     _check_control(path, control)
+    if check_units:
+        from .beam import load_hints
+
+        for k, msg in load_hints(beam, loads.get("tip_mass", 0.0),
+                                 cable.tension if cable is not None else 0.0,
+                                 loads.get("gravity", 9.81)).items():
+            hints[k] = f"[{'cable' if k == 'tension' else 'loads'}] {msg}"
     for msg in hints.values():
         warnings.warn(f"{path}: {msg}", CaseWarning, stacklevel=2)
     return Case(path, beam, cable, loads, mesh, control, solver)
@@ -474,6 +463,20 @@ def _parse_values(text: str, what: str) -> np.ndarray:
     return vals
 
 
+def _negative_values(argv) -> list:
+    """``--tension -5:5:11`` -> ``--tension=-5:5:11``: argparse takes an argument starting with
+    ``-`` for an option unless it is a plain number, and would refuse a negative range."""
+    import re
+
+    out = []
+    for a in argv:
+        if out and out[-1] == "--tension" and re.fullmatch(r"-\.?\d[\d.eE+:,-]*", str(a)):
+            out[-1] = f"--tension={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def _sweep(args) -> int:
     from .sensitivity import SENSITIVITY_PARAMETERS, parameter_study
 
@@ -489,6 +492,9 @@ def _sweep(args) -> int:
     else:
         raise CaseError("say what to sweep: --tension START:STOP:N or --vary NAME=START:STOP:N")
     values = _parse_values(spec, f"--{'tension' if name == 'tension' else 'vary'}")
+    if name == "tension" and np.any(values < 0.0):
+        raise CaseError(f"--tension: cable tensions must be >= 0 N (a cable can only pull), "
+                        f"got {spec!r} (from {values.min():g} N)")
     for p, what in ((args.out, "output file"), (args.plot, "plot file")):
         if p is not None:
             _refuse_existing(p, args.force, what)
@@ -686,7 +692,8 @@ def _parser() -> argparse.ArgumentParser:
             "(one row per point and branch) and a plot.")
     s.add_argument("case", help="TOML case file (see `casbeam cases`)")
     s.add_argument("--tension", metavar="START:STOP:N",
-                   help="cable tensions [N], e.g. 0:5:51 (51 points from 0 to 5 N)")
+                   help="cable tensions [N], e.g. 0:5:51 (51 points from 0 to 5 N); "
+                        "negative ends as --tension -5:5:11 or --tension=-5:5:11")
     s.add_argument("--vary", metavar="NAME=VALUES",
                    help="another parameter, e.g. tip_mass=0:0.03:7 [kg] or E=30e9,35e9,40e9 [Pa]")
     s.add_argument("--out", metavar="FILE.csv", help="write the study as CSV")
@@ -727,7 +734,7 @@ def main(argv=None) -> int:
     """
     from ._threads import blas_threads, get_threads
 
-    args = _parser().parse_args(argv)
+    args = _parser().parse_args(_negative_values(sys.argv[1:] if argv is None else argv))
     try:
         threads = get_threads()
     except (TypeError, ValueError) as exc:
@@ -735,6 +742,9 @@ def main(argv=None) -> int:
         return 2
     with warnings.catch_warnings():
         warnings.simplefilter("default")
+        # the solvers' UnitsWarnings repeat the case file's own unit hints (CaseWarning,
+        # with the file and section): shown once, from the file
+        warnings.filterwarnings("ignore", category=UnitsWarning)
         warnings.showwarning = _show_warning
         try:
             with blas_threads(threads):

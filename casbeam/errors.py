@@ -21,6 +21,8 @@ __all__ = [
     "InaccurateSolutionWarning",
     "NoEquilibriumError",
     "SynthesisError",
+    "UnitsWarning",
+    "UnstableSystemWarning",
     "UnstableEquilibriumWarning",
 ]
 
@@ -223,4 +225,35 @@ class UnstableEquilibriumWarning(CasbeamWarning):
     >>> from casbeam import UnstableEquilibriumWarning, CasbeamWarning
     >>> issubclass(UnstableEquilibriumWarning, CasbeamWarning)
     True
+    """
+
+
+class UnitsWarning(CasbeamWarning):
+    """An input is valid but implausible for its SI unit (most often a unit slip); the
+    message names the field and says "did you mean ...?".
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from casbeam.errors import CasbeamWarning, UnitsWarning
+    >>> issubclass(UnitsWarning, CasbeamWarning)
+    True
+    """
+
+
+class UnstableSystemWarning(CasbeamWarning):
+    """:func:`casbeam.hinfnorm` of a system with a pole on or right of the imaginary axis: the
+    H-infinity norm is infinite (the message names the poles).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from casbeam import hinfnorm
+    >>> from casbeam.lti import LTISystem
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     hinfnorm(LTISystem([[0.5]], [[1.0]], [[1.0]], [[0.0]]))
+    (inf, nan)
+    >>> w[0].category.__name__, "0.5" in str(w[0].message)
+    ('UnstableSystemWarning', True)
     """

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -32,7 +33,8 @@ from .fem import FEModel
 from .fem import _elements as _fe_elements
 from .fem._model import _refined as _refined_fe_model
 
-__all__ = ["DENSE_MAX_DOF", "ModalResult", "ModeTracks", "mac", "modal_analysis", "track_modes"]
+__all__ = ["DENSE_MAX_DOF", "ILL_CONDITIONED", "ModalResult", "ModeTracks", "mac", "modal_analysis",
+           "pencil_condition", "track_modes"]
 
 #: Above this many free DOFs ``method="auto"`` uses the sparse shift-invert path.
 DENSE_MAX_DOF = _fe_elements.DENSE_MAX_DOF
@@ -177,8 +179,11 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
     method : {"auto", "dense", "sparse"}
         "auto" is dense up to :data:`DENSE_MAX_DOF` free DOFs, sparse above.
     sigma : float, optional
-        Shift [rad^2/s^2] of the sparse shift-invert; default -1 (0.16 Hz below zero) so
-        ``K - sigma M`` is positive definite even with rigid-body modes.
+        Shift [rad^2/s^2] of the sparse shift-invert, in [-1e12, 0); default -1 (0.16 Hz
+        below zero) so ``K - sigma M`` is positive definite even with rigid-body modes.
+        The shift-invert finds the eigenvalues nearest to ``sigma``, which are the lowest
+        only for a shift below the spectrum: a positive shift is refused (``sigma=1e12``
+        returned 7 kHz modes as "the lowest").
     tol : float
         Maximal accepted backward error of an eigenpair; above it a
         :class:`~casbeam.errors.ConvergenceError` is raised.
@@ -224,7 +229,9 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
         raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
     tol = _v.real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
     if sigma is not None:
-        sigma = _v.real_scalar("sigma", sigma)
+        sigma = _v.real_scalar("sigma", sigma, low=-1e12, high=0.0, high_open=True,
+                               allowed="[-1e12, 0) rad^2/s^2: a shift below the spectrum, "
+                                       "so that the modes nearest to it are the lowest")
     if not isinstance(error_estimate, (bool, np.bool_)):
         raise TypeError(f"error_estimate must be True or False, got {error_estimate!r}")
     if method == "auto":
@@ -236,9 +243,37 @@ def modal_analysis(model: FEModel, n_modes: int = 10, *, method: str = "auto",
         res = _dense_modes(model, int(n_modes), tol)
     else:
         res = _sparse_modes(model, int(n_modes), tol, sigma)
+    _warn_conditioning(model, res)
     if error_estimate:
         res = dataclasses.replace(res, frequency_error=_frequency_error(model, res))
     return res
+
+
+#: ``eps * kappa`` above which the FE pencil counts as ill-conditioned (kappa: the largest
+#: diagonal ratio K_ii / M_ii, an estimate of the largest eigenvalue, over the lowest one)
+ILL_CONDITIONED = 1.0
+
+
+def pencil_condition(model, lowest) -> float:
+    """Condition estimate of the pencil (K, M): ``max_i K_ii / M_ii`` over ``lowest`` [rad^2/s^2]."""
+    dk, dm = model.K.diagonal(), model.M.diagonal()
+    ok = dm > 0
+    if not np.any(ok) or not lowest > 0:
+        return math.inf
+    return float(np.max(dk[ok] / dm[ok]) / lowest)
+
+
+def _warn_conditioning(model, res):
+    lam = res.eigenvalues[res.eigenvalues > 0]
+    if lam.size == 0:
+        return
+    kappa = pencil_condition(model, float(lam[0]))
+    if np.finfo(float).eps * kappa > ILL_CONDITIONED:
+        warnings.warn(f"the FE stiffness-mass pencil is ill-conditioned (condition estimate "
+                      f"{kappa:.1e} with {model.n_elements} elements: rounding, not the mesh, "
+                      "limits the frequencies' accuracy, about 1e-5 relative or worse); use "
+                      "fewer elements, e.g. n_elements='auto'", InaccurateSolutionWarning,
+                      stacklevel=3)
 
 
 def _check_backward_error(rel, tol):

@@ -276,3 +276,29 @@ def test_subcommand_help_has_descriptions():
         assert proc.returncode == 0
         body = proc.stdout.split("positional arguments")[0].split("options:")[0]
         assert len(body.split("\n\n", 1)[-1].strip()) > 40, (cmd, proc.stdout)
+
+
+# ----------------------------------------------------------------------------- negative ranges
+@pytest.mark.parametrize("argv, joined", [
+    (["sweep", "c.toml", "--tension", "-5:5:11"], ["sweep", "c.toml", "--tension=-5:5:11"]),
+    (["sweep", "c.toml", "--tension", "-1.5,0,2"], ["sweep", "c.toml", "--tension=-1.5,0,2"]),
+    (["sweep", "c.toml", "--tension", "-.5:-2e-1:3", "--quiet"],
+     ["sweep", "c.toml", "--tension=-.5:-2e-1:3", "--quiet"]),
+    # an option after --tension stays an option (argparse then says the value is missing)
+    (["sweep", "c.toml", "--tension", "--quiet"], ["sweep", "c.toml", "--tension", "--quiet"]),
+    (["sweep", "c.toml", "--tension=-5:5:11"], ["sweep", "c.toml", "--tension=-5:5:11"]),
+])
+def test_negative_tension_ranges_parse(argv, joined):
+    assert cli._negative_values(argv) == joined
+    if "=" in joined[2]:
+        args = cli._parser().parse_args(joined)
+        assert args.tension == joined[2].split("=", 1)[1]
+
+
+def test_negative_tension_range_reaches_the_physics_check():
+    # `--tension -5:5:11` used to stop in argparse ("expected one argument"); now it is read
+    # as the range and refused because a cable cannot push, in the one-line error format
+    case = cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml")
+    for form in (["--tension", "-5:5:11"], ["--tension=-5:5:11"]):
+        err = _one_line_error(_cli("sweep", case, *form, "--quiet"), "--tension", ">= 0 N")
+        assert "expected one argument" not in err and "'-5:5:11'" in err

@@ -298,7 +298,7 @@ def _loop(G, K):
     nw = G.n_disturbances
     Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(m, float)) for m in (K.A, K.B, K.C, K.D))
     assert np.all(D[-1, nw:] == 0.0)  # no static correction in the full model: D_yu = 0
-    n, nk = A.shape[0], Ak.shape[0]
+    nk = Ak.shape[0]
     Bu, Cy = B[:, nw:], C[-1:]
     Acl = np.block([[A + Bu @ Dk @ Cy, Bu @ Ck], [Bk @ Cy, Ak]])
     Bcl = np.vstack([B[:, :nw], np.zeros((nk, nw))])

@@ -245,3 +245,104 @@ def test_discrete_round_trip(tmp_path, suffix):
     # stored sample goes up to the Nyquist frequency of the discrete controller
     assert abs(s.omega[-1] - np.pi / 2e-3) <= 1e-9 * np.pi / 2e-3
     assert "tustin" in repr(s.controller) and "continuous" not in repr(s)
+
+
+# ------------------------------------------------------------------ the sampled closed loop
+def _zoh(A, B, dt):
+    """ZOH discretisation by the matrix exponential of [[A, B], [0, 0]] dt (not scipy's
+    cont2discrete, which casbeam uses)."""
+    n, m = B.shape
+    M = sla.expm(np.block([[A, B], [np.zeros((m, n)), np.zeros((m, m))]]) * dt)
+    return M[:n, :n], M[:n, n:]
+
+
+def _sampled_radius(plant, Kd, dt):
+    """Spectral radius of the sampled loop built here: full-order plant u -> sensor, ZOH at
+    dt, and the discrete controller u[k] = Kd y[k] (no computation delay)."""
+    F = plant.full_order()
+    A, B, C, D = F.abcd
+    nw = F.n_disturbances
+    Bu, Cy = B[:, nw:], C[-1:]
+    assert not np.any(D[-1:, nw:])                   # no feedthrough u -> sensor
+    Ad, Bd = _zoh(A, Bu, dt)
+    Acl = np.block([[Ad + Bd @ Kd.D @ Cy, Bd @ Kd.C], [Kd.B @ Cy, Kd.A]])
+    return float(np.max(np.abs(np.linalg.eigvals(Acl))))
+
+
+@pytest.fixture(scope="module")
+def paper_riccati():
+    """The paper's plant and its Riccati design (paper weights), u = K y."""
+    from casbeam.control.design import design_controller
+    from casbeam.control.paper_case import paper_plant, paper_weights
+
+    G = paper_plant()
+    out = design_controller(G, weights=paper_weights())
+    K = out[1].controller if isinstance(out, tuple) else out.controller
+    return G, K
+
+
+def test_sampled_loop_unstable_zoh_warns_and_names_tustin(paper_riccati):
+    from casbeam.errors import DesignWarning
+
+    G, K = paper_riccati
+    assert float(np.min(np.linalg.eigvals(K.A).real)) < -1e5       # the fast real pole
+    # 1 kHz, ZOH with the fast mode kept: the sampled loop is unstable
+    with pytest.warns(DesignWarning, match="UNSTABLE") as rec:
+        Kd = cb.discretize_controller(K, 1e-3, "zoh", fast_modes="keep", plant=G)
+    ref = _sampled_radius(G, Kd, 1e-3)
+    assert ref > 1.0 and Kd.sampled_loop_radius == pytest.approx(ref, rel=1e-9)
+    assert Kd.sampled_loop_stable is False
+    msg = " ".join(str(w.message) for w in rec if w.category is DesignWarning)
+    assert "tustin" in msg and f"{ref:.6g}" in msg
+    # the alternatives it names are stable, checked here
+    assert Kd.alternatives["tustin"] < 1.0 and Kd.alternatives["zoh"] < 1.0
+    Kt = cb.discretize_controller(K, 1e-3, "tustin", plant=G)
+    assert _sampled_radius(G, Kt, 1e-3) == pytest.approx(Kd.alternatives["tustin"], rel=1e-9)
+    # 500 Hz with the defaults (fast mode residualised): ZOH unstable, Tustin stable
+    with pytest.warns(DesignWarning, match="method='tustin'"):
+        K2 = cb.discretize_controller(K, 2e-3, plant=G)
+    assert _sampled_radius(G, K2, 2e-3) == pytest.approx(K2.sampled_loop_radius, rel=1e-9)
+    assert K2.sampled_loop_radius > 1.0 > K2.alternatives["tustin"]
+    Kt2 = cb.discretize_controller(K, 2e-3, "tustin", plant=G)
+    assert _sampled_radius(G, Kt2, 2e-3) < 1.0
+
+
+def test_sampled_loop_stable_default_is_silent(paper_riccati):
+    import warnings
+
+    G, K = paper_riccati
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Kd = cb.discretize_controller(K, 1e-3, plant=G)     # ZOH, fast mode residualised
+    assert Kd.sampled_loop_stable and Kd.alternatives == {}
+    assert Kd.sampled_loop_radius == pytest.approx(_sampled_radius(G, Kd, 1e-3), rel=1e-9)
+    # no plant: nothing checked
+    assert np.isnan(cb.discretize_controller(K, 1e-3).sampled_loop_radius)
+
+
+def test_sampled_loop_lti_plant_and_prewarp():
+    # first-order plant 1/(s + 1), static u = -k y: the loop pole is e^-dt - k (1 - e^-dt)
+    P = ([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    dt = 0.1
+    for k, stable in ((1.0, True), (25.0, False)):
+        if stable:
+            Kd = cb.discretize_controller(([], [], [], [[-k]]), dt, plant=P)
+        else:
+            with pytest.warns(cb.errors.CasbeamWarning, match="no method is stable"):
+                Kd = cb.discretize_controller(([], [], [], [[-k]]), dt, plant=P)
+        a = np.exp(-dt)
+        assert Kd.sampled_loop_radius == pytest.approx(abs(a - k * (1 - a)), rel=1e-12)
+        assert Kd.sampled_loop_stable is stable
+    # prewarped Tustin: the discrete response equals the continuous one at w0
+    K = ([[-10.0]], [[1.0]], [[10.0]], [[0.0]])
+    w0 = 200.0
+    Kd = cb.discretize_controller(K, 1e-2, "tustin", prewarp=w0)
+    cont = 10.0 / (1j * w0 + 10.0)
+    assert Kd.frequency_response([w0])[0, 0, 0] == pytest.approx(cont, rel=1e-12)
+    assert Kd.prewarp == w0
+    with pytest.raises(ValueError, match="prewarp"):
+        cb.discretize_controller(K, 1e-2, "zoh", prewarp=w0)
+    with pytest.raises(ValueError, match="Nyquist"):
+        cb.discretize_controller(K, 1e-2, "tustin", prewarp=1e3)
+    with pytest.raises(ValueError, match="inputs"):
+        cb.discretize_controller(K, 1e-2, plant=([[-1.0]], [[1.0, 1.0]], [[1.0]], [[0.0, 0.0]]))

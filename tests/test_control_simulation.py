@@ -89,9 +89,7 @@ def test_step_response_zoh_exact():
 
 
 def test_closed_loop_matches_independent_lft():
-    lti = pytest.importorskip("casbeam.lti")
-    if not hasattr(lti, "lft"):
-        pytest.skip("casbeam.lti.lft not available")
+    from casbeam import lti
     G = _two_mass(actuator=Actuator(time_constant=0.01))
     K = _derivative_controller()
     cl = closed_loop(G, K)
@@ -439,10 +437,6 @@ def test_sensor_noise_reproducible_and_scaled():
 
 
 def test_as_reproduced_clipped_cable():
-    import casbeam
-
-    if not hasattr(casbeam.paper, "paper_case"):
-        pytest.skip("the 'as_reproduced' variant is not available")
     r = paper_design_case("as_reproduced", "riccati", random_duration=3.0, clipped=True)
     rc = r.responses["random_clipped"]
     # the cable can only pull: the applied force never goes below -pretension

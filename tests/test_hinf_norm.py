@@ -11,6 +11,7 @@ from scipy.optimize import minimize_scalar
 from _hinf_reference import Reference
 from casbeam.errors import InaccurateSolutionWarning
 from casbeam.hinf import hinfnorm
+from casbeam.errors import UnstableSystemWarning
 from casbeam.hinf.norm import NormBracket, hinfnorm_bracket
 from casbeam.lti import LTISystem, sigma, similarity_transform, static_gain
 
@@ -53,11 +54,40 @@ def test_static_gain():
 
 
 def test_unstable_and_marginal_documented_behaviour():
-    nrm, w = hinfnorm(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    with pytest.warns(UnstableSystemWarning, match=r"unstable.*1\+0j"):
+        nrm, w = hinfnorm(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]))
     assert nrm == np.inf and np.isnan(w)
     # undamped oscillator at 3 rad/s: infinite, reported at the pole frequency
-    nrm, w = hinfnorm(LTISystem([[0.0, 3.0], [-3.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]]))
+    osc = LTISystem([[0.0, 3.0], [-3.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    with pytest.warns(UnstableSystemWarning, match="imaginary axis"):
+        nrm, w = hinfnorm(osc)
     assert nrm == np.inf and w == pytest.approx(3.0, rel=1e-12)
+
+
+def test_unstable_warning_names_the_poles_and_options():
+    # two right-half-plane poles (+2, +0.5) among stable ones: both named, rightmost first
+    g = LTISystem(np.diag([-1.0, 2.0, -3.0, 0.5]), np.ones((4, 1)), np.ones((1, 4)), [[0.0]])
+    with pytest.warns(UnstableSystemWarning) as rec:
+        assert hinfnorm(g)[0] == np.inf
+    msg = str(rec[0].message)
+    assert "2 pole(s)" in msg and msg.index("2+0j") < msg.index("0.5+0j") and "-3" not in msg
+    assert issubclass(UnstableSystemWarning, casbeam_warning())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert hinfnorm(g, unstable="ignore")[0] == np.inf          # silent on request
+        assert hinfnorm(LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))[0] == 1.0  # stable
+    with pytest.raises(ValueError, match="unstable"):
+        hinfnorm(g, unstable="raise")
+    with pytest.raises(ValueError, match="unstable must be"):
+        hinfnorm(g, unstable="quiet")
+    with pytest.warns(UnstableSystemWarning, match="hinfnorm_bracket"):
+        b = hinfnorm_bracket(g)
+    assert b.lower == b.upper == np.inf
+
+
+def casbeam_warning():
+    from casbeam.errors import CasbeamWarning
+    return CasbeamWarning
 
 
 def test_bad_input():
@@ -229,7 +259,7 @@ def test_bracket_result_and_validation():
     assert pickle.loads(pickle.dumps(b)) == b
     with pytest.raises(ValueError, match="tol"):
         hinfnorm_bracket(g, tol=1.0)
-    unstable = hinfnorm_bracket(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]))
+    unstable = hinfnorm_bracket(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]), unstable="ignore")
     assert unstable.lower == np.inf and np.isnan(unstable.peak_frequency)
 
 

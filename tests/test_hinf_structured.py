@@ -13,8 +13,11 @@ import scipy.linalg as sla
 
 from casbeam import SynthesisError
 from casbeam.hinf import balanced_truncation, hinfnorm, hinfstruct, hinfsyn
+from casbeam.hinf._fastnorm import _Norms
 from casbeam.hinf.structured import _Loop, _fast_norm
 from casbeam.lti import LTISystem, lft
+
+import _compleib
 
 
 def _first_order(a, b):
@@ -185,7 +188,9 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="at least one"):
         hinfstruct([], 1, 1, 1)
     with pytest.raises(ValueError, match="no starts"):
-        hinfstruct([P], 1, 1, 1, riccati_starts=0, n_random=0)
+        hinfstruct([P], 1, 1, 1, riccati_starts=0, n_random=0, static_starts=0)
+    with pytest.raises(ValueError, match="n_finish"):
+        hinfstruct([P], 1, 1, 1, n_finish=0)
     P0 = P.matrices()
     hinfstruct([P], 1, 1, 0, n_random=1, max_iter=5)
     assert all(np.array_equal(x, y) for x, y in zip(P.matrices(), P0))   # inputs untouched
@@ -226,3 +231,93 @@ def test_balanced_truncation_keeps_unstable_poles():
     assert p[-1] == pytest.approx(0.5, rel=1e-10)
     with pytest.raises(ValueError, match="unstable"):
         balanced_truncation(G, 0)
+
+
+# ------------------------------------------------------------------ batched optimiser norm
+def _as_generalized(A, B, C, D):
+    """``(A, B, C, D)`` as a generalized plant whose closed loop with any static K is itself
+    (B2 = 0, C2 = 0), so that the batched evaluator measures exactly ``(A, B, C, D)``."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    return LTISystem(A, np.hstack([B, np.zeros((n, 1))]), np.vstack([C, np.zeros((1, n))]),
+                     np.block([[D, np.zeros((p, 1))], [np.zeros((1, m + 1))]]))
+
+
+def test_batched_norm_agrees_with_hinfnorm():
+    # the sampled-and-refined norm of the search (grid, resonance bands, zoom, parabola)
+    # against the certified one, lightly damped peaks included (zeta down to 1e-4), 1-3
+    # inputs/outputs (closed forms of sigma_max for 1 x 1 .. 3 x 3 Gram matrices)
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        n = int(rng.integers(2, 9))
+        zeta = 10.0 ** rng.uniform(-4, -1)
+        wn = 10.0 ** rng.uniform(-1, 3, size=n // 2 + 1)
+        A = sla.block_diag(*[np.array([[0.0, x], [-x, -2 * zeta * x]]) for x in wn])
+        m = A.shape[0]
+        T = np.eye(m) + 0.3 * rng.standard_normal((m, m))
+        A = T @ A @ np.linalg.inv(T)
+        p, q = int(rng.integers(1, 5)), int(rng.integers(1, 5))
+        B, C, D = rng.standard_normal((m, q)), rng.standard_normal((p, m)), \
+            0.1 * rng.standard_normal((p, q))
+        ref = hinfnorm(LTISystem(A, B, C, D))[0]
+        nm = _Norms([_Loop(_as_generalized(A, B, C, D), 1, 1, 0)])
+        got = nm.all(np.zeros((1, 1)))[0][0]
+        # evaluated gains: the modal form at a resonance of damping zeta is good to
+        # ~(|A| / (zeta w)) eps, ~1e-8 here
+        assert ref * (1 - 1e-7) <= got <= ref * (1 + 1e-7)
+
+
+def test_batched_gradient_matches_finite_differences():
+    plants = _spring_family([1.0, 2.0, 4.0])
+    nm = _Norms([_Loop(P, 1, 1, 1) for P in plants])
+    Om = np.array([[-5.0, 1.0], [1.0, -0.5]])        # stabilises all three
+    f, g = nm.worst(Om)
+    assert np.isfinite(f)
+    h = 1e-6
+    fd = np.zeros_like(Om)
+    for idx in np.ndindex(Om.shape):
+        E = np.zeros_like(Om)
+        E[idx] = h
+        fd[idx] = (nm.worst(Om + E, False)[0] - nm.worst(Om - E, False)[0]) / (2 * h)
+    # the gradient is taken at the located peak frequency, good to ~sqrt(1e-9) relative:
+    # O(1e-4) on a resonance, as for _Loop.norm
+    assert np.allclose(g, fd, rtol=0, atol=2e-4 * max(1.0, f))
+    # and the worst norm is the one of lft + hinfnorm
+    K = LTISystem(Om[:1, :1], Om[:1, 1:], Om[1:, :1], Om[1:, 1:])
+    assert f == pytest.approx(max(hinfnorm(lft(P, K, 1, 1))[0] for P in plants), rel=1e-8)
+
+
+# ------------------------------------------------------------------ COMPleib, static gains
+# Best static (order-0) gains known for these plants (a plain multistart BFGS found AC6
+# 4.114, NN8 2.886, NN4 1.367); the default hinfstruct must reach them.  Every value is
+# verified here by an independent norm: tests/_compleib.py builds the closed loop itself
+# and brackets its norm by a dense balanced frequency grid refined by golden section, with
+# a Hamiltonian eigenvalue check of the upper level (numpy/scipy only, no casbeam code).
+COMPLEIB_STATIC = {"AC6": 4.12, "NN8": 2.89, "NN4": 1.37}
+
+
+@pytest.mark.parametrize("name", sorted(COMPLEIB_STATIC))
+def test_compleib_static_output_feedback(name):
+    P, ny, nu = _compleib.load(name)
+    r = hinfstruct([P], ny, nu, 0)
+    K = r.controller
+    assert K.nstates == 0
+    cl = _compleib.closed_loop(P, (K.A, K.B, K.C, K.D), ny, nu)
+    assert _compleib.spectral_abscissa(cl[0]) < 0
+    lo, hi = _compleib.hinf_bracket(cl)
+    assert np.isfinite(hi)                          # the Hamiltonian check certified it
+    assert hi <= COMPLEIB_STATIC[name]
+    assert r.gamma == pytest.approx(lo, rel=1e-6)   # casbeam's value is the true norm
+    assert any(lab.startswith("static") for lab in r.start_labels)
+
+
+def test_embedded_static_start_at_higher_order():
+    # order 1 on NN8 starts from the order-0 optimum embedded (fast decoupled state), so it
+    # is at least as good as static output feedback (verified independently)
+    P, ny, nu = _compleib.load("NN8")
+    r = hinfstruct([P], ny, nu, 1, riccati_starts=1, n_random=1)
+    assert any(lab.startswith("static embedded") for lab in r.start_labels)
+    K = r.controller
+    cl = _compleib.closed_loop(P, (K.A, K.B, K.C, K.D), ny, nu)
+    lo, hi = _compleib.hinf_bracket(cl)
+    assert np.isfinite(hi) and hi <= COMPLEIB_STATIC["NN8"]
+    assert r.gamma == pytest.approx(lo, rel=1e-6)

@@ -210,9 +210,7 @@ def test_plant_objects_are_accepted():
 
 
 def test_beam_plant_is_accepted():
-    casbeam = pytest.importorskip("casbeam")
-    if not hasattr(casbeam, "paper_plant"):
-        pytest.skip("no paper_plant in this build")
+    import casbeam
     G = casbeam.paper_plant()
     g = as_lti(G)
     assert g.input_names == tuple(G.input_names) and g.output_names == tuple(G.output_names)

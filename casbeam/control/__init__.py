@@ -14,7 +14,8 @@ Modules (lower ones never import higher ones):
 ``robust``         one fixed-order multi-model H-infinity controller over a tension range
 ``verification``   the gate every controller passes: margins, RMS, compliance, slack, sampling
 ``lqg``            the LQG (H2-optimal) yardstick at equal actuator force
-``export``         save/load a controller (.npz, .mat, .json), discretisation (ZOH, Tustin)
+``discretize``     sampled controllers (ZOH, Tustin, prewarp), checked on the sampled loop
+``export``         save/load a controller (.npz, .mat, .json)
 ``plots``          the paper's Figures 9-12 and the robustness figure
 """
 
@@ -107,10 +108,12 @@ from .lqg import (
     lqg_efficiency as lqg_efficiency,
     lqg_yardstick as lqg_yardstick,
 )
-from .export import (
+from .discretize import (
     DiscreteController as DiscreteController,
-    StoredController as StoredController,
     discretize_controller as discretize_controller,
+)
+from .export import (
+    StoredController as StoredController,
     load_controller as load_controller,
     load_hinf_result as load_hinf_result,
     save_controller as save_controller,
@@ -153,7 +156,7 @@ __all__ = [
     # verification, lqg
     "DESIGN_TARGETS", "ControllerVerification", "verify_controller", "SENSOR_NOISE",
     "LQGController", "LQGYardstick", "lqg_controller", "lqg_efficiency", "lqg_yardstick",
-    # export
+    # discretize, export
     "DiscreteController", "StoredController", "discretize_controller", "load_controller",
     "save_controller",
     # plots

@@ -144,14 +144,11 @@ def _dc(sys):
 
 
 def _hinf(sys) -> float:
-    """H-infinity norm via casbeam.hinf when available, else a dense frequency sweep."""
-    try:
-        from ..hinf import hinfnorm  # the Hamiltonian algorithm (hinf issue)
-    except ImportError:
-        hinfnorm = None
-    if hinfnorm is not None:
-        return float(hinfnorm(sys)[0])
-    return _hinf_sweep(sys)
+    """H-infinity norm by casbeam.hinf's level-set algorithm (inf for an unstable loop: the
+    callers report instability themselves, so no warning)."""
+    from ..hinf import hinfnorm
+
+    return float(hinfnorm(sys, unstable="ignore")[0])
 
 
 def _hinf_sweep(sys, n: int = 4000) -> float:

@@ -1,4 +1,4 @@
-"""Controller export: save and load a controller (.npz, .mat, .json), and discretise it.
+"""Controller export: save and load a controller (.npz, .mat, .json).
 
 A saved controller holds the state-space matrices of ``u = K y`` (the sensor signal in, the
 actuator command [N] out, positive-feedback convention of :func:`casbeam.hinfsyn`), the sample
@@ -14,8 +14,7 @@ designed on, the casbeam version).  The three formats hold the same content:
 Loading recomputes the frequency response from the stored matrices and compares it with the
 stored sample, so a file whose matrices were edited or truncated is refused.
 
-:func:`discretize_controller` gives the controller for a real-time loop at a sample time
-``dt`` [s] (zero-order hold or Tustin, :func:`scipy.signal.cont2discrete`).
+Discretisation for a real-time loop is :mod:`casbeam.control.discretize`.
 """
 
 from __future__ import annotations
@@ -24,22 +23,17 @@ import datetime as _dt
 import json
 import math
 import pathlib
-import warnings
-from dataclasses import asdict, dataclass, field, is_dataclass
+from dataclasses import asdict, is_dataclass
 
 import numpy as np
 
-from .. import _threads
 from .. import _validate as _v
-from .._display import SummaryMixin
-from ..errors import CasbeamWarning
 from ..hinf import HinfResult
 from ..lti import LTISystem
+from ._controllers import DiscreteController, StoredController, _controller_abcd, _freq
 
 __all__ = [
-    "DiscreteController",
     "StoredController",
-    "discretize_controller",
     "load_controller",
     "load_hinf_result",
     "save_controller",
@@ -55,239 +49,6 @@ _SUFFIXES = (".npz", ".mat", ".json")
 _RESPONSE_RTOL = 1e-6
 _CONVENTION = ("u = K y: input the sensor signal y [sensor units], output the actuator "
                "command u [N] (positive feedback, as casbeam.hinfsyn)")
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class DiscreteController(SummaryMixin):
-    """Discrete-time controller ``x[k+1] = A x[k] + B y[k]``, ``u[k] = C x[k] + D y[k]``.
-
-    Attributes
-    ----------
-    A, B, C, D : ndarray
-        Discrete state-space matrices (read-only copies).
-    dt : float
-        Sample time [s].
-    method : str
-        ``"zoh"`` or ``"tustin"`` (how it was obtained from the continuous controller).
-    n_residualized : int
-        Controller modes faster than the Nyquist frequency that were residualised (replaced
-        by their static gain) before the discretisation; see :func:`discretize_controller`.
-
-    Examples
-    --------
-    Get one from :func:`discretize_controller`:
-
-    >>> from casbeam import discretize_controller
-    >>> Kd = discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-3)
-    >>> Kd.dt, Kd.method, round(float(Kd.dc_gain()[0, 0]), 12)          # 10/(s+10): DC 1
-    (0.001, 'zoh', 1.0)
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    dt: float
-    method: str
-    n_residualized: int = 0
-
-    def __post_init__(self):
-        for k in "ABCD":
-            a = np.array(getattr(self, k), dtype=float)
-            a.setflags(write=False)
-            object.__setattr__(self, k, a)
-
-    @property
-    def nstates(self) -> int:
-        """Number of controller states."""
-        return self.A.shape[0]
-
-    def matrices(self) -> tuple:
-        """Writable copies of ``(A, B, C, D)``."""
-        return self.A.copy(), self.B.copy(), self.C.copy(), self.D.copy()
-
-    def frequency_response(self, omega) -> np.ndarray:
-        """``C (e^{j w dt} I - A)^-1 B + D`` at ``omega`` [rad/s], shape ``(len, p, m)``."""
-        w = _v.finite_array("omega", omega).reshape(-1)
-        return _freq(self.A, self.B, self.C, self.D, np.exp(1j * w * self.dt))
-
-    def dc_gain(self) -> np.ndarray:
-        """Static gain ``C (I - A)^-1 B + D`` (the value at ``z = 1``)."""
-        n = self.nstates
-        if n == 0:
-            return self.D.copy()
-        return self.C @ np.linalg.solve(np.eye(n) - self.A, self.B) + self.D
-
-    def to_control(self):
-        """python-control ``StateSpace`` with sample time ``dt`` (optional dependency)."""
-        import control
-
-        return control.ss(*self.matrices(), self.dt)
-
-    def _summary(self):
-        return [("states", self.nstates), ("dt [s]", self.dt),
-                ("sample rate [Hz]", 1.0 / self.dt), ("method", self.method),
-                ("residualized modes", self.n_residualized)]
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class StoredController(SummaryMixin):
-    """A controller read back by :func:`load_controller`.
-
-    Attributes
-    ----------
-    controller : LTISystem or DiscreteController
-        Continuous (``dt`` None) or discrete controller ``u = K y``.
-    metadata : dict
-        Design metadata (``gamma``, ``method``, ``weights``, ``plant``, ``casbeam_version``,
-        ``created_utc``, ``convention`` and whatever the caller added).
-    omega : ndarray
-        Frequencies [rad/s] of the stored response sample.
-    response : ndarray (len(omega), 1, 1) complex
-        The controller's frequency response at ``omega`` (checked against the matrices).
-    closed_loop : LTISystem or None
-        The weighted closed loop of the synthesis, when saved from an ``HinfResult``.
-    path : str
-
-    Examples
-    --------
-    >>> import os, tempfile
-    >>> from casbeam import save_controller, load_controller
-    >>> path = os.path.join(tempfile.mkdtemp(), "K.json")
-    >>> _ = save_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), path,
-    ...                     metadata={"note": "first-order roll-off"})
-    >>> s = load_controller(path)
-    >>> s.dt, s.metadata["note"], s.controller.nstates
-    (None, 'first-order roll-off', 1)
-    """
-
-    controller: object
-    metadata: dict
-    omega: np.ndarray
-    response: np.ndarray
-    closed_loop: LTISystem | None = None
-    path: str = ""
-    _extra: dict = field(default_factory=dict)
-
-    @property
-    def dt(self) -> float | None:
-        """Sample time [s], None for a continuous controller."""
-        return getattr(self.controller, "dt", None)
-
-    @property
-    def A(self):
-        return self.controller.A
-
-    @property
-    def B(self):
-        return self.controller.B
-
-    @property
-    def C(self):
-        return self.controller.C
-
-    @property
-    def D(self):
-        return self.controller.D
-
-    def _summary(self):
-        out = [("states", self.controller.A.shape[0]),
-               ("dt [s]", "continuous" if self.dt is None else self.dt)]
-        for k in ("gamma", "method", "weights_source"):
-            if self.metadata.get(k) is not None:
-                v = self.metadata[k]
-                # the label only (the full text stays in metadata): before its colon
-                out.append((k, v.split(":", 1)[0] if isinstance(v, str) else v))
-        out.append(("path", self.path))
-        return out
-
-
-# ---------------------------------------------------------------------------- public
-@_threads.limited
-def discretize_controller(K, dt: float, method: str = "zoh", *,
-                          fast_modes: str = "residualize") -> DiscreteController:
-    """Discrete controller for a real-time loop at sample time ``dt`` [s].
-
-    Parameters
-    ----------
-    K : LTISystem, HinfResult, DesignCaseResult, (A, B, C, D) or control.StateSpace
-        Continuous controller ``u = K y``.
-    dt : float
-        Sample time [s], > 0.
-    method : {"zoh", "tustin"}
-        ``"zoh"``: zero-order hold on the input (the step response is reproduced exactly at
-        the samples); ``"tustin"``: bilinear transform (``s = 2 (z - 1) / (dt (z + 1))``;
-        the response at ``w`` equals the continuous one at ``(2/dt) tan(w dt / 2)``, stable
-        maps to stable for any ``dt``).
-    fast_modes : {"residualize", "keep"}
-        What to do with controller modes faster than the Nyquist frequency ``pi / dt``
-        (H-infinity controllers often have one far above the loop bandwidth, e.g. the paper's
-        Riccati design: a real pole at -2e5 rad/s).  ``"residualize"`` (default) replaces
-        them by their static gain (singular perturbation: the DC gain and the response well
-        below ``pi / dt`` are kept) before discretising; a sampled loop cannot act at those
-        frequencies anyway, and ZOH-sampling such a mode can destabilise the loop (the
-        paper's design at 1 kHz: ZOH with the mode kept gives a closed-loop eigenvalue of
-        modulus 1.004, residualised 0.9996).  ``"keep"`` discretises them as they are and
-        warns.
-
-    Returns
-    -------
-    DiscreteController
-
-    Warns
-    -----
-    CasbeamWarning
-        With ``fast_modes="keep"``, when a controller pole lies above the Nyquist frequency
-        ``pi / dt``: the sampled controller cannot reproduce the designed loop there.
-
-    Examples
-    --------
-    A ZOH-discretised first-order lag has the pole ``exp(-a dt)``:
-
-    >>> import numpy as np
-    >>> from casbeam import discretize_controller
-    >>> Kd = discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-2)
-    >>> bool(np.isclose(Kd.A[0, 0], np.exp(-0.1)))
-    True
-    >>> discretize_controller(([[-10.0]], [[1.0]], [[10.0]], [[0.0]]), 1e-2, "tustin").method
-    'tustin'
-
-    A mode at 1e4 rad/s is above the Nyquist frequency of 1 kHz sampling (3142 rad/s): it is
-    residualised, keeping the static gain 1 of ``1e4 / (s + 1e4)``:
-
-    >>> Kd = discretize_controller(([[-1e4]], [[1.0]], [[1e4]], [[0.0]]), 1e-3)
-    >>> Kd.nstates, Kd.n_residualized, float(Kd.D[0, 0])
-    (0, 1, 1.0)
-    """
-    from scipy.signal import cont2discrete
-
-    A, B, C, D, _ = _controller_abcd(K, "K")
-    if _ is not None:
-        raise ValueError(f"K is already discrete (dt = {_} s); discretise the continuous "
-                         "controller")
-    dt = _v.positive("dt", dt)
-    if method not in ("zoh", "tustin"):
-        raise ValueError(f"method must be 'zoh' or 'tustin', got {method!r}")
-    if fast_modes not in ("residualize", "keep"):
-        raise ValueError(f"fast_modes must be 'residualize' or 'keep', got {fast_modes!r}")
-    nyquist = math.pi / dt
-    n0 = A.shape[0]
-    if n0 and fast_modes == "residualize":
-        A, B, C, D = _residualize(A, B, C, D, nyquist)
-    elif n0:
-        fastest = float(np.max(np.abs(np.linalg.eigvals(A))))
-        if fastest > nyquist:
-            warnings.warn(f"the controller has a pole at {fastest:.4g} rad/s, above the "
-                          f"Nyquist frequency pi/dt = {nyquist:.4g} rad/s of dt = {dt:.4g}"
-                          " s; the sampled loop will differ from the design there (use "
-                          f"dt < {math.pi / fastest:.3g} s or fast_modes='residualize')",
-                          CasbeamWarning, stacklevel=2)
-    if A.shape[0]:
-        Ad, Bd, Cd, Dd, _dt_out = cont2discrete((A, B, C, D), dt,
-                                                method="zoh" if method == "zoh" else "bilinear")
-    else:  # a static gain is the same at any sample time
-        Ad, Bd, Cd, Dd = A, B, C, D
-    return DiscreteController(Ad, Bd, Cd, Dd, dt, method, n0 - A.shape[0])
 
 
 def save_controller(K_or_result, path, *, metadata: dict | None = None, omega=None,
@@ -470,65 +231,6 @@ def load_hinf_result(path) -> HinfResult:
                       diagnostics={"loaded_from": str(path)})
 
 
-def _controller_abcd(obj, name):
-    """(A, B, C, D, dt) of anything that holds a controller; dt None when continuous."""
-    if isinstance(obj, tuple) and len(obj) == 2 and hasattr(obj[1], "controller"):
-        obj = obj[1]  # (DesignProblem, HinfResult) from design_controller
-    for attr in ("synthesis",):  # DesignCaseResult, DesignResult
-        if hasattr(obj, attr) and hasattr(getattr(obj, attr), "controller"):
-            obj = getattr(obj, attr)
-    if isinstance(obj, StoredController):
-        obj = obj.controller
-    if hasattr(obj, "controller") and not all(hasattr(obj, k) for k in "ABCD"):
-        obj = obj.controller
-    dt = None
-    if isinstance(obj, DiscreteController):
-        dt = obj.dt
-    elif all(hasattr(obj, k) for k in "ABCD") and getattr(obj, "dt", 0) not in (0, None):
-        d = getattr(obj, "dt")  # python-control discrete StateSpace (dt True: unspecified)
-        if d is True:
-            raise ValueError(f"{name} is discrete with an unspecified sample time (dt=True)")
-        dt = float(d)
-    if isinstance(obj, (tuple, list)) and len(obj) == 4:
-        mats = obj
-    elif all(hasattr(obj, k) for k in "ABCD"):
-        mats = (obj.A, obj.B, obj.C, obj.D)
-    else:
-        raise TypeError(f"{name} must be a controller (LTISystem, (A, B, C, D), StateSpace, "
-                        f"DiscreteController) or a design result holding one, got "
-                        f"{type(obj).__name__}")
-    try:
-        K = LTISystem(*(np.asarray(m, dtype=float) for m in mats))
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: {exc}") from None
-    return K.A.copy(), K.B.copy(), K.C.copy(), K.D.copy(), dt
-
-
-def _residualize(A, B, C, D, wc):
-    """Replace the modes with ``|lambda| > wc`` by their static gain (singular perturbation).
-
-    An ordered real Schur form puts the slow modes first, ``[[A11, A12], [0, A22]]``; the
-    Sylvester equation ``A11 X - X A22 + A12 = 0`` decouples the blocks exactly (they share
-    no eigenvalue), and the fast block's ``x2' = 0`` gives ``D - C2 A22^-1 B2``.
-    """
-    lam = np.linalg.eigvals(A)
-    if np.all(np.abs(lam) <= wc):
-        return A, B, C, D
-    if np.any(lam[np.abs(lam) > wc].real >= 0):
-        raise ValueError(f"the controller has an unstable or marginal mode faster than the "
-                         f"Nyquist frequency {wc:.4g} rad/s; it cannot be residualised "
-                         "(choose a smaller dt)")
-    import scipy.linalg as sla
-
-    T, Z, k = sla.schur(A, output="real", sort=lambda re, im: np.hypot(re, im) <= wc)
-    A11, A12, A22 = T[:k, :k], T[:k, k:], T[k:, k:]
-    X = sla.solve_sylvester(A11, -A22, -A12)
-    Bz, Cz = Z.T @ B, C @ Z
-    B1, B2 = Bz[:k] - X @ Bz[k:], Bz[k:]
-    C1, C2 = Cz[:, :k], Cz[:, :k] @ X + Cz[:, k:]
-    return A11, B1, C1, D - C2 @ np.linalg.solve(A22, B2)
-
-
 def _closed_loop_of(obj):
     if isinstance(obj, tuple) and len(obj) == 2:
         obj = obj[1]
@@ -606,18 +308,6 @@ def _jsonable(obj, name):
         return obj
     raise TypeError(f"{name} must hold only JSON values (numbers, strings, lists, dicts), got "
                     f"{type(obj).__name__}")
-
-
-def _freq(A, B, C, D, s):
-    n = A.shape[0]
-    out = np.empty((s.size, D.shape[0], D.shape[1]), dtype=complex)
-    if n == 0:
-        out[:] = D
-        return out
-    eye = np.eye(n)
-    for i, si in enumerate(s):
-        out[i] = C @ np.linalg.solve(si * eye - A, B) + D
-    return out
 
 
 def _response(A, B, C, D, dt, w):

@@ -405,5 +405,5 @@ def _makeweight(dc, wc, mag, hf, order):
 def _weighted_norm(sys) -> float:
     from ..hinf import hinfnorm
 
-    return float(hinfnorm(sys)[0])
+    return float(hinfnorm(sys, unstable="ignore")[0])
 

@@ -68,20 +68,25 @@ def derivative_matrix(nodes):
     return D
 
 
+def _legendre_coefficients(nodes):
+    """Legendre coefficients (in xi = 2 x - 1) of the Lagrange basis on ``nodes`` in [0, 1],
+    column j for l_j.  The Legendre Vandermonde matrix of Gauss-type nodes is well
+    conditioned (the monomial one is not: at degree 12 its inverse lost 8 digits, which
+    made the error estimate 1e7 times too large)."""
+    V = np.polynomial.legendre.legvander(2.0 * np.asarray(nodes) - 1.0, len(nodes) - 1)
+    return np.linalg.solve(V, np.eye(len(nodes)))
+
+
 def _lagrange_derivative_at(nodes, x):
     """Derivatives of the Lagrange basis on ``nodes`` at points ``x``."""
-    V = np.polynomial.polynomial.polyvander(nodes, len(nodes) - 1)
-    coef = np.linalg.inv(V)                        # column j: monomial coefficients of l_j
-    dcoef = np.polynomial.polynomial.polyder(coef, axis=0)
-    return np.polynomial.polynomial.polyvander(x, len(nodes) - 2) @ dcoef
+    dcoef = 2.0 * np.polynomial.legendre.legder(_legendre_coefficients(nodes), axis=0)
+    return np.polynomial.legendre.legvander(2.0 * np.asarray(x) - 1.0, len(nodes) - 2) @ dcoef
 
 
 def _integration_matrix(nodes):
     """Q[i, j] = int_0^{nodes_i} l_j (Lagrange basis on ``nodes``)."""
-    V = np.polynomial.polynomial.polyvander(nodes, len(nodes) - 1)
-    coef = np.linalg.inv(V)
-    icoef = np.polynomial.polynomial.polyint(coef, axis=0)
-    return np.polynomial.polynomial.polyvander(nodes, len(nodes)) @ icoef
+    icoef = 0.5 * np.polynomial.legendre.legint(_legendre_coefficients(nodes), lbnd=-1.0, axis=0)
+    return np.polynomial.legendre.legvander(2.0 * np.asarray(nodes) - 1.0, len(nodes)) @ icoef
 
 
 def mesh(beam, n_intervals, grading):
@@ -229,13 +234,16 @@ class Collocation:
         self.Pq = lagrange_matrix(phi_nodes, self.xq)           # (m, d+2) or (m, d+1)
         self.Qint = _integration_matrix(self.xq)                     # (m, m)
         rows = N * m
-        self.Eq = np.zeros((rows, self.n_points))
-        self.Dq = np.zeros((rows, self.n_points))
-        for k in range(N):
-            sl = slice(k * m, (k + 1) * m)
-            cols = slice(k * (d + 1), (k + 1) * (d + 1))
-            self.Eq[sl, cols] = Lq
-            self.Dq[sl, cols] = Dq / self.h[k]
+        # block matrices assembled sparse (at 1024 intervals the dense G alone was 6 GiB);
+        # dense while small: a dense product beats sparse dispatch for the paper's 256 x 196
+        cols = (np.arange(N)[:, None] * (d + 1) + np.arange(d + 1)[None, :])       # (N, d+1)
+        r_idx = np.repeat(np.arange(rows).reshape(N, m, 1), d + 1, axis=2)
+        c_idx = np.repeat(cols[:, None, :], m, axis=1)
+        shape = (rows, self.n_points)
+        Eq = sp.csr_matrix((np.tile(Lq, (N, 1, 1)).ravel(), (r_idx.ravel(), c_idx.ravel())),
+                           shape=shape)
+        Dq_all = Dq[None, :, :] / self.h[:, None, None]
+        Dqs = sp.csr_matrix((Dq_all.ravel(), (r_idx.ravel(), c_idx.ravel())), shape=shape)
         self.uq = (self.bounds[:-1, None] + self.h[:, None] * self.xq[None, :]).ravel()
         # rows of the residual: 3 clamp rows, per interval d collocation blocks of 4 and one
         # continuity block of 4, then the tip-moment row
@@ -246,7 +254,8 @@ class Collocation:
         self._rows_cont = row0[:, None] + 4 * d + np.arange(4)[None, :]   # (N, 4)
         # linear map from the discrete adjoint (one column of lam) to phi at the quadrature
         # points, flattened (k, q, component)
-        G = np.zeros((N, m, 4, self.n))
+        g_rows, g_cols, g_vals = [], [], []
+        q_off = np.arange(m) * 4
         for kk in range(N):
             for c in range(4):
                 for i in range(len(phi_nodes)):
@@ -261,20 +270,20 @@ class Collocation:
                         row, scale = self._rows_coll[kk, i - 1, c], 1.0 / self.b[i - 1]
                     else:
                         row, scale = self._rows_cont[kk, c], 1.0
-                    G[kk, :, c, row] += self.Pq[:, i] * scale
-        G = G.reshape(N * m * 4, self.n)
-        # dense while small (a dense product beats sparse dispatch for the paper's 256 x 196)
-        self.G_adj = G if G.size <= 400_000 else sp.csr_matrix(G)
+                    g_rows.append(kk * m * 4 + q_off + c)
+                    g_cols.append(np.full(m, row))
+                    g_vals.append(self.Pq[:, i] * scale)
+        G = sp.csr_matrix((np.concatenate(g_vals), (np.concatenate(g_rows),
+                                                    np.concatenate(g_cols))),
+                          shape=(N * m * 4, self.n))      # duplicates are summed
+        self.G_adj = G.toarray() if G.shape[0] * G.shape[1] <= 400_000 else G
         self.w_defect = (self.h[:, None, None] * self.wq[None, :, None]
                          * np.ones((1, 1, 4))).ravel()
-        self.EDq = np.vstack([self.Eq, self.Dq])
+        EDq = sp.vstack([Eq, Dqs], format="csr")
+        self.EDq = EDq.toarray() if EDq.shape[0] * EDq.shape[1] <= 400_000 else EDq
         # in-interval integral of the defect from the interval start to each point
-        hQ = np.zeros((N * m, N * m))
-        for kk in range(N):
-            hQ[kk * m:(kk + 1) * m, kk * m:(kk + 1) * m] = self.h[kk] * self.Qint
-        self.hQ = hQ if hQ.size <= 400_000 else sp.csr_matrix(hQ)
-        if self.EDq.size > 400_000:
-            self.EDq = sp.csr_matrix(self.EDq)
+        hQ = sp.block_diag([self.h[kk] * self.Qint for kk in range(N)], format="csr")
+        self.hQ = hQ.toarray() if (N * m) ** 2 <= 400_000 else hQ
         # energy: psi at the collocation points; interval starts follow from continuity
         nc = N * d
         T = np.zeros((N + 1, nc))                    # start of interval k (row N: the tip)

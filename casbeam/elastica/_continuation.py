@@ -36,28 +36,50 @@ def _effective_tension(p):
 
 def _anchor_error(prob, t, p_t, gap):
     T = _effective_tension(p_t)
-    return NoEquilibriumError(
+    err = NoEquilibriumError(
         f"no equilibrium: the tip reaches the cable anchor at load factor {t:.4g} of the "
         f"requested load (tension {T:.4g} N, tip-anchor gap {gap * p_t[_LEN]:.2e} m); a "
         "constant-tension cable has no equilibrium beyond", load_factor=t,
         tension=T, hint="reduce the tension, or move the anchor farther from the rod")
+    err.reason = "anchor"
+    return err
+
+
+def _fold_error(t_max, p_max, residual, why):
+    err = NoEquilibriumError(
+        f"no equilibrium: the load path from zero load turns back at a limit point at load "
+        f"factor {t_max:.4g} of the requested load (tension {_effective_tension(p_max):.4g} "
+        f"N) and {why}", load_factor=t_max, tension=_effective_tension(p_max),
+        residual=residual, hint="reduce the load below the limit point")
+    err.reason = "fold"
+    return err
+
+
+def path_anchor_check(prob, w, p_t, t):
+    """Raise the anchor NoEquilibriumError when the tip is within 1e-3 L of the anchor."""
+    gap = _gap(prob, w, p_t)
+    if gap < _ANCHOR_GAP:
+        raise _anchor_error(prob, t, p_t, gap)
+    return gap
 
 
 class _Path:
     """Bookkeeping shared by the natural and arclength phases."""
 
-    def __init__(self, prob, p_a, p_b, stats):
+    def __init__(self, prob, p_a, p_b, stats, t0=0.0):
         self.prob, self.p_a, self.dp, self.stats = prob, p_a, p_b - p_a, stats
         self.steps = 0
+        self.t0 = t0
+
+    def g(self, t):
+        """Load factor of the whole path (from zero load) at this path's t."""
+        return self.t0 + t * (1.0 - self.t0)
 
     def p(self, t):
         return self.p_a + t * self.dp
 
     def check_anchor(self, w, t):
-        gap = _gap(self.prob, w, self.p(t))
-        if gap < _ANCHOR_GAP:
-            raise _anchor_error(self.prob, t, self.p(t), gap)
-        return gap
+        return path_anchor_check(self.prob, w, self.p(t), self.g(t))
 
     def count(self):
         self.steps += 1
@@ -65,16 +87,18 @@ class _Path:
             self.stats["continuation_steps"] = self.stats.get("continuation_steps", 0) + 1
 
 
-def continuation(prob, w_a, p_a, p_b, max_jump, stats=None, first_step=1.0, min_step=1e-6):
+def continuation(prob, w_a, p_a, p_b, max_jump, stats=None, first_step=1.0, min_step=1e-6,
+                 t0=0.0):
     """Solution at p_b reached continuously from (w_a, p_a).
 
     Natural continuation in t with a tangent predictor (CasADi's Newton per step) while its
     steps stay large; where they shrink below 1/64 (a limit point or the anchor ahead),
     pseudo-arclength continuation, which follows the curve around folds.  Steps shrink
     by halving: the distance to the anchor or a fold sets the number of steps, not the
-    magnitude of the requested load.
+    magnitude of the requested load.  ``t0``: the load factor of p_a on a path that started
+    at zero load (p_b is its full load), for the messages and ``stats["limit_points"]``.
     """
-    path = _Path(prob, p_a, p_b, stats)
+    path = _Path(prob, p_a, p_b, stats, t0)
     t, dt, w = 0.0, first_step, w_a
     while t < 1.0 and dt >= _MIN_NATURAL:
         dt = min(dt, 1.0 - t)
@@ -119,16 +143,22 @@ def _arclength(path, w, t, max_jump, min_step):
     if v[n] < 0:
         v = -v
     ds, steps, last_res, t_max, back = 1.0, 0, np.inf, t, 0
+    folds = []
     gaps = [_gap(prob, w, path.p(t))]
     while True:
         steps += 1
         path.count()
         if steps > _MAX_STEPS:
+            if folds:
+                raise _fold_error(path.g(t_max), path.p(t_max), last_res,
+                                  f"the path did not come back to the requested load within "
+                                  f"{_MAX_STEPS} arclength steps (now at load factor "
+                                  f"{path.g(t):.4g})")
             raise ConvergenceError(
                 f"load continuation exceeded its budget of {_MAX_STEPS} steps at load factor "
-                f"{t:.4g} (smallest step {ds:.1e})", residual=last_res,
-                hint="increase n_intervals, raise max_jump, or follow the load with "
-                     "solve_elastica_sweep and intermediate values")
+                f"{path.g(t):.4g} (smallest step {ds:.1e})", residual=last_res,
+                hint="increase n_intervals, or follow the load with solve_elastica_sweep and "
+                     "intermediate values")
         z_pred = np.concatenate([w, [t]]) + ds * v
         z, ok, it, last_res = _corrector(prob, path, z_pred, v)
         jump = np.max(np.abs(z - z_pred)) if ok else np.inf
@@ -137,15 +167,18 @@ def _arclength(path, w, t, max_jump, min_step):
             if ds < min_step:
                 gap = min(gaps)
                 if prob.has_cable and gap < 0.05 and gaps[-1] <= gaps[0]:
-                    raise NoEquilibriumError(
+                    err = NoEquilibriumError(
                         f"no equilibrium: the tip approaches the cable anchor (gap "
-                        f"{gap * path.p(t)[_LEN]:.2e} m) at load factor {t:.4g} of the requested "
-                        f"load (tension {_effective_tension(path.p(t)):.4g} N) and the load path "
-                        "ends there", load_factor=t, tension=_effective_tension(path.p(t)),
+                        f"{gap * path.p(t)[_LEN]:.2e} m) at load factor {path.g(t):.4g} of the "
+                        f"requested load (tension {_effective_tension(path.p(t)):.4g} N) and the "
+                        "load path ends there", load_factor=path.g(t),
+                        tension=_effective_tension(path.p(t)),
                         residual=last_res,
                         hint="reduce the tension, or move the anchor farther from the rod")
+                    err.reason = "anchor"
+                    raise err
                 raise ConvergenceError(
-                    f"load continuation stalled at load factor {t:.4g} (arclength step "
+                    f"load continuation stalled at load factor {path.g(t):.4g} (arclength step "
                     f"{ds:.1e})", residual=last_res,
                     hint="the rod may be touching itself or the mesh too coarse for this "
                          "shape: increase n_intervals, or follow the load with "
@@ -155,16 +188,17 @@ def _arclength(path, w, t, max_jump, min_step):
         gaps.append(path.check_anchor(w_new, t_new))
         back = back + 1 if t_new < t else 0
         t_max = max(t_max, t_new)
-        if back >= 3 and t_new < t_max - 0.02 * max(t_max, 1e-3):
+        if (back >= 3 and t_new < t_max - 0.02 * max(t_max, 1e-3)) or path.g(t_new) < 0.0:
+            # turned back with the tip close to the anchor: the anchor ends the path
             gap = min(gaps)
             if prob.has_cable and gap < 0.05:
-                raise _anchor_error(prob, t_max, path.p(t_max), gap)
-            raise NoEquilibriumError(
-                f"no equilibrium: the load path from zero load turns back at a limit point at "
-                f"load factor {t_max:.4g} of the requested load (tension "
-                f"{_effective_tension(path.p(t_max)):.4g} N); the requested load is beyond it",
-                load_factor=t_max, tension=_effective_tension(path.p(t_max)),
-                hint="reduce the load below the limit point")
+                raise _anchor_error(prob, path.g(t_max), path.p(t_max), gap)
+        if path.g(t_new) < 0.0:
+            # followed through the fold, the path returns below zero load: the requested
+            # load is beyond the limit point
+            raise _fold_error(path.g(t_max), path.p(t_max), last_res,
+                              "the requested load is beyond it (the path returns to zero "
+                              "load)")
         if t_new >= 1.0:
             # land exactly on t = 1 from the bracketing pair (secant guess, plain Newton)
             frac = (1.0 - t) / (t_new - t)
@@ -172,12 +206,17 @@ def _arclength(path, w, t, max_jump, min_step):
             w_fin, ok1, _, _ = prob.newton(w_guess, path.p(1.0))
             if ok1 and np.max(np.abs(w_fin - w_guess)) <= max_jump:
                 path.check_anchor(w_fin, 1.0)
+                if path.stats is not None and folds:
+                    path.stats.setdefault("limit_points", []).extend(
+                        path.g(f) for f in folds)
                 return w_fin
             ds *= 0.5
             continue
         v_new = tangent(w_new, t_new, v)
         if v_new @ v < 0:
             v_new = -v_new
+        if (v_new[n] < 0) != (v[n] < 0):
+            folds.append(t_new)       # the load factor turns: a limit point
         w, t, v = w_new, t_new, v_new
         ds = min(ds * (1.6 if it <= 4 else 1.0), 1.0)
 

@@ -13,22 +13,27 @@ import numpy as np
 
 from .. import _threads
 from .. import _validate as _v
-from ..beam import Cable, TaperedBeam
-from ..errors import (AccuracyWarning, CasbeamWarning, ConvergenceError,
-                      UnstableEquilibriumWarning)
+from ..beam import Cable, TaperedBeam, load_hints, unit_hints
+from ..errors import (AccuracyWarning, CasbeamWarning, ConvergenceError, NoEquilibriumError,
+                      UnitsWarning, UnstableEquilibriumWarning)
 from ._collocation import problem
 from ._continuation import continuation
+from ._path import BRANCH_OPTIONS, describe, follow_path, symmetric_warning
 from ._impl import CollocationImpl
 from ._model import assemble_solution
 from ._results import _IDX, _LAM, _LEN, ElasticaSolution, ElasticaSweep, parameter_vector
 
 _DEFAULTS = dict(n_intervals=8, degree=5, scheme="legendre", grading=1.6, solver="newton",
                  tol=1e-10, max_iter=30, continuation="auto", max_jump=0.5, adaptive=True,
-                 tol_position=None, max_intervals=128, check_stability=True)
+                 tol_position=None, max_intervals=128, check_stability=True, branch="auto")
 #: largest nondimensional warm step whose solution reuses the initial's adjoint (the estimate
 #: then moves by about this fraction; it is recomputed whenever it nears the tolerance)
 _ADJOINT_REUSE = 0.05
-_MAX_INTERVALS = 1024     # 25k unknowns at degree 5: refuse larger meshes before building
+#: largest mesh (measured at the maximum, 256 x 5 on the paper's rod: about 6 s and 0.5 GB,
+#: tip within 1e-15 m of a degree-8 reference); the energy Hessian of the stability check is
+#: dense in the N d collocation angles, so N d is capped too (1024 intervals needed 6 GiB)
+_MAX_INTERVALS = 256
+_MAX_ANGLES = 1280
 
 
 def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
@@ -102,6 +107,13 @@ def _collocation_options(options, length):
     o["degree"] = _int_option(o, "degree", 1, 12)
     o["max_iter"] = _int_option(o, "max_iter", 1, 1000)
     o["max_intervals"] = _int_option(o, "max_intervals", 1, _MAX_INTERVALS)
+    if o["n_intervals"] * o["degree"] > _MAX_ANGLES:
+        raise ValueError(f"n_intervals * degree = {o['n_intervals']} * {o['degree']} = "
+                         f"{o['n_intervals'] * o['degree']} is out of range (allowed: at most "
+                         f"{_MAX_ANGLES}: the stability check's energy Hessian is dense in "
+                         "these collocation angles); lower n_intervals or degree")
+    # the adaptive budget stays within the same cap
+    o["max_intervals"] = min(o["max_intervals"], max(o["n_intervals"], _MAX_ANGLES // o["degree"]))
     if o["scheme"] not in ("legendre", "radau"):
         raise ValueError(f"scheme must be 'legendre' or 'radau', got {o['scheme']!r}")
     if o["solver"] not in ("newton", "fast_newton", "kinsol"):
@@ -112,6 +124,8 @@ def _collocation_options(options, length):
     # the residual is nondimensional: 1e-4 is already a loose solve, 0 is unreachable
     o["tol"] = _v.real_scalar("tol", o["tol"], low=0.0, low_open=True, high=1e-4)
     o["max_jump"] = _v.real_scalar("max_jump", o["max_jump"], low=0.0, low_open=True, high=10.0)
+    if o["branch"] not in BRANCH_OPTIONS:
+        raise ValueError(f"branch must be one of {BRANCH_OPTIONS}, got {o['branch']!r}")
     o["adaptive"] = _bool_option(o, "adaptive")
     o["check_stability"] = _bool_option(o, "check_stability")
     if o["tol_position"] is None:
@@ -149,12 +163,13 @@ def solve_elastica(beam: TaperedBeam, *, cable: Cable | None = None, tip_mass: f
     initial : ElasticaSolution, optional
         Warm start (any method or mesh; it is interpolated onto this mesh).
     **options
-        Collocation: ``n_intervals`` (8, the starting mesh, integer in [1, 1024]),
+        Collocation: ``n_intervals`` (8, the starting mesh, integer in [1, 256], with
+        ``n_intervals * degree <= 1280``),
         ``degree`` (5, in [1, 12]), ``scheme`` ("legendre" or "radau"), ``grading`` (1.6;
         interval bounds ``1 - (1 - k/N)^grading`` cluster toward the thin tip),
         ``adaptive`` (True: double the mesh until the estimated tip error is at most
         ``tol_position``), ``tol_position`` (default ``1e-8 L`` [m]), ``max_intervals``
-        (128; beyond it the best solution is returned with an :class:`AccuracyWarning`),
+        (128, at most 256 and 1280 / degree; beyond it the best solution is returned with an :class:`AccuracyWarning`),
         ``solver`` ("newton" without line search and QR, "fast_newton", or "kinsol"),
         ``tol`` (1e-10, in (0, 1e-4], inf-norm of the nondimensional residual, checked
         independently of the solver's flag), ``max_iter`` (30, integer in [1, 1000]),
@@ -216,11 +231,35 @@ def _solve_elastica(beam, cable, tip_mass, tip_force, tip_moment, gravity, metho
     if initial is not None and not isinstance(initial, ElasticaSolution):
         raise TypeError(f"initial must be an ElasticaSolution, got {type(initial).__name__}")
     args = (beam, cable, tip_mass, tip_force, tip_moment, gravity)
-    if method == "collocation":
-        return _solve_collocation(*args, initial=initial, predictor=predictor, **options)
-    from .baselines import solve_scipy_bvp, solve_shooting
-    fn = solve_shooting if method == "shooting" else solve_scipy_bvp
-    return fn(*args, initial=initial, **options)
+    hints = None
+    if initial is None:         # cold solves only: warm steps (studies) keep their hot path
+        hints = load_hints(beam, tip_mass, cable.tension if cable is not None else 0.0, gravity)
+        for msg in hints.values():
+            warnings.warn(msg, UnitsWarning, stacklevel=4)
+    try:
+        if method == "collocation":
+            return _solve_collocation(*args, initial=initial, predictor=predictor, **options)
+        from .baselines import solve_scipy_bvp, solve_shooting
+        fn = solve_shooting if method == "shooting" else solve_scipy_bvp
+        return fn(*args, initial=initial, **options)
+    except ConvergenceError as err:
+        every = {**unit_hints(beam.length, beam.d_root, beam.d_tip, beam.E, beam.rho),
+                 **(hints or {})}
+        if not every:
+            raise
+        raise _with_note(err, "; implausible input (a unit slip?): " + "; ".join(every.values()),
+                         hint="fix the units first") from None
+
+
+def _with_note(err, note, hint=None):
+    """A copy of the ConvergenceError ``err`` with ``note`` appended to its message."""
+    kw = dict(residual=err.residual, hint=hint or err.hint)
+    if isinstance(err, NoEquilibriumError):
+        kw.update(load_factor=err.load_factor, tension=err.tension)
+    new = type(err)(_error_text(err) + note, **kw)
+    if hasattr(err, "reason"):
+        new.reason = err.reason
+    return new
 
 
 def solve_elastica_chained(inputs: dict, history: list, values: tuple,
@@ -264,6 +303,46 @@ def _prob(beam, cable, o, n_intervals):
                    o["solver"], o["tol"], o["max_iter"])
 
 
+def _error_text(err):
+    """The message of a ConvergenceError without its appended residual and hint."""
+    text = str(err)
+    for cut in (". Hint: ", " (residual "):
+        text = text.split(cut)[0]
+    return text
+
+
+def _cold_path(beam, cable, p, o, stats, n0):
+    """``(prob, w, events)``: :func:`follow_path` on the starting mesh; where the path ends
+    before the load (a limit point, a stall, the tip nearing the anchor), again on meshes
+    doubled up to ``max_intervals``: a coarse mesh's fold can be an artefact of its
+    discretisation error.  The error is raised once two meshes agree on where the path ends
+    (to 1 % of the load factor), or with the finest mesh's answer."""
+    n, prev = n0, None
+    while True:
+        prob = _prob(beam, cable, o, n)
+        n = prob.N                 # a profile's breakpoints may have set a finer mesh
+        stats["limit_points"] = []
+        try:
+            w, events = follow_path(prob, p, o["max_jump"], stats, o["branch"])
+        except ConvergenceError as err:
+            reason = getattr(err, "reason", "stall")
+            lf = getattr(err, "load_factor", math.nan)
+            if reason == "anchor":
+                raise              # an equilibrium within 1e-3 L of the anchor: no artefact
+            agree = prev is not None and prev[0] == reason and abs(lf - prev[1]) <= 0.01 * lf
+            # a stall (no load factor) is retried on one finer mesh only: it is rarely the
+            # mesh, and heavy paths cost seconds per attempt
+            if agree or 2 * n > o["max_intervals"] or (reason == "stall" and prev is not None):
+                note = (f"; confirmed on meshes of {prev[2]} and {n} intervals" if agree else
+                        f"; on {n} intervals (mesh budget max_intervals={o['max_intervals']})")
+                err.reason = reason
+                raise _with_note(err, note) from None
+            prev, n = (reason, lf, n), 2 * n
+            continue
+        stats["path_intervals"] = n
+        return prob, w, events
+
+
 def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *, initial=None,
                        predictor=None, **options):
     o = collocation_options(options, beam.length)
@@ -276,23 +355,25 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
     prob = _prob(beam, cable, o, n0)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     stats = {"continuation_steps": 0}
-    w, iters, res, branch, donor, parts = _solve_on(prob, p, beam, cable, initial, o, stats,
-                                                    predictor)
+    sym_warning = None
+    if initial is None and o["continuation"] != "never":
+        # a cold solve: the equilibrium the loading path from zero load reaches
+        prob, w, events = _cold_path(beam, cable, p, o, stats, n0)
+        res, iters, donor, parts = prob.residual_norm(w, p), stats["continuation_steps"], None, None
+        branch = describe(events, stats)
+        sym_warning = symmetric_warning(events, o["branch"])
+    else:
+        w, iters, res, branch, donor, parts = _solve_on(prob, p, beam, cable, initial, o, stats,
+                                                        predictor)
+        if initial is None:
+            branch = "direct Newton from the linear solution (continuation='never': the " \
+                     "loading path was not followed)"
     impl = CollocationImpl(prob, w, p)
     impl._hess_parts = parts
     impl.iterations = iters if initial is not None else None    # a warm step's Newton count
     if donor is not None:        # reuse the initial solution's adjoint (and its point values)
         impl._adjoint, impl._phi = donor.adjoint(), donor.adjoint_points()
         impl._adjoint_fresh = False
-    if initial is None and not impl.is_stable():
-        # from zero load, a path that lost stability at a bifurcation continues on the
-        # stable branch the (small) imperfection selects; large continuation steps jump past
-        # it, so follow the load again and switch branch where stability is lost
-        switched = _follow_stable_branch(prob, p, o, stats)
-        if switched is not None:
-            impl = CollocationImpl(prob, switched, p)
-            res = prob.residual_norm(switched, p)
-            branch = "zero-load branch (buckled: switched where the straight path lost stability)"
     est = _estimate(impl, o["tol_position"], 0)
     if not impl.adjoint_fresh and est.tip > 0.1 * o["tol_position"]:
         impl.post(fresh=True)        # close to the tolerance: no reused adjoint
@@ -315,6 +396,8 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         warnings.warn(f"estimated tip error {est.tip:.2e} m exceeds tol_position "
                       f"{o['tol_position']:.2e} m on {prob.N} intervals ({why}); raise "
                       "max_intervals or degree", AccuracyWarning, stacklevel=4)
+    if sym_warning is not None:
+        warnings.warn(sym_warning, CasbeamWarning, stacklevel=4)
     if o["check_stability"] and not impl.is_stable():
         warnings.warn(f"the equilibrium found is unstable (stability margin "
                       f"{impl.stability_margin():.3g} < 0, {branch}): a small disturbance "
@@ -452,61 +535,21 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
     return w, iters, res, branch, donor, parts
 
 
-def _follow_stable_branch(prob, p, o, stats, n_steps=32):
-    """Load path from zero in steps of 1/n_steps, switching to the stable branch when the
-    followed one loses stability (perturbation along the critical mode, on the side the
-    current deflection already has).  None if no stable equilibrium is found at t = 1."""
-    p0 = p.copy()
-    p0[_LAM] = 0.0
-    w, t = prob.straight(), 0.0
-    dt = 1.0 / n_steps
-    while t < 1.0 - 1e-12:
-        t_new = min(1.0, t + dt)
-        p_t = p0 + t_new * (p - p0)
-        w_new, ok, _, _ = prob.newton(w + dt * prob.tangent(w, p0 + t * (p - p0), p - p0), p_t,
-                                      short=True)
-        stats["continuation_steps"] = stats.get("continuation_steps", 0) + 1
-        if not ok:
-            try:
-                w_new = continuation(prob, w, p0 + t * (p - p0), p_t, o["max_jump"], stats=stats)
-            except ConvergenceError:
-                return None
-        trial = CollocationImpl(prob, w_new, p_t)
-        if not trial.is_stable():
-            w_new = _switch_branch(trial, stats)
-            if w_new is None:
-                return None
-        w, t = w_new, t_new
-    return w
-
-
-def _switch_branch(impl, stats=None):
-    """Stable equilibrium next to the unstable ``impl`` (same loads), or None.
-
-    Newton from the state perturbed along the critical mode (the lowest eigenvector of the
-    energy Hessian), on the side the current deflection already has: just past a
-    bifurcation the stable branch the imperfection selects is that close.
-    """
-    prob, w, p = impl.prob, impl.w, impl.p
-    ev, V = np.linalg.eigh(impl.reduced_hessian())
-    mode = V[:, 0] / np.sqrt(prob.quad_weight)
-    mode /= np.max(np.abs(mode))
-    psi_c = w[4 * prob._coll_points() + 2]
-    proj = mode @ (prob.quad_weight * psi_c) / (mode @ (prob.quad_weight * mode))
-    if abs(proj) < 1e-12:
-        # a perfectly symmetric state: neither buckled branch is connected to it, so there is
-        # no branch to prefer; keep the (unstable) equilibrium and its warning
+def _sweep_switch(impl, prev, o):
+    """The sweep's point ``impl`` (unstable, after the stable point ``prev``) again, by
+    :func:`follow_path` from ``prev``: on the stable branch where the path meets a
+    bifurcation, through limit points by arclength.  ``(w, events)`` or None."""
+    if prev is None or not isinstance(prev._impl, CollocationImpl):
         return None
-    side = 1.0 if proj > 0 else -1.0
-    for amp in (0.05, 0.2, 0.5):
-        w0 = w.copy()
-        w0[2::4] += side * amp * np.interp(prob.u_grid, prob.u_grid[prob._coll_points()], mode)
-        w_b, ok, _, _ = prob.newton(w0, p)
-        if stats is not None:
-            stats["continuation_steps"] = stats.get("continuation_steps", 0) + 1
-        if ok and CollocationImpl(prob, w_b, p).is_stable():
-            return w_b
-    return None
+    prob, src = impl.prob, prev._impl
+    w_a = src.w if src.prob is prob else _warm_vector(prob, src, src.p)
+    w_a, ok, _, _ = prob.newton(w_a, src.p)
+    if not ok:
+        return None
+    try:
+        return follow_path(prob, impl.p, o["max_jump"], {}, o["branch"], start=(w_a, src.p))
+    except ConvergenceError:
+        return None
 
 
 #: sweep points the Newton predictor extrapolates from (degree 4): its start error on the
@@ -651,6 +694,8 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
         tip_mass, tip_force, tip_moment, gravity = _check_inputs(
             beam, cable.replace(tension=float(values[0])), tip_mass, tip_force, tip_moment,
             gravity)
+        for msg in load_hints(beam, tip_mass, float(values.max()), gravity).values():
+            warnings.warn(msg, UnitsWarning, stacklevel=3)
         solve = _solve_collocation_kw
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableEquilibriumWarning)
@@ -667,7 +712,12 @@ def solve_elastica_sweep(beam: TaperedBeam, tensions, *, cable: Cable, tip_mass:
             if check_branch and prev_stable and isinstance(sol._impl, CollocationImpl) and \
                     not sol._impl.is_stable():
                 # the followed path lost stability: continue on the stable branch next to it
-                w_b = _switch_branch(sol._impl)
+                found = _sweep_switch(sol._impl, prev, collocation_options(
+                    {k: v for k, v in opts.items() if k in _DEFAULTS}, beam.length))
+                w_b = found[0] if found is not None else None
+                if w_b is not None and not CollocationImpl(sol._impl.prob, w_b,
+                                                           sol._impl.p).is_stable():
+                    w_b = None
                 if w_b is not None:
                     impl_b = CollocationImpl(sol._impl.prob, w_b, sol._impl.p)
                     sol = assemble_solution(beam, c, sol.tip_mass, sol.tip_force, sol.tip_moment,

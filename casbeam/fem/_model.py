@@ -33,9 +33,13 @@ __all__ = [
 DOF_COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
 _COMP_INDEX = {c: i for i, c in enumerate(DOF_COMPONENTS)}
 
-#: Largest accepted mesh (elements): refused before anything is allocated (about 10 kB of
-#: working memory per element; 1e5 elements converge every frequency to rounding).
-MAX_ELEMENTS = 100_000
+#: Largest accepted mesh (elements): refused before anything is allocated.  The condition of
+#: the stiffness-mass pencil grows as n^4 (bending), so rounding, not the mesh, bounds the
+#: accuracy of huge meshes: on the paper's rod f1 is converged to 1e-6 at 1000-3000
+#: elements, 2e-5 off at 5000, 3e-4 at 10000, 1e-3 at 20000, and 1e5 elements gave 5.75-6.42
+#: Hz for 1.68 Hz.  ``modal_analysis`` warns when the pencil's condition estimate times
+#: machine epsilon exceeds 1 (:data:`casbeam.modal.ILL_CONDITIONED`).
+MAX_ELEMENTS = 2000
 
 # complex-step size: derivative = Im(f(x + i h dx)) / h, exact to rounding for analytic f
 _CS_H = 1e-30

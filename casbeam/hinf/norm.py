@@ -32,10 +32,11 @@ from scipy.optimize import minimize_scalar
 from .. import _threads
 from .._display import SummaryMixin
 from .._validate import real_scalar
-from ..errors import InaccurateSolutionWarning
+from ..errors import InaccurateSolutionWarning, UnstableSystemWarning
 from ..lti import LTISystem, _Response, as_lti, balance
 
 __all__ = ["NormBracket", "hinfnorm", "hinfnorm_bracket"]
+
 
 # An eigenvalue lam of the Hamiltonian is a *candidate* imaginary-axis eigenvalue in the
 # iteration when |Re lam| <= _IMAG_RTOL * max(|lam|, tiny).  It is deliberately loose: a false
@@ -338,8 +339,48 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
     return NormBracket(gl, upper, wpk, certified, iters)
 
 
+_UNSTABLE = ("warn", "ignore", "raise")
+
+
+def _unstable_poles(sys) -> np.ndarray:
+    """Poles with ``Re(p) >= -1e-12 |p|`` (the test of :func:`_bracket`), rightmost first."""
+    g = as_lti(sys)
+    if g.nstates == 0:
+        return np.zeros(0, complex)
+    p = np.linalg.eigvals(balance(g)[0].A)
+    bad = p[p.real >= -1e-12 * np.maximum(np.abs(p), 1e-300)]
+    return bad[np.argsort(-bad.real)]
+
+
+def _report_unstable(sys, b: NormBracket, unstable: str, who: str) -> None:
+    """Say that the norm is infinite because of the poles (warn or raise, by ``unstable``)."""
+    if unstable == "ignore" or np.isfinite(b.lower):
+        return
+    bad = _unstable_poles(sys)
+    if not bad.size:
+        return
+    shown = ", ".join(f"{complex(x):.6g}" for x in bad[:4]) + (" ..." if bad.size > 4 else "")
+    kind = ("on the imaginary axis (marginally stable)" if np.all(np.abs(bad.real) <= 1e-12 *
+            np.maximum(np.abs(bad), 1e-300)) else "with Re >= 0 (unstable)")
+    msg = (f"{who}: the system has {bad.size} pole(s) {kind}: {shown} [rad/s]; its "
+           f"H-infinity norm is infinite, returned as inf (peak frequency "
+           f"{b.peak_frequency!r}). Hint: stabilise it first (for a closed loop: the "
+           "controller does not stabilise the plant), or remove uncontrollable/unobservable "
+           "unstable modes for the L-infinity norm of the transfer function; "
+           "unstable='ignore' silences this")
+    if unstable == "raise":
+        raise ValueError(msg)
+    warnings.warn(msg, UnstableSystemWarning, stacklevel=4)
+
+
+def _unstable_option(unstable) -> str:
+    if unstable not in _UNSTABLE:
+        raise ValueError(f"unstable must be one of {_UNSTABLE}, got {unstable!r}")
+    return unstable
+
+
 @_threads.limited
-def hinfnorm_bracket(sys, tol: float = 1e-10) -> NormBracket:
+def hinfnorm_bracket(sys, tol: float = 1e-10, *, unstable: str = "warn") -> NormBracket:
     """H-infinity norm of a continuous-time system as a certified bracket.
 
     Same algorithm as :func:`hinfnorm` (see there); returns the evaluated lower bound, the
@@ -352,6 +393,10 @@ def hinfnorm_bracket(sys, tol: float = 1e-10) -> NormBracket:
         Continuous-time system (any realisation, minimal or not).
     tol : float
         Requested relative width of the bracket, in (0, 1e-2].
+    unstable : {"warn", "ignore", "raise"}
+        What to do when the system has a pole with ``Re >= 0`` (the bracket is then
+        ``lower = upper = inf``): warn (:class:`UnstableSystemWarning`, default), nothing,
+        or raise ``ValueError``.
 
     Returns
     -------
@@ -368,11 +413,14 @@ def hinfnorm_bracket(sys, tol: float = 1e-10) -> NormBracket:
     (True, True, True)
     """
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
-    return _bracket(sys, tol, certify=True)
+    unstable = _unstable_option(unstable)
+    b = _bracket(sys, tol, certify=True)
+    _report_unstable(sys, b, unstable, "hinfnorm_bracket")
+    return b
 
 
 @_threads.limited
-def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
+def hinfnorm(sys, tol: float = 1e-10, *, unstable: str = "warn") -> tuple[float, float]:
     """H-infinity norm of a continuous-time system and the frequency where it is attained.
 
     Level-set (Hamiltonian) iteration of Boyd & Balakrishnan (1990) with the midpoint rule of
@@ -396,8 +444,12 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
         states) are handled.
     tol : float
         Relative accuracy, in (0, 1e-2].
-
-    Returns
+    unstable : {"warn", "ignore", "raise"}
+        What to do when the system is not stable (a pole with ``Re >= 0``, see Notes): warn
+        with :class:`UnstableSystemWarning` naming the poles (default) and return
+        ``(inf, nan)`` / ``(inf, |Im p|)``; ``"ignore"``: return them silently (callers
+        that test stability themselves); ``"raise"``: raise ``ValueError`` with the same
+        message.
     -------
     norm : float
         ``sup_w sigma_max(G(jw))``.  ``inf`` if the system is not stable (see Notes).
@@ -411,6 +463,15 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     InaccurateSolutionWarning
         If the iteration did not converge in 100 Hamiltonian eigenvalue problems (the value
         returned is then an attained gain, a lower bound of unknown accuracy).
+    UnstableSystemWarning
+        If the system is not stable (``unstable="warn"``): the message lists the poles with
+        ``Re >= 0`` (rightmost first) [rad/s].
+
+    Raises
+    ------
+    ValueError
+        Bad ``tol`` or ``unstable``, non-finite matrices, or (``unstable="raise"``) an
+        unstable system.
 
     Notes
     -----
@@ -418,7 +479,8 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     relative 1e-12 of ``|p|``) makes the result ``(inf, nan)`` (open right half plane) or
     ``(inf, |Im p|)`` (pole on the imaginary axis), *even if the mode is uncontrollable or
     unobservable*: remove such modes first if you want the L-infinity norm of the transfer
-    function.  A finite number is never returned for an unstable realisation.
+    function.  A finite number is never returned for an unstable realisation, and (by
+    default) an :class:`UnstableSystemWarning` says so and names the poles.
 
     Examples
     --------
@@ -430,7 +492,9 @@ def hinfnorm(sys, tol: float = 1e-10) -> tuple[float, float]:
     (10.012523, 9.975)
     """
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
+    unstable = _unstable_option(unstable)
     b = _bracket(sys, tol, certify=False)
+    _report_unstable(sys, b, unstable, "hinfnorm")
     if not np.isfinite(b.upper) and np.isfinite(b.lower):
         warnings.warn(
             f"hinfnorm: the level-set iteration did not converge in {_MAX_ITER} steps; "

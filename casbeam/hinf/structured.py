@@ -28,9 +28,19 @@ optimization via quasi-Newton methods", Math. Program. 141):
   least-norm convex combination of gradients sampled nearby) with shrinking radii get it
   moving again, and BFGS restarts.
 
-Starts: the given controllers, single-model Riccati designs for (a selection of) the plants
-reduced by balanced truncation to the chosen order, and seeded random low-gain controllers
-(which keep the open-loop-stable plants stable).
+Starts (every one seeded, so the result is deterministic): the given controllers,
+single-model Riccati designs for (a selection of) the plants reduced by balanced truncation
+to the chosen order, an order-0 multistart (zero, the Riccati controllers' DC gains and
+seeded random static gains spread over three decades, each screened by a short BFGS run;
+at order 0 the best three are starts, at higher order the best static optimum is embedded
+with a fast, weakly coupled controller state), and seeded random low-gain controllers (which
+keep the open-loop-stable plants stable).  Every start gets a short screening run
+(``_SCREEN_ITER`` iterations) and the best ``n_finish`` are continued to ``max_iter``.
+
+The norm that steers the search is the batched, sampled one of :mod:`._fastnorm` (one
+eigendecomposition per closed loop and step, all frequencies and plants in a few stacked
+products); each run's optimum is re-measured on a dense sweep (a missed peak is fed back and
+the run resumed), and the returned controller is verified by :func:`casbeam.hinfnorm`.
 """
 
 from __future__ import annotations
@@ -47,13 +57,16 @@ from .. import _threads
 from .._display import SummaryMixin
 from ..errors import AssumptionError, InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem, as_lti, is_stable, lft, partition, static_gain
+from ._fastnorm import _NORM_TOL, _fast_norm, _Loop, _Norms  # noqa: F401  (tests use them)
 from .norm import hinfnorm
 
 __all__ = ["StructuredResult", "balanced_truncation", "hinfstruct"]
 
-#: relative tolerance of the Hamiltonian norm inside the optimisation (the returned gamma is
-#: recomputed at hinfnorm's default 1e-10)
-_NORM_TOL = 1e-9
+#: BFGS iterations of the screening run of every start; static gains kept from the order-0
+#: multistart as starts at order 0
+_SCREEN_ITER, _STATIC_KEEP = 40, 3
+#: random static gains of the order-0 multistart whose optimum is embedded at order > 0
+_STATIC_HIGHER = 4
 #: Armijo and curvature constants of the weak Wolfe line search (Lewis & Overton 2013)
 _C1, _C2 = 1e-4, 0.5
 
@@ -75,11 +88,14 @@ class StructuredResult(SummaryMixin):
     order : int
         Controller order.
     start_labels : tuple of str
-        Name of every start (``"given 0"``, ``"riccati plant 3"``, ``"random 1"``, ...).
+        Name of every start (``"given 0"``, ``"riccati plant 3"``, ``"static 0 (random 4)"``,
+        ``"static embedded (zero)"``, ``"random 1"``, ...).
     start_gammas : ndarray
         Worst norm of every start before optimisation (``inf`` if it destabilises a plant).
     final_gammas : ndarray
-        Worst norm reached from every start (``inf`` if never stabilised).
+        Worst norm reached from every start (``inf`` if never stabilised; for a start not
+        continued after its screening run, the norm reached there), measured on a dense
+        frequency sweep.
     best_start : int
         Index of the start the returned controller came from.
     iterations : int
@@ -92,7 +108,8 @@ class StructuredResult(SummaryMixin):
         ``peak_frequencies`` [rad/s] of every plant, ``active_plants`` (within 1e-3 of the
         worst), ``stabilisation_failures``, ``stop_reasons`` of every start (``"max_iter"``:
         more iterations may still improve; the answer is a local optimum in any case, while
-        ``gamma`` is always the verified norm), ``optimiser_gamma``.
+        ``gamma`` is always the verified norm), ``continued`` (the starts run beyond the
+        screening), ``optimiser_gamma``.
 
     Examples
     --------
@@ -123,179 +140,6 @@ class StructuredResult(SummaryMixin):
         return [("gamma", self.gamma), ("order", self.order), ("plants", len(self.norms)),
                 ("starts", len(self.start_labels)), ("best_start", self.start_labels[self.best_start]),
                 ("solve_time_s", self.solve_time)]
-
-
-# ---------------------------------------------------------------------------- fast norm
-class _Resp:
-    """``sigma_max(G(j w))`` through one eigendecomposition of ``A`` (cheap for many w)."""
-
-    def __init__(self, A, B, C, D, lam, V):
-        self.A, self.B, self.C, self.D = A, B, C, D
-        self.lam = lam
-        if V is not None and np.linalg.cond(V) > 1e8:
-            V = None              # nearly defective: fall back to solves
-        if V is not None:
-            self.CV = C @ V
-            self.VB = np.linalg.solve(V, B)
-        self.V = V
-
-    def __call__(self, w):
-        w = np.asarray(w, dtype=float)
-        fin = np.isfinite(w)
-        G = np.empty((w.size,) + self.D.shape, dtype=complex)
-        G[~fin] = self.D
-        wf = w[fin]
-        if self.V is not None:
-            G[fin] = (self.CV[None] / (1j * wf[:, None] - self.lam)[:, None, :]) @ self.VB \
-                + self.D
-        else:
-            n = self.A.shape[0]
-            for i, wi in zip(np.flatnonzero(fin), wf):
-                G[i] = self.C @ np.linalg.solve(1j * wi * np.eye(n) - self.A, self.B) + self.D
-        return np.linalg.svd(G, compute_uv=False)[:, 0]
-
-
-def _polish(sig, gl, wpk):
-    """Refine a peak by parabolic steps in log frequency (the level-set crossings are
-    accurate only to ~sqrt(eps), the gain near its maximum is quadratic)."""
-    x0, h = np.log(wpk), 1e-4
-    for _ in range(6):
-        x = x0 + np.array([-h, 0.0, h])
-        f = sig(np.exp(x))
-        j = int(np.argmax(f))
-        if f[j] > gl:
-            gl, wpk = float(f[j]), float(np.exp(x[j]))
-        den = f[0] - 2.0 * f[1] + f[2]
-        if not den < 0:
-            if j == 1:
-                break             # flat to rounding at this scale
-            x0 = x[j]             # not concave here: move uphill
-            continue
-        step = float(np.clip(0.5 * h * (f[0] - f[2]) / den, -h, h))
-        x0 = x0 + step
-        if abs(step) < 1e-10:
-            break
-        h = max(abs(step), 1e-9)
-    fx = float(sig(np.array([np.exp(x0)]))[0])
-    if fx > gl:
-        gl, wpk = fx, float(np.exp(x0))
-    return float(gl), float(wpk)
-
-
-def _fast_norm(A, B, C, D, tol: float = _NORM_TOL, max_iter: int = 30, hint=()):
-    """``(||G||_inf, peak frequency)`` by the plain level-set iteration; ``(inf, nan)`` if
-    ``A`` has an eigenvalue with ``Re >= 0``.
-
-    The optimiser's own norm (Bruinsma & Steinbuch 1990 without the certification of
-    :func:`casbeam.hinfnorm`, which is several times slower): it only steers the search, and
-    every returned controller is verified by :func:`casbeam.hinfnorm`.
-    """
-    try:
-        p, V = np.linalg.eig(A)
-    except np.linalg.LinAlgError:
-        p, V = np.linalg.eigvals(A), None
-    if p.size and np.max(p.real) >= -1e-12 * max(1.0, np.max(np.abs(p))):
-        return float("inf"), float("nan")
-    dn = float(np.linalg.norm(D, 2)) if D.size else 0.0
-    sig = _Resp(A, B, C, D, p, V)
-    # hint: the peak frequencies of nearby points (the optimiser's last iterates)
-    cand = np.unique(np.concatenate([[0.0], np.abs(p.imag), np.abs(p), np.asarray(hint, float)]))
-    vals = sig(cand)
-    k = int(np.argmax(vals))
-    gl, wpk = float(vals[k]), float(cand[k])
-    if dn >= gl:
-        gl, wpk = dn, float("inf")
-    if gl == 0.0:
-        return 0.0, 0.0
-    m, q = D.shape[1], D.shape[0]
-    for _ in range(max_iter):
-        gam = (1.0 + 2.0 * tol) * gl
-        R = D.T @ D - gam**2 * np.eye(m)
-        S = D @ D.T - gam**2 * np.eye(q)
-        H11 = A - B @ np.linalg.solve(R, D.T @ C)
-        H = np.block([[H11, -gam * B @ np.linalg.solve(R, B.T)],
-                      [gam * C.T @ np.linalg.solve(S, C), -H11.T]])
-        lam = np.linalg.eigvals(H)
-        # loose on purpose: at a sharp peak the crossing pair is nearly defective and its
-        # computed real parts are ~sqrt(eps); a false positive only costs evaluations
-        on = np.abs(lam.real) <= 1e-4 * np.maximum(np.abs(lam), 1e-8 * np.max(np.abs(lam)))
-        w = np.unique(np.abs(lam[on].imag))
-        if w.size == 0:
-            break
-        if w.size > 1:
-            lo, hi = w[:-1], w[1:]
-            w = np.concatenate([w, np.where(lo > 0, np.sqrt(lo * hi), 0.5 * (lo + hi))])
-        vals = sig(w)
-        k = int(np.argmax(vals))
-        if vals[k] <= gl:
-            break
-        gl, wpk = float(vals[k]), float(w[k])
-    if np.isfinite(wpk) and wpk > 0:
-        gl, wpk = _polish(sig, gl, wpk)
-    return gl, wpk
-
-
-# ---------------------------------------------------------------------------- closed loop
-class _Loop:
-    """Closed loop of one plant as an affine map of ``Om`` (D22 = 0), with norm gradients."""
-
-    def __init__(self, P: LTISystem, nmeas: int, ncon: int, order: int):
-        A, B1, B2, C1, C2, D11, D12, D21, D22 = partition(P, nmeas, ncon)
-        n, k = A.shape[0], order
-        m1, p1 = B1.shape[1], C1.shape[0]
-        Z = np.zeros
-        self.A0 = sla.block_diag(A, Z((k, k)))
-        self.B0 = np.vstack([B1, Z((k, m1))])
-        self.C0 = np.hstack([C1, Z((p1, k))])
-        self.D11 = D11
-        self.Bb = np.block([[Z((n, k)), B2], [np.eye(k), Z((k, ncon))]])
-        self.Cb = np.block([[Z((k, n)), np.eye(k)], [C2, Z((nmeas, k))]])
-        self.D12b = np.hstack([Z((p1, k)), D12])
-        self.D21b = np.vstack([Z((k, m1)), D21])
-        self.N = n + k
-        self.peaks = []      # recent peak frequencies, candidates for the next evaluation
-
-    def matrices(self, Om):
-        Acl = self.A0 + self.Bb @ Om @ self.Cb
-        Bcl = self.B0 + self.Bb @ Om @ self.D21b
-        Ccl = self.C0 + self.D12b @ Om @ self.Cb
-        Dcl = self.D11 + self.D12b @ Om @ self.D21b
-        return Acl, Bcl, Ccl, Dcl
-
-    def abscissa(self, Om):
-        """Spectral abscissa of the closed loop and its gradient with respect to ``Om``."""
-        Acl = self.A0 + self.Bb @ Om @ self.Cb
-        lam, wl, vr = sla.eig(Acl, left=True, right=True)
-        i = int(np.argmax(lam.real + 1e-12 * np.abs(lam.imag) * (lam.imag >= 0)))
-        v, w = vr[:, i], wl[:, i]
-        a, b = self.Bb.T @ w, self.Cb @ v
-        den = np.vdot(w, v)
-        if abs(den) < 1e-14 * np.linalg.norm(w) * np.linalg.norm(v):
-            den = 1e-14 * np.linalg.norm(w) * np.linalg.norm(v)   # defective: a large step
-        return float(lam[i].real), np.real(np.outer(a.conj(), b) / den)
-
-    def norm(self, Om, need_grad: bool = True):
-        """``(||T||_inf, gradient, peak frequency)``; ``(inf, None, nan)`` if unstable."""
-        Acl, Bcl, Ccl, Dcl = self.matrices(Om)
-        nrm, w = _fast_norm(Acl, Bcl, Ccl, Dcl, hint=self.peaks)
-        if not np.isfinite(nrm):
-            return float("inf"), None, float("nan")
-        if not need_grad:
-            return float(nrm), None, float(w)
-        if np.isfinite(w):
-            X = np.linalg.solve(1j * w * np.eye(self.N) - Acl, np.hstack([Bcl, self.Bb]))
-            XB, XBb = X[:, :Bcl.shape[1]], X[:, Bcl.shape[1]:]
-            T = Ccl @ XB + Dcl
-            L = Ccl @ XBb + self.D12b
-            R = self.Cb @ XB + self.D21b
-        else:  # peak attained as w -> inf: T(j inf) = Dcl
-            T, L, R = Dcl.astype(complex), self.D12b, self.D21b
-        if np.isfinite(w) and w > 0:
-            self.peaks = ([w] + [x for x in self.peaks if abs(x / w - 1) > 1e-3])[:4]
-        U, s, Vh = np.linalg.svd(T)
-        u, v = U[:, 0], Vh[0].conj()
-        g = np.real(np.outer((L.conj().T @ u).conj(), R @ v))
-        return float(nrm), g, float(w)
 
 
 # ---------------------------------------------------------------------------- optimiser
@@ -500,11 +344,77 @@ def _unpack(Om, k):
     return LTISystem(Om[:k, :k], Om[:k, k:], Om[k:, :k], Om[k:, k:])
 
 
+class _Problem:
+    """Minimisation of the worst closed-loop norm over the controller matrices of one order.
+
+    ``x`` is ``Om = [[Ak, Bk], [Ck, Dk]]`` raveled (entries fixed at 0 by ``mask``, e.g.
+    ``Dk`` when strictly proper).  :meth:`run` optimises from one start: spectral abscissa
+    first if the start destabilises a plant, then the worst norm by :func:`_bfgs` on the
+    batched norm of :class:`._fastnorm._Norms`; its optimum is re-measured by the
+    dense sweep, and a peak the batched grid missed is fed back and the search resumed (at
+    most twice).
+    """
+
+    def __init__(self, Ps, nmeas, ncon, k, strictly_proper, scale):
+        self.k = k
+        self.loops = [_Loop(P, nmeas, ncon, k) for P in Ps]
+        self.norms = _Norms(self.loops)
+        self.mask = np.ones((k + ncon, k + nmeas))
+        if strictly_proper:
+            self.mask[k:, k:] = 0.0
+        self.scale = scale
+        self.nfev = 0
+        self.iters = 0
+
+    def om(self, x):
+        return x.reshape(self.mask.shape) * self.mask
+
+    def worst_norm(self, x, need_grad=True):
+        self.nfev += 1
+        f, g = self.norms.worst(self.om(x), need_grad)
+        return f, (None if g is None else (g * self.mask).ravel())
+
+    def worst_abscissa(self, x):
+        Om = self.om(x)
+        self.nfev += 1
+        vals = [lp.abscissa(Om) for lp in self.loops]
+        j = int(np.argmax([v[0] for v in vals]))
+        return vals[j][0], (vals[j][1] * self.mask).ravel()
+
+    def run(self, x0, max_iter: int, ftol: float):
+        """``(x, start norm, final norm (dense sweep), why it stopped)`` from ``x0``."""
+        x = np.asarray(x0, dtype=float) * self.mask.ravel()
+        f0, _ = self.worst_norm(x, need_grad=False)
+        if not np.isfinite(f0):
+            # spectral abscissa first, to a margin (1 % of the plants' frequency scale)
+            target = -0.01 * self.scale
+            x, a, it = _bfgs(self.worst_abscissa, x, max_iter=max_iter, ftol=0.0,
+                             stop=lambda a: a < target)
+            self.iters += it
+            if not a < 0:
+                return x, f0, float("inf"), "not stabilised"
+        why = []
+        for _ in range(3):
+            x, f, it = _bfgs(self.worst_norm, x, max_iter=max_iter, ftol=ftol, why=why)
+            self.iters += it
+            Om = self.om(x)
+            exact, peaks = self.norms.dense(Om)
+            # the search's objective is the worst norm: a peak it missed matters only where
+            # the dense sweep finds more than it had
+            sampled = float(np.max(self.norms.all(Om)[0]))
+            missed = np.flatnonzero(exact > sampled * (1.0 + 1e-6))
+            if not missed.size:
+                break
+            for i in missed:                # a peak between the grid points: sample it now
+                self.norms.missed(int(i), float(peaks[i]))
+        return x, float(f0), float(np.max(exact)), why[-1]
+
+
 @_threads.limited
 def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | None = None,
-               riccati_starts: int | None = 4, n_random: int = 3, seed: int = 0,
-               max_iter: int = 400, ftol: float = 1e-6, strictly_proper: bool = False
-               ) -> StructuredResult:
+               riccati_starts: int | None = 4, n_random: int = 3, static_starts: int = 12,
+               n_finish: int = 3, seed: int = 0, max_iter: int = 400, ftol: float = 1e-6,
+               strictly_proper: bool = False) -> StructuredResult:
     """Fixed-order controller minimising the worst H-infinity norm over several plants.
 
     Minimises ``max_i ||F_l(P_i, K)||_inf`` (``u = K y``) over the state-space matrices of a
@@ -525,14 +435,22 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
     riccati_starts : int or None
         Number of plants (spread over the list, worst open-loop norm first) whose full-order
         Riccati controller, reduced to ``order`` by :func:`balanced_truncation`, is used as
-        a start; ``None``: all plants; ``0``: none.
+        a start (and whose DC gain is a candidate of the static multistart); ``None``: all
+        plants; ``0``: none.
     n_random : int
         Seeded random low-gain starts (stable ``Ak``, so they keep open-loop-stable plants
         stable).
+    static_starts : int
+        Seeded random static gains of the order-0 multistart (besides zero and the Riccati
+        DC gains; at ``order > 0`` at most 4 are used, for the embedded start); ``0``: no
+        static multistart.  Ignored with ``strictly_proper``.
+    n_finish : int
+        Starts continued to ``max_iter`` after every start's screening run (the best by
+        their screened worst norm), >= 1.
     seed : int
         Seed of the random starts.
     max_iter : int
-        BFGS iterations per start and phase.
+        BFGS iterations per start and phase (screening included).
     ftol : float
         Stop when the worst norm decreased by less than this relative amount in 10 iterations.
     strictly_proper : bool
@@ -567,6 +485,8 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
     nmeas, ncon = _int("nmeas", nmeas, 1), _int("ncon", ncon, 1)
     k = _int("order", order, 0)
     n_random = _int("n_random", n_random, 0)
+    static_starts = _int("static_starts", static_starts, 0)
+    n_finish = _int("n_finish", n_finish, 1)
     max_iter = _int("max_iter", max_iter, 1)
     seed = _int("seed", seed, 0)
     ftol = float(ftol)
@@ -591,31 +511,8 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
     sizes = {(P.ninputs, P.noutputs) for P in Ps}
     if len(sizes) > 1:
         raise ValueError(f"plants must all have the same inputs/outputs, got {sorted(sizes)}")
-    loops = [_Loop(P, nmeas, ncon, k) for P in Ps]
-    mask = np.ones((k + ncon, k + nmeas))
-    if strictly_proper:
-        mask[k:, k:] = 0.0
-    shape = mask.shape
-    nfev = [0]
-
-    def worst_norm(x, need_grad=True):
-        Om = x.reshape(shape) * mask
-        nfev[0] += 1
-        best, gbest = -1.0, None
-        for lp in loops:
-            f, g, _w = lp.norm(Om, need_grad)
-            if not np.isfinite(f):
-                return float("inf"), None
-            if f > best:
-                best, gbest = f, g
-        return best, (None if gbest is None else (gbest * mask).ravel())
-
-    def worst_abscissa(x):
-        Om = x.reshape(shape) * mask
-        nfev[0] += 1
-        vals = [lp.abscissa(Om) for lp in loops]
-        j = int(np.argmax([v[0] for v in vals]))
-        return vals[j][0], (vals[j][1] * mask).ravel()
+    scale = _frequency_scale(Ps)
+    prob = _Problem(Ps, nmeas, ncon, k, strictly_proper, scale)
 
     # ---- starts
     labels, x0s = [], []
@@ -632,14 +529,34 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
     K0 = static_gain(np.zeros((ncon, nmeas)))
     open_norms = [_fast_norm(*lft(P, K0, nmeas, ncon).matrices())[0] for P in Ps]
     nr = len(Ps) if riccati_starts is None else _int("riccati_starts", riccati_starts, 0)
+    statics = []                       # static-gain candidates of the order-0 multistart
     for i in _spread(np.asarray(open_norms), min(nr, len(Ps))):
-        K = _riccati_start(Ps[i], nmeas, ncon, k)
+        Kf, K = _riccati_start(Ps[i], nmeas, ncon, k)
         if K is not None:
             labels.append(f"riccati plant {i}")
             x0s.append(_pack(K).ravel())
+        if Kf is not None:
+            statics.append((f"riccati plant {i} DC gain", _dc_gain(Kf)))
     rng = np.random.default_rng(seed)
-    scale = _frequency_scale(Ps)
     gain = _gain_scale(Ps, nmeas, ncon)
+    if static_starts and not strictly_proper:
+        # at higher order the static optimum is one start among several: fewer candidates
+        nst = static_starts if k == 0 else min(static_starts, _STATIC_HIGHER)
+        Dk, lab = _static_multistart(Ps, nmeas, ncon, scale, statics, nst, gain,
+                                     np.random.default_rng([seed, 1]), max_iter, ftol,
+                                     _STATIC_KEEP if k == 0 else 1, prob if k == 0 else None)
+        for j, (D, why) in enumerate(zip(Dk, lab)):
+            if k == 0:
+                labels.append(f"static {j} ({why})")
+                x0s.append(D.ravel())
+            else:
+                # the static optimum with a fast, weakly coupled controller state around it
+                # (Bk = Ck = 0 would be a saddle: the gradient in Bk is Ck' (...) = 0)
+                Ak = -scale * np.eye(k)
+                Bk = 1e-2 * rng.standard_normal((k, nmeas))
+                Ck = 1e-2 * gain * scale * rng.standard_normal((ncon, k))
+                labels.append(f"static embedded ({why})")
+                x0s.append(np.block([[Ak, Bk], [Ck, D]]).ravel())
     for j in range(n_random):
         Ak = scale * (-np.eye(k) + 0.3 * rng.standard_normal((k, k)))
         if k:
@@ -650,34 +567,27 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
         labels.append(f"random {j}")
         x0s.append(np.block([[Ak, Bk], [Ck, Dk]]).ravel())
     if not x0s:
-        raise ValueError("no starts: give starts, riccati_starts > 0 or n_random > 0")
+        raise ValueError("no starts: give starts, riccati_starts > 0, static_starts > 0 or "
+                         "n_random > 0")
 
-    # ---- optimise from every start
+    # ---- optimise from every start: a short screening run each, then the best n_finish
+    # continued to max_iter (most starts of a nonconvex problem lead to worse local optima)
     start_g, final_g, finals, stops = [], [], [], []
-    iters, stab_fail = 0, 0
     for x0 in x0s:
-        x0 = x0 * mask.ravel()
-        f0, _ = worst_norm(x0, need_grad=False)
+        x, f0, f, why = prob.run(x0, min(max_iter, _SCREEN_ITER), ftol)
         start_g.append(f0)
-        x = x0
-        if not np.isfinite(f0):
-            # spectral abscissa first, to a margin (1 % of the plants' frequency scale)
-            target = -0.01 * scale
-            x, a, it = _bfgs(worst_abscissa, x, max_iter=max_iter, ftol=0.0,
-                             stop=lambda a: a < target)
-            iters += it
-            if not a < 0:
-                stab_fail += 1
-                final_g.append(float("inf"))
-                finals.append(x)
-                stops.append("not stabilised")
-                continue
-        why = []
-        x, f, it = _bfgs(worst_norm, x, max_iter=max_iter, ftol=ftol, why=why)
-        stops.append(why[-1])
-        iters += it
         final_g.append(f)
         finals.append(x)
+        stops.append(why)
+    order_ = np.argsort(final_g, kind="stable")
+    continued = []
+    for j in order_[:n_finish]:
+        if np.isfinite(final_g[j]) and stops[j] == "max_iter" and max_iter > _SCREEN_ITER:
+            x, _f0, f, why = prob.run(finals[j], max_iter - _SCREEN_ITER, ftol)
+            continued.append(int(j))
+            if f <= final_g[j]:
+                final_g[j], finals[j], stops[j] = f, x, why
+    iters, stab_fail = prob.iters, sum(s == "not stabilised" for s in stops)
     final_g = np.asarray(final_g, dtype=float)
     start_g = np.asarray(start_g, dtype=float)
     if not np.any(np.isfinite(final_g)):
@@ -686,7 +596,7 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
             f"stabilises all {len(Ps)} plants. Hint: raise the order, add starts (n_random), "
             "or split the plant set (a schedule)")
     best = int(np.argmin(final_g))
-    K = _balanced_realisation(_unpack(finals[best].reshape(shape) * mask, k))
+    K = _balanced_realisation(_unpack(prob.om(finals[best]), k))
     # ---- independent verification on every plant
     norms, peaks = [], []
     with warnings.catch_warnings(record=True) as caught:
@@ -713,11 +623,13 @@ def hinfstruct(plants, nmeas: int, ncon: int, order: int, *, starts: Sequence | 
             "stabilisation_failures": int(stab_fail),
             # why each start's BFGS stopped ("max_iter": more iterations may still improve)
             "stop_reasons": tuple(stops),
+            # starts run beyond the screening iterations
+            "continued": tuple(continued),
             # the optimiser's own (uncertified) value of the returned controller's worst norm
             "optimiser_gamma": float(final_g[best]),
             "open_loop_norms": np.asarray(open_norms, dtype=float)}
     return StructuredResult(K, gam, norms, k, tuple(labels), start_g, final_g, best, int(iters),
-                            int(nfev[0]), time.perf_counter() - t0, diag)
+                            int(prob.nfev), time.perf_counter() - t0, diag)
 
 
 def _is_single(obj) -> bool:
@@ -746,17 +658,74 @@ def _spread(values: np.ndarray, m: int) -> list:
 
 
 def _riccati_start(P, nmeas, ncon, k):
+    """``(full-order Riccati controller, reduced to k states)``, None where it fails."""
     from .riccati import hinfsyn_riccati
 
     try:
         with warnings.catch_warnings():
             # its verification's accuracy warnings do not matter: the start is re-evaluated
             warnings.simplefilter("ignore", InaccurateSolutionWarning)
+            # a little above the optimum: the central controller is better conditioned
             K = hinfsyn_riccati(P, nmeas, ncon, gamma_tol=1e-3).controller
-        # a little above the optimum: the central controller is better conditioned
-        return balanced_truncation(K, k)
     except (SynthesisError, AssumptionError, ValueError, np.linalg.LinAlgError):
+        return None, None
+    try:
+        return K, balanced_truncation(K, k)
+    except (ValueError, np.linalg.LinAlgError):
+        return K, None
+
+
+def _dc_gain(K: LTISystem):
+    """Static gain ``K(0)`` [controller units], ``K(j w)`` at the smallest pole magnitude
+    (real part) if ``K`` has a pole at 0, None if not finite."""
+    A, B, C, D = K.matrices()
+    if not A.size:
+        return D
+    lam = np.abs(np.linalg.eigvals(A))
+    s = 0.0 if lam.min() > 1e-9 * max(1.0, lam.max()) else 1j * float(np.min(lam[lam > 0]))
+    try:
+        G = C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D
+    except np.linalg.LinAlgError:
         return None
+    G = np.real(G)
+    return G if np.all(np.isfinite(G)) else None
+
+
+def _static_multistart(Ps, nmeas, ncon, scale, given, n, gain, rng, max_iter, ftol, keep,
+                       prob=None):
+    """Best ``keep`` static gains ``Dk`` (``ncon x nmeas``) by an order-0 multistart, and
+    where each came from.
+
+    Candidates: zero (when every plant is open-loop stable), the ``given`` ``(label, Dk)``
+    (the DC gains of the Riccati controllers), and ``n`` seeded random gains
+    ``10^U(-0.5, 2) * gain * N(0, 1)`` (``gain``: 1/10 of the inverse peak gain ``u -> y``,
+    so the scales span ~0.03x to 10x that inverse; good static gains are typically large).
+    Each is screened by a short BFGS run at order 0 (``10 + 4 ncon nmeas`` iterations, at most
+    ``_SCREEN_ITER``), and the best ``keep`` are continued to
+    ``max_iter`` iterations (with ``keep = 1`` for an embedded start at higher order).
+    ``prob``: the order-0 problem of the caller (shares the peak tracking), else its own.
+    """
+    if prob is None:
+        prob = _Problem(Ps, nmeas, ncon, 0, False, scale)
+    cands = [("zero", np.zeros((ncon, nmeas)))]
+    cands += [(lab, D) for lab, D in given if D is not None]
+    for j in range(n):
+        cands.append((f"random {j}", 10.0 ** rng.uniform(-0.5, 2.0) * gain
+                      * rng.standard_normal((ncon, nmeas))))
+    runs = []
+    # a short screen: the order-0 problem has few parameters (one for a SISO loop)
+    screen = min(max_iter, _SCREEN_ITER, 10 + 4 * ncon * nmeas)
+    for lab, D in cands:
+        x, _f0, f, why = prob.run(D.ravel(), screen, ftol)
+        if np.isfinite(f):
+            runs.append((f, lab, x, why))
+    runs.sort(key=lambda r: r[0])
+    out = []
+    for f, lab, x, why in runs[:keep]:
+        if keep == 1 and why == "max_iter" and max_iter > screen:
+            x = prob.run(x, max_iter - screen, ftol)[0]
+        out.append((x.reshape(ncon, nmeas), lab))
+    return [o[0] for o in out], [o[1] for o in out]
 
 
 def _frequency_scale(Ps) -> float:
