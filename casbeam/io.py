@@ -29,8 +29,10 @@ import dataclasses
 import importlib
 import json
 import math
+import struct
 import warnings
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -394,9 +396,11 @@ def load(path):
     Raises
     ------
     ValueError
-        Not a casbeam result file, a newer layout, or a class this casbeam does not have.
+        Not a casbeam result file (truncated, damaged, or another kind of file: the message
+        names the path and the format expected), a newer layout, or a class this casbeam
+        does not have.
     OSError
-        The file cannot be read.
+        The file cannot be read (``FileNotFoundError``: it does not exist).
 
     Examples
     --------
@@ -411,23 +415,49 @@ def load(path):
     ('ModalResult', True)
     """
     fmt = _format(path)
+    expected = _EXPECTED[fmt]
     arrays = {}
     try:
         if fmt == "json":
-            body = json.loads(Path(path).read_text())
+            body = json.loads(Path(path).read_text(encoding="utf-8"))
         else:
             with np.load(path, allow_pickle=False) as z:
                 if _HEADER not in z.files:
-                    raise ValueError("no casbeam header")
+                    raise ValueError(f"a NumPy archive without the {_HEADER!r} header entry")
                 body = json.loads(str(z[_HEADER]))
                 arrays = {k: z[k] for k in z.files if k != _HEADER}
-    except (ValueError, UnicodeDecodeError, zipfile.BadZipFile) as exc:
-        # json.JSONDecodeError is a ValueError; np.load raises ValueError on other files
-        raise ValueError(f"{path}: not a casbeam result file ({exc})") from None
+    except _CORRUPT as exc:
+        # json.JSONDecodeError is a ValueError; np.load raises ValueError on other files,
+        # zipfile.BadZipFile on a truncated archive, EOFError on an empty file, zlib.error
+        # and BadZipFile (CRC) on damaged members
+        raise ValueError(f"{path}: not a casbeam result file: expected {expected}; the file "
+                         f"is truncated, damaged or of another kind "
+                         f"({type(exc).__name__}: {exc})") from None
     if not isinstance(body, dict) or body.get("format") != _MAGIC:
-        raise ValueError(f"{path}: not a casbeam result file")
-    if int(body.get("version", 0)) > FORMAT_VERSION:
+        raise ValueError(f"{path}: not a casbeam result file: expected {expected} "
+                         f"(its header has no \"format\": \"{_MAGIC}\")")
+    try:
+        version = int(body.get("version", 0))
+    except (TypeError, ValueError):
+        raise ValueError(f"{path}: not a valid casbeam result file: its layout version "
+                         f"{body.get('version')!r} is not a number") from None
+    if version > FORMAT_VERSION:
         raise ValueError(f"{path}: written in layout version {body['version']} by casbeam "
                          f"{body.get('casbeam_version')}; this casbeam reads up to "
                          f"{FORMAT_VERSION} (upgrade casbeam)")
-    return _Decoder(arrays, path).value(body["result"])
+    if "result" not in body:
+        raise ValueError(f"{path}: not a valid casbeam result file: the header has no result")
+    try:
+        return _Decoder(arrays, path).value(body["result"])
+    except (KeyError, TypeError, IndexError, AttributeError) as exc:
+        # a header edited or damaged inside a readable file: entries missing or mistyped
+        raise ValueError(f"{path}: not a valid casbeam result file: its content is damaged "
+                         f"({type(exc).__name__}: {exc}); expected {expected}") from None
+
+
+#: What :func:`load` expects of each format (for its error messages).
+_EXPECTED = {"npz": "a NumPy .npz zip archive written by casbeam.io.save",
+             "json": "UTF-8 JSON text written by casbeam.io.save"}
+#: Errors of reading a file that exists but is not an intact casbeam result file.
+_CORRUPT = (ValueError, UnicodeDecodeError, zipfile.BadZipFile, EOFError, zlib.error,
+            struct.error)

@@ -134,7 +134,6 @@ def reproduce(out="casbeam-report", *, quick: bool = False, progress: bool = Tru
 def _statics(rep: _Report) -> None:
     """Statics of configurations 1-6 (collocation and shooting)."""
     res, md, out = rep.res, rep.md, rep.out
-    plt = _pyplot()
     tensions = {c: paper.config_tension(c) for c in range(1, 7)}
     statics, rows, st_json = {}, [], {}
     for c, P in tensions.items():
@@ -154,19 +153,25 @@ def _statics(rep: _Report) -> None:
                      f"{s.tip[0]:.4f}", f"{s.tip[1]:.4f}", f"{np.degrees(s.tip_angle):.1f}",
                      f"{diff:.1e}"))
     res["statics"] = st_json
-    fig, ax = plt.subplots(figsize=(7, 4))
-    plot_shapes(list(statics.values()), [f"config {c}" for c in statics], ax=ax)
-    ax.set_title("Static shapes, configurations 1-6 (dashed: cable)")
-    f_shapes = _fig(out / "shapes.png", fig)
+    f_shapes = _fig(out / "shapes.png", _shapes_figure(statics))
     md += ["## 1. Statics", "", f"![shapes]({f_shapes})", "",
            _md_table(["config", "tension [N]", "tip x [m]", "tip y [m]", "tip angle [deg]",
                       "|collocation - shooting| [m]"], rows), ""]
 
 
-def _table2(rep: _Report) -> None:
-    """Table 2 reproduction (as stated / as reproduced) and Table 3 comparison."""
-    res, md, out = rep.res, rep.md, rep.out
+def _shapes_figure(statics: dict):
+    """The static shapes of the configurations (``{config: ElasticaSolution}``)."""
     plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8.2, 3.6))
+    plot_shapes(list(statics.values()),
+                [f"config {c} ({s.cable.tension:.3g} N)" if s.cable is not None else
+                 f"config {c}" for c, s in statics.items()], ax=ax)
+    ax.set_title("Static shapes of configurations 1-6 (equal scales; tension in N)")
+    return fig
+
+
+def _table2_data() -> dict:
+    """Table 2 of each variant and its comparison with the paper's Tables 2 and 3."""
     tab = {}
     for v in paper.VARIANTS:
         model = reproduction.reproduce_table2(v)
@@ -176,24 +181,48 @@ def _table2(rep: _Report) -> None:
                   "vs_table3_rms_percent": c3.rms_percent, "vs_table3_entries": c3.n_entries,
                   "percent_error_vs_table2": np.where(np.isnan(c2.percent_error), None,
                                                       c2.percent_error).tolist()}
+    return tab
+
+
+def _table2_figure(tab: dict):
+    """Percentage errors against Table 2 per variant, value printed in every cell.
+
+    Each panel has its own colour scale, symmetric and covering its data (one scale for
+    both would leave the "as reproduced" panel, errors of a few %, blank).
+    """
+    plt = _pyplot()
+    fig, axs = plt.subplots(1, 2, figsize=(12, 4.9), sharey=True, layout="constrained")
+    for ax, v in zip(axs, paper.VARIANTS):
+        err = np.array(tab[v]["percent_error_vs_table2"], dtype=float)
+        lim = float(np.ceil(np.nanmax(np.abs(err)))) if np.isfinite(err).any() else 1.0
+        lim = max(lim, 1.0)
+        im = ax.imshow(err, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+        for (i, j), e in np.ndenumerate(err):
+            ax.text(j, i, "n/a" if not np.isfinite(e) else f"{round(e, 1) + 0.0:+.1f}", ha="center",
+                    va="center", fontsize=7.5,
+                    color="white" if np.isfinite(e) and abs(e) > 0.6 * lim else "black")
+        ax.set_xticks(range(err.shape[1]), [f"cfg {c}" for c in range(1, err.shape[1] + 1)])
+        ax.set_yticks(range(err.shape[0]), [f"mode {i + 1}" for i in range(err.shape[0])])
+        ax.set_title(f"{v.replace('_', ' ')}: RMS {tab[v]['vs_table2_rms_percent']:.2f} %, "
+                     f"max {tab[v]['vs_table2_max_abs_percent']:.1f} %", fontsize="medium")
+        cb = fig.colorbar(im, ax=ax, shrink=0.9, pad=0.02)
+        cb.set_label(f"error vs Table 2 [%] (scale ±{lim:.0f} %)")
+    fig.suptitle("Natural frequencies against the paper's Table 2: (casbeam - paper) / paper "
+                 "[%]")
+    return fig
+
+
+def _table2(rep: _Report) -> None:
+    """Table 2 reproduction (as stated / as reproduced) and Table 3 comparison."""
+    res, md, out = rep.res, rep.md, rep.out
+    tab = _table2_data()
     paper_vs_exp = reproduction.compare_tables(paper.TABLE2, paper.TABLE3)
     res["table2"] = tab
     res["table2_rms_percent"] = tab["as_reproduced"]["vs_table2_rms_percent"]
     res["paper_table2_vs_table3_rms_percent"] = paper_vs_exp.rms_percent
     res["inferred_tensions_N"] = {str(k): v for k, v in paper.INFERRED_TENSIONS.items()}
     res["reproduced_dynamic_tip_mass_kg"] = paper.REPRODUCED_TIP_MASS
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.4), sharey=True, layout="constrained")
-    for ax, v in zip(axs, paper.VARIANTS):
-        err = np.array(tab[v]["percent_error_vs_table2"], dtype=float)
-        im = ax.imshow(err, cmap="RdBu_r", vmin=-25, vmax=25, aspect="auto")
-        ax.set_xticks(range(6), [f"cfg {c}" for c in range(1, 7)])
-        ax.set_yticks(range(10), [f"mode {i + 1}" for i in range(10)])
-        # two short lines per panel: one long line ran into the neighbouring title
-        ax.set_title(f"{v.replace('_', ' ')}\nRMS {tab[v]['vs_table2_rms_percent']:.2f} % "
-                     "vs Table 2", fontsize="medium")
-    cb = fig.colorbar(im, ax=axs, shrink=0.85)
-    cb.set_label("frequency error vs Table 2 [%]\n(casbeam - paper) / paper; colours clipped at ±25 %")
-    f_t2 = _fig(out / "table2_errors.png", fig)
+    f_t2 = _fig(out / "table2_errors.png", _table2_figure(tab))
     md += ["## 2. Natural frequencies: Table 2 and Table 3", "",
            "*As stated*: the text's parameters (15 g tip mass, cable spring to the anchor). "
            "*As reproduced*: the assumptions the paper's numbers imply (spring grounded at the "
@@ -244,22 +273,37 @@ def _calibration(rep: _Report) -> None:
            "", "```", cal.result.report(), "```", ""]
 
 
-def _tension_study(rep: _Report) -> None:
-    """Frequency-tension study with exact sensitivities."""
-    res, md, out, quick = rep.res, rep.md, rep.out, rep.quick
-    plt = _pyplot()
+def _tension_data(n_points: int):
+    """Config 2 ("as reproduced") swept over the cable tension 0-5 N, 10 modes."""
     case2 = reproduction.paper_case(2, "as_reproduced")
     fe = {k: v for k, v in case2.fe_options.items() if k in ("cable_ground", "prestress")}
-    P = np.linspace(0.0, 5.0, 11 if quick else 51)
-    study = tension_sweep(case2.beam, P, cable=case2.cable, tip_mass=case2.static_tip_mass,
-                          fe_tip_mass=case2.fe_options["tip_mass"], n_modes=10, **fe)
-    fig, axs = plt.subplots(1, 2, figsize=(13, 4.6), layout="constrained")
+    P = np.linspace(0.0, 5.0, n_points)
+    return tension_sweep(case2.beam, P, cable=case2.cable, tip_mass=case2.static_tip_mass,
+                         fe_tip_mass=case2.fe_options["tip_mass"], n_modes=10, **fe)
+
+
+def _tension_figure(study):
+    """Frequencies and their exact tension sensitivities along the sweep, labelled ends."""
+    plt = _pyplot()
+    fig, axs = plt.subplots(1, 2, figsize=(13, 4.8))
+    # a fixed layout before drawing: the end labels are spaced for the final axes height
+    fig.subplots_adjust(left=0.06, right=0.87, bottom=0.11, top=0.86, wspace=0.3)
     plot_frequency_branches(study, ax=axs[0], log=True, legend=False)
-    axs[0].set_title("frequencies vs cable tension (as reproduced)")
+    axs[0].set_title("frequencies vs cable tension")
     plot_frequency_branches(study, ax=axs[1], values=study.dfdp["tension"])
     axs[1].set_ylabel("exact d f / d P [Hz/N]")
     axs[1].set_title("exact sensitivity d f / d P")
-    f_study = _fig(out / "frequency_tension.png", fig)
+    fig.suptitle("Config 2 (as reproduced) over cable tension P; labels: mode number at "
+                 "P = 0 and plane (ip: in-plane, op: out-of-plane)", fontsize="medium")
+    return fig
+
+
+def _tension_study(rep: _Report) -> None:
+    """Frequency-tension study with exact sensitivities."""
+    res, md, out, quick = rep.res, rep.md, rep.out, rep.quick
+    study = _tension_data(11 if quick else 51)
+    P = np.asarray(study.values, float)
+    f_study = _fig(out / "frequency_tension.png", _tension_figure(study))
     sens_rows, sens_json = [], {}
     for c in (2, 3, 6):
         cc = reproduction.paper_case(c, "as_reproduced")
@@ -277,10 +321,41 @@ def _tension_study(rep: _Report) -> None:
            _md_table(["config", "d f / d P of modes 1-6 [Hz/N] (exact)"], sens_rows), ""]
 
 
+def _case_text(r) -> str:
+    """'config 2 (0.98 N), as reproduced, riccati design, full-order plant'."""
+    return (f"config {r.config} ({r.pretension_N:.3g} N), {r.variant.replace('_', ' ')}, "
+            f"{r.method} design")
+
+
+def _control_figures(r) -> dict:
+    """The paper's Figures 9-12 for a design case: ``{name: Figure}``."""
+    plt = _pyplot()
+    figs = {}
+    fig, ax = plt.subplots(figsize=(7.4, 3.8))
+    plot_weights(r.problem.weights, ax=ax, plant=r.problem.plant)
+    ax.set_title(f"Design weights (left) and plant u -> sensor (right)\n{_case_text(r)}",
+                 fontsize="medium")
+    figs["weights"] = fig
+    fig, ax = plt.subplots(figsize=(7.4, 3.8))
+    plot_singular_values(r, ax=ax)
+    figs["singular_values"] = fig
+    direction = r.responses["impulse_open"].stats.get("impulse_direction", "y").upper() \
+        if "impulse_open" in r.responses else "Y"
+    fig, ax = plt.subplots(figsize=(7.4, 3.8))
+    plot_impulse(r, ax=ax)
+    ax.set_title(f"{ax.get_title()} along {direction} at the tip, full-order plant\n"
+                 f"{_case_text(r)}", fontsize="medium")
+    figs["impulse"] = fig
+    fig, ax = plt.subplots(figsize=(7.4, 3.8))
+    plot_random(r, ax=ax)
+    ax.set_title(f"{ax.get_title()}, full-order plant\n{_case_text(r)}", fontsize="medium")
+    figs["random"] = fig
+    return figs
+
+
 def _control(rep: _Report) -> None:
     """H-infinity design of config 2 by LMI and Riccati, full-order simulations."""
     res, md, out = rep.res, rep.md, rep.out
-    plt = _pyplot()
     control, designs = {}, {}
     for method in ("lmi", "riccati"):
         r = paper_design_case("as_reproduced", method, clipped=True)
@@ -296,15 +371,8 @@ def _control(rep: _Report) -> None:
                                    "settling_closed_s": "< 0.5", "settling_open_s": "> 5",
                                    "rms_ratio": "about 0.2"}
     r = designs["riccati"]
-    figs = {}
-    for name, draw in (("weights", lambda ax: plot_weights(r.problem.weights, ax=ax,
-                                                                    plant=r.problem.plant)),
-                       ("singular_values", lambda ax: plot_singular_values(r, ax=ax)),
-                       ("impulse", lambda ax: plot_impulse(r, ax=ax)),
-                       ("random", lambda ax: plot_random(r, ax=ax))):
-        fig, ax = plt.subplots(figsize=(7, 3.6))
-        draw(ax)
-        figs[name] = _fig(out / f"control_{name}.png", fig)
+    figs = {name: _fig(out / f"control_{name}.png", fig)
+            for name, fig in _control_figures(r).items()}
 
     def settle(case, key):
         # settling_time returns the window end when the response has not settled within it
@@ -360,25 +428,48 @@ def _pretension(rep: _Report) -> None:
            f"(RMS ratio {pre.rms_ratio:.3f}).", ""]
 
 
+def _robustness_figure(rob, design):
+    """Settling times and RMS ratios of one controller across the operating points."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.4, 4.0))
+    plot_robustness(rob, ax=ax)
+    ax.set_title(f"Controller of {_case_text(design)}\non the full-order plant of every "
+                 "configuration", fontsize="medium")
+    return fig
+
+
+def _robustness_rows(rob_json: dict) -> list:
+    """Rows of the robustness table: the margins of an unstable loop are not margins.
+
+    Gain and phase margins (and the modulus margin) measure the distance to instability
+    of a stable closed loop; for an unstable one the numbers the margin computation
+    returns mean nothing, so the row says "unstable" instead (and "-" for the settling
+    time and RMS ratio, which are infinite).
+    """
+    rows = []
+    for i, lab in enumerate(rob_json["labels"]):
+        stable = bool(rob_json["stable"][i])
+        row = [lab, f"{rob_json['tensions_N'][i]:.3g}", "yes" if stable else "**no**"]
+        for k in ("settling_time_closed_s", "rms_ratio"):
+            row.append(f"{rob_json[k][i]:.3g}" if stable else "-")
+        for k in ("gain_margin_db", "phase_margin_deg", "modulus_margin"):
+            row.append(f"{rob_json[k][i]:.3g}" if stable else "unstable")
+        rows.append(tuple(row))
+    return rows
+
+
 def _robustness(rep: _Report) -> None:
     """Robustness of the config-2 controller across configurations."""
     res, md, out, quick = rep.res, rep.md, rep.out, rep.quick
-    plt = _pyplot()
     designs = rep.designs
     rob = robustness_sweep(designs["riccati"].controller, configs=(1, 2, 3, 4, 5, 6),
                                     random_duration=3.0 if quick else 6.0)
     rob_json = rob.as_dict()
     res["robustness"] = rob_json
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    plot_robustness(rob, ax=ax)
-    f_rob = _fig(out / "robustness.png", fig)
+    f_rob = _fig(out / "robustness.png", _robustness_figure(rob, designs["riccati"]))
     md += ["## 7. Robustness across tensions", "", f"![robustness]({f_rob})", ""]
     if rob_json:
-        keys = ("tensions_N", "stable", "settling_time_closed_s", "rms_ratio", "gain_margin_db",
-                "phase_margin_deg", "modulus_margin")
-        rows = [(lab, *(f"{rob_json[k][i]:.3g}" if not isinstance(rob_json[k][i], bool)
-                        else ("yes" if rob_json[k][i] else "**no**") for k in keys))
-                for i, lab in enumerate(rob_json["labels"])]
+        rows = _robustness_rows(rob_json)
         md += ["The controller designed at config 2, evaluated on the full-order plant of every "
                "configuration:", "",
                _md_table(["operating point", "tension [N]", "stable", "settling closed [s]",

@@ -207,3 +207,64 @@ def test_save_does_not_mutate(tmp_path, statics):
         cb.io.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(statics.y, before[0])
     assert statics.stats == before[1]
+
+
+# ----------------------------------------------------------------------------- damaged files
+def _damaged_message(path):
+    with pytest.raises(ValueError) as info:
+        cb.io.load(path)
+    msg = str(info.value)
+    assert str(path) in msg  # names the file ...
+    return msg
+
+
+def test_truncated_or_damaged_npz_names_path_and_format(tmp_path, modes):
+    good = tmp_path / "modes.npz"
+    cb.io.save(modes, good)
+    data = good.read_bytes()
+    # truncated anywhere (an interrupted copy), empty, or one byte flipped in a member
+    cuts = [0, 10, len(data) // 2, len(data) - 1]
+    for n in cuts:
+        bad = tmp_path / f"cut{n}.npz"
+        bad.write_bytes(data[:n])
+        msg = _damaged_message(bad)
+        assert ".npz zip archive written by casbeam.io.save" in msg  # ... and the format
+        assert "truncated" in msg
+    rng = np.random.default_rng(0)
+    kinds = set()
+    for k in range(40):
+        b = bytearray(data)
+        b[int(rng.integers(30, len(b) - 30))] ^= 0xFF
+        bad = tmp_path / f"flip{k}.npz"
+        bad.write_bytes(bytes(b))
+        try:
+            cb.io.load(bad)  # a flip in padding or in a stored float can go unnoticed
+        except ValueError as exc:
+            assert str(bad) in str(exc)
+            kinds.add(str(exc).split("(", 1)[-1].split(":", 1)[0])
+        # any other exception type (BadZipFile, zlib.error, EOFError) fails the test
+    assert kinds  # the flips did hit compressed members
+
+
+def test_garbage_and_wrong_kind_files_name_path_and_format(tmp_path, modes):
+    (tmp_path / "garbage.npz").write_bytes(b"\x00\x01garbage" * 20)
+    assert "NumPy .npz" in _damaged_message(tmp_path / "garbage.npz")
+    (tmp_path / "half.json").write_text('{"format": "casbeam-result", "version": 1, "res')
+    assert "UTF-8 JSON text" in _damaged_message(tmp_path / "half.json")
+    (tmp_path / "binary.json").write_bytes(b"\xff\xfe\x00garbage")
+    assert "UTF-8 JSON text" in _damaged_message(tmp_path / "binary.json")
+    # an .npz saved under a .json name and the other way round
+    cb.io.save(modes, tmp_path / "m.npz")
+    (tmp_path / "swapped.json").write_bytes((tmp_path / "m.npz").read_bytes())
+    assert "JSON" in _damaged_message(tmp_path / "swapped.json")
+    cb.io.save(modes, tmp_path / "m.json")
+    (tmp_path / "swapped.npz").write_bytes((tmp_path / "m.json").read_bytes())
+    assert "NumPy .npz" in _damaged_message(tmp_path / "swapped.npz")
+    # a readable file whose content was edited into nonsense
+    body = json.loads((tmp_path / "m.json").read_text())
+    body["result"] = {"__ndarray__": [1.0, 2.0]}  # no dtype, no shape
+    (tmp_path / "edited.json").write_text(json.dumps(body))
+    assert "damaged" in _damaged_message(tmp_path / "edited.json")
+    del body["result"]
+    (tmp_path / "noresult.json").write_text(json.dumps(body))
+    assert "no result" in _damaged_message(tmp_path / "noresult.json")

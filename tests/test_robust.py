@@ -6,9 +6,12 @@ metrics from `response_metrics` / `loop_margins`.
 """
 
 import pickle
+import time
+import warnings
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 from casbeam import (
     derive_weights,
@@ -29,6 +32,9 @@ from casbeam.control.robust import (
     robust_controller,
     robust_min_pretension,
 )
+from casbeam.beam import Cable, TaperedBeam
+from casbeam.control.lqg import lqg_yardstick
+from casbeam.errors import DesignError, DesignWarning
 from casbeam.lti import lft
 
 FE = {"tip_mass": paper.REPRODUCED_TIP_MASS, "cable_ground": paper.REPRODUCED_CABLE_GROUND}
@@ -39,9 +45,14 @@ T_IMP, T_RND = 6.0, 3.0         # test windows [s]: open-loop settling is 3.8-5.
 
 @pytest.fixture(scope="module")
 def design():
-    return robust_controller(paper.TABLE1_BEAM, paper.cable(2), TENSIONS, order=4,
-                             weights=paper_weights(), riccati_starts=1, n_random=1,
-                             max_iter=150, t_impulse=T_IMP, random_duration=T_RND, **ROD)
+    # the paper's tuned weights: fast settling, but 2 N RMS of cable force against 0.98 N of
+    # pretension (the random test slackens the cable 28 % of the time at 0.98 N), which the
+    # gate reports
+    with pytest.warns(DesignWarning, match="slack probability"):
+        return robust_controller(paper.TABLE1_BEAM, paper.cable(2), TENSIONS, order=4,
+                                 weights=paper_weights(), riccati_starts=1, n_random=1,
+                                 max_iter=150, simulate=True, t_impulse=T_IMP,
+                                 random_duration=T_RND, **ROD)
 
 
 def test_rod_plant_reproduces_paper_plant():
@@ -55,11 +66,17 @@ def test_rod_plant_reproduces_paper_plant():
 
 def test_targets_at_design_tensions(design):
     assert design.all_stable
-    for m in design.per_tension:
+    for m in design.metrics:
         assert m.settling_time_closed_s <= ROBUST_TARGETS["settling_time_closed_s_max"]
         assert m.rms_ratio <= ROBUST_TARGETS["rms_ratio_max"]
         assert m.gain_margin_db > 6.0 and m.phase_margin_deg > 30.0    # usual design margins
-    assert design.meets_targets["settling_closed"] and design.meets_targets["rms_ratio"]
+    # (the gate's stationary RMS ratio is not the 3 s simulation's, which starts at rest
+    # while the open loop settles in 4-5 s)
+    assert all(v.rms_ratio < 0.35 for v in design.per_tension)
+    # ... and the gate says what the paper's tuned weights cost: the cable slackens
+    assert not design.passed and not design.meets_targets["slack_probability"]
+    assert design.meets_targets["rms_ratio"] and design.meets_targets["modulus_margin"]
+    assert any("0.98 N: cable slack probability" in f for f in design.failures)
 
 
 def test_gamma_is_the_independently_verified_worst_norm(design):
@@ -81,7 +98,7 @@ def test_gamma_is_the_independently_verified_worst_norm(design):
 
 def test_per_tension_metrics_match_response_metrics(design):
     K = design.controller
-    for m in design.per_tension:
+    for m in design.metrics:
         G = paper_plant("as_reproduced", tension=m.tension)
         ref = response_metrics(G, K, t_impulse=T_IMP, random_duration=T_RND)
         gm, pm, mm = loop_margins(G, K)
@@ -104,11 +121,12 @@ def test_random_tensions_inside_the_range_stay_stable(design):
 
 def test_single_design_loses_the_range_the_robust_one_holds(design):
     # the issue's motivation: a design made at config 2 (0.98 N) destabilises 5 N
-    K2 = design_controller(paper_plant(), weights=paper_weights())[1].controller
+    with pytest.warns(DesignWarning):            # the single design is gated too
+        K2 = design_controller(paper_plant(), weights=paper_weights())[1].controller
     m_single, m_robust = check_tensions(K2, paper.TABLE1_BEAM, paper.cable(2), [5.0], **ROD)[0], \
-        design.per_tension[-1]
+        design.metrics[-1]
     assert not m_single.stable and m_single.max_pole_real > 0
-    assert m_robust.stable and m_robust.tension == 5.0
+    assert m_robust.stable and m_robust.tension == 5.0 and design.per_tension[-1].stable
 
 
 def test_min_pretension_keeps_the_unilateral_cable_taut(design):
@@ -150,37 +168,6 @@ def test_result_is_picklable_with_short_repr(design):
     assert len(d["per_tension"]) == len(TENSIONS) and d["order"] == 4
 
 
-def test_default_weights_are_derived_from_the_middle_tension():
-    Ts = [1.0, 2.0, 3.0]
-    r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), Ts, order=0, riccati_starts=0,
-                          n_random=1, max_iter=5, t_impulse=0.5, random_duration=0.5, **ROD)
-    W = derive_weights(rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=2.0, **ROD))
-    assert r.weights == W
-    # a few iterations from a low-gain static start: the (open-loop stable) rod stays stable
-    assert r.controller.nstates == 0 and r.all_stable
-
-
-def test_full_order_instability_is_not_silent(monkeypatch):
-    # the design models are reduced; if the full-order measurement finds an unstable loop
-    # the result must say so (here the measurement is forced to report one)
-    import dataclasses
-
-    from casbeam import CasbeamWarning
-    from casbeam.control import robust as rb
-
-    real = rb._measure
-
-    def unstable(*a, **k):
-        return dataclasses.replace(real(*a, **k), stable=False)
-
-    monkeypatch.setattr(rb, "_measure", unstable)
-    with pytest.warns(CasbeamWarning, match="destabilises the full-order plant"):
-        r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), [2.0], order=0,
-                              weights=paper_weights(), riccati_starts=0, n_random=1, max_iter=5,
-                              t_impulse=0.5, random_duration=0.5, **ROD)
-    assert not r.all_stable and not r.meets_targets["stable_full_order"]
-
-
 def test_bad_inputs_name_the_argument():
     cab = paper.cable(2)
     with pytest.raises(TypeError, match="beam"):
@@ -197,3 +184,126 @@ def test_bad_inputs_name_the_argument():
         robust_controller(paper.TABLE1_BEAM, cab, [1.0], weights={"perf_dc": 3})
     with pytest.raises(ValueError, match="n_modes"):
         robust_controller(paper.TABLE1_BEAM, cab, [1.0], n_modes=0)
+    with pytest.raises(ValueError, match="grid"):
+        robust_controller(paper.TABLE1_BEAM, cab, [1.0], grid=-1)
+    with pytest.raises(ValueError, match="order"):
+        robust_controller(paper.TABLE1_BEAM, cab, [1.0], order=-1)
+
+
+# ------------------------------------------------------------------ the automatic design
+def _closed_loop_numpy(G, K):
+    """Full-order closed loop ``u = K y`` (positive feedback) built here from the plant's
+    matrices, independent of casbeam's closed_loop: ``(A_cl, B_w, C_tip)``."""
+    A, B, C, D = (np.asarray(x, float) for x in G.full_order().abcd)
+    nw = G.n_disturbances
+    Bw, bu, cy = B[:, :nw], B[:, -1:], C[-1:]
+    assert np.all(D[-1:, :] == 0.0)
+    Ak, Bk, Ck, Dk = (np.asarray(getattr(K, k), float) for k in "ABCD")
+    n, nk = A.shape[0], Ak.shape[0]
+    Acl = np.block([[A + bu @ Dk @ cy, bu @ Ck], [Bk @ cy, Ak]])
+    Bcl = np.vstack([Bw, np.zeros((nk, nw))])
+    tips = [G.output_index(o) for o in ("tip_x", "tip_y")]
+    Ccl = np.hstack([C[tips], np.zeros((2, nk))])
+    return Acl, Bcl, Ccl, (A, Bw, C[tips])
+
+
+def _white_rms(A, B, C):
+    """Stationary tip RMS under unit white forces (a Lyapunov equation)."""
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    return float(np.sqrt(np.trace(C @ P @ C.T)))
+
+
+@pytest.fixture(scope="module")
+def auto_paper():
+    t0 = time.process_time()
+    r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), np.linspace(0.98, 5.0, 6), **ROD)
+    return r, time.process_time() - t0
+
+
+def test_automatic_design_passes_the_gate_over_the_range(auto_paper):
+    r, cpu = auto_paper
+    assert r.passed and r.all_stable and not r.failures
+    assert r.controller.nstates == 4 and r.settings["automatic"]
+    # force budget of the lowest tension, 10 % RMS reduction everywhere
+    assert r.settings["force_budget_N"] == pytest.approx(0.98 / 3)
+    assert r.targets["rms_ratio_max"] == 0.9
+    assert r.grid.tensions.size == 15 and r.grid.passed
+    t = r.trade_off
+    assert t["worst_rms_ratio"] < 0.75 and t["worst_modulus_margin"] > 0.9
+    assert t["worst_force_rms_N"] <= 0.98 / 3 and t["worst_compliance_ratio"] <= 1.1
+    assert t["worst_impulse_peak_ratio"] <= 1.0
+    # Riccati optima to gamma_tol 1e-4: a lower bound to that tolerance
+    assert r.gamma >= np.nanmax(r.single_model_gammas) * (1 - 2e-4)
+    assert r.design_time_s > 0 and "RMS" in r.table()
+    assert cpu < 15.0        # goal 5 CPU-s (measured 4.5 s alone; shared CI machines vary)
+
+
+def test_automatic_design_checked_at_50_tensions_independently(auto_paper):
+    # 50 seeded tensions in the range, closed loop built here: stable, and the RMS under
+    # white tip forces below the open loop's (a different disturbance model than the gate's
+    # band-limited one, so not equal to its ratio)
+    r, _ = auto_paper
+    Ts = np.sort(np.random.default_rng(7).uniform(0.98, 5.0, 50))
+    worst_pole, worst_ratio = -np.inf, 0.0
+    for P0 in Ts:
+        G = rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=float(P0), **ROD)
+        Acl, Bcl, Ccl, (A, Bw, Ct) = _closed_loop_numpy(G, r.controller)
+        worst_pole = max(worst_pole, float(np.linalg.eigvals(Acl).real.max()))
+        if P0 in Ts[::10]:
+            worst_ratio = max(worst_ratio, _white_rms(Acl, Bcl, Ccl) / _white_rms(A, Bw, Ct))
+    assert worst_pole < 0.0
+    assert worst_ratio < 1.0
+    # the gate's own numbers at the design tensions agree with a closed loop built here
+    v = r.per_tension[0]
+    G = rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=0.98, **ROD)
+    Acl = _closed_loop_numpy(G, r.controller)[0]
+    assert v.max_pole_real == pytest.approx(float(np.linalg.eigvals(Acl).real.max()), rel=1e-6)
+
+
+@pytest.mark.slow
+def test_paper_rod_as_stated_is_refused_with_the_pretension_limit():
+    # Table 1's rod with its 15 g tip: at 2.6-5 N not even the optimal linear controller with
+    # the taut-cable force budget (P/3) reduces the tip RMS by 10 %
+    Ts = np.linspace(0.98, 5.0, 6)
+    with pytest.raises(DesignError, match="the pretension is the limit") as exc:
+        robust_controller(paper.TABLE1_BEAM, paper.cable(2), Ts, tip_mass=paper.TIP_MASS)
+    err = exc.value
+    assert "5 N" in str(err) and "LQG" in str(err)
+    limits = dict(err.limits)
+    assert {2.588, 5.0} <= {round(P, 3) for P in limits}
+    for P0 in (2.588, 5.0):
+        G = rod_plant(paper.TABLE1_BEAM, paper.cable(2), tension=P0, tip_mass=paper.TIP_MASS)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DesignWarning)
+            y = lqg_yardstick(G, actuator_rms=P0 / 3)
+        assert y.rms_ratio > 0.9                       # the limit is real
+    # the best candidate is kept: stable, within the force budget, but too weak
+    d = err.design
+    assert d is not None and d.all_stable and not d.passed
+    assert d.trade_off["worst_slack_probability"] <= d.targets["slack_probability_max"]
+
+
+WHIP = TaperedBeam(length=1.5, d_root=0.010, d_tip=0.004, E=40e9, rho=1900.0)
+WHIP_CABLE = Cable(anchor=(0.5, -0.4), tension=3.0, stiffness=2000.0)
+
+
+@pytest.mark.slow
+def test_gfrp_whip_over_1_to_8_N_is_safe_and_never_worse_than_open_loop():
+    # one order-4 controller with the 1 N force budget (0.33 N RMS) over 1-8 N: safe at every
+    # checked tension and better than no control everywhere, but not by 10 % at 1 and 5-8 N,
+    # where a dedicated LQG could (the error says so: the range is the limit)
+    with pytest.raises(DesignError, match="a dedicated controller could") as exc:
+        robust_controller(WHIP, WHIP_CABLE, [1.0, 2.0, 3.5, 5.0, 8.0], tip_mass=0.030)
+    d = exc.value.design
+    assert d is not None and d.all_stable
+    rms = [v.rms_ratio for v in d.per_tension] + list(d.grid.rms_ratio)
+    assert max(rms) < 1.0
+    assert d.trade_off["worst_modulus_margin"] >= 0.5
+    assert d.trade_off["worst_slack_probability"] <= d.targets["slack_probability_max"]
+    assert d.trade_off["worst_compliance_ratio"] <= 1.1
+    for P0, r_lqg in exc.value.limits:
+        assert r_lqg < 0.9
+    # independent check: stable closed loop built here at the ends and in the middle
+    for P0 in (1.0, 4.5, 8.0):
+        G = rod_plant(WHIP, WHIP_CABLE, tension=P0, tip_mass=0.030)
+        assert np.linalg.eigvals(_closed_loop_numpy(G, d.controller)[0]).real.max() < 0

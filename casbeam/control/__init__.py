@@ -89,6 +89,7 @@ from .robustness import (
 )
 from .robust import (
     ROBUST_TARGETS as ROBUST_TARGETS,
+    RangeCheck as RangeCheck,
     RobustDesign as RobustDesign,
     TensionMetrics as TensionMetrics,
     check_tensions as check_tensions,
@@ -151,7 +152,7 @@ __all__ = [
     "PretensionResult", "RobustnessResult", "ScheduleResult", "min_pretension_taut",
     "robustness_sweep", "tension_schedule",
     # robust
-    "ROBUST_TARGETS", "RobustDesign", "TensionMetrics", "check_tensions", "robust_controller",
+    "ROBUST_TARGETS", "RangeCheck", "RobustDesign", "TensionMetrics", "check_tensions", "robust_controller",
     "robust_min_pretension",
     # verification, lqg
     "DESIGN_TARGETS", "ControllerVerification", "verify_controller", "SENSOR_NOISE",

@@ -1,13 +1,10 @@
 """One controller for every cable tension: multi-model fixed-order H-infinity for a guyed rod.
 
-:func:`robust_controller` builds the beam plant at each design tension (static shape, FE
-model, modes, cable direction and sensor gain all change with the tension), weights each
-reduced plant like :func:`casbeam.design_controller`, and finds one fixed-order controller
-minimising the worst weighted closed-loop norm over all of them with
-:func:`casbeam.hinf.hinfstruct`.  The controller is then measured on the **full-order**
-plant at every design tension (impulse settling, RMS ratio under the random load, gain and
-phase margins, the pretension the random test needs), and :func:`check_tensions` repeats
-the measurement at any other tensions (a grid, random points, the slack-clipped cable).
+:func:`robust_controller` builds the full-order plant at each design tension (statics, FE,
+modes, cable direction and sensor gain change with the tension), designs one fixed-order
+controller over all of them (the automatic search is in ``casbeam.control._robust``) and
+verifies it with the gate at every design tension and on a grid between them;
+:func:`check_tensions` repeats the simulated measurements at any other tensions.
 """
 
 from __future__ import annotations
@@ -23,8 +20,9 @@ import numpy as np
 from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
+from ..errors import CasbeamError
 
-__all__ = ["ROBUST_TARGETS", "RobustDesign", "TensionMetrics", "check_tensions",
+__all__ = ["ROBUST_TARGETS", "RangeCheck", "RobustDesign", "TensionMetrics", "check_tensions",
            "robust_controller", "robust_min_pretension"]
 
 #: the issue's targets for the robust design (paper rod, "as reproduced", 0.98-5 N)
@@ -94,8 +92,93 @@ class TensionMetrics(SummaryMixin):
 
 
 @dataclass(frozen=True, repr=False, eq=False)
+class RangeCheck(SummaryMixin):
+    """One controller screened on the full-order plant at tensions between the design ones.
+
+    The numbers of the single-tension design search's screen (the gate's analytic numbers
+    without the impulse peak; the modulus margin on a dense frequency grid), one entry per
+    tension; ``ok[i]`` is every screened target met there.
+
+    Attributes
+    ----------
+    tensions : ndarray
+        Static cable tensions [N].
+    ok, stable : ndarray of bool
+    max_pole_real, rms_ratio, force_rms_N, slack_probability, compliance_ratio,
+    modulus_margin : ndarray
+        Largest closed-loop pole real part [1/s], tip RMS closed/open, cable force RMS [N],
+        ``P(f_a < -P0)``, static compliance closed/open, ``1 / ||S||_inf``.
+    failures : tuple of str
+        One sentence per missed target, naming the tension.
+
+    Examples
+    --------
+    Get one from :func:`robust_controller` (``.grid``):
+
+    >>> import numpy as np
+    >>> rc = RangeCheck(np.array([1.5]), np.array([True]), np.array([True]),
+    ...                 np.array([-0.3]), np.array([0.7]), np.array([0.2]), np.array([1e-9]),
+    ...                 np.array([1.0]), np.array([0.9]), ())
+    >>> rc.passed, rc.worst("rms_ratio")
+    (True, 0.7)
+    """
+
+    tensions: np.ndarray
+    ok: np.ndarray
+    stable: np.ndarray
+    max_pole_real: np.ndarray
+    rms_ratio: np.ndarray
+    force_rms_N: np.ndarray
+    slack_probability: np.ndarray
+    compliance_ratio: np.ndarray
+    modulus_margin: np.ndarray
+    failures: tuple = ()
+
+    @property
+    def passed(self) -> bool:
+        """Every screened target met at every tension (True for an empty check)."""
+        return bool(np.all(self.ok))
+
+    def worst(self, key: str) -> float:
+        """Largest value of ``key`` (smallest for ``modulus_margin``); NaN if empty."""
+        v = np.asarray(getattr(self, key), dtype=float)
+        if not v.size:
+            return float("nan")
+        return float(v.min() if key == "modulus_margin" else v.max())
+
+    def as_dict(self) -> dict:
+        out = {k: [bool(x) if v.dtype == bool else float(x) for x in v]
+               for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
+        out["failures"] = list(self.failures)
+        out["passed"] = self.passed
+        return out
+
+    def _summary(self):
+        return [("tensions", self.tensions.size), ("passed", self.passed),
+                ("worst RMS ratio", self.worst("rms_ratio")),
+                ("worst modulus margin", self.worst("modulus_margin"))]
+
+    @classmethod
+    def from_rows(cls, rows, targets, dt):
+        """From the screen's dicts (``_robust.check_grid``)."""
+        from . import _robust
+
+        def col(key, fill):
+            return np.array([r.get(key, fill) for r in rows], dtype=float)
+
+        fails = []
+        for r in rows:
+            fails += _robust.screen_failures(r, targets, dt)
+        return cls(col("tension", np.nan), np.array([bool(r.get("passed")) for r in rows]),
+                   np.array([bool(r.get("stable")) for r in rows]), col("max_pole_real", np.inf),
+                   col("rms_ratio", np.inf), col("force_rms_N", np.inf),
+                   col("slack_probability", 1.0), col("compliance_ratio", np.inf),
+                   col("modulus_margin", 0.0), tuple(fails))
+
+
+@dataclass(frozen=True, repr=False, eq=False)
 class RobustDesign(SummaryMixin):
-    """A single controller designed for a set of cable tensions, and its measured performance.
+    """A single controller designed for a set of cable tensions, verified over the range.
 
     Attributes
     ----------
@@ -104,13 +187,16 @@ class RobustDesign(SummaryMixin):
     gamma : float
         Verified worst weighted closed-loop H-infinity norm over the design plants.
     tensions : ndarray
-        Design tensions [N].
+        Design tensions [N] (sorted).
     weighted_norms : ndarray
         Weighted closed-loop norm at every design tension.
-    per_tension : tuple of TensionMetrics
-        Full-order measurements at every design tension.
+    per_tension : tuple of ControllerVerification
+        The gate (:func:`casbeam.control.verification.verify_controller`) on the full-order
+        plant at every design tension.
+    grid : RangeCheck
+        The screened gate at tensions between the design tensions (``grid`` per interval).
     order, n_modes : int
-        Controller order; in-plane modes of each design model.
+        Controller order; modes of each design model.
     weights : DesignWeights
     synthesis : StructuredResult
         The optimiser's record (starts, their norms, iterations).
@@ -118,16 +204,28 @@ class RobustDesign(SummaryMixin):
         Optimal full-order single-model (Riccati) norm at each design tension: a lower bound
         of what any controller achieves there, so ``gamma`` cannot be below their maximum.
     design_time_s : float
-        Wall time of plant building and synthesis [s].
+        Wall time of the design, gate and grid included [s].
+    metrics : tuple of TensionMetrics
+        Simulated impulse and random tests at the design tensions (``simulate=True``), else
+        empty.
+    targets : dict
+        The targets applied (keys of :data:`casbeam.control.verification.DESIGN_TARGETS`).
+    settings : dict
+        Design model, static correction, control-weight scale, shape, bandwidth.
+    search : tuple of dict
+        Every level and synthesis the automatic search tried, with its worst screened
+        numbers (the trade-off between force, margin and RMS ratio).
+    starts : tuple of (str, float)
+        The evaluated starts of the synthesis and their worst weighted norm.
 
     Examples
     --------
-    Get one from :func:`robust_controller`; its short ``repr`` shows the key numbers.
-    ``meets_targets`` checks :data:`ROBUST_TARGETS` at every design tension:
+    Get one from :func:`robust_controller` (see there); ``trade_off`` lists the worst numbers
+    over the design tensions and the grid, ``table()`` all of them.
 
-    >>> from casbeam.control.robust import ROBUST_TARGETS
-    >>> ROBUST_TARGETS["rms_ratio_max"], ROBUST_TARGETS["settling_time_closed_s_max"]
-    (0.35, 1.0)
+    >>> from casbeam.control.robust import ROBUST_TARGETS   # the paper's (simulated) targets
+    >>> ROBUST_TARGETS["rms_ratio_max"]
+    0.35
     """
 
     controller: object
@@ -135,49 +233,119 @@ class RobustDesign(SummaryMixin):
     tensions: np.ndarray
     weighted_norms: np.ndarray
     per_tension: tuple
+    grid: object
     order: int
     n_modes: int
     weights: object
     synthesis: object
     single_model_gammas: np.ndarray
     design_time_s: float
+    metrics: tuple = ()
+    targets: dict = dataclasses.field(default_factory=dict)
+    settings: dict = dataclasses.field(default_factory=dict)
+    search: tuple = ()
+    starts: tuple = ()
 
     @property
     def all_stable(self) -> bool:
-        """Full-order closed loop stable at every design tension."""
-        return all(m.stable for m in self.per_tension)
+        """Full-order closed loop stable at every design tension and grid tension."""
+        return all(v.stable for v in self.per_tension) and bool(np.all(self.grid.stable))
+
+    @property
+    def passed(self) -> bool:
+        """The gate passed at every design tension and the screen at every grid tension."""
+        return all(v.passed for v in self.per_tension) and self.grid.passed
+
+    @property
+    def failures(self) -> tuple:
+        """Every missed target, naming the tension."""
+        out = []
+        for P, v in zip(self.tensions, self.per_tension):
+            out += [f"{P:.4g} N: {f}" for f in v.failures]
+        return tuple(out) + tuple(self.grid.failures)
 
     @property
     def meets_targets(self) -> dict:
-        """Each target of :data:`ROBUST_TARGETS` -> True/False (worst design tension)."""
-        m = self.per_tension
-        return {
-            "stable_full_order": self.all_stable,
-            "settling_closed": all(x.stable and x.settling_time_closed_s
-                                   <= ROBUST_TARGETS["settling_time_closed_s_max"] for x in m),
-            "settling_open": all(x.settling_time_open_s
-                                 > ROBUST_TARGETS["settling_time_open_s_min"] for x in m),
-            "rms_ratio": all(x.stable and x.rms_ratio <= ROBUST_TARGETS["rms_ratio_max"]
-                             for x in m),
-        }
+        """Each target -> met at every design tension (and grid tension where screened)."""
+        T = self.targets
+        per, g = self.per_tension, self.grid
+        out = {"stable": self.all_stable}
+        if T.get("modulus_margin_min") is not None:
+            vals = [v.modulus_margin for v in per] + list(g.modulus_margin)
+            out["modulus_margin"] = bool(min(vals) >= T["modulus_margin_min"])
+        for key, name in (("rms_ratio_max", "rms_ratio"), ("compliance_ratio_max",
+                                                         "compliance_ratio"),
+                          ("slack_probability_max", "slack_probability")):
+            if T.get(key) is None:
+                continue
+            vals = [getattr(v, name) for v in per] + list(getattr(g, name))
+            strict = key == "rms_ratio_max"
+            out[name] = bool(all((x < T[key]) if strict else (x <= T[key]) for x in vals))
+        if T.get("impulse_peak_ratio_max") is not None:
+            out["impulse_peak_ratio"] = all(v.impulse_peak_ratio <= T["impulse_peak_ratio_max"]
+                                            for v in per)
+        return out
+
+    @property
+    def trade_off(self) -> dict:
+        """The worst numbers across the range (design tensions and grid)."""
+        per, g = self.per_tension, self.grid
+
+        def worst(name, fn=max):
+            vals = [getattr(v, name) for v in per] + list(getattr(g, name, []))
+            return float(fn(vals)) if vals else float("nan")
+
+        return {"gamma": float(self.gamma),
+                "worst_rms_ratio": worst("rms_ratio"),
+                "worst_modulus_margin": worst("modulus_margin", min),
+                "worst_force_rms_N": worst("force_rms_N"),
+                "worst_slack_probability": worst("slack_probability"),
+                "worst_compliance_ratio": worst("compliance_ratio"),
+                "worst_impulse_peak_ratio": float(max(v.impulse_peak_ratio for v in per)),
+                "worst_gain_margin_db": float(min(v.gain_margin_db for v in per)),
+                "worst_phase_margin_deg": float(min(v.phase_margin_deg for v in per)),
+                "best_rms_ratio": worst("rms_ratio", min)}
+
+    def table(self) -> str:
+        """Plain-text table of the gate at the design tensions and the grid."""
+        head = (f"{'P [N]':>7} {'where':>6} {'pass':>5} {'RMS':>6} {'mod.m':>6} {'GM dB':>6} "
+                f"{'PM deg':>6} {'F RMS':>6} {'slack':>8} {'compl':>6} {'impulse':>7}")
+        rows = [head]
+        for P, v in zip(self.tensions, self.per_tension):
+            rows.append(f"{P:7.3f} {'design':>6} {v.passed!s:>5} {v.rms_ratio:6.3f} "
+                        f"{v.modulus_margin:6.3f} {v.gain_margin_db:6.1f} "
+                        f"{v.phase_margin_deg:6.1f} {v.force_rms_N:6.3f} "
+                        f"{v.slack_probability:8.2e} {v.compliance_ratio:6.3f} "
+                        f"{v.impulse_peak_ratio:7.3f}")
+        g = self.grid
+        for i, P in enumerate(g.tensions):
+            rows.append(f"{P:7.3f} {'grid':>6} {bool(g.ok[i])!s:>5} {g.rms_ratio[i]:6.3f} "
+                        f"{g.modulus_margin[i]:6.3f} {'':>6} {'':>6} {g.force_rms_N[i]:6.3f} "
+                        f"{g.slack_probability[i]:8.2e} {g.compliance_ratio[i]:6.3f} {'':>7}")
+        return "\n".join(rows)
 
     def _summary(self):
-        m = self.per_tension
-        return [("gamma", self.gamma), ("order", self.order),
+        t = self.trade_off
+        return [("passed", self.passed), ("gamma", self.gamma), ("order", self.order),
                 ("tensions_N", [float(self.tensions.min()), float(self.tensions.max())]),
-                ("all_stable", self.all_stable),
-                ("worst_settling_s", max(x.settling_time_closed_s for x in m)),
-                ("worst_rms_ratio", max(x.rms_ratio for x in m))]
+                ("worst_rms_ratio", t["worst_rms_ratio"]),
+                ("worst_modulus_margin", t["worst_modulus_margin"])]
 
     def as_dict(self) -> dict:
         K = self.controller
         return {"gamma": float(self.gamma), "order": int(self.order), "n_modes": int(self.n_modes),
+                "passed": self.passed, "all_stable": self.all_stable,
                 "tensions_N": [float(x) for x in self.tensions],
                 "weighted_norms": [float(x) for x in self.weighted_norms],
                 "single_model_gammas": [float(x) for x in self.single_model_gammas],
                 "design_time_s": float(self.design_time_s),
-                "per_tension": [m.as_dict() for m in self.per_tension],
-                "meets_targets": self.meets_targets,
+                "per_tension": [v.as_dict() for v in self.per_tension],
+                "grid": self.grid.as_dict(), "trade_off": self.trade_off,
+                "meets_targets": self.meets_targets, "failures": list(self.failures),
+                "metrics": [m.as_dict() for m in self.metrics],
+                "settings": {k: v for k, v in self.settings.items()},
+                "search": [dict(r) for r in self.search],
+                "starts": [[lab, float(g)] for lab, g in self.starts],
                 "controller": {k: np.asarray(getattr(K, k)).tolist() for k in "ABCD"}}
 
 
@@ -240,25 +408,43 @@ def _tensions(name, tensions) -> np.ndarray:
     return arr
 
 
-_STRUCT_OPTIONS = ("starts", "riccati_starts", "n_random", "seed", "max_iter", "ftol",
-                   "strictly_proper")
+_STRUCT_OPTIONS = ("starts", "riccati_starts", "n_random", "static_starts", "n_finish", "seed",
+                   "max_iter", "ftol", "strictly_proper")
 
 
 @_threads.limited
 def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float = 0.0,
                       order: int = 4, weights=None, n_elements: int = 10,
                       fe_options: dict | None = None, statics_options: dict | None = None,
-                      n_modes: int = 4,
-                      t_impulse: float = 8.0, random_duration: float = 6.0, dt: float = 1e-3,
-                      random_seed: int = 0, clipped: bool = False, **options) -> RobustDesign:
-    """One fixed-order H-infinity controller for a guyed rod over a set of cable tensions.
+                      n_modes: int | None = None, static_correction: bool | None = None,
+                      targets: dict | None = None, grid: int = 3, dt: float | None = None,
+                      progress: bool | None = None, simulate: bool = False,
+                      t_impulse: float = 8.0, random_duration: float = 6.0,
+                      random_seed: int = 0, clipped: bool = False,
+                      **options) -> RobustDesign:
+    """One fixed-order H-infinity controller for a guyed rod over a range of cable tensions.
 
-    At each tension the full-order plant is built (:func:`casbeam.rod_plant`), reduced to its
-    lowest ``n_modes`` in-plane modes (the cable sensor sees only those) and weighted with
-    :class:`casbeam.DesignWeights` as in :func:`casbeam.design_plant`; one controller of
-    ``order`` states minimising the worst weighted norm over all tensions is found by
-    :func:`casbeam.hinf.hinfstruct` (nonsmooth multi-model optimisation, verified on every
-    design plant); it is then measured on the full-order plant at every tension.
+    At each design tension the full-order plant is built (:func:`casbeam.rod_plant`: static
+    shape, FE model, modes, cable direction and sensor gain all change with the tension).
+
+    **Automatic** (``weights`` not given): the design model and the weights are chosen as the
+    single-tension search of :func:`casbeam.design_controller` chooses them, for the whole
+    range (see ``casbeam.control._robust``): the largest mode count that search picks at any
+    design tension, with static correction; the weights of :func:`casbeam.derive_weights`
+    with the force budget of the **lowest** design tension (``P_min / 3``: the cable must stay
+    taut everywhere); the control-penalty level bisected to the smallest value that meets the
+    safety targets at every design tension; then one controller of ``order`` states by
+    :func:`casbeam.hinf.hinfstruct`, started from every design tension's Riccati design
+    reduced to the order (the best ones) plus hinfstruct's own starts.
+
+    **Given weights**: the old design (``n_modes`` in-plane modes, default 4, no static
+    correction unless asked), the same starts; the result is gated, a missed target warns.
+
+    Every result goes through the gate on the **full-order** plant
+    (:func:`casbeam.control.verification.verify_controller`) at every design tension, and
+    through the gate's screen (everything but the impulse peak, margins on a dense grid) at
+    ``grid`` tensions inside each interval between design tensions.  The targets are those of
+    :func:`casbeam.design_controller`: the gate's, with an RMS reduction of at least 10 %.
 
     Parameters
     ----------
@@ -266,112 +452,234 @@ def robust_controller(beam, cable, tensions: Sequence[float], *, tip_mass: float
     cable : Cable
         Anchor and stiffness (its tension is replaced by each design tension).
     tensions : sequence of float
-        Design tensions [N], >= 0 (e.g. 5-8 points over the operating range).
+        Design tensions [N], > 0 (e.g. 5-8 points over the operating range).
     tip_mass : float
         Tip mass [kg] (statics and dynamics; ``fe_options={"tip_mass": m}`` sets another
         dynamic one).
     order : int
         Controller order (0: static gain).
     weights : DesignWeights, optional
-        Default :func:`casbeam.derive_weights` of the plant at the middle design tension
-        (scaled to the rod's own modes and compliance); the paper's tuned set is
-        :func:`casbeam.paper_weights`.
+        Fixed weights for every tension (the paper's tuned set is
+        :func:`casbeam.paper_weights`); default: the automatic design.
     n_elements, fe_options, statics_options
         As in :func:`casbeam.rod_plant`.
-    n_modes : int
-        In-plane modes of each design model (4 keeps the static response of the cable
-        channel to ~99 % on the paper's rod; 2 misses the residual of the third mode, whose
-        share grows with tension, and the design then destabilises the full plant).
-    t_impulse, random_duration, dt : float
-        Impulse and random test durations and step [s].
+    n_modes : int, optional
+        Modes of each design model (default: automatic / 4 with given weights).
+    static_correction : bool, optional
+        Keep the truncated modes' static response (default: True automatic, False given).
+    targets : dict, optional
+        Overrides of the targets (keys of ``DESIGN_TARGETS``; None skips one).
+    grid : int
+        Tensions checked inside each interval between design tensions (0: none).
+    dt : float, optional
+        Sample time of the real-time controller [s]: the controller bandwidth is limited to
+        ``0.45 pi / dt`` and the sampled loop is verified.
+    progress : bool, optional
+        Show a progress bar (default: when stderr is a terminal).
+    simulate : bool
+        Also run the simulated impulse and random tests at the design tensions
+        (``metrics``: settling times, the pretension the random test needs).
+    t_impulse, random_duration : float
+        Impulse and random test durations with ``simulate`` [s] (1 ms steps).
     random_seed : int
         Seed of the random test.
     clipped : bool
-        Also run the random test with the unilateral cable (slack clip) at each tension.
+        With ``simulate``: also the random test with the unilateral cable (slack clip).
     **options
-        Passed to :func:`casbeam.hinf.hinfstruct`: ``starts``, ``riccati_starts`` (default
-        2), ``n_random`` (2), ``seed``, ``max_iter`` (200), ``ftol`` (1e-5),
+        Passed to :func:`casbeam.hinf.hinfstruct`: ``starts`` (added to the evaluated
+        Riccati starts), ``riccati_starts`` (0), ``n_random`` (1), ``static_starts`` (12 at
+        order 0, else 0), ``n_finish`` (1), ``seed``, ``max_iter`` (100), ``ftol`` (1e-4),
         ``strictly_proper``.
 
     Returns
     -------
     RobustDesign
-        ``controller``, ``gamma`` (verified worst weighted norm), ``per_tension``.
+        ``controller``, ``gamma`` (verified worst weighted norm), ``per_tension`` (the
+        gate), ``grid`` (the screen between), ``trade_off``, ``passed``.
 
     Raises
     ------
     ValueError, TypeError
         Bad rod, cable, tensions or options.
+    DesignError
+        Automatic design only: no controller found meets the targets over the range.  The
+        message names the tensions and the limit: with the full-order LQG at each failing
+        tension's own force budget (pretension / 3) it says whether any linear controller
+        could (the pretension is the limit) or not (then the range is: split it, use
+        :func:`casbeam.tension_schedule`, or relax the targets).  ``err.design`` is the best
+        RobustDesign found, ``err.limits`` the LQG's ``(tension, RMS ratio)`` pairs.
     SynthesisError
-        No controller of this order stabilises every design plant (the message says what
-        to try: a higher order, fewer or closer tensions).
+        No controller of this order stabilises every design plant.
 
     Warns
     -----
-    CasbeamWarning
-        If the controller destabilises the full-order plant at a design tension (it is
-        still returned, with ``per_tension[i].stable`` False there).
+    DesignWarning
+        Given weights, when the gate or the grid misses a target (the numbers and what to
+        try).
 
     Examples
     --------
     The paper's rod ("as reproduced": 5.1 g dynamic tip mass, cable spring grounded at the
-    base) at two tensions, an order-2 controller, one start and short tests (a few s):
+    base) over 0.98-5 N with the automatic design (a few s):
 
-    >>> from casbeam import paper, paper_weights
+    >>> from casbeam import paper
     >>> fe = {"tip_mass": paper.REPRODUCED_TIP_MASS, "cable_ground": paper.REPRODUCED_CABLE_GROUND}
-    >>> r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), [1.0, 3.0], order=2,
-    ...                       tip_mass=paper.TIP_MASS, fe_options=fe, weights=paper_weights(),
-    ...                       n_random=0, riccati_starts=1, max_iter=60, t_impulse=2.0,
-    ...                       random_duration=2.0)
-    >>> r.controller.A.shape, [m.tension for m in r.per_tension]          # [N]
-    ((2, 2), [1.0, 3.0])
-    >>> r.all_stable, bool(r.gamma >= max(r.single_model_gammas))
+    >>> r = robust_controller(paper.TABLE1_BEAM, paper.cable(2), [0.98, 2.0, 3.0, 4.0, 5.0],
+    ...                       tip_mass=paper.TIP_MASS, fe_options=fe)
+    >>> r.passed, r.controller.A.shape, len(r.per_tension), r.grid.tensions.size
+    (True, (4, 4), 5, 12)
+    >>> bool(r.trade_off["worst_rms_ratio"] < 0.9), bool(r.gamma > 0.999 * max(r.single_model_gammas))
     (True, True)
     """
-    from ..hinf import hinfsyn_riccati, hinfstruct
-    from ..errors import CasbeamWarning, InaccurateSolutionWarning
-    from .weights import DesignWeights, derive_weights, design_plant
+    from ..errors import DesignWarning, SynthesisError
+    from . import _robust, _search
+    from .verification import verify_controller
+    from .weights import DesignWeights
 
     t0 = time.perf_counter()
     _check_inputs(beam, cable)
-    Ts = _tensions("tensions", tensions)
+    Ts = np.unique(_tensions("tensions", tensions))
     bad = set(options) - set(_STRUCT_OPTIONS)
     if bad:
         raise TypeError(f"robust_controller got unexpected options {sorted(bad)}; allowed: "
                         f"{_STRUCT_OPTIONS}")
     if weights is not None and not isinstance(weights, DesignWeights):
         raise TypeError(f"weights must be a casbeam.DesignWeights, got {type(weights).__name__}")
-    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+    if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(
+            n_modes, (int, np.integer)) or n_modes < 1):
         raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
+        raise ValueError(f"order must be an integer >= 0, got {order!r}")
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 0:
+        raise ValueError(f"grid must be an integer >= 0, got {grid!r}")
+    dt = None if dt is None else _v.positive("dt", dt)
+    bw = None if dt is None else 0.45 * np.pi / dt
+    T = _search.default_targets(targets)
     opts = dict(tip_mass=tip_mass, n_elements=n_elements, fe_options=fe_options,
                 statics_options=statics_options)
-    fulls = [_plant(beam, cable, T, opts) for T in Ts]
-    W = derive_weights(fulls[len(fulls) // 2]) if weights is None else weights
-    gens = [design_plant(G.reduced(planes="in-plane", n_modes=n_modes), W, plant=G).generalized
-            for G in fulls]
-    singles = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InaccurateSolutionWarning)
-        for P in gens:
-            singles.append(hinfsyn_riccati(P, 1, 1, gamma_tol=1e-4).gamma)
-    # defaults tuned on the paper's rod: two Riccati and two random starts reach within 1 % of
-    # the best of seven; the search stops at 1e-5 relative progress per 10 iterations
-    opt = {"riccati_starts": 2, "n_random": 2, "max_iter": 200, "ftol": 1e-5, **options}
-    syn = hinfstruct(gens, 1, 1, order, **opt)
-    t_design = time.perf_counter() - t0
-    per = tuple(_measure(G, syn.controller, full=True, t_impulse=t_impulse,
-                         random_duration=random_duration, dt=dt, random_seed=random_seed,
-                         clipped=clipped) for G in fulls)
-    bad = [m.tension for m in per if not m.stable]
-    if bad:
-        # verified on the design models, but the full-order plant is what the rod is
-        warnings.warn(f"robust_controller: the controller is stable on every design model but "
-                      f"destabilises the full-order plant at {bad} N (spillover into modes the "
-                      f"{n_modes}-mode design models omit). Hint: raise n_modes or lower the "
-                      "control weight's crossover", CasbeamWarning, stacklevel=3)
-    return RobustDesign(syn.controller, float(syn.gamma), Ts.copy(), syn.norms.copy(), per,
-                        int(order), int(n_modes), W, syn, np.asarray(singles, dtype=float),
-                        t_design)
+    Tg = _robust.grid_between(Ts, int(grid))
+    auto = weights is None
+    bar = _robust.progress_bar(progress, Ts.size * 2 + Tg.size + (_search._LAM_STEPS + 2 if auto else 1),
+                    "robust_controller")
+    try:
+        fulls = []
+        for P0 in Ts:
+            fulls.append(_plant(beam, cable, P0, opts))
+            bar.update()
+        sc = True if static_correction is None and auto else bool(static_correction)
+        rng = _robust.Range(fulls, T, dt, n_modes=(4 if n_modes is None and not auto
+                                                   else n_modes),
+                            planes="auto" if auto else "in-plane", static_correction=sc)
+        grid_screens, log = None, []
+
+        def grid_rows(K):
+            nonlocal grid_screens
+            if grid_screens is None:
+                grid_screens = []
+                for P0 in Tg:
+                    try:
+                        G = _plant(beam, cable, P0, opts)
+                        grid_screens.append((P0, _search.Screen(G, T, dt)))
+                    except CasbeamError as exc:
+                        grid_screens.append((P0, str(exc)[:200]))
+                    bar.update()
+            rows = []
+            for P0, s in grid_screens:
+                if isinstance(s, str):
+                    rows.append({"tension": float(P0), "stable": False, "error": s,
+                                 "passed": False})
+                    continue
+                m = s.measure(K)
+                m.update(tension=float(P0), passed=bool(s.passes(m)),
+                         safe=_search.meets(m, {**T, "rms_ratio_max": None}, s.pre, dt))
+                rows.append(m)
+            return rows
+
+        best = None                 # (key, K, syn, W, singles, record, settings)
+        if auto:
+            safe = {**T, "rms_ratio_max": None}
+            for shape in ({}, {"static_penalty": 10.0}):
+                lam = _robust.level_search(rng, order=order, shape=shape, bandwidth=bw,
+                                           log=log, tick=bar.update)
+                if lam is None:
+                    continue
+                prev = []
+                for attempt in range(_robust.N_RAISES + 1):
+                    W = _search._weights(fulls[0], rng.n, rng.planes, lam, shape, bw)
+                    try:
+                        syn, singles, record, _g, cands = _robust.synthesise(
+                            rng, W, order=order, starts=prev, options=options, bandwidth=bw)
+                    except SynthesisError:
+                        log.append({"stage": "synthesis failed", "control_scale": lam})
+                        lam *= 10**0.25
+                        continue
+                    # the weighted norm is a proxy (its peak may be one the cable cannot
+                    # move): the synthesis and the reduced single-tension designs compete on
+                    # the full-order screen
+                    Ks = [syn.controller] + [K for _lab, K in cands]
+                    j, rows, _ok = _robust.pick(rng, Ks, safe)
+                    K = Ks[j]
+                    grows = grid_rows(K)
+                    is_safe = _ok and all(r.get("safe", False) for r in grows)
+                    log.append(_robust.row(f"synthesis {attempt}", lam, shape, is_safe,
+                                           rows + [r for r in grows if "error" not in r]))
+                    log[-1]["chosen"] = "hinfstruct" if j == 0 else cands[j - 1][0]
+                    score = (not is_safe, max(r["rms_ratio"] for r in rows + [
+                        g for g in grows if "rms_ratio" in g]))
+                    if j:
+                        syn = _robust.with_controller(syn, K, _g)
+                    settings = {"n_modes": rng.n, "planes": rng.planes,
+                                "static_correction": rng.static_correction,
+                                "control_scale": float(lam), "shape": dict(shape),
+                                "bandwidth": bw, "attempt": attempt, "automatic": True,
+                                "force_budget_N": float(fulls[0].pretension) / _search.TAUT}
+                    cand = (score, K, syn, W, singles, record, settings)
+                    if best is None or cand[0] < best[0]:
+                        best = cand
+                    if is_safe:
+                        break
+                    prev = [K]
+                    lam *= 10**0.25
+                if best is not None and not best[0][0] and best[0][1] < (T["rms_ratio_max"] or 9):
+                    break
+            if best is None:
+                bar.close()
+                raise _robust.no_range_design(rng, log, T, None)
+        else:
+            W = weights
+            syn, singles, record, _g, _c = _robust.synthesise(
+                rng, W, order=order, options={"max_iter": 200, "ftol": 1e-5, **options},
+                bandwidth=bw)
+            best = (None, syn.controller, syn, W, singles, record,
+                    {"n_modes": rng.n, "planes": rng.planes,
+                     "static_correction": rng.static_correction, "bandwidth": bw,
+                     "automatic": False})
+            bar.update()
+        _s, K, syn, W, singles, record, settings = best
+        per = []
+        for G in fulls:
+            per.append(verify_controller(G, K, targets=T, dt=dt, warn=False))
+            bar.update()
+        grid_check = RangeCheck.from_rows(grid_rows(K), T, dt)
+    finally:
+        bar.close()
+    metrics = ()
+    if simulate:
+        metrics = tuple(_measure(G, K, full=True, t_impulse=t_impulse,
+                                 random_duration=random_duration, dt=1e-3,
+                                 random_seed=random_seed, clipped=clipped) for G in fulls)
+    res = RobustDesign(K, float(syn.gamma), Ts.copy(), syn.norms.copy(), tuple(per), grid_check,
+                       int(order), int(rng.n), W, syn, singles, time.perf_counter() - t0,
+                       metrics, dict(T), settings, tuple(log), tuple(record))
+    if not res.passed:
+        if auto:
+            raise _robust.no_range_design(rng, log, T, res)
+        warnings.warn(f"robust_controller (given weights, {rng.n} {rng.planes} modes, order "
+                      f"{order}): {len(res.failures)} target(s) missed on the full-order "
+                      f"plant over {Ts.min():.4g}-{Ts.max():.4g} N: "
+                      + " | ".join(res.failures) + " -- call robust_controller without "
+                      "weights for the automatic design", DesignWarning, stacklevel=3)
+    return res
 
 
 @_threads.limited

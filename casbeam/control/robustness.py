@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -386,31 +387,65 @@ class ScheduleResult(SummaryMixin):
     """Controllers designed at several cable tensions (gain scheduling over tension).
 
     ``controllers[i]`` is designed and evaluated at ``tensions_N[i]``;
-    ``metrics[i]`` is its :class:`ResponseMetrics` on the full-order plant there.
-    Between grid points, pick the nearest design (or interpolate the
-    measured tension); the sweep shows how far each design holds.
+    ``metrics[i]`` is its :class:`ResponseMetrics` on the full-order plant there, and
+    ``verifications[i]`` its gate (:func:`casbeam.control.verification.verify_controller`).
+    Between grid points, pick the nearest design (or interpolate the measured tension);
+    ``between`` gates both neighbouring designs at the midpoint of every interval (where the
+    schedule switches), so it shows how far each design holds.
+
+    Attributes
+    ----------
+    tensions_N : ndarray
+    controllers : tuple of LTISystem
+    metrics : tuple of ResponseMetrics
+    verifications : tuple of ControllerVerification
+    between : tuple of (tension [N], design index, ControllerVerification)
 
     Examples
     --------
     Get one from :func:`tension_schedule`:
 
+    >>> import warnings
     >>> from casbeam import tension_schedule
-    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)            # [N]
-    >>> len(sc.controllers), sc.metrics[1].stable
-    (2, True)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")       # the paper's tuned weights slacken the cable
+    ...     sc = tension_schedule([0.98, 2.0], random_duration=1.0)            # [N]
+    >>> len(sc.controllers), sc.metrics[1].stable, sc.verifications[1].stable
+    (2, True, True)
+    >>> [round(t, 2) for t, _i, _v in sc.between]       # both designs at the midpoint
+    [1.49, 1.49]
     """
 
     tensions_N: np.ndarray
     controllers: tuple
     metrics: tuple
+    verifications: tuple = ()
+    between: tuple = ()
 
     @property
     def all_stable(self) -> bool:
         """Every design stable on the full-order plant at its own tension."""
         return all(m.stable for m in self.metrics)
 
+    @property
+    def passed(self) -> bool:
+        """Every design passes the gate at its tension and at the neighbouring midpoints."""
+        return all(v.passed for v in self.verifications) and all(
+            v.passed for _t, _i, v in self.between)
+
+    @property
+    def failures(self) -> tuple:
+        """Every missed target: ``"<design tension> N design at <tension> N: ..."``."""
+        out = []
+        for P, v in zip(self.tensions_N, self.verifications):
+            out += [f"{P:.4g} N design at {P:.4g} N: {f}" for f in v.failures]
+        for t, i, v in self.between:
+            out += [f"{self.tensions_N[i]:.4g} N design at {t:.4g} N: {f}" for f in v.failures]
+        return tuple(out)
+
     def _summary(self):
         return [("tensions [N]", self.tensions_N), ("all stable", self.all_stable),
+                ("passed", self.passed),
                 ("RMS ratio", [m.rms_ratio for m in self.metrics]),
                 ("settling closed [s]", [m.settling_time_closed_s for m in self.metrics])]
 
@@ -425,14 +460,19 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
                      method: str = "riccati", rod="table1", cable=None, tip_mass: float = 0.0,
                      plant_factory=None, plant_options: dict | None = None, weights=None,
                      n_modes: int = 2, random_duration: float = 6.0, dt: float = 1e-3,
-                     random_seed: int = 0, n_elements: int = 10) -> ScheduleResult:
-    """Gain-scheduling remedy: one H-infinity design per cable tension [N].
+                     random_seed: int = 0, n_elements: int = 10, targets: dict | None = None,
+                     between: bool = True, warn: bool = True) -> ScheduleResult:
+    """Gain-scheduling remedy: one H-infinity design per cable tension [N], each gated.
 
     The multi-model LMI of :mod:`casbeam.hinf` is a state-feedback design and
     does not apply to the single in-line sensor, so when one controller
     cannot hold the tension range (see :func:`robustness_sweep`) the natural
     output-feedback remedy is a schedule of designs over the measured static
-    tension (the servo's torque gives it).
+    tension (the servo's torque gives it).  Every design goes through the gate
+    (:func:`casbeam.control.verification.verify_controller`) on the full-order plant at its
+    tension and, with ``between``, both neighbouring designs at the midpoint of each interval;
+    the targets are :func:`casbeam.design_controller`'s (the gate's, with a 10 % RMS
+    reduction).
 
     Parameters
     ----------
@@ -447,25 +487,39 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
     random_duration, dt : float
         Random test duration and time step [s].
     random_seed : int
+    targets : dict, optional
+        Overrides of the gate's targets (keys of ``DESIGN_TARGETS``; None skips one).
+    between : bool
+        Also gate the neighbouring designs at the midpoints.
+    warn : bool
+        Issue a :class:`casbeam.errors.DesignWarning` listing every missed target.
 
     Returns
     -------
     ScheduleResult
 
+    Warns
+    -----
+    DesignWarning
+        When a design misses a target at its tension or at a midpoint.
+
     Examples
     --------
     >>> from casbeam import tension_schedule
-    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0)
+    >>> sc = tension_schedule([0.98, 2.0], random_duration=1.0, warn=False)
     >>> sc.tensions_N.tolist(), len(sc.controllers)            # [N]
     ([0.98, 2.0], 2)
-    >>> all(m.stable for m in sc.metrics)
-    True
+    >>> all(m.stable for m in sc.metrics), sc.passed           # the paper's weights: slack
+    (True, False)
     """
+    from . import _search
+    from .verification import verify_controller
 
     Ps = np.array([_v.nonnegative("tension", p) for p in tensions], dtype=float)
     if Ps.size == 0:
         raise ValueError("tensions must not be empty")
-    ctrls, mets = [], []
+    T = _search.default_targets(targets)
+    ctrls, mets, vers, plants = [], [], [], []
     src = _PlantSource(rod, variant=variant, cable=cable, tip_mass=tip_mass,
                        n_elements=n_elements, plant_factory=plant_factory,
                        plant_options=plant_options)
@@ -477,7 +531,31 @@ def tension_schedule(tensions: Sequence[float], *, variant: str = "as_reproduced
                       random_seed=random_seed, dt_impulse=dt)
         ctrls.append(syn.controller)
         mets.append(m)
-    return ScheduleResult(Ps, tuple(ctrls), tuple(mets))
+        vers.append(verify_controller(G, syn.controller, targets=T, warn=False))
+        plants.append(G)
+    mids = []
+    if between and Ps.size > 1:
+        order = np.argsort(Ps)
+        for a, b in zip(order[:-1], order[1:]):
+            t = 0.5 * (Ps[a] + Ps[b])
+            try:
+                G = src.plant(tension=float(t))
+            except CasbeamError:
+                continue
+            for i in (a, b):
+                mids.append((float(t), int(i),
+                             verify_controller(G, ctrls[i], targets=T, warn=False)))
+    res = ScheduleResult(Ps, tuple(ctrls), tuple(mets), tuple(vers), tuple(mids))
+    if warn and not res.passed:
+        from ..errors import DesignWarning
+
+        fails = res.failures
+        warnings.warn(f"tension_schedule: {len(fails)} target(s) missed on the full-order "
+                      "plant: " + " | ".join(fails[:8]) + (" ..." if len(fails) > 8 else "")
+                      + " -- casbeam.design_controller(plant) designs each tension "
+                      "automatically, casbeam.robust_controller one controller for the range",
+                      DesignWarning, stacklevel=3)
+    return res
 
 
 def _controller_of(obj):
