@@ -63,58 +63,90 @@ def flexible_plant(order: int, seed: int = 0) -> LTISystem:
     return disturbance_rejection_plant(G, n_dist=1, n_perf=1, Wn=1e-2, Wp=Wp, Wu=Wu)
 
 
-def _python_control(P: LTISystem):
+def regular_plant(order: int, seed: int = 0) -> tuple[LTISystem, int, int]:
+    """Random regular generalized plant: 3 disturbances, 2 controls, 3 performance outputs,
+    2 measurements (D12 = [0; I], D21 = [0, I], D11 small), A shifted stable.  Returns
+    ``(P, nmeas, ncon)``."""
+    rng = np.random.default_rng(seed + 7 * order)
+    n, m1, m2, p1, p2 = order, 3, 2, 3, 2
+    A = rng.standard_normal((n, n))
+    A = A - (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.1, 1.0)) * np.eye(n)
+    B = np.hstack([rng.standard_normal((n, m1)), rng.standard_normal((n, m2))])
+    C = np.vstack([rng.standard_normal((p1, n)), rng.standard_normal((p2, n))])
+    D = np.block([[0.1 * rng.standard_normal((p1, m1)), np.vstack([np.zeros((1, m2)), np.eye(m2)])],
+                  [np.hstack([np.zeros((p2, 1)), np.eye(p2)]), np.zeros((p2, m2))]])
+    return LTISystem(A, B, C, D), p2, m2
+
+
+FAMILIES = ("flexible", "regular")
+
+
+def _plant(family: str, order: int, seed: int):
+    if family == "flexible":
+        return flexible_plant(order, seed), 1, 1
+    return regular_plant(order, seed)
+
+
+def _python_control(P: LTISystem, nmeas: int = 1, ncon: int = 1):
     import control
     t = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        K, _, gam, _ = control.hinfsyn(P.to_control(), 1, 1)
+        K, _, gam, _ = control.hinfsyn(P.to_control(), nmeas, ncon)
     return LTISystem(K.A, K.B, K.C, K.D), float(gam), time.perf_counter() - t
 
 
 def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = True,
-        scs_max_order: int = 8) -> list[dict]:
-    """Run the benchmark and return one record (dict) per (order, method).
+        scs_max_order: int = 8, families=("flexible",)) -> list[dict]:
+    """Run the benchmark and return one record (dict) per (family, order, method).
 
-    SCS (first order, slow to reach 1e-7) is skipped above ``scs_max_order``.
+    SCS (first order, slow to reach 1e-7) is skipped above ``scs_max_order``.  Each record
+    has the wall time and the CPU time (``time.process_time``, all threads) of the design.
     """
     records = []
-    for order in orders:
-        P = flexible_plant(order, seed)
+    for family, order in ((f, o) for f in families for o in orders):
+        P, nm, nc = _plant(family, order, seed)
         for m in methods:
-            rec = {"order": order, "method": m, "seed": seed}
+            rec = {"family": family, "order": order, "method": m, "seed": seed}
             if m == "lmi-scs" and order > scs_max_order:
                 rec.update(status=f"skipped (order > scs_max_order = {scs_max_order})", gamma=None,
                            closed_loop_norm=None, wall_time=None)
                 records.append(rec)
                 continue
             try:
+                c0 = time.process_time()
                 if m == "python-control":
-                    K, gam, wall = _python_control(P)
+                    K, gam, wall = _python_control(P, nm, nc)
                     rec.update(gamma=gam, wall_time=wall, compile_time=None, solver_time=None,
-                               status="ok")
+                               status="ok", cpu_time=time.process_time() - c0)
                 else:
                     t = time.perf_counter()
                     if m == "riccati":
                         # fast: best of 3 runs (the first call pays one-off LAPACK/BLAS setup)
                         walls = []
+                        cpus = []
                         for _ in range(3):
-                            t = time.perf_counter()
-                            r = hinfsyn(P, 1, 1, method="riccati")
+                            t, c0 = time.perf_counter(), time.process_time()
+                            r = hinfsyn(P, nm, nc, method="riccati")
                             walls.append(time.perf_counter() - t)
+                            cpus.append(time.process_time() - c0)
                         t = time.perf_counter() - min(walls)
+                        cpu = min(cpus)
                     else:
                         with warnings.catch_warnings():
                             warnings.simplefilter("ignore")
-                            r = hinfsyn(P, 1, 1, method="lmi", solver=m.split("-")[1].upper())
+                            r = hinfsyn(P, nm, nc, method="lmi", solver=m.split("-")[1].upper())
+                        cpu = time.process_time() - c0
                     wall = time.perf_counter() - t
+                    rec["cpu_time"] = cpu
+                    rec["sdp_iterations"] = r.diagnostics.get("sdp_iterations")
                     K = r.controller
                     rec.update(gamma=r.gamma, wall_time=wall, synthesis_time=r.solve_time,
                                compile_time=r.diagnostics.get("compile_time"),
                                solver_time=r.diagnostics.get("solver_time"), status=r.status,
                                gamma_opt=r.diagnostics.get("gamma_opt"),
                                gamma_iterations=r.diagnostics.get("gamma_iterations"))
-                cl = lft(P, K, 1, 1)
+                cl = lft(P, K, nm, nc)
                 rec["closed_loop_stable"] = bool(is_stable(cl))
                 rec["closed_loop_norm"] = float(hinfnorm(cl)[0]) if rec["closed_loop_stable"] else float("inf")
             except Exception as exc:  # noqa: BLE001 - a failing peer is a result, not a crash
@@ -156,12 +188,15 @@ def beam_design_records() -> list[dict]:
 
 
 def _ratios(records: list[dict]) -> None:
-    base = {r["order"]: r for r in records if r["method"] == "riccati" and r.get("closed_loop_norm")}
+    base = {(r.get("family"), r["order"]): r for r in records
+            if r["method"] == "riccati" and r.get("closed_loop_norm")}
     for r in records:
-        b = base.get(r["order"])
+        b = base.get((r.get("family"), r["order"]))
         if b and r.get("closed_loop_norm") is not None and r.get("wall_time"):
             r["norm_ratio_vs_riccati"] = r["closed_loop_norm"] / b["closed_loop_norm"]
             r["time_ratio_vs_riccati"] = r["wall_time"] / b["wall_time"]
+            if r.get("cpu_time") and b.get("cpu_time"):
+                r["cpu_ratio_vs_riccati"] = r["cpu_time"] / b["cpu_time"]
 
 
 def _fmt(x, f="{:.6g}"):
@@ -180,11 +215,23 @@ def print_table(records: list[dict]) -> None:
           f"{'compile':>9} {'solver':>9}  status")
     for r in records:
         print(_row(r))
-    print("\nratios to the Riccati design (closed-loop norm, wall time):")
-    for r in records:
-        if "norm_ratio_vs_riccati" in r:
-            print(f"{r['order']:>5} {r['method']:>15} norm x{r['norm_ratio_vs_riccati']:.6f} "
-                  f"time x{r['time_ratio_vs_riccati']:.2f}")
+    print("\nside by side against the floor (Riccati): CPU s, closed-loop norm / Riccati's")
+    keys = sorted({(r.get("family", "flexible"), r["order"]) for r in records},
+                  key=lambda k: (k[0], k[1]))
+    meths = [m for m in METHODS if any(r["method"] == m for r in records)]
+    print(f"{'family':>9} {'order':>5} " + " ".join(f"{m + ' CPU s':>22}" for m in meths))
+    for fam, order in keys:
+        cells = []
+        for m in meths:
+            r = next((x for x in records if x.get("family", "flexible") == fam
+                      and x["order"] == order and x["method"] == m), None)
+            if r is None or r.get("cpu_time") is None:
+                cells.append(f"{'-':>22}")
+                continue
+            ratio = r.get("norm_ratio_vs_riccati")
+            cells.append(f"{r['cpu_time']:>9.3f} (norm x{ratio:.6f})" if ratio is not None
+                         else f"{r['cpu_time']:>22.3f}")
+        print(f"{fam:>9} {order:>5} " + " ".join(cells))
 
 
 def main(argv=None) -> list[dict]:
@@ -195,9 +242,14 @@ def main(argv=None) -> list[dict]:
     ap.add_argument("--out", default=str(RESULTS))
     ap.add_argument("--scs-max-order", type=int, default=8,
                     help="skip SCS above this order (it needs minutes at order 20)")
+    ap.add_argument("--families", nargs="*", default=list(FAMILIES), choices=FAMILIES,
+                    help="flexible modal chains (1 control, 1 measurement) and/or random "
+                    "regular plants (2 controls, 2 measurements)")
+    ap.add_argument("--orders", nargs="*", type=int, default=None)
     a = ap.parse_args(argv)
-    orders = (4, 8) if a.quick else (4, 8, 20, 40)
-    recs = run(orders, tuple(a.methods), a.seed, verbose=True, scs_max_order=a.scs_max_order)
+    orders = tuple(a.orders) if a.orders else ((4, 8) if a.quick else (4, 8, 20, 40))
+    recs = run(orders, tuple(a.methods), a.seed, verbose=True, scs_max_order=a.scs_max_order,
+               families=tuple(a.families))
     print()
     print_table(recs)
     try:
@@ -212,6 +264,7 @@ def main(argv=None) -> list[dict]:
     import casbeam
     meta = {"python": platform.python_version(), "machine": platform.machine(),
             "casbeam": casbeam.__version__, "orders": list(orders), "seed": a.seed,
+            "families": list(a.families), "cpu_count": os.cpu_count(),
             "scs_max_order": a.scs_max_order}
     out.write_text(json.dumps({"meta": meta, "records": recs, "beam": beam}, indent=2, default=float))
     print(f"\nwrote {out}")
@@ -229,6 +282,7 @@ def plot_records(recs):
     series = {}
     for m in dict.fromkeys(r["method"] for r in recs):
         pts = sorted((r["order"], r["wall_time"]) for r in recs
+                     if r.get("family", "flexible") == "flexible"
                      if r["method"] == m and r.get("wall_time") is not None)
         if pts:
             series[m] = ([p[0] for p in pts], [p[1] for p in pts])

@@ -61,8 +61,11 @@ def _worst(ms, key):
 
 def robust_vs_schedule():
     t0 = time.perf_counter()
+    # simulate=True: rob.metrics holds the simulated impulse/random tests (TensionMetrics);
+    # rob.per_tension is the verification gate (ControllerVerification) at each tension
     rob = robust_controller(BEAM, CABLE, DESIGN_T, order=4, weights=W, clipped=True,
-                            t_impulse=T_IMP, random_duration=T_RND, **ROD)
+                            simulate=True, t_impulse=T_IMP, random_duration=T_RND,
+                            progress=False, **ROD)
     t_rob = time.perf_counter() - t0
     t0 = time.perf_counter()
     sch = casbeam.tension_schedule(DESIGN_T, weights=W, random_duration=T_RND)
@@ -83,7 +86,10 @@ def robust_vs_schedule():
                    "final_gammas": rob.synthesis.final_gammas.tolist(),
                    "iterations": rob.synthesis.iterations,
                    "function_evaluations": rob.synthesis.function_evaluations,
-                   "per_tension": _metrics(rob.per_tension), "meets_targets": rob.meets_targets,
+                   "per_tension": _metrics(rob.metrics),
+                   "verification": [v.as_dict() for v in rob.per_tension],
+                   "passed": rob.passed, "failures": list(rob.failures),
+                   "trade_off": rob.trade_off, "meets_targets": rob.meets_targets,
                    "controller": rob.as_dict()["controller"]},
         "schedule": {"wall_time_s": t_sch, "synthesis_plus_build_time_s": t_sch_syn,
                      "gammas_2modes": [float(g) for g in sch_gammas],
@@ -132,9 +138,9 @@ def pretension(rob):
             "converged": pr.converged, "history": [list(h) for h in pr.history],
             "time_s": time.perf_counter() - t0,
             "clipped_rms_ratio_at_design_tensions":
-                [m.rms_ratio_clipped for m in rob.per_tension],
+                [m.rms_ratio_clipped for m in rob.metrics],
             "slack_fraction_at_design_tensions":
-                [m.slack_fraction_clipped for m in rob.per_tension]}
+                [m.slack_fraction_clipped for m in rob.metrics]}
 
 
 def _pad(K, k):
@@ -150,10 +156,14 @@ def _pad(K, k):
 
 
 def _row(r, **extra):
+    """Worst numbers of a robust design: the gate's analytic RMS ratio (per_tension are
+    verifications) and, when simulated, the settling time (metrics)."""
     return {**extra, "gamma": r.gamma,
-            "worst_settling_s": _worst(r.per_tension, "settling_time_closed_s"),
+            "worst_settling_s": (_worst(r.metrics, "settling_time_closed_s") if r.metrics
+                                 else float("nan")),
             "worst_rms_ratio": _worst(r.per_tension, "rms_ratio"),
-            "all_stable": r.all_stable, "design_time_s": r.design_time_s}
+            "worst_modulus_margin": float(min(v.modulus_margin for v in r.per_tension)),
+            "all_stable": r.all_stable, "passed": r.passed, "design_time_s": r.design_time_s}
 
 
 def tradeoffs(rob):
@@ -166,7 +176,7 @@ def tradeoffs(rob):
     for hi in ((3.0, 2.0) if QUICK else (4.0, 3.0, 2.0, LO)):
         Ts = np.linspace(LO, hi, 1 if hi == LO else 4)
         try:
-            r = robust_controller(BEAM, CABLE, Ts, order=4, starts=[K], **kw)
+            r = robust_controller(BEAM, CABLE, Ts, order=4, starts=[K], progress=False, **kw)
             ranges.append(_row(r, range_N=[LO, hi], n_tensions=len(Ts)))
             K = r.controller
         except CasbeamError as exc:
@@ -179,7 +189,8 @@ def tradeoffs(rob):
         if k == 6:
             st = [_pad(rob.controller, 6)]
         try:
-            r = robust_controller(BEAM, CABLE, DESIGN_T, order=k, starts=st, **kw)
+            r = robust_controller(BEAM, CABLE, DESIGN_T, order=k, starts=st, progress=False,
+                                  **kw)
             orders.append(_row(r, order=k))
             prev = r.controller
         except CasbeamError as exc:
@@ -307,8 +318,9 @@ def main():
     print(f"robust: gamma {rob.gamma:.4g}, {res_rs['robust']['wall_time_s']:.1f} s; schedule "
           f"{res_rs['schedule']['wall_time_s']:.1f} s (worst gamma "
           f"{res_rs['schedule']['worst_gamma']:.4g})", flush=True)
-    for m in rob.per_tension:
+    for m in rob.metrics:
         print("  ", m, flush=True)
+    print("   gate:", "passed" if rob.passed else f"failed: {rob.failures}", flush=True)
     res = {"quick": QUICK, "robust_vs_schedule": res_rs}
     write_json("bench_robust", res)          # incremental: a later failure keeps these
     res["grid"] = grid_checks(rob, sch)

@@ -3,20 +3,20 @@
 The pipeline, one module per stage (lower stages never import higher ones; see
 ``docs/architecture.md``):
 
-``beam``          geometry, material and loads (:class:`TaperedBeam`, :class:`Cable`)
-``elastica``      large-deflection statics as a CasADi collocation BVP (:func:`solve_elastica`)
-``fem``           3D beam finite elements on the deformed shape (:func:`build_fe_model`)
-``modal``         frequencies, mode shapes, plane classification, MAC tracking
-``sensitivity``   exact frequency sensitivities, parameter studies, calibration
-``lti``           a small state-space container, LTI verbs (``casbeam.lti.series``, ...),
-                  python-control conversion
-``hinf``          H-infinity norm, Riccati and LMI synthesis, weights
-``control``       the beam plant, design weights, controller design for any rod, simulation,
-                  metrics, robustness, controller export
-``paper``         the reference paper's data (no computation)
-``reproduction``  the paper's configurations through the generic stages, Table 2
-``report``        ``casbeam reproduce`` and ``casbeam design`` (the top: nothing imports it)
-``io``            ``casbeam.io.save`` / ``casbeam.io.load`` of results
+- ``beam``: geometry, material and loads (:class:`TaperedBeam`, :class:`Cable`)
+- ``elastica``: large-deflection statics as a CasADi collocation BVP (:func:`solve_elastica`)
+- ``fem``: 3D beam finite elements on the deformed shape (:func:`build_fe_model`)
+- ``modal``: frequencies, mode shapes, plane classification, MAC tracking
+- ``sensitivity``: exact frequency sensitivities, parameter studies, calibration
+- ``lti``: a small state-space container, LTI verbs (``casbeam.lti.series``, ...),
+  python-control conversion
+- ``hinf``: H-infinity norm, Riccati and LMI synthesis, weights
+- ``control``: the beam plant, design weights, verified controller design for any rod,
+  simulation, metrics, robustness, controller export
+- ``paper``: the reference paper's data (no computation)
+- ``reproduction``: the paper's configurations through the generic stages, Table 2
+- ``report``: ``casbeam reproduce`` and ``casbeam design`` (the top: nothing imports it)
+- ``io``: ``casbeam.io.save`` / ``casbeam.io.load`` of results
 
 The names below are the pipeline's entry points and result types; everything else lives in
 its stage's module (``casbeam.lti.feedback``, ``casbeam.elastica.PARAMETERS``, ...).

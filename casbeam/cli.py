@@ -325,7 +325,7 @@ def _check_control(path, ctl):
     if "planes" in ctl and ctl["planes"] not in ("in-plane", "out-of-plane", "any"):
         raise CaseError(f"{path}: [control] planes must be 'in-plane', 'out-of-plane' or 'any', "
                         f"got {ctl['planes']!r}")
-    if "method" in ctl and ctl["method"] not in ("lmi", "riccati"):
+    if "method" in ctl and str(ctl["method"]).lower() not in ("lmi", "riccati"):
         raise CaseError(f"{path}: [control] method must be 'lmi' or 'riccati', "
                         f"got {ctl['method']!r}")
     if "disturbances" in ctl:
@@ -569,7 +569,7 @@ def _design(args) -> int:
                             "or .mat")
         _refuse_existing(args.out, args.force, "controller file")
     case = load_case(args.case)
-    method = args.method or case.control.get("method", "riccati")
+    method = (args.method or case.control.get("method", "riccati")).lower()
     try:
         out = design_case(case, method=method, out=args.out)
     except (ValueError, TypeError) as exc:

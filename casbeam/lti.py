@@ -421,7 +421,10 @@ def lft(P, K, nmeas: int | None = None, ncon: int | None = None) -> LTISystem:
 
 
 def feedback(sys1, sys2, sign: int = -1) -> LTISystem:
-    """Closed loop ``y = sys1 (r + sign * sys2 y)`` (negative feedback by default).
+    """Closed loop ``y = sys1 (r + sign * sys2 y)``: negative feedback by default (as
+    ``control.feedback``).  casbeam's controllers act as ``u = K y`` (positive feedback, as
+    ``lft`` and ``closed_loop``): close them with ``sign=+1`` here and in python-control,
+    ``ct.feedback(G_yu, K, sign=+1)``; the default flips such a controller's sign.
 
     Examples
     --------
@@ -430,6 +433,8 @@ def feedback(sys1, sys2, sign: int = -1) -> LTISystem:
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
     >>> from casbeam.lti import feedback, static_gain
     >>> float(dcgain(feedback(g, static_gain([[1.0]])))[0, 0])    # 1 / (s + 2)
+    0.5
+    >>> float(dcgain(feedback(g, static_gain([[-1.0]]), sign=+1))[0, 0])   # u = K y, K = -1
     0.5
     """
     G, K = as_lti(sys1), as_lti(sys2)
@@ -669,30 +674,29 @@ class _Response:
 
 
 @_threads.limited
-def freqresp(sys, w) -> np.ndarray:
-    """Frequency response ``G(j w)`` as a complex array of shape (len(w), p, m); ``w`` in rad/s.
-
-    Accurate on badly scaled realisations: the state is balanced by an exact diagonal
-    similarity before the pivoted solves ``(j w I - A) X = B`` (see :func:`balance`), so the
-    result does not depend on the state coordinates beyond rounding.
-
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        If ``j w`` is exactly a pole (``j w I - A`` singular).
+def freqresp(sys, w, *, layout: str = "casbeam") -> np.ndarray:
+    """Frequency response ``G(j w)``, ``w`` in rad/s: ``layout="casbeam"`` (default) shape
+    ``(nfreq, nout, nin)``; ``"python-control"`` ``(nout, nin, nfreq)``, as
+    ``control.frequency_response(sys, w, squeeze=False).complex``.  The state is balanced
+    (:func:`balance`) before the pivoted solves; ``LinAlgError`` if ``j w`` is a pole.
 
     Examples
     --------
     >>> from casbeam import LTISystem
-    >>> from casbeam.lti import dcgain
     >>> g = LTISystem([[-1.0]], [[1.0]], [[1.0]], [[0.0]])    # 1 / (s + 1)
     >>> from casbeam.lti import freqresp
     >>> round(float(abs(freqresp(g, [1.0])[0, 0, 0])), 6)    # 1 / sqrt(2) at w = 1 rad/s
     0.707107
+    >>> freqresp(g, [0.1, 1.0, 10.0], layout="python-control").shape
+    (1, 1, 3)
     """
+    if layout not in ("casbeam", "python-control"):
+        raise ValueError(f"layout must be 'casbeam' (nfreq, nout, nin) or 'python-control' "
+                         f"(nout, nin, nfreq), got {layout!r}")
     g = as_lti(sys)
     w = finite_array("w", w).reshape(-1)
-    return _Response(g)(w)
+    H = _Response(g)(w)
+    return np.moveaxis(H, 0, -1) if layout == "python-control" else H
 
 
 @_threads.limited

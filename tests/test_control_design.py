@@ -416,3 +416,77 @@ def test_explicit_design_is_single_and_gated():
     with pytest.warns(DesignWarning, match="target"):
         d = cb.design_controller(G, n_modes=2, yardstick=False)
     assert len(d.candidates) == 1 and not d.passed
+
+
+def test_design_refuses_state_space_plants_saying_how_to_build_one():
+    import control
+
+    G = cb.paper_plant()
+    for sys in (cb.plant_to_control(G), cb.LTISystem(*G.full_order().abcd), G.full_order().abcd):
+        with pytest.raises(TypeError, match=r"needs a BeamPlant.*rod_plant.*hinfsyn"):
+            cb.design_controller(sys)
+    with pytest.raises(TypeError, match="plant must be a BeamPlant"):
+        cb.design_controller("rod")
+    assert isinstance(cb.plant_to_control(G), control.StateSpace)
+
+
+def test_method_strings_are_case_insensitive():
+    P = ([[0.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+         [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    assert cb.hinfsyn(P, 1, 1, method="Riccati").method == "riccati"
+    G = cb.paper_plant()
+    with pytest.warns(DesignWarning):                   # the single design misses targets
+        d = cb.design_controller(G, n_modes=2, method="RICCATI", planes="In-Plane",
+                                 yardstick=False)
+    assert d.synthesis.method == "riccati" and d.settings["planes"] == "in-plane"
+    with pytest.raises(ValueError, match="any case"):
+        cb.design_controller(G, n_modes=2, method="hinf")
+    K = d.controller
+    Kd = cb.discretize_controller(K, 1e-3, "Tustin", fast_modes="Residualize")
+    assert Kd.method == "tustin"
+    v = cb.verify_controller(G, K, dt=1e-3, sampling="TUSTIN", warn=False)
+    assert v.sampling == "tustin"
+
+
+def test_robustness_as_dict_has_no_margins_for_unstable_points():
+    import json
+
+    f = np.array
+    rs = cb.RobustnessResult(("a", "b"), f([1.0, 2.0]), f([True, False]), f([-1.0, 0.5]),
+                             f([5.0, 5.0]), f([0.3, np.inf]), f([0.2, np.inf]),
+                             f([10.0, 13.1]), f([60.0, 90.0]), f([0.8, 0.6]),
+                             f([1.0, np.inf]))
+    d = rs.as_dict()
+    assert d["stable"] == [True, False]
+    assert d["gain_margin_db"] == [10.0, None] and d["phase_margin_deg"] == [60.0, None]
+    assert d["modulus_margin"] == [0.8, None]
+    json.dumps(d)                                       # None -> null, plain JSON
+    row = rs.table().splitlines()[2]
+    assert "unstable" in row and "13.1" not in row and "90.0" not in row
+
+
+def test_python_control_round_trip_closes_u_equals_K_y_with_positive_sign():
+    # the docs/control.md snippet: ct.feedback(G, K, sign=+1) is casbeam's u = K y loop
+    ct = pytest.importorskip("control")
+    G = cb.paper_plant()
+    d = cb.design_controller(G, yardstick=False)
+    Gyu = cb.plant_to_control(G)[["sensor"], ["u"]]
+    K = ct.ss(d.controller.A, d.controller.B, d.controller.C, d.controller.D)
+    good, bad = ct.feedback(Gyu, K, sign=+1), ct.feedback(Gyu, K)
+    p_cb = np.sort_complex(np.linalg.eigvals(cb.closed_loop(G, d.controller).A))
+    p_ct = np.sort_complex(np.linalg.eigvals(good.A))
+    assert np.max(p_ct.real) < 0 and np.max(np.linalg.eigvals(bad.A).real) > 0
+    assert np.max(p_ct.real) == pytest.approx(np.max(p_cb.real), rel=1e-6)
+    # casbeam.lti.feedback documents and follows the same sign
+    cl = cb.lti.feedback(cb.LTISystem(*[np.asarray(m) for m in (Gyu.A, Gyu.B, Gyu.C, Gyu.D)]),
+                         d.controller, sign=+1)
+    assert np.max(np.linalg.eigvals(cl.A).real) < 0
+    # frequency-response layouts
+    w = np.logspace(0, 3, 7)
+    H = cb.lti.freqresp(good, w, layout="python-control")
+    Hc = ct.frequency_response(good, w, squeeze=False).complex
+    assert H.shape == Hc.shape == (1, 1, 7)
+    assert np.max(np.abs(H - Hc)) <= 1e-6 * np.max(np.abs(Hc))
+    assert cb.lti.freqresp(good, w).shape == (7, 1, 1)
+    with pytest.raises(ValueError, match="layout"):
+        cb.lti.freqresp(good, w, layout="matlab")

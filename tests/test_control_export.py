@@ -107,15 +107,48 @@ def test_save_refuses_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match="path"):
         cb.save_controller(K, tmp_path / "K.txt")
     p = cb.save_controller(K, tmp_path / "K.npz")
+    # refuses to overwrite by default (like `casbeam design` without --force)
+    before = p.read_bytes()
+    with pytest.raises(FileExistsError, match="overwrite=True"):
+        cb.save_controller(([[-2.0]], [[1.0]], [[1.0]], [[0.0]]), p)
     with pytest.raises(FileExistsError):
         cb.save_controller(K, p, overwrite=False)
+    assert p.read_bytes() == before
+    K2 = ([[-2.0]], [[1.0]], [[1.0]], [[0.0]])
+    assert cb.save_controller(K2, p, overwrite=True) == p
+    assert cb.load_controller(p).controller.A[0, 0] == -2.0
+    with pytest.raises(TypeError, match="overwrite"):
+        cb.save_controller(K, p, overwrite="yes")
     with pytest.raises(TypeError, match="metadata"):
-        cb.save_controller(K, p, metadata={"f": object()})
+        cb.save_controller(K, p, metadata={"f": object()}, overwrite=True)
     with pytest.raises(TypeError, match="K_or_result"):
-        cb.save_controller("not a controller", p)
+        cb.save_controller("not a controller", p, overwrite=True)
     (tmp_path / "other.json").write_text('{"format": "something else"}')
     with pytest.raises(ValueError, match="not a casbeam controller"):
         cb.load_controller(tmp_path / "other.json")
+
+
+@pytest.mark.parametrize("suffix, content", [
+    (".mat", b"garbage that is not a MATLAB file" * 8),         # "Unknown mat file type"
+    (".npz", b"PK\x03\x04truncated"),                            # BadZipFile
+    (".json", b"{not json"),
+])
+def test_load_damaged_file_names_path_and_format(tmp_path, suffix, content):
+    p = tmp_path / f"bad{suffix}"
+    p.write_bytes(content)
+    with pytest.raises(ValueError) as err:
+        cb.load_controller(p)
+    msg = str(err.value)
+    assert str(p) in msg and "not a casbeam controller file: expected" in msg
+    assert {".mat": "MATLAB 5 .mat", ".npz": "NumPy .npz", ".json": "JSON"}[suffix] in msg
+    # a truncated real file too
+    good = cb.save_controller(([[-1.0]], [[1.0]], [[1.0]], [[0.0]]), tmp_path / f"K{suffix}")
+    data = good.read_bytes()
+    good.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="not a casbeam controller file"):
+        cb.load_controller(good)
+    with pytest.raises(FileNotFoundError, match="no such controller file"):
+        cb.load_controller(tmp_path / f"missing{suffix}")
 
 
 # ----------------------------------------------------------------------------- discretisation

@@ -181,3 +181,33 @@ def test_yardstick_on_rods_at_a_third_of_the_pretension(rod, limit):
     assert v.stable and v.modulus_margin > 0.5 and v.compliance_ratio < 1.1
     assert v.impulse_peak_ratio <= 1.0 and v.rms_ratio == pytest.approx(y.rms_ratio, rel=1e-9)
     assert v.slack_probability == pytest.approx(1.35e-3, rel=1e-3)
+
+
+# ------------------------------------------------- stiff random rods (the efficiency bug)
+@pytest.mark.slow                      # ~3 s design + ~1 s yardstick per rod
+@pytest.mark.parametrize("index", [1, 8, 13])
+def test_efficiency_of_default_designs_on_stiff_rods_is_at_least_one(index):
+    # rods of benchmarks/bench_control_any_rod.py (seed 19) where the design reaches RMS ratio
+    # 0.01-0.44: with the former absolute sensor noise (1e-12 m^2 s) the LQG came out worse
+    # than the design (efficiency 0.13, 0.10) or failed (NaN, rod 13); with the noise relative
+    # to the open-loop sensor RMS it bounds the design (measured 1.14, 1.71, 1.14)
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from bench_control_any_rod import random_rod
+
+    from casbeam import design_controller
+
+    rng = np.random.default_rng(19)
+    for _ in range(index + 1):
+        desc, beam, cable = random_rod(rng)
+    G = rod_plant(beam, cable, tip_mass=desc["tip_mass_kg"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d = design_controller(G)
+    assert d.passed and d.lqg is not None and math.isfinite(d.efficiency)
+    assert d.efficiency >= 1.0 - 1e-3
+    # the yardstick's controller, measured by the gate, is what the efficiency divides by
+    assert d.lqg.actuator_rms <= d.verification.force_rms_N * (1 + 1e-3)
+    assert d.efficiency == pytest.approx(d.rms_ratio / d.lqg.rms_ratio, rel=1e-12)

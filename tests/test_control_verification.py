@@ -405,3 +405,16 @@ def test_bad_plant_and_controller(mode):
     no_tip = plant_from_arrays([[1.0]], [[1.0]], [[1.0]], [1.0], [[1.0]])
     with pytest.raises(ValueError, match="no tip displacement output"):
         verify_controller(no_tip, 0.0)
+
+
+def test_impulse_peak_tolerance_lets_a_weak_controller_pass(mode):
+    # the first swing after a tip impulse is set by inertia before the loop acts: a slight
+    # softening (K = +0.05 N/m on 50 N/m) raises it by ~0.05 %, within the 1 % tolerance;
+    # a 20 % softening raises it by ~12 % and fails
+    assert DESIGN_TARGETS["impulse_peak_ratio_max"] == 1.01
+    v = verify_controller(mode, 0.05, warn=False)
+    assert 1.0 < v.impulse_peak_ratio < 1.01
+    assert not any("impulse peak" in f for f in v.failures)
+    v = verify_controller(mode, 10.0, warn=False)
+    assert v.stable and v.impulse_peak_ratio > 1.05
+    assert any("impulse peak ratio" in f for f in v.failures)

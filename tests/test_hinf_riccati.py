@@ -257,8 +257,10 @@ def test_regularize_analytic_singular_optimum():
     r = hinfsyn(P, 1, 1, regularize="auto")
     check_certificate(r, P, 1, 1)
     assert r.closed_loop_norm == r.gamma            # gamma IS the verified norm
-    # above the infimum, and close to it: the ladder reaches eps ~ 1e-4..1e-9, gains ~ 1/eps
-    assert 1.0 < r.gamma <= 1.0 + 1e-4
+    # at the infimum to double precision: the search on the verified norm goes down to
+    # eps ~ 1e-12, where the loop's norm sqrt(1 + k^2) / k = 1 + 1 / (2 k^2) (k ~ 1 / eps)
+    # rounds to 1.0; never below it
+    assert 1.0 <= r.gamma <= 1.0 + 1e-4
     # a fixed eps gives a controller verified on the original plant, never below the infimum
     r1 = hinfsyn(P, 1, 1, regularize=0.1)
     check_certificate(r1, P, 1, 1)

@@ -14,7 +14,6 @@ import pytest
 import scipy.linalg as sla
 
 from casbeam import (
-    derive_weights,
     design_controller,
     design_plant,
     hinfnorm,

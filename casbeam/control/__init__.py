@@ -103,6 +103,7 @@ from .verification import (
 )
 from .lqg import (
     SENSOR_NOISE as SENSOR_NOISE,
+    SENSOR_NOISE_RATIO as SENSOR_NOISE_RATIO,
     LQGController as LQGController,
     LQGYardstick as LQGYardstick,
     lqg_controller as lqg_controller,
@@ -155,7 +156,7 @@ __all__ = [
     "ROBUST_TARGETS", "RangeCheck", "RobustDesign", "TensionMetrics", "check_tensions", "robust_controller",
     "robust_min_pretension",
     # verification, lqg
-    "DESIGN_TARGETS", "ControllerVerification", "verify_controller", "SENSOR_NOISE",
+    "DESIGN_TARGETS", "ControllerVerification", "verify_controller", "SENSOR_NOISE", "SENSOR_NOISE_RATIO",
     "LQGController", "LQGYardstick", "lqg_controller", "lqg_efficiency", "lqg_yardstick",
     # discretize, export
     "DiscreteController", "StoredController", "discretize_controller", "load_controller",

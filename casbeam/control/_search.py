@@ -36,7 +36,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.special import erfc
 
 from ..errors import CasbeamError
 from ..lti import LTISystem
@@ -134,6 +133,8 @@ class Screen:
         tip, f_rms = _random_rms(cl, self.filt, 1.0)
         out["rms_ratio"] = tip / self.rms_open
         out["force_rms_N"] = f_rms
+        from scipy.special import erfc     # lazy: scipy.special costs 50 ms at import
+
         out["slack_probability"] = (float(0.5 * erfc(self.pre / (math.sqrt(2.0) * f_rms)))
                                     if self.pre is not None and f_rms > 0 else 0.0)
         out["compliance_ratio"] = _compliance(cl, self.dist, self.tips) / self.comp_open

@@ -17,7 +17,6 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import erfcinv
 
 from .. import _threads
 from .. import _validate as _v
@@ -158,7 +157,36 @@ class ControllerDesign(SummaryMixin):
                 ("weights", _short_source(self.weights_source))]
 
 
+def _check_plant(plant):
+    """TypeError naming how to get a BeamPlant when ``plant`` is a state-space system."""
+    if isinstance(plant, BeamPlant):
+        return
+    name = type(plant).__name__
+    if all(hasattr(plant, k) for k in "ABCD") or (isinstance(plant, tuple) and len(plant) == 4):
+        raise TypeError(
+            f"design_controller needs a BeamPlant, got a state-space {name}: the search picks "
+            "design models by the rod's modes (frequencies, mode shapes, static gains) and "
+            "verifies on the full-order plant, and a (A, B, C, D) system has lost them.  Build "
+            "the plant with casbeam.rod_plant(beam, cable, tip_mass=...), "
+            "casbeam.beam_plant(fe_model, ...) or, from second-order arrays, "
+            "casbeam.control.plant_from_arrays(M, K, B_w, b_u, C_q); for a generalized plant "
+            "you have weighted yourself (python-control StateSpace, LTISystem or arrays) call "
+            "casbeam.hinfsyn(P, nmeas, ncon) and check the controller with "
+            "casbeam.verify_controller(beam_plant, K)")
+    raise TypeError(f"plant must be a BeamPlant (casbeam.rod_plant, casbeam.beam_plant, "
+                    f"casbeam.paper_plant), got {name}")
+
+
+def _method(method) -> str:
+    """The synthesis method, case-insensitive (``"LMI"``, ``"Riccati"``)."""
+    m = method.lower() if isinstance(method, str) else method
+    if m not in ("lmi", "riccati"):
+        raise ValueError(f"method must be 'lmi' or 'riccati' (any case), got {method!r}")
+    return m
+
+
 def _planes_arg(planes):
+    planes = planes.lower() if isinstance(planes, str) else planes
     if planes not in ("auto", "in-plane", "out-of-plane", None):
         raise ValueError(f"planes must be 'auto', 'in-plane', 'out-of-plane' or None, got "
                          f"{planes!r}")
@@ -184,7 +212,8 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int | None = N
     returned with every candidate (``design.trade_off()``).  See ``casbeam.control._search``.
 
     The targets are the gate's (:data:`casbeam.control.verification.DESIGN_TARGETS`: modulus
-    margin >= 0.5, compliance <= 1.1x open, impulse peak not worse, slack probability <= 1e-3,
+    margin >= 0.5, compliance <= 1.1x open, impulse peak at most 1 % above open loop, slack
+    probability <= 1.35e-3,
     and with ``dt`` a stable sampled loop) with one addition: the design must reduce the
     random tip RMS by at least 10 % (``rms_ratio_max`` 0.9; pass ``targets={"rms_ratio_max":
     1.0}`` to accept any improvement).
@@ -193,7 +222,10 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int | None = N
     ----------
     plant : BeamPlant
         Full-order plant of any rod (:func:`casbeam.rod_plant`, :func:`casbeam.beam_plant`,
-        :func:`casbeam.paper_plant`).
+        :func:`casbeam.paper_plant`).  A python-control ``StateSpace``, ``LTISystem`` or
+        ``(A, B, C, D)`` is refused with a ``TypeError`` that says how to build one: the
+        search needs the rod's modes, which a state-space system no longer carries (for a
+        generalized plant use :func:`casbeam.hinfsyn`, then :func:`verify_controller`).
     weights : DesignWeights, optional
         Given weights: one design (no search), still gated (a missed target warns with
         :class:`casbeam.errors.DesignWarning`).  The paper's tuned sets are
@@ -208,7 +240,8 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int | None = N
         Keep the truncated modes' static response (the search uses it; a single design
         defaults to False).
     method : {"riccati", "lmi"}
-        Synthesis method of :func:`casbeam.hinfsyn` (the search is meant for Riccati).
+        Synthesis method of :func:`casbeam.hinfsyn`, any case (the search is meant for
+        Riccati).
     dt : float, optional
         Sample time of the real-time controller [s]: the controller bandwidth is limited to
         ``0.45 pi / dt`` (unless ``bandwidth`` is given) and the sampled loop (ZOH) is
@@ -245,10 +278,8 @@ def design_controller(plant: BeamPlant, *, weights=None, n_modes: int | None = N
     True
     """
     t0 = time.perf_counter()
-    if not isinstance(plant, BeamPlant):
-        raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
-    if method not in ("lmi", "riccati"):
-        raise ValueError(f"method must be 'lmi' or 'riccati', got {method!r}")
+    _check_plant(plant)
+    method = _method(method)
     planes = _planes_arg(planes)
     dt = None if dt is None else _v.positive("dt", dt)
     bw = None if bandwidth is None else _v.positive("bandwidth", bandwidth)
@@ -316,6 +347,8 @@ def _no_design(plant, cands, T, dt, planes, models) -> DesignError:
     target = T.get("rms_ratio_max") or 1.0
     pre = plant.pretension
     p_t = T.get("slack_probability_max") or DESIGN_TARGETS["slack_probability_max"]
+    from scipy.special import erfcinv      # lazy: scipy.special costs 50 ms at import
+
     z = math.sqrt(2.0) * float(erfcinv(2.0 * p_t))          # taut pretension / force RMS
     # the best candidate that met every screened target except the RMS requirement
     relaxed = {**T, "rms_ratio_max": None}
@@ -375,8 +408,7 @@ def _design(plant, weights, n_modes, planes, static_correction, method, *, check
     ``check=False`` because they report the full-order stability of every design."""
     if not isinstance(plant, BeamPlant):
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
-    if method not in ("lmi", "riccati"):
-        raise ValueError(f"method must be 'lmi' or 'riccati', got {method!r}")
+    method = _method(method)
     if planes == "auto":
         planes = _search.design_models(plant, "auto")[0]
     red = plant.reduced(planes=planes, n_modes=n_modes, static_correction=static_correction)

@@ -109,8 +109,10 @@ def discretize_controller(K, dt: float, method: str = "zoh", *,
         raise ValueError(f"K is already discrete (dt = {_} s); discretise the continuous "
                          "controller")
     dt = _v.positive("dt", dt)
+    method = method.lower() if isinstance(method, str) else method
+    fast_modes = fast_modes.lower() if isinstance(fast_modes, str) else fast_modes
     if method not in ("zoh", "tustin"):
-        raise ValueError(f"method must be 'zoh' or 'tustin', got {method!r}")
+        raise ValueError(f"method must be 'zoh' or 'tustin' (any case), got {method!r}")
     if fast_modes not in ("residualize", "keep"):
         raise ValueError(f"fast_modes must be 'residualize' or 'keep', got {fast_modes!r}")
     if prewarp is not None:

@@ -42,6 +42,12 @@ __all__ = [
 _FORMAT = "casbeam-controller"
 _FORMAT_VERSION = 1
 _SUFFIXES = (".npz", ".mat", ".json")
+_EXPECTED = {".npz": "a NumPy .npz archive with A, B, C, D, dt, omega, response and "
+                     "metadata_json",
+             ".mat": "a MATLAB 5 .mat file (scipy.io.savemat) with A, B, C, D, dt, omega, "
+                     "response and metadata_json",
+             ".json": "a casbeam controller JSON document (format, A, B, C, D, dt, "
+                      "frequency_response, metadata)"}
 #: relative mismatch allowed between the stored frequency-response sample and the one
 #: recomputed on load: both are the same formula on the same float64 matrices, so only
 #: round-off of the (balanced) solves differs, ~1e-12 for well-conditioned controllers;
@@ -52,7 +58,7 @@ _CONVENTION = ("u = K y: input the sensor signal y [sensor units], output the ac
 
 
 def save_controller(K_or_result, path, *, metadata: dict | None = None, omega=None,
-                    overwrite: bool = True) -> pathlib.Path:
+                    overwrite: bool = False) -> pathlib.Path:
     """Write a controller, its frequency response and the design metadata to a file.
 
     Parameters
@@ -71,13 +77,18 @@ def save_controller(K_or_result, path, *, metadata: dict | None = None, omega=No
         Frequencies [rad/s] of the stored response sample (default 241 log-spaced points
         from 0.1 rad/s to 1e5 rad/s, or to the Nyquist frequency of a discrete controller).
     overwrite : bool
-        Replace an existing file (default True, like ``numpy.save``); False raises
-        ``FileExistsError``.
+        Replace an existing file.  Default False: an existing file raises
+        ``FileExistsError`` (like ``casbeam design`` without ``--force``).
 
     Returns
     -------
     pathlib.Path
         The file written.
+
+    Raises
+    ------
+    FileExistsError
+        If ``path`` exists and ``overwrite`` is False.
 
     Examples
     --------
@@ -136,9 +147,12 @@ def load_controller(path) -> StoredController:
 
     Raises
     ------
+    FileNotFoundError
+        If ``path`` does not exist.
     ValueError
-        If the file is not a casbeam controller or its matrices do not reproduce the
-        stored frequency response (edited or damaged file).
+        If the file is not a casbeam controller (damaged, truncated or another format: the
+        message names the path and the expected format) or its matrices do not reproduce
+        the stored frequency response (edited or damaged file).
 
     Examples
     --------
@@ -154,10 +168,14 @@ def load_controller(path) -> StoredController:
     if suffix not in _SUFFIXES:
         raise ValueError(f"path must end in one of {_SUFFIXES}, got {str(path)!r}")
     reader = {".npz": _read_npz, ".mat": _read_mat, ".json": _read_json}[suffix]
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such controller file")
     try:
         c = reader(p)
-    except (KeyError, TypeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{p}: not a casbeam controller file ({exc})") from None
+    except Exception as exc:   # zipfile.BadZipFile, scipy's MatReadError, ValueError, ...
+        raise ValueError(f"{p}: not a casbeam controller file: expected {_EXPECTED[suffix]} "
+                         f"as written by save_controller ({type(exc).__name__}: {exc})"
+                         ) from None
     meta = c["metadata"]
     if meta.get("format") != _FORMAT:
         raise ValueError(f"{p}: not a casbeam controller file (format {meta.get('format')!r})")

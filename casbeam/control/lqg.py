@@ -16,10 +16,14 @@ root-find on ``log rho`` so that the closed-loop actuator-force RMS equals a req
 and :func:`lqg_efficiency` compares any controller with it at its own force RMS.
 
 Both RMS values are measured exactly as the gate measures them (disturbance only, no sensor
-noise, full-order plant), so ratios are comparable.  The sensor noise ``V`` only regularises
-the Kalman filter; the default :data:`SENSOR_NOISE` is small (``1e-12`` sensor-unit^2 s: about
-0.03 mm RMS over a 500 Hz band for a displacement sensor), so the yardstick is close to the
-noise-free optimum.  With an actuator lag the command ``u`` (not the lagged force) is
+noise, full-order plant), so ratios are comparable.  The sensor noise ``V`` sets how close
+the yardstick comes to the noise-free optimum, and that optimum has no finite floor (a perfect
+sensor allows an arbitrarily fast estimator).  By default it is relative to the plant
+(:data:`SENSOR_NOISE_RATIO`: a 60 dB sensor, noise RMS over the disturbance band 1e-3 of the
+open-loop sensor RMS): a fixed absolute intensity dominated the sensor signal of stiff rods and
+gave efficiencies of 0.1-0.5, i.e. an LQG worse than the designs it is meant to bound.
+Modal blocks that no input drives or no output sees are dropped before the Riccati equations
+(they change no closed-loop transfer); on the FE plants they made the Hamiltonian ill-posed.  With an actuator lag the command ``u`` (not the lagged force) is
 penalised, which makes the yardstick slightly conservative there.
 
 The Riccati equations are solved by :func:`scipy.linalg.solve_continuous_are` (QZ with
@@ -36,7 +40,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq
 
 from .. import _threads
 from .. import _validate as _v
@@ -45,15 +48,26 @@ from ..errors import CasbeamError, DesignWarning
 from ..lti import LTISystem
 from .plant import BeamPlant
 from .simulation import _TIP, closed_loop
-from .verification import _controller, _disturbance_filter, _random_rms
+from .verification import _controller, _disturbance_filter, _random_rms, _stationary_cov
 
-__all__ = ["SENSOR_NOISE", "LQGController", "LQGYardstick", "lqg_controller",
+__all__ = ["SENSOR_NOISE", "SENSOR_NOISE_RATIO", "LQGController", "LQGYardstick", "lqg_controller",
            "lqg_efficiency", "lqg_yardstick"]
 
-#: Default sensor-noise intensity of the Kalman filter [sensor unit^2 s] (two-sided
-#: spectral density; white noise of this intensity sampled at ``dt`` has RMS
-#: ``sqrt(V / dt)``: 0.03 mm at 1 kHz for a displacement sensor in m).
+#: A displacement sensor's noise intensity [m^2 s] (two-sided spectral density; white noise of
+#: this intensity sampled at ``dt`` has RMS ``sqrt(V / dt)``: 0.03 mm at 1 kHz).  No longer the
+#: default: an absolute level dominates on stiff rods (open-loop sensor RMS ~1 mm, designs at
+#: RMS ratio 0.01), where the noise-limited LQG came out 2-10x *worse* than the H-infinity
+#: designs it is meant to bound.  Pass it as ``sensor_noise=SENSOR_NOISE`` for that sensor.
 SENSOR_NOISE = 1e-12
+
+#: Default sensor noise relative to the plant (``sensor_noise=None``): the noise RMS over the
+#: disturbance band ``B`` (the ``bandwidth``, 50 Hz for white forces) is this fraction of the
+#: open-loop sensor RMS under the random load, ``V = (ratio * sigma_y)^2 / (2 B)`` (a 60 dB
+#: sensor).  Measured on the stiff rods of ``benchmarks/bench_control_any_rod.py`` (rods 1,
+#: 8, 11, 13, 15: design RMS ratios 0.01-0.44) the yardstick then lies below every
+#: design (efficiency 1.14-1.93); 1e-4 and below make the Kalman Riccati equation of some
+#: FE plants unsolvable in double precision.
+SENSOR_NOISE_RATIO = 1e-3
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -206,9 +220,18 @@ class _Problem:
             Cza = np.hstack([Cz, np.zeros((Cz.shape[0], nf))])
             Cya = np.hstack([Cy, np.zeros((1, nf))])
         # plant states in scaled real modal coordinates x = T xi (block-diagonal A); the
-        # disturbance-filter states (repeated poles, a Jordan chain) are kept as they are
-        T = sla.block_diag(_modal_basis(A), np.eye(Aa.shape[0] - A.shape[0]))
-        Ti = np.linalg.inv(T)
+        # disturbance-filter states (repeated poles, a Jordan chain) are kept as they are.
+        # Modal blocks that no input drives or no output sees (e.g. the out-of-plane modes
+        # of an in-plane cable and sensor, coupled at 1e-11) change no closed-loop transfer:
+        # they are dropped exactly; kept, their Hamiltonian eigenvalues sit on the lightly
+        # damped open-loop poles and the Riccati solvers fail at small sensor noise.
+        Tp, blocks = _modal_basis(A, with_blocks=True)
+        keep = _coupled_blocks(np.linalg.solve(Tp, B), C[tips + [C.shape[0] - 1]] @ Tp,
+                               blocks)
+        nf = Aa.shape[0] - A.shape[0]
+        T = sla.block_diag(Tp[:, keep], np.eye(nf))
+        Ti = sla.block_diag(np.linalg.inv(Tp)[keep], np.eye(nf))
+        self.n_dropped = A.shape[0] - keep.size
         self.T, self.Ti = T, Ti
         self.A = Ti @ Aa @ T
         self.G = Ti @ Ga
@@ -242,31 +265,53 @@ class _Problem:
         return tip, force
 
 
-def _modal_basis(A) -> np.ndarray:
+def _modal_basis(A, with_blocks: bool = False):
     """Real block-diagonalising basis of ``A`` (eigenvectors, complex pairs split into real
-    and imaginary parts), columns scaled to unit norm; identity if ``A`` is defective."""
+    and imaginary parts), columns scaled to unit norm; identity if ``A`` is defective.
+
+    With ``with_blocks``, also the list of index arrays of the diagonal blocks (1 or 2
+    columns each; one block of everything for the identity).  A pair whose imaginary parts
+    are at rounding level (a double real pole split by rounding) is kept as a pair: two
+    copies of the real part would make the basis singular."""
+    n = A.shape[0]
+    eye = (np.eye(n), [np.arange(n)]) if with_blocks else np.eye(n)
     lam, V = np.linalg.eig(A)
     if not np.all(np.isfinite(V)) or np.linalg.cond(V) > 1e10:
-        return np.eye(A.shape[0])
-    cols = []
+        return eye
+    cols, blocks = [], []
     done = np.zeros(lam.size, bool)
     for i in np.argsort(-np.abs(lam), kind="stable"):
         if done[i]:
             continue
         done[i] = True
         v = V[:, i]
-        if abs(lam[i].imag) > 1e-12 * max(1.0, abs(lam[i])):
+        j = np.zeros(0, int)
+        if lam[i].imag != 0.0:
             j = np.flatnonzero(~done & np.isclose(lam, lam[i].conj(), rtol=1e-10, atol=0))
-            if j.size:
-                done[j[0]] = True
+        if j.size:
+            done[j[0]] = True
+            blocks.append(np.arange(len(cols), len(cols) + 2))
             cols += [v.real, v.imag]
         else:
+            blocks.append(np.arange(len(cols), len(cols) + 1))
             cols.append(v.real)
     T = np.column_stack(cols)
     T /= np.linalg.norm(T, axis=0)
     if np.linalg.cond(T) > 1e10:
-        return np.eye(A.shape[0])
-    return T
+        return eye
+    return (T, blocks) if with_blocks else T
+
+
+def _coupled_blocks(Bm, Cm, blocks, tol: float = 1e-9) -> np.ndarray:
+    """Indices of the modal states in blocks with an input row above ``tol`` times the
+    largest and an output column above ``tol`` times the largest (the others are decoupled
+    from every input or every output)."""
+    bmax = max(float(np.abs(Bm).max(initial=0.0)), 1e-300)
+    cmax = max(float(np.abs(Cm).max(initial=0.0)), 1e-300)
+    keep = [b for b in blocks
+            if np.abs(Bm[b]).max(initial=0.0) > tol * bmax
+            and np.abs(Cm[:, b]).max(initial=0.0) > tol * cmax]
+    return np.concatenate(keep) if keep else np.zeros(0, int)
 
 
 def _care(A, B, Q, R, S, what: str, X0=None) -> np.ndarray:
@@ -316,8 +361,11 @@ def _care(A, B, Q, R, S, what: str, X0=None) -> np.ndarray:
 
 
 def _controller_lti(prob: _Problem, K) -> LTISystem:
-    """The controller in the original augmented coordinates ``x_hat = T xi_hat``."""
+    """The controller in the original augmented coordinates ``x_hat = T xi_hat``, or in the
+    scaled modal coordinates of the kept states when decoupled modes were dropped."""
     Ak, Bk, Ck, Dk = K
+    if prob.n_dropped:
+        return LTISystem(Ak, Bk, Ck, Dk, input_names=("sensor",), output_names=("u",))
     T, Ti = prob.T, prob.Ti
     return LTISystem(T @ Ak @ Ti, T @ Bk, Ck @ Ti, Dk, input_names=("sensor",),
                      output_names=("u",))
@@ -326,13 +374,30 @@ def _controller_lti(prob: _Problem, K) -> LTISystem:
 def _check(plant, sensor_noise, bandwidth, force_rms):
     if not isinstance(plant, BeamPlant):
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
-    return (_v.positive("sensor_noise", sensor_noise),
-            None if bandwidth is None else _v.positive("bandwidth", bandwidth),
-            _v.positive("force_rms", force_rms))
+    bw = None if bandwidth is None else _v.positive("bandwidth", bandwidth)
+    frms = _v.positive("force_rms", force_rms)
+    if sensor_noise is None:
+        V = _relative_noise(plant.full_order(), bw, frms)
+    else:
+        V = _v.positive("sensor_noise", sensor_noise)
+    return V, bw, frms
+
+
+def _relative_noise(P, bw, frms) -> float:
+    """``(SENSOR_NOISE_RATIO * sigma_y)^2 / (2 B)``: the default sensor-noise intensity."""
+    A, B, C, D = P.abcd
+    nw = P.n_disturbances
+    filt = _disturbance_filter(nw, bw, frms)
+    var = float(_stationary_cov(A, B[:, :nw], C[-1:], D[-1:, :nw], filt, frms)[0, 0])
+    if not (math.isfinite(var) and var > 0.0):
+        raise ValueError("the open-loop sensor signal has no finite positive RMS under the "
+                         "random load; pass sensor_noise explicitly")
+    band = 50.0 if bw is None else bw
+    return (SENSOR_NOISE_RATIO**2) * var / (2.0 * band)
 
 
 @_threads.limited
-def lqg_controller(plant: BeamPlant, *, weight: float, sensor_noise: float = SENSOR_NOISE,
+def lqg_controller(plant: BeamPlant, *, weight: float, sensor_noise: float | None = None,
                    bandwidth: float | None = 50.0, force_rms: float = 1.0) -> LQGController:
     """Full-order LQG controller minimising ``E|z|^2 + weight E(g u)^2`` for the random load.
 
@@ -342,8 +407,9 @@ def lqg_controller(plant: BeamPlant, *, weight: float, sensor_noise: float = SEN
         Its full-order model is used (actuator, sensor and tip outputs as given).
     weight : float
         Control weight ``rho`` [m^2 / N^2], > 0.
-    sensor_noise : float
-        Sensor-noise intensity ``V`` [sensor unit^2 s], > 0.
+    sensor_noise : float or None
+        Sensor-noise intensity ``V`` [sensor unit^2 s], > 0; None: relative to the plant,
+        :data:`SENSOR_NOISE_RATIO` of the open-loop sensor RMS over the disturbance band.
     bandwidth : float or None
         Cut-off of the random tip forces [Hz]; None: white forces of intensity
         ``force_rms**2`` [N^2 s] (textbook checks).
@@ -378,7 +444,7 @@ def _lqg(prob: _Problem, rho: float, bw) -> LQGController:
 
 
 @_threads.limited
-def lqg_yardstick(plant: BeamPlant, *, actuator_rms: float, sensor_noise: float = SENSOR_NOISE,
+def lqg_yardstick(plant: BeamPlant, *, actuator_rms: float, sensor_noise: float | None = None,
                   bandwidth: float | None = 50.0, force_rms: float = 1.0, rtol: float = 1e-6,
                   weight_bounds: tuple | None = None) -> LQGYardstick:
     """The LQG controller whose closed-loop actuator-force RMS equals ``actuator_rms``.
@@ -486,6 +552,8 @@ def lqg_yardstick(plant: BeamPlant, *, actuator_rms: float, sensor_noise: float 
         # log(rho) meets rtol on the force RMS
         best = next((b for b in bracket if f(b) == 0.0), None)
         if best is None:
+            from scipy.optimize import brentq   # lazy: a start-up cost
+
             best = brentq(f, *bracket, xtol=0.1 * rtol, maxiter=200)
     else:
         best = max(cache, key=lambda k: cache[k][1])
@@ -504,7 +572,7 @@ def lqg_yardstick(plant: BeamPlant, *, actuator_rms: float, sensor_noise: float 
 
 
 @_threads.limited
-def lqg_efficiency(plant: BeamPlant, K, *, sensor_noise: float = SENSOR_NOISE,
+def lqg_efficiency(plant: BeamPlant, K, *, sensor_noise: float | None = None,
                    bandwidth: float | None = 50.0, force_rms: float = 1.0) -> float:
     """RMS ratio of controller ``K`` divided by the LQG's at the same actuator-force RMS.
 

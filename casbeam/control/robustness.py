@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -37,7 +38,8 @@ class RobustnessResult(SummaryMixin):
     the full-order plant: ``gain_margin_db`` the smallest |gain change| [dB]
     that reaches the -180 deg crossing, ``phase_margin_deg`` the smallest phase
     margin at a unit-gain crossing, ``modulus_margin = 1 / ||S||_inf`` (the
-    distance of the Nyquist curve to -1, exact via the H-infinity norm).
+    distance of the Nyquist curve to -1, exact via the H-infinity norm); NaN at an
+    unstable operating point (``stable`` False), where no margin exists.
 
     Examples
     --------
@@ -84,18 +86,32 @@ class RobustnessResult(SummaryMixin):
                 f"{'rms':>6} {'GM dB':>7} {'PM deg':>7} {'mod.m':>6} {'P_taut':>7}")
         rows = [head]
         for i, lab in enumerate(self.labels):
+            if self.stable[i]:
+                marg = (f"{self.gain_margin_db[i]:7.2f} {self.phase_margin_deg[i]:7.1f} "
+                        f"{self.modulus_margin[i]:6.3f}")
+            else:
+                marg = f"{'unstable':>7} {'-':>7} {'-':>6}"
             rows.append(f"{lab:>14} {self.tensions_N[i]:7.3f} {bool(self.stable[i])!s:>6} "
                         f"{self.settling_time_open_s[i]:8.3f} {self.settling_time_closed_s[i]:7.3f}"
-                        f" {self.rms_ratio[i]:6.3f} {self.gain_margin_db[i]:7.2f} "
-                        f"{self.phase_margin_deg[i]:7.1f} {self.modulus_margin[i]:6.3f} "
+                        f" {self.rms_ratio[i]:6.3f} {marg} "
                         f"{self.min_pretension_taut_N[i]:7.3f}")
         return "\n".join(rows)
 
     def as_dict(self) -> dict:
+        """Plain lists by field; at an unstable point the margins are ``None`` (an unstable
+        loop has no gain or phase margin) and ``stable`` is False."""
         out = {"labels": list(self.labels)}
+        margins = ("gain_margin_db", "phase_margin_deg", "modulus_margin")
         for k, v in self.__dict__.items():
-            if k != "labels":
-                out[k] = [bool(x) if v.dtype == bool else float(x) for x in v]
+            if k == "labels":
+                continue
+            if v.dtype == bool:
+                out[k] = [bool(x) for x in v]
+            elif k in margins:
+                out[k] = [float(x) if ok and not math.isnan(x) else None
+                          for x, ok in zip(v, self.stable)]
+            else:
+                out[k] = [float(x) for x in v]
         return out
 
 
@@ -185,7 +201,10 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod="table1"
         m, _ = _tests(G, controller, t_impulse=t_impulse, dt_impulse=dt,
                       random_duration=random_duration, random_dt=dt, random_seed=random_seed)
         cl = closed_loop(G, controller)
-        gm, pm, mm = loop_margins(G, controller)
+        if m.stable:
+            gm, pm, mm = loop_margins(G, controller)
+        else:       # margins of an unstable loop are not margins: NaN (None in as_dict)
+            gm = pm = mm = float("nan")
         for key, val in (("P", np.nan if G.pretension is None else G.pretension),
                          ("stable", m.stable),
                          ("pole", np.max(np.linalg.eigvals(cl.A).real)),

@@ -38,8 +38,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy import signal as _sig
-from scipy.special import erfc, erfcinv
 
 from .. import _threads
 from .. import _validate as _v
@@ -61,8 +59,14 @@ __all__ = ["DESIGN_TARGETS", "ControllerVerification", "verify_controller"]
 #:     closed/open tip RMS under the random load strictly below 1 (the controller helps).
 #: ``compliance_ratio_max`` 1.1
 #:     static tip compliance at most 10 % above the open loop's (positioning is not spoilt).
-#: ``impulse_peak_ratio_max`` 1.0
-#:     the peak tip displacement after a tip impulse is not larger than without control.
+#: ``impulse_peak_ratio_max`` 1.01
+#:     the peak tip displacement after a tip impulse is at most 1 % larger than without
+#:     control.  The first swing after an impulse is set by the rod's inertia before the loop
+#:     has acted (a quarter period of the first mode), so a merely weak controller leaves it
+#:     unchanged up to a few parts in 1e4 (1.0008 measured for a controller that only damps),
+#:     and a sampled peak moves by that much between grid points; 1 % separates "unchanged"
+#:     from a controller that really makes the first swing larger (the GFRP whip of issue 19:
+#:     1.18).
 #: ``slack_probability_max`` 1.35e-3
 #:     the Gaussian cable force exceeds the pretension (cable slack, the linear model invalid)
 #:     at most 0.135 % of the time: ``P(Z > 3)``, i.e. a pretension of at least 3 force RMS.
@@ -75,8 +79,10 @@ DESIGN_TARGETS = {
     "modulus_margin_min": 0.5,
     "rms_ratio_max": 1.0,
     "compliance_ratio_max": 1.1,
-    "impulse_peak_ratio_max": 1.0,
-    "slack_probability_max": float(0.5 * erfc(3.0 / math.sqrt(2.0))),
+    "impulse_peak_ratio_max": 1.01,
+    # 0.5 erfc(3 / sqrt 2), scipy.special's value (a literal: scipy.special costs 50 ms
+    # at import)
+    "slack_probability_max": 0.0013498980316300959,
     "controller_pole_nyquist_max": 0.5,
 }
 
@@ -216,6 +222,17 @@ class ControllerVerification(SummaryMixin):
 
 
 # ------------------------------------------------------------------ shared analytic helpers
+
+def _erfc(x):
+    from scipy.special import erfc     # lazy: scipy.special costs 50 ms at import
+    return erfc(x)
+
+
+def _erfcinv(x):
+    from scipy.special import erfcinv  # lazy: scipy.special costs 50 ms at import
+    return erfcinv(x)
+
+
 def _controller(K):
     """``(A, B, C, D)`` of a SISO controller given in any accepted form."""
     if K is None:
@@ -255,6 +272,8 @@ def _disturbance_filter(n_channels: int, bandwidth, force_rms: float):
     if bandwidth is None:
         return None
     wc = 2.0 * np.pi * bandwidth
+    from scipy import signal as _sig      # lazy: scipy.signal costs 0.25 s at import
+
     poles = _sig.buttap(4)[1]
     zetas = [-p.real for p in poles if p.imag > 0]
     secs = [_section(wc, z) for z in zetas] * 2              # H(s)^2: 4 second-order sections
@@ -460,8 +479,9 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
         raise TypeError(f"plant must be a BeamPlant, got {type(plant).__name__}")
     if not isinstance(warn, (bool, np.bool_)):
         raise TypeError(f"warn must be True or False, got {warn!r}")
+    sampling = sampling.lower() if isinstance(sampling, str) else sampling
     if sampling not in ("zoh", "tustin"):
-        raise ValueError(f"sampling must be 'zoh' or 'tustin', got {sampling!r}")
+        raise ValueError(f"sampling must be 'zoh' or 'tustin' (any case), got {sampling!r}")
     dt = None if dt is None else _v.positive("dt", dt)
     bw = None if bandwidth is None else _v.positive("bandwidth", bandwidth)
     frms = _v.positive("force_rms", force_rms)
@@ -504,7 +524,7 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
         A_, B_, C_, D_ = cl.subsystem(["noise"], ["sensor"])
         dm = 1.0 / _hinf((A_, B_, C_, D_ + 0.5))        # S - 1/2 = T_{n->y} + 1/2
         slack = nan if not math.isfinite(pre) else 0.0 if f_rms == 0.0 else \
-            float(0.5 * erfc(pre / (math.sqrt(2.0) * f_rms)))
+            float(0.5 * _erfc(pre / (math.sqrt(2.0) * f_rms)))
     else:
         rms_c = f_rms = peak_c = inf
         comp_c = nan
@@ -514,7 +534,7 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
     comp_r = _ratio(comp_c, comp_o) if stable else nan
     p_t = T["slack_probability_max"]
     if math.isfinite(f_rms):
-        z = math.sqrt(2.0) * float(erfcinv(2.0 * p_t)) if p_t and 0 < p_t < 0.5 else nan
+        z = math.sqrt(2.0) * float(_erfcinv(2.0 * p_t)) if p_t and 0 < p_t < 0.5 else nan
         taut = f_rms * z if p_t else nan
     else:
         taut = inf

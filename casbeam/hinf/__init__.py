@@ -68,6 +68,7 @@ def hinfsyn(P, nmeas: int, ncon: int, method: str = "riccati", gamma_tol: float 
     nmeas, ncon : int
         Numbers of measurements and controls.
     method : {"riccati", "lmi"}
+        Case-insensitive (``"LMI"``, ``"Riccati"``).
         ``"riccati"``: Glover-Doyle two-Riccati formulas with gamma bisection (needs D12 full
         column rank, D21 full row rank and the imaginary-axis conditions; fast).
         ``"lmi"``: Gahinet-Apkarian projected LMIs in CVXPY (no rank assumptions: singular

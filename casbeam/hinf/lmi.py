@@ -84,6 +84,26 @@ def _cvxpy():
     return cp
 
 
+_DIRECT = None
+
+
+def _direct_method() -> str:
+    """Clarabel's faer LDL^T if this build has it, else its default (QDLDL)."""
+    global _DIRECT
+    if _DIRECT is None:
+        try:
+            import clarabel
+            import scipy.sparse as sp
+            st = clarabel.DefaultSettings()
+            st.direct_solve_method, st.verbose = "faer", False
+            clarabel.DefaultSolver(sp.csc_matrix((1, 1)), np.ones(1), sp.csc_matrix(-np.ones((1, 1))),
+                                   np.zeros(1), [clarabel.NonnegativeConeT(1)], st)
+            _DIRECT = "faer"
+        except Exception:  # noqa: BLE001 - any failure: the build has no faer
+            _DIRECT = "qdldl"
+    return _DIRECT
+
+
 def _check_solver(solver: str) -> str:
     if not isinstance(solver, str) or solver.upper() not in _SOLVERS:
         raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
@@ -103,6 +123,11 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
         # decomposition only adds overlap variables; off, it was as fast (n = 40: 29.6 s) and
         # more accurate on the beam design plant (gamma_opt 3.6e-5 vs 8.7e-4 off Riccati)
         opts.setdefault("chordal_decomposition_enable", False)
+        # faer's supernodal LDL^T on the dense cone blocks: 3.6x fewer CPU-s per iteration
+        # than the default QDLDL (n = 20 flexible plant: 7.6 -> 2.1 s, same iterates); one
+        # thread, as casbeam's other linear algebra (see casbeam._threads)
+        opts.setdefault("direct_solve_method", _direct_method())
+        opts.setdefault("max_threads", _threads.get_threads() or 0)
     if solver == "SCS":
         opts.setdefault("eps_abs", 1e-7)
         opts.setdefault("eps_rel", 1e-7)
@@ -118,6 +143,7 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
     st = prob.solver_stats
     timing["solver_time"] = timing.get("solver_time", 0.0) + float(st.solve_time or 0.0)
     timing.setdefault("solver", st.solver_name)
+    timing["sdp_iterations"] = timing.get("sdp_iterations", 0) + int(st.num_iters or 0)
     status = prob.status
     if status == cp.OPTIMAL_INACCURATE:
         warnings.warn(f"LMI {what}: {solver} reports 'optimal_inaccurate'; the closed loop is "
@@ -224,6 +250,19 @@ def _xcl_from_rs(R: np.ndarray, S: np.ndarray) -> np.ndarray:
     return 0.5 * (X + X.T)
 
 
+def _caps(cp, R, S, cap: float) -> list:
+    """``trace(R), trace(S) <= cap n`` written with unit right-hand sides.
+
+    Written as ``trace(R) <= 1e8 n`` the bound puts a 1e9 entry into the cone program's
+    right-hand side, beyond what Clarabel's equilibration (row scalings within 1e+-4) can
+    even out: its starting point and barrier parameter are then set by the cap (mu_0 ~ 3e8)
+    instead of the LMIs, and the iteration count went from 19-21 to 45-51 (n = 20; one random
+    plant ended 'optimal_inaccurate').  Dividing the row by ``cap n`` is the same constraint.
+    """
+    n = R.shape[0]
+    return [cp.trace(R) * (1.0 / (cap * n)) <= 1.0, cp.trace(S) * (1.0 / (cap * n)) <= 1.0]
+
+
 def _projected_interior(cp, pls, gb, cap, solver, timing, opts):
     """Maximal-margin (R, S) of the projected LMIs of every plant at level gb (bounded)."""
     n = pls[0].dims[0]
@@ -232,7 +271,7 @@ def _projected_interior(cp, pls, gb, cap, solver, timing, opts):
     for pl in pls:
         exprs, cpl = _of_lmis(cp, pl, R, S, gb)
         cons += [E << -s * np.eye(E.shape[0]) for E in exprs]
-    cons += [cpl >> s * np.eye(2 * n), cp.trace(R) <= cap * n, cp.trace(S) <= cap * n]
+    cons += [cpl >> s * np.eye(2 * n)] + _caps(cp, R, S, cap)
     _solve(cp.Problem(cp.Maximize(s), cons), solver, "projected back-off", timing, opts)
     if not s.value > 0:
         raise SynthesisError(f"LMI back-off: no interior point at gamma = {gb:.6g}")
@@ -309,7 +348,7 @@ def _min_gamma(cp, pl: Plant, solver: str, timing: dict, opts: dict, cap: float)
     R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
     exprs, cpl = _of_lmis(cp, pl, R, S, g)
     # non-strict: the optimum is an infimum anyway; strictness comes from the back-off
-    cons = [E << 0 for E in exprs] + [cpl >> 0, cp.trace(R) <= cap * n, cp.trace(S) <= cap * n]
+    cons = [E << 0 for E in exprs] + [cpl >> 0] + _caps(cp, R, S, cap)
     status = _solve(cp.Problem(cp.Minimize(g), cons), solver, "gamma minimisation", timing, opts)
     return float(g.value), np.asarray(R.value), np.asarray(S.value), status
 
@@ -419,7 +458,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     while True:
         wnorm, cap, solver = ladder[step]
         if solver == "SCS":
-            opts.setdefault("time_limit_secs", 60.0)
+            # the first-order fallback gets a budget proportional to what Clarabel used
+            # (3x, 5 ... 60 s), and says so: it must not silently eat a minute
+            budget = float(min(60.0, max(5.0, 3.0 * (time.perf_counter() - t0))))
+            opts.setdefault("time_limit_secs", budget)
+            warnings.warn(f"LMI synthesis: Clarabel failed ({'; '.join(tried)}); trying SCS "
+                          f"with a {budget:.0f} s limit", InaccurateSolutionWarning,
+                          stacklevel=3)
         pl, su, sy, c_g = _scaled(pl_nod, cz, wnorm)
         try:
             g1, R1, S1, status = _min_gamma(cp, pl, solver, timing, opts, cap)
@@ -472,6 +517,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
                      "explicit")
         except (SynthesisError, np.linalg.LinAlgError) as exc:
             last = str(exc)
+        if done(bo):
+            # smallest back-off first: a verified loop within _GOOD of gamma_opt (or at its
+            # level) is as good as a larger back-off can give; on regular plants this is the
+            # first candidate, so one controller is verified instead of five
+            break
     # 2) regularised reconstruction: z += eps u, y += eps v makes the scaled plant regular
     # (the central Riccati controller is then well defined and cheap); its loop on the
     # original plant is a sub-block of the regularised one, and is verified there

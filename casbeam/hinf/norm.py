@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import minimize_scalar
 
 from .. import _threads
 from .._display import SummaryMixin
@@ -145,6 +144,8 @@ def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
     """Largest gain found on [lo, hi] (rad/s) by bounded Brent maximisation from w0."""
     # near a smooth maximum the gain error is quadratic in the frequency error, so a
     # frequency resolution of 1e-6 of the interval gives the gain to ~1e-12 relative
+    from scipy.optimize import minimize_scalar   # lazy: a start-up cost
+
     res = minimize_scalar(lambda x: -resp.sigma_max(x)[0], bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-6 * (hi - lo) + 1e-15 * hi, "maxiter": 200})
     w = np.array([lo, w0, hi, float(res.x)])

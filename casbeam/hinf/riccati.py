@@ -34,8 +34,12 @@ __all__ = ["hinfsyn_riccati"]
 _RANK_RTOL = 1e-10
 _REG_HINT = (" (regularize=eps designs for z += eps u, y += eps v and verifies the controller "
              "on the original plant)")
-#: decade ladder of regularize="auto", relative to the plant's scale (see _reg_scale)
-_AUTO_LADDER = tuple(10.0 ** -k for k in range(1, 10))
+#: decades of regularize="auto": eps = 10^-k times the plant's scale (see _reg_scale)
+_AUTO_K = tuple(range(1, 13))
+#: the decade ladder stops this many rungs past the best one once the verified norm has
+#: stayed 1e-3 above the best on all of them (rounding has taken over), or after two
+#: failures in a row
+_AUTO_PAST = 3
 
 
 def _normalise(pl: Plant):
@@ -436,10 +440,12 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         there (never above the augmented design's level, since the original loop is a
         sub-block of the augmented one).  ``eps`` is absolute (same units as the plant's
         signals).  ``"auto"`` designs directly when the plant is regular (and satisfies the
-        imaginary-axis conditions), and otherwise tries
-        ``eps = 10^-k s`` (k = 1..9, ``s`` the norm of the plant's ``[C1, D12]`` and
-        ``[B1; D21]`` blocks) until the verified gamma improves by less than 1e-4 (relative)
-        from one decade to the next, and keeps the best verified controller.  ``diagnostics``
+        imaginary-axis conditions), and otherwise searches
+        ``eps = 10^-k s`` (``s`` the norm of the plant's ``[C1, D12]`` and ``[B1; D21]``
+        blocks) for the smallest *verified* norm: the decades k = 1..12 (until the norm has
+        stayed 1e-3 above the best for three decades past it, or two designs fail in a
+        row), then a
+        golden-section search on log10(eps) around the best decade.  ``diagnostics``
         records ``regularize`` and the augmented design's ``gamma_regularized``.
 
     Returns
@@ -502,34 +508,76 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
             # regularised design below adds eps x to z and eps w_x to x', which removes it
     if not auto:
         return _regularized(Porig, pl0, nmeas, ncon, float(regularize), t0, args)
-    scale = _reg_scale(pl0)
-    best, tried, last = None, [], ""
-    for k, rel in enumerate(_AUTO_LADDER):
-        try:
-            r = _regularized(Porig, pl0, nmeas, ncon, rel * scale, t0, args)
-        except SynthesisError as exc:       # AssumptionError included
-            tried.append((rel * scale, None))
-            last = str(exc)
-            if best is not None and tried[-2][1] is None:
-                break                       # two failures in a row after a success
-            continue
-        tried.append((rel * scale, r.gamma))
-        prev = None if best is None else best.gamma
-        if best is None or r.gamma < best.gamma:
-            best = r
-        if prev is not None and r.gamma > prev * (1.0 - 1e-4):
-            # no longer improving by 1e-4: converged (the regularised optimum tends to the
-            # singular one as eps -> 0), or past the best rung (rounding takes over)
-            break
+    best, tried, last = _auto_search(
+        lambda eps: _regularized(Porig, pl0, nmeas, ncon, eps, t0, args), _reg_scale(pl0))
     if best is None:
         raise SynthesisError(f"Riccati synthesis with regularize='auto': no eps in "
-                             f"{scale * _AUTO_LADDER[0]:.3g} ... {scale * _AUTO_LADDER[-1]:.3g} "
-                             f"gave a verified controller (last failure: {last}). Hint: use "
-                             "method='lmi'")
+                             f"{_reg_scale(pl0) * 10.0 ** -_AUTO_K[0]:.3g} ... "
+                             f"{_reg_scale(pl0) * 10.0 ** -_AUTO_K[-1]:.3g} gave a verified "
+                             f"controller (last failure: {last}). Hint: use method='lmi'")
     diag = dict(best.diagnostics)
     diag["regularize_ladder"] = tried
     return result(best.gamma, best.controller, best.closed_loop, best.closed_loop_norm,
                   "riccati", time.perf_counter() - t0, best.status, diag)
+
+
+def _auto_search(design, scale: float):
+    """``regularize="auto"``: the eps whose design has the smallest *verified* norm.
+
+    ``design(eps)`` returns a verified result (its ``gamma`` is the original loop's norm) or
+    raises SynthesisError.  The verified norm is not monotone in eps: it falls towards the
+    singular infimum as eps -> 0, can sit on a plateau for a few decades before falling again,
+    and rises once the central controller's gains (~1/eps) make the loop ill-conditioned.  A
+    stop at the first decade that improves by less than 1e-4 therefore ended on plateaus
+    (ROC4 14.5 vs 9.53 for the LMI) or before the fall (PAS 2.57 vs 1.03e-6).  Here every
+    decade 10^-1 ... 10^-12 is tried until the norm has been more than 1e-3 above the
+    best for ``_AUTO_PAST`` decades past it (a plateau within 1e-3 goes on), or two designs in a row fail after a success; then the
+    best decade is refined by a golden-section search on log10(eps) over its two neighbouring
+    decades (five designs).  Returns ``(best, tried, last_failure)``.
+    """
+    tried, cache, last = [], {}, ""
+
+    def at(k: float):
+        nonlocal last
+        key = round(float(k), 6)
+        if key not in cache:
+            eps = scale * 10.0 ** -key
+            try:
+                cache[key] = design(eps)
+                tried.append((eps, cache[key].gamma))
+            except SynthesisError as exc:        # AssumptionError included
+                cache[key], last = None, str(exc)
+                tried.append((eps, None))
+        r = cache[key]
+        return np.inf if r is None else r.gamma
+
+    best_k, fails = None, 0
+    for k in _AUTO_K:
+        g = at(k)
+        if not np.isfinite(g):
+            fails += 1
+            if best_k is not None and fails >= 2:
+                break
+            continue
+        fails = 0
+        if best_k is None or g < at(best_k):
+            best_k = k
+        elif k - best_k >= _AUTO_PAST and all(at(j) > (1.0 + 1e-3) * at(best_k)
+                                                for j in range(best_k + 1, k + 1)):
+            break
+    if best_k is None:
+        return None, tried, last
+    # golden section on [best_k - 1, best_k + 1] (log10 eps), the rungs as the ends
+    lo, hi = best_k - 1.0, best_k + 1.0
+    phi = 0.5 * (np.sqrt(5.0) - 1.0)
+    x1, x2 = hi - phi * (hi - lo), lo + phi * (hi - lo)
+    for _ in range(5):
+        if at(x1) <= at(x2):
+            lo, hi, x1, x2 = lo, x2, x2 - phi * (x2 - lo), x1
+        else:
+            lo, hi, x1, x2 = x1, hi, x2, x1 + phi * (hi - x1)
+    kbest = min((k for k in cache if cache[k] is not None), key=lambda k: cache[k].gamma)
+    return cache[kbest], tried, last
 
 
 def _singularity(pl: Plant) -> str | None:
