@@ -198,7 +198,7 @@ def _closed_loop_numpy(G, K):
     Bw, bu, cy = B[:, :nw], B[:, -1:], C[-1:]
     assert np.all(D[-1:, :] == 0.0)
     Ak, Bk, Ck, Dk = (np.asarray(getattr(K, k), float) for k in "ABCD")
-    n, nk = A.shape[0], Ak.shape[0]
+    nk = Ak.shape[0]
     Acl = np.block([[A + bu @ Dk @ cy, bu @ Ck], [Bk @ cy, Ak]])
     Bcl = np.vstack([Bw, np.zeros((nk, nw))])
     tips = [G.output_index(o) for o in ("tip_x", "tip_y")]
