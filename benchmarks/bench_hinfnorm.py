@@ -15,7 +15,16 @@ norm of ``tests/_hinf_reference.py`` for orders <= 42, the certified bracket abo
 Targets (issue 11): 1e-8 relative accuracy on scaled, lightly damped and MIMO systems; no
 slower than today (scaled systems: no slower than 2x today).
 
-Run: ``python benchmarks/bench_hinfnorm.py [--quick]``; writes
+Issue 21 (``versus_ab13dd``, key ``"ab13dd"`` in the JSON): total CPU seconds
+(``time.process_time``, one thread) of ``hinfnorm`` before this work (git ``HEAD`` when the
+working tree differs from it, else skipped), of today's ``hinfnorm`` and of SLICOT AB13DD
+through ``control.linfnorm(tol=1e-10)``, measured interleaved in the same run (best of 3
+passes per class) on seeded random systems of order 5-60: dense, badly scaled (10^+-6
+state similarity), lightly damped modal chains (zeta 1e-4..1e-2), with and without
+feedthrough; plus the worst relative disagreement with the certified bracket
+(``hinfnorm_bracket``).  Target: today / AB13DD <= 2 at 1e-8 accuracy.
+
+Run: ``python benchmarks/bench_hinfnorm.py [--quick] [--ab13dd-only]``; writes
 ``benchmarks/results/bench_hinfnorm.json`` and ``.png``.
 """
 
@@ -24,6 +33,7 @@ from __future__ import annotations
 import importlib.util
 import subprocess
 import sys
+import time
 import types
 import warnings
 from pathlib import Path
@@ -157,9 +167,99 @@ def run(quick: bool = False) -> dict:
     return {"baseline_commit": BASELINE, "previous_commit": PREVIOUS, "records": recs}
 
 
+def _ab13dd_cases(quick: bool):
+    rng = np.random.default_rng(21)
+    per = 3 if quick else 10
+    out = {}
+    for n in (5, 10, 20, 40, 60):
+        dense = []
+        for i in range(per):
+            g = _dense(rng, n)
+            if i % 2:
+                g = LTISystem(g.A, g.B, g.C, rng.standard_normal((2, 2)))
+            dense.append(g)
+        out[f"dense n={n}"] = dense
+        out[f"scaled n={n}"] = [_scaled(rng, g) for g in dense]
+        out[f"damped n={n}"] = [_modal(rng, max(n // 2, 1), float(10.0 ** rng.uniform(-4, -2)))
+                                for _ in range(per)]
+    return out
+
+
+def versus_ab13dd(quick: bool = False) -> dict:
+    """CPU of hinfnorm (before / today) against AB13DD, interleaved in one run."""
+    peer = _slycot()
+    if peer is None:
+        return {"skipped": "python-control/slycot not installed"}
+    diff = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "casbeam/hinf/norm.py",
+                           "casbeam/lti.py"], cwd=ROOT).returncode if (ROOT / ".git").exists() else 0
+    before = _baseline("HEAD") if diff else None
+    methods = {"today": lambda g: hinfnorm(g)[0], "ab13dd": peer}
+    if before is not None:
+        methods["before"] = lambda g: before((g.A, g.B, g.C, g.D))[0]
+    recs, total = [], {k: 0.0 for k in methods}
+    for name, systems in _ab13dd_cases(quick).items():
+        refs = [hinfnorm_bracket(g).lower for g in systems]
+        rec = {"case": name, "count": len(systems)}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for fn in methods.values():          # warm-up
+                fn(systems[0])
+            best = {k: np.inf for k in methods}
+            vals = {}
+            for _ in range(3):
+                for key, fn in methods.items():
+                    t = time.process_time()
+                    vals[key] = [fn(g) for g in systems]
+                    best[key] = min(best[key], time.process_time() - t)
+        for key in methods:
+            rec[f"cpu_{key}"] = best[key]
+            total[key] += best[key]
+            rec[f"err_{key}"] = float(max(abs(v - r) / r for v, r in zip(vals[key], refs)))
+        rec["ratio_today_ab13dd"] = best["today"] / best["ab13dd"]
+        if "before" in methods:
+            rec["ratio_before_ab13dd"] = best["before"] / best["ab13dd"]
+        recs.append(rec)
+    out = {"records": recs, "total_cpu": total,
+           "ratio_today_ab13dd": total["today"] / total["ab13dd"]}
+    if "before" in total:
+        out["ratio_before_ab13dd"] = total["before"] / total["ab13dd"]
+    return out
+
+
+def _print_ab13dd(res):
+    if "records" not in res:
+        print(f"AB13DD comparison skipped: {res.get('skipped')}")
+        return
+    rows = [[r["case"], r["count"], *(f"{1e3 * r[k] / r['count']:.3f}" if k in r else "-"
+                                      for k in ("cpu_before", "cpu_today", "cpu_ab13dd")),
+             *(f"{r[k]:.2f}" if k in r else "-" for k in ("ratio_before_ab13dd",
+                                                          "ratio_today_ab13dd")),
+             *(f"{r[k]:.1e}" if k in r else "-" for k in ("err_before", "err_today",
+                                                          "err_ab13dd"))]
+            for r in res["records"]]
+    print(table(rows, ["case", "k", "before ms", "today ms", "AB13DD ms", "before/AB",
+                       "today/AB", "err before", "err today", "err AB13DD"]))
+    t = res["total_cpu"]
+    print("total CPU s: " + ", ".join(f"{k} {v:.3f}" for k, v in t.items())
+          + f"; today/AB13DD {res['ratio_today_ab13dd']:.2f}"
+          + (f", before/AB13DD {res['ratio_before_ab13dd']:.2f}" if "ratio_before_ab13dd"
+             in res else ""))
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    ab = versus_ab13dd(quick="--quick" in argv)
+    _print_ab13dd(ab)
+    if "--ab13dd-only" in argv:          # keep the other records of the last full run
+        import json
+        from _common import RESULTS
+        path = RESULTS / "bench_hinfnorm.json"
+        old = json.loads(path.read_text()) if path.exists() else {}
+        old.pop("machine", None)
+        write_json("bench_hinfnorm", {**old, "ab13dd": ab})
+        return {"ab13dd": ab}
     res = run(quick="--quick" in argv)
+    res["ab13dd"] = ab
     rows = []
     for r in res["records"]:
         rows.append([r["case"], r["count"],

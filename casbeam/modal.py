@@ -22,8 +22,6 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse.linalg as spla
-from scipy.optimize import linear_sum_assignment
 
 from . import _threads
 from . import _validate as _v
@@ -331,6 +329,8 @@ def _sparse_modes(model, n_modes, tol, sigma):
         # a shift just below zero keeps K - sigma M definite (rigid-body modes allowed)
         # while leaving the lowest eigenvalues well separated after the inversion
         sigma = -1.0
+    import scipy.sparse.linalg as spla   # lazy: 25 ms at import, for large models only
+
     try:
         # tol 1e-10 on the shifted-inverted problem: the Rayleigh quotients below make the
         # eigenvalues accurate to ~tol^2 and the backward error is checked independently
@@ -546,6 +546,8 @@ def track_modes(results: Sequence[ModalResult], *, use_mass: bool = True) -> Mod
         prev = results[k - 1].mode_shapes[:, idx[k - 1]]
         M = results[k].model.M if (use_mass and results[k].model is not None) else None
         C = mac(prev, results[k].mode_shapes, M)
+        from scipy.optimize import linear_sum_assignment   # lazy: a start-up cost
+
         rows, cols = linear_sum_assignment(-C)
         idx[k, rows] = cols
         macs[k] = C[rows, cols]

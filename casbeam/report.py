@@ -241,9 +241,16 @@ def _table2(rep: _Report) -> None:
 
 def _calibration(rep: _Report) -> None:
     """Calibration against the measurements (Table 3), held-out prediction."""
+    from .sensitivity.crossval import (CHOSEN, PLAUSIBLE, RESOLUTION_HZ, chosen_options,
+                                       prediction_intervals, split_study)
     res, md = rep.res, rep.md
     tab = res["table2"]
-    cal = calibrate_paper()
+    base = calibrate_paper()
+    # issue 24: the compliant clamp chosen by cross-validation (docs/sensitivity.md, notebook 06)
+    cal = calibrate_paper(**chosen_options())
+    pint = prediction_intervals(cal, resolution_hz=RESOLUTION_HZ)
+    split = split_study(initial=cal.result.parameters, ftol=1e-4)   # 20 splits, warm: ~3-4 CPU-s
+    plaus = {k: bool(PLAUSIBLE[k][0] <= v <= PLAUSIBLE[k][1]) for k, v in cal.result.parameters.items()}
     # every measured entry of all six configurations with the calibrated parameters
     all_err = np.concatenate([cal.result.fit.errors, cal.held_out.errors]) * 100.0
     all_err = all_err[np.isfinite(all_err)]
@@ -255,7 +262,18 @@ def _calibration(rep: _Report) -> None:
                           "all_entries_rms_percent": overall, "n_entries": int(all_err.size),
                           "paper_table2_held_out_rms_percent": cal.paper_rms_percent,
                           "tensions_N": {str(k): v for k, v in cal.tensions.items()},
-                          "singular_values": np.asarray(cal.result.singular_values).tolist()}
+                          "singular_values": np.asarray(cal.result.singular_values).tolist(),
+                          "model": CHOSEN, "physics": list(chosen_options()["parameters"][3:]),
+                          "split_median_rms_percent": float(np.median(split)),
+                          "split_max_rms_percent": float(np.max(split)),
+                          "split_rms_percent": split.tolist(), "coverage_95": pint.coverage_95,
+                          "noise_sigma_relative": pint.sigma_rel,
+                          "intervals_95": {k: list(v) for k, v in pint.interval.items()},
+                          "plausible": plaus, "plausible_ranges": PLAUSIBLE,
+                          "success": cal.result.success,
+                          "baseline": {"parameters": base.result.parameters,
+                                       "fit_rms_percent": base.result.fit.rms_percent,
+                                       "held_out_rms_percent": base.held_out.rms_percent}}
     best = min(overall, tab["as_stated"]["vs_table3_rms_percent"],
                tab["as_reproduced"]["vs_table3_rms_percent"])
     res["table3_rms_percent"] = best
@@ -263,10 +281,22 @@ def _calibration(rep: _Report) -> None:
            f"Least squares with exact Jacobians on configurations {cal.fit_configs}, prediction "
            f"of {cal.test_configs}.", "",
            _md_table(["quantity", "value"],
-                     [("fitted parameters", ", ".join(f"{k} = {v:.4g}" for k, v in
-                                                      cal.result.parameters.items())),
+                     [("model (chosen by cross-validation)", f"`{CHOSEN}`: default + "
+                       "clamp springs (rotation about and translation along the lateral axes)"),
+                      ("fitted parameters (95 % interval)", ", ".join(
+                          f"{k} = {v:.4g} ({pint.interval[k][0]:.3g}..{pint.interval[k][1]:.3g})"
+                          for k, v in cal.result.parameters.items())),
+                      ("within the plausible ranges", ", ".join(k for k, ok in plaus.items() if ok)
+                       or "none"),
                       ("fit RMS [%]", f"{cal.result.fit.rms_percent:.2f}"),
-                      ("held-out RMS [%]", f"{cal.held_out.rms_percent:.2f}"),
+                      ("held-out RMS [%] (target 5.0)", f"{cal.held_out.rms_percent:.2f}"),
+                      ("without the clamp springs: held-out RMS [%]",
+                       f"{base.held_out.rms_percent:.2f}"),
+                      ("held-out RMS over the 20 three-config splits [%]: median / max "
+                       "(target median 7.5)", f"{np.median(split):.2f} / {np.max(split):.2f}"),
+                      ("95 % prediction intervals: coverage of held-out entries",
+                       f"{pint.coverage_95:.2f} (noise {100 * pint.sigma_rel:.1f} % from the "
+                       "fit residuals)"),
                       ("paper's Table 2 on the held-out entries [%]", f"{cal.paper_rms_percent:.2f}"),
                       (f"all {all_err.size} measured entries [%]", f"{overall:.2f}"),
                       ("best casbeam model vs Table 3 [%] (`table3_rms_percent`)", f"{best:.2f}")]),

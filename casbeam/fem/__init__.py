@@ -51,8 +51,9 @@ from ._model import (
     build_fe_model_from_geometry,
     fe_matrix_derivatives,
 )
+from ._physics import PHYSICS_OPTIONS
 
-__all__ = ["DOF_COMPONENTS", "MAX_ELEMENT_TURN", "MAX_ELEMENTS", "FEModel",
+__all__ = ["DOF_COMPONENTS", "MAX_ELEMENT_TURN", "MAX_ELEMENTS", "PHYSICS_OPTIONS", "FEModel",
            "StaticNotConvergedError", "build_fe_model", "build_fe_model_from_geometry",
            "fe_matrix_derivatives"]
 

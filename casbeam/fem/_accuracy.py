@@ -20,7 +20,6 @@ import warnings
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse.linalg as spla
 
 from ..errors import InaccurateSolutionWarning
 
@@ -59,6 +58,8 @@ def lowest_frequencies(model, k: int) -> np.ndarray:
         lam = sla.eigh(Kd * S, Md * S, subset_by_index=(0, k - 1), eigvals_only=True,
                        check_finite=False)
     else:
+        import scipy.sparse.linalg as spla   # lazy: 25 ms at import, for large models only
+
         lam = np.sort(spla.eigsh(model.K.tocsc(), k=k, M=model.M.tocsr(), sigma=-1.0,
                                  which="LM", return_eigenvectors=False, tol=1e-12))
     return np.sqrt(np.abs(lam)) / (2.0 * np.pi)

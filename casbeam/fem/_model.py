@@ -15,7 +15,7 @@ from .. import _validate as _v
 from .._display import SummaryMixin
 from ..beam import TaperedBeam
 from ..errors import ConvergenceError, InaccurateSolutionWarning
-from . import _accuracy
+from . import _accuracy, _physics
 from . import _elements as _el
 
 __all__ = [
@@ -477,6 +477,7 @@ def build_fe_model(
     n_gauss: int = 5,
     frequency_rtol: float = 1e-3,
     n_modes_checked: int = 10,
+    physics: Mapping | None = None,
 ) -> FEModel:
     """FE model of the rod meshed on its static deformed shape (paper, eq. 16-25).
 
@@ -514,6 +515,10 @@ def build_fe_model(
         Relative frequency tolerance of ``n_elements="auto"`` (1e-8 .. 0.1).
     n_modes_checked : int
         How many of the lowest frequencies ``"auto"`` checks (1..100).
+    physics : mapping, optional
+        Compliant clamp and extended tip body, keys ``root_rotational_stiffness`` [N m/rad],
+        ``root_translational_stiffness`` [N/m], ``tip_body_drop`` [m], ``tip_body_inertia``
+        [kg m^2] (:mod:`casbeam.fem._physics`, docs/sensitivity.md).
 
     Returns
     -------
@@ -556,7 +561,7 @@ def build_fe_model(
     options = {"tip_mass": tip_mass, "prestress": _flag("prestress", prestress),
                "cable_ground": cable_ground, "cable_stiffness": cable_stiffness,
                "tip_rotary_inertia": tip_rotary_inertia, "orientation": orientation,
-               "n_gauss": n_gauss}
+               "n_gauss": n_gauss, "physics": _physics.check(physics)}
     L = static.beam.length
     if s_nodes is None:
         if isinstance(n_elements, str):
@@ -648,13 +653,15 @@ def _build_on_static(static, s, options):
             ground, is_anchor = anchor, True
         elif cable_ground is not None:
             ground = cable_ground
-    return build_fe_model_from_geometry(
-        beam, X, s, clamp=True, orientation=options["orientation"], tip_mass=mt,
+    phys = options.get("physics") or {}
+    return _physics.apply(build_fe_model_from_geometry(
+        beam, X, s, clamp=not _physics.needs_free_root(phys),
+        orientation=options["orientation"], tip_mass=mt,
         tip_rotary_inertia=options["tip_rotary_inertia"], cable_ground=ground,
         cable_stiffness=k, anchor=anchor, cable_tension=tension,
         internal_forces=_static_forces(static), prestress=options["prestress"],
         n_gauss=options["n_gauss"], _static=static, _ground_is_anchor=is_anchor,
-        _options=dict(options))
+        _options=dict(options)), phys, static)
 
 
 # ---------------------------------------------------------------------------------- derivatives

@@ -32,6 +32,7 @@ this.  One module per concern, each building only on the ones above it:
 ``studies``      :func:`parameter_study`, :func:`tension_sweep`, :func:`parameter_map`
 ``plots``        plots of studies and of 3D mode shapes
 ``calibration``  :func:`calibrate`, :func:`predict`, the paper's calibration
+``crossval``     model selection by cross-validation, error bars, prediction intervals
 ``tension``      :func:`identify_tension` and :func:`tension_for_tip` (built on calibration)
 """
 
@@ -59,6 +60,23 @@ from .plots import (
     plot_study_sensitivities,
     plot_study_shapes,
 )
+from .crossval import (
+    BASE_PARAMETERS,
+    CANDIDATES,
+    CHOSEN,
+    PLAUSIBLE,
+    RESOLUTION_HZ,
+    CrossValidation,
+    PredictionIntervals,
+    all_splits,
+    chosen_options,
+    cross_validate,
+    prediction_intervals,
+    profile_likelihood,
+    relative_noise,
+    residual_patterns,
+    split_study,
+)
 from .studies import StudyMap, StudyResult, parameter_map, parameter_study, tension_sweep
 from .tension import TensionEstimate, TipPositioning, identify_tension, tension_for_tip
 
@@ -74,6 +92,11 @@ __all__ = [
     # calibration
     "CalibrationCase", "CalibrationResult", "PaperCalibration", "Prediction", "calibrate",
     "calibrate_paper", "predict",
+    # crossval
+    "BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "PLAUSIBLE", "RESOLUTION_HZ", "CrossValidation",
+    "PredictionIntervals", "all_splits", "chosen_options", "cross_validate",
+    "prediction_intervals", "profile_likelihood", "relative_noise", "residual_patterns",
+    "split_study",
     # tension
     "TensionEstimate", "TipPositioning", "identify_tension", "tension_for_tip",
 ]

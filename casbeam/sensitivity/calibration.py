@@ -20,6 +20,8 @@ from ..beam import Cable, TaperedBeam
 from ..elastica import solve_elastica
 from ..errors import CasbeamError, ConvergenceError
 from ..fem import build_fe_model, fe_matrix_derivatives
+from ..fem._physics import PHYSICS_OPTIONS as _PHYSICS
+from ..fem._physics import derivative as _physics_derivative
 from ..modal import modal_analysis
 from .core import (
     GAP_RTOL,
@@ -46,8 +48,10 @@ _PLANES = ("in-plane", "out-of-plane")
 #: Calibration-only parameters that act on the FE model alone (not on the statics):
 #: "dynamic_tip_mass" is the FE tip mass [kg] (``build_fe_model(tip_mass=)``) while the
 #: case's ``tip_mass`` keeps loading the statics with its full weight.
-_FE_ONLY = ("dynamic_tip_mass",)
-_NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity", "dynamic_tip_mass"}
+#: The physics options of the FE model (``build_fe_model(physics=)``, docs/sensitivity.md) are
+#: FE-only parameters as well: clamp stiffnesses [N m/rad, N/m], tip-body drop [m], inertia.
+_FE_ONLY = ("dynamic_tip_mass",) + _PHYSICS
+_NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity", "dynamic_tip_mass", *_PHYSICS}
 #: Parameters that only exist with a cable; shared ones skip the cases without a cable.
 _CABLE_PARAMETERS = {"tension", "anchor_x", "anchor_y", "cable_stiffness"}
 _POSITIVE = {"E", "rho", "d_root", "d_tip"}
@@ -288,6 +292,10 @@ class _Model:
         self.fe_options = dict(fe_options)
         self.static_options = dict(static_options or {})
         self.warm: dict = {}
+        if "tip_body_drop" in {p for p, _ in self.parsed} | set(self.fe_options.get("physics") or {}) \
+                and {"tip_mass", "gravity"} & {p for p, _ in self.parsed}:
+            raise ValueError("'tip_mass'/'gravity' cannot be calibrated with a tip_body_drop "
+                             "(use 'dynamic_tip_mass')")
         for (p, c) in self.parsed:
             if p in _CABLE_PARAMETERS and not any(cs.cable is not None for cs in self.cases
                                                   if c is None or cs.name == c):
@@ -307,6 +315,11 @@ class _Model:
             if self.applies(case, p, c):
                 if p == "dynamic_tip_mass":
                     fo["tip_mass"] = _v.nonnegative("dynamic_tip_mass", v)
+                elif p in _PHYSICS:
+                    old = (fo.get("physics") or {}).get(p)     # rigid (inf) axes stay rigid
+                    v = _v.nonnegative(p, v) if old is None or np.ndim(old) == 0 else \
+                        np.where(np.isinf(np.asarray(old, float)), np.inf, v)
+                    fo["physics"] = {**(fo.get("physics") or {}), p: v}
                 else:
                     inp, fo = _set_parameter(inp, fo, p, v)
         return inp, fo
@@ -319,6 +332,13 @@ class _Model:
             if p == "dynamic_tip_mass":
                 m = fo.get("tip_mass")
                 vals.append(float(inp["tip_mass"] if m is None else m))
+            elif p in _PHYSICS:
+                v = np.ravel((fo.get("physics") or {}).get(p, np.nan)).astype(float)
+                v = v[np.isfinite(v)][0] if np.any(np.isfinite(v)) else np.nan
+                if not np.isfinite(v):
+                    raise ValueError(f"parameter {p!r} needs a finite initial value "
+                                     f"(initial= or physics={{{p!r}: ...}})")
+                vals.append(float(v))
             else:
                 vals.append(_get_parameter(inp, fo, p))
         return np.array(vals)
@@ -357,14 +377,17 @@ class _Model:
                 J = np.zeros((modes.size, len(self.names)))
                 needed = sorted({p for (p, c) in self.parsed if self.applies(case, p, c)
                                  and p not in _FE_ONLY})
-                sens = frequency_sensitivities(st, needed, modal=modal, **fo) if needed else {}
-                if any(p == "dynamic_tip_mass" and self.applies(case, p, c)
-                       for p, c in self.parsed):
-                    # FE tip mass only: dK = 0, dM = unit point mass on the tip translations
-                    dK, dM = fe_matrix_derivatives(model, None, {"tip_mass": 1.0})
+                fs = {k: v for k, v in fo.items() if k != "physics"}  # model is reused
+                sens = frequency_sensitivities(st, needed, modal=modal, **fs) if needed else {}
+                for p in {p for p, c in self.parsed if p in _FE_ONLY and self.applies(case, p, c)}:
+                    # FE-only: the tip mass alone (point mass, plus the tip body's coupling),
+                    # or a physics option (exact dK, dM of its terms)
+                    if p == "dynamic_tip_mass" and "tip_body_drop" not in fo.get("physics", {}):
+                        dK, dM = fe_matrix_derivatives(model, None, {"tip_mass": 1.0})
+                    else:
+                        dK, dM = _physics_derivative(model, p)
                     dlam, _ = _eigen_derivatives(modal, dK, dM, GAP_RTOL)
-                    sens["dynamic_tip_mass"] = _df_from_dlambda(
-                        np.asarray(modal.frequencies_hz, float), dlam)
+                    sens[p] = _df_from_dlambda(np.asarray(modal.frequencies_hz, float), dlam)
                 for k, (p, c) in enumerate(self.parsed):
                     if self.applies(case, p, c):
                         J[:, k] = np.asarray(sens[p])[modes]
@@ -412,6 +435,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
               initial: Mapping | None = None, bounds: Mapping | None = None,
               fixed: Mapping | None = None, n_elements: int = 10, n_modes: int = 12,
               static_options: dict | None = None, max_nfev: int = 50, ftol: float = 1e-10,
+              loss: str = "linear", f_scale: float = 1.0,
               **fe_options) -> CalibrationResult:
     """Least-squares model updating of parameters to measured frequencies (exact Jacobian).
 
@@ -441,8 +465,9 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
         Parameters held at given values (same naming), e.g. a known tension.
     n_elements, n_modes : int
         FE model size; ``n_modes`` must cover the highest paired mode of each plane.
-    max_nfev, ftol
-        Passed to least_squares.
+    max_nfev, ftol, loss, f_scale
+        Passed to least_squares (``loss="soft_l1"``, ``f_scale=0.05``: a robust fit that
+        down-weights relative residuals beyond 5 %; the covariance stays Gauss-Newton).
     **fe_options
         Options of :func:`casbeam.build_fe_model` (e.g. ``prestress=True``).
 
@@ -472,7 +497,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     0.021
     """
     cases = _check_cases(cases)
-    _check_fe_options(fe_options)
+    _check_fe_options({k: v for k, v in fe_options.items() if k != "physics"})
     names = tuple(parameters)
     if not names or len(set(names)) != len(names):
         raise ValueError(f"parameters must be a non-empty list of distinct names, got {names}")
@@ -514,7 +539,8 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
 
     sol = least_squares(lambda x: both(x)[0], theta0 / scale, jac=lambda x: both(x)[1],
                         bounds=(lo / scale, hi / scale), method="trf", x_scale=1.0,
-                        max_nfev=max_nfev, ftol=ftol, xtol=1e-12, gtol=1e-12)
+                        max_nfev=max_nfev, ftol=ftol, xtol=1e-12, gtol=1e-12, loss=loss,
+                        f_scale=f_scale)
     theta = sol.x * scale
     r, Jn = both(sol.x)
     f, _ = model.evaluate(theta, jacobian=False)
@@ -535,7 +561,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     svl = np.linalg.svd(Jlog, compute_uv=False)
     cond = float(svl[0] / svl[-1]) if svl[-1] > 0 else np.inf
     # stationarity check (not only the solver's flag): projected gradient small
-    g = Jn.T @ r
+    g = Jn.T @ r if loss == "linear" else np.asarray(sol.grad)
     active = (np.isclose(sol.x, lo / scale) & (g > 0)) | (np.isclose(sol.x, hi / scale) & (g < 0))
     grad_ok = bool(np.all(np.abs(g[~active]) <= 1e-6 * max(1.0, float(np.abs(Jn).max()))))
     return CalibrationResult(
@@ -591,7 +617,7 @@ def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationR
     elif parameters is not None:
         params = {k: float(v) for k, v in dict(parameters).items()}
     fe = {**settings["fe_options"], **fe_options}
-    _check_fe_options(fe)
+    _check_fe_options({k: v for k, v in fe.items() if k != "physics"})
     names = {c.name for c in cases}
     keep = {k: v for k, v in params.items() if "@" not in k or k.split("@", 1)[1] in names}
     model = _Model(cases, (), keep, n_elements or settings["n_elements"],
@@ -666,7 +692,7 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
                     parameters: Sequence[str] = ("dynamic_tip_mass", "E", "cable_stiffness"),
                     tensions: Mapping | None = None, prestress: bool = True,
                     cable_ground="base", n_elements: int = 10, n_modes: int = 12,
-                    **fe_options) -> PaperCalibration:
+                    initial: Mapping | None = None, **fe_options) -> PaperCalibration:
     """Calibrate on some of the paper's configurations and predict the held-out ones.
 
     Default model (chosen by a systematic comparison, docs/sensitivity.md): the stated
@@ -700,7 +726,11 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
         Grounding point of the cable spring: "base" = the clamp at (0, 0) (default),
         "anchor" = the cable origin, None = no spring (constant-tension cable only).
     n_elements, n_modes, **fe_options
-        FE settings (see :func:`casbeam.build_fe_model`), e.g. ``tip_rotary_inertia``.
+        FE settings (see :func:`casbeam.build_fe_model`), e.g. ``tip_rotary_inertia`` or
+        ``physics=`` (clamp springs, tip body; their names are calibratable parameters);
+        also ``loss``, ``f_scale``, ``ftol``, ``max_nfev`` of :func:`calibrate`.
+    initial : mapping, optional
+        Starting values by parameter name (see :func:`calibrate`).
 
     Returns
     -------
@@ -732,7 +762,8 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
     if given:
         source = f"given for configs {sorted(given)}; " + source
     cases_fit = _paper_cases(fit, target, T, paper.TIP_MASS)
-    res = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes, **fe)
+    res = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes,
+                    initial=initial, **fe)
     held = predict(_paper_cases(test, target, T, paper.TIP_MASS), res) if test else \
         Prediction((), float("nan"), {})
     prms = float("nan")

@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .. import _threads
 from .. import _validate as _v
@@ -489,6 +488,8 @@ def mode_shape_sensitivity(static, parameter: str, modes: Sequence[int] | int, *
         A[:, k] = 0.0
         A[k, k] = 1.0
         rhs[k] = 0.0
+        import scipy.sparse.linalg as spla   # lazy: 25 ms at import, for degenerate pairs only
+
         v = spla.splu(sp.csc_matrix(A)).solve(rhs)
         c = -float(phi @ (M @ v)) - 0.5 * float(phi @ (dM @ phi))
         dphi[:, col] = v + c * phi

@@ -1,0 +1,333 @@
+"""Model selection by cross-validation, error bars and prediction intervals (paper, Table 3).
+
+Builds on :mod:`casbeam.sensitivity.calibration` only.  A *candidate* is a named set of
+physics options of the FE model (``build_fe_model(physics=)``, docs/sensitivity.md), each with its
+own calibrated physical parameter, on top of the default calibration (dynamic tip mass, E,
+cable spring).  :func:`cross_validate` calibrates every candidate on every split of the six
+configurations and predicts the held-out ones; :func:`prediction_intervals` gives the
+Gauss-Newton covariance, the 95 % intervals on held-out frequencies and their coverage;
+:func:`profile_likelihood` checks the Wald interval of one parameter.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._display import SummaryMixin
+from .calibration import PaperCalibration, _Model, _paper_cases, calibrate_paper
+
+__all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "PLAUSIBLE", "RESOLUTION_HZ",
+           "CrossValidation", "PredictionIntervals", "all_splits", "chosen_options",
+           "cross_validate", "prediction_intervals", "profile_likelihood", "relative_noise",
+           "residual_patterns", "split_study"]
+
+#: The default calibration's parameters (dynamic tip mass, E, cable spring stiffness).
+BASE_PARAMETERS = ("dynamic_tip_mass", "E", "cable_stiffness")
+_R = ("root_rotational_stiffness", "root_translational_stiffness")
+#: Candidate physics: name -> (extra calibrated parameters, physics options with the start
+#: values).  Clamp springs act on the root's lateral directions (global Y, Z; the rod leaves
+#: the clamp along X): bending rotations about Y, Z [N m/rad] and lateral translations [N/m];
+#: the axial and torsion directions stay rigid.
+CANDIDATES: dict = {
+    "baseline": ((), {}),
+    "clamp_rotation": ((_R[0],), {_R[0]: (np.inf, 200.0, 200.0)}),
+    "clamp_translation": ((_R[1],), {_R[1]: (np.inf, 2e4, 2e4)}),
+    "clamp_both": (_R, {_R[0]: (np.inf, 200.0, 200.0), _R[1]: (np.inf, 2e4, 2e4)}),
+    "tip_inertia": (("tip_body_inertia",), {"tip_body_inertia": 1e-7}),
+    "tip_drop": (("tip_body_drop",), {"tip_body_drop": 0.01}),
+    "clamp_translation+tip_inertia": ((_R[1], "tip_body_inertia"),
+                                      {_R[1]: (np.inf, 2e4, 2e4), "tip_body_inertia": 1e-7}),
+}
+
+
+#: The model chosen by cross-validation (notebooks/06_model_vs_experiment.ipynb): the rule,
+#: fixed before looking at the ranking, keeps a candidate that (a) beats the baseline's
+#: held-out RMS on more than half of the 20 splits, (b) does not raise the split median,
+#: (c) has no physics parameter at a bound on most splits; the lowest BIC among those wins.
+#: Measured (docs/sensitivity.md): clamp_rotation 16/20, median 8.20 %, BIC -222.8;
+#: clamp_both 16/20, 8.10 %, BIC -225.0; clamp_translation 14/20 but 8.46 % (> 8.42 %).
+CHOSEN = "clamp_both"
+#: Physically plausible ranges [SI] of the calibrated parameters (docs/sensitivity.md).
+PLAUSIBLE = {"dynamic_tip_mass": (0.003, 0.015), "E": (25e9, 45e9),
+             "cable_stiffness": (300.0, 3000.0), "root_rotational_stiffness": (20.0, 2e4),
+             "root_translational_stiffness": (2e3, 1e6), "tip_body_inertia": (0.0, 1e-6),
+             "tip_body_drop": (0.0, 0.03)}
+#: Spectral line spacing assumed for the measured frequencies [Hz]: 2.81, 3.28 and 4.06 Hz
+#: (repeated entries of Table 3) are 18, 21 and 26 lines of 0.15625 Hz (800 Hz / 5120).
+RESOLUTION_HZ = 0.15625
+
+
+def chosen_options(name: str = CHOSEN) -> dict:
+    """Keyword arguments of :func:`calibrate_paper` for a candidate (parameters, physics)."""
+    extra, phys = CANDIDATES[name]
+    return {"parameters": BASE_PARAMETERS + tuple(extra), "physics": dict(phys)}
+
+
+def split_study(name: str = CHOSEN, *, splits=None, initial=None, ftol: float = 1e-6,
+                **options) -> np.ndarray:
+    """Held-out RMS [%] of one candidate on each split (light: warm start, ``ftol``)."""
+    kw = chosen_options(name)
+    out = []
+    for sp_ in splits or all_splits():
+        pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
+        out.append(pc.held_out.rms_percent)
+    return np.array(out)
+
+
+def all_splits(k: int = 3) -> list[tuple[int, ...]]:
+    """Every choice of ``k`` fit configurations out of the six (20 for k = 3)."""
+    return list(itertools.combinations(range(1, 7), k))
+
+
+def relative_noise(measured_hz, *, rel: float, resolution_hz: float = 0.0) -> np.ndarray:
+    """Per-entry 1-sigma [Hz]: ``sqrt((rel f)^2 + resolution^2 / 12)`` (a uniform rounding
+    error of the spectral line spacing plus a relative model/measurement error)."""
+    f = np.asarray(measured_hz, float)
+    return np.sqrt((rel * f) ** 2 + resolution_hz**2 / 12.0)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class CrossValidation(SummaryMixin):
+    """Held-out RMS of every candidate on every split.
+
+    Attributes
+    ----------
+    splits : tuple of tuple of int
+        Fit configurations of each split.
+    held_out : dict name -> ndarray (n_splits,)
+        Held-out RMS [%] per split.
+    fit : dict name -> ndarray (n_splits,)
+        Fit RMS [%] per split.
+    at_bound : dict name -> ndarray of bool (n_splits,)
+        Whether a physics parameter ended at its bound (0 or the rigid limit).
+    parameters : dict name -> list of dict
+        Calibrated parameters per split.
+    residuals : dict name -> dict (config, entry) -> list of held-out errors [%]
+    wins : dict name -> int
+        Splits on which the candidate beats the baseline's held-out RMS.
+    aic, bic : dict name -> float
+        From a fit on all six configurations: ``n ln(RSS / n) + 2 k`` and ``+ k ln n``.
+    """
+
+    splits: tuple
+    held_out: dict
+    fit: dict
+    at_bound: dict
+    parameters: dict
+    residuals: dict
+    wins: dict
+    aic: dict
+    bic: dict
+
+    def _summary(self):
+        return [(n, f"median {np.median(v):.2f} %, wins {self.wins[n]}/{v.size}")
+                for n, v in self.held_out.items()]
+
+    def median(self, name: str) -> float:
+        return float(np.median(self.held_out[name]))
+
+    def table(self) -> list[tuple]:
+        """Rows (name, k extra, median, max, wins, at-bound count, AIC, BIC)."""
+        return [(n, len(CANDIDATES.get(n, ((),))[0]), float(np.median(v)), float(np.max(v)),
+                 self.wins[n], int(np.sum(self.at_bound[n])), self.aic.get(n, np.nan),
+                 self.bic.get(n, np.nan)) for n, v in self.held_out.items()]
+
+
+def residual_patterns(cv: CrossValidation, name: str) -> dict:
+    """Held-out residual pattern of a candidate: RMS [%] in-plane / out-of-plane, and the
+    mean error [%] of each (config, Table 3 row) over the splits that held it out."""
+    from .. import paper
+    mean = {k: float(np.mean(v)) for k, v in cv.residuals[name].items()}
+    by_plane = {}
+    for pl in ("in-plane", "out-of-plane"):
+        e = np.concatenate([np.asarray(v) for (c, i), v in cv.residuals[name].items()
+                            if paper.TABLE2_PLANES[i, c - 1] == pl])
+        by_plane[pl] = float(np.sqrt(np.mean(e**2)))
+    return {"rms_by_plane": by_plane, "mean_error": mean}
+
+
+def _at_bound(result, extra) -> bool:
+    for p in extra:
+        v = result.parameters[p]
+        if v <= 1e-9 * max(1.0, abs(v) + 1e-300) or not np.isfinite(v) or v > 1e12:
+            return True
+    return False
+
+
+def cross_validate(candidates: Sequence[str] | Mapping | None = None, *,
+                   splits: Sequence[Sequence[int]] | None = None, criteria: bool = True,
+                   **options) -> CrossValidation:
+    """Calibrate each candidate on each split (default all 20), predict the held-out configs.
+
+    Parameters
+    ----------
+    candidates : names of :data:`CANDIDATES` or a mapping name -> (extra, physics)
+    splits : fit-configuration tuples (default :func:`all_splits`)
+    criteria : bool
+        Also fit every candidate on all six configurations for AIC/BIC.
+    **options
+        Passed to :func:`calibrate_paper` (e.g. ``n_elements``).
+    """
+    if candidates is None:
+        cands = dict(CANDIDATES)
+    elif isinstance(candidates, Mapping):
+        cands = dict(candidates)
+    else:
+        cands = {n: CANDIDATES[n] for n in candidates}
+    splits = tuple(tuple(s) for s in (splits or all_splits()))
+    held, fit, bound, pars, resid, aic, bic = {}, {}, {}, {}, {}, {}, {}
+    for name, (extra, phys) in cands.items():
+        h, f, b, ps, rs = [], [], [], [], {}
+        for sp_ in splits:
+            pc = calibrate_paper(fit_configs=sp_, parameters=BASE_PARAMETERS + tuple(extra),
+                                 physics=dict(phys), **options)
+            h.append(pc.held_out.rms_percent)
+            f.append(pc.result.fit.rms_percent)
+            b.append(_at_bound(pc.result, extra))
+            ps.append(dict(pc.result.parameters))
+            for r in pc.held_out.table:
+                rs.setdefault((int(r["case"]), r["entry"]), []).append(100 * r["error"])
+        held[name], fit[name], bound[name] = np.array(h), np.array(f), np.array(b)
+        pars[name], resid[name] = ps, rs
+        if criteria:
+            pc = calibrate_paper(fit_configs=range(1, 7), parameters=BASE_PARAMETERS + tuple(extra),
+                                 physics=dict(phys), **options)
+            e = pc.result.fit.errors
+            k, n = len(BASE_PARAMETERS) + len(extra), e.size
+            rss = float(e @ e)
+            aic[name] = n * np.log(rss / n) + 2 * k
+            bic[name] = n * np.log(rss / n) + k * np.log(n)
+    base = held.get("baseline")
+    wins = {n: int(np.sum(v < base)) if base is not None else 0 for n, v in held.items()}
+    return CrossValidation(splits, held, fit, bound, pars, resid, wins, aic, bic)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class PredictionIntervals(SummaryMixin):
+    """Gauss-Newton error bars of a :class:`PaperCalibration` and its held-out intervals.
+
+    Attributes
+    ----------
+    sigma_rel : float
+        Noise level (relative) estimated from the fit residuals, ``sqrt(RSS / (m - n))``.
+    std : dict
+        1-sigma of each parameter [SI] (covariance ``s^2 (J^T J)^-1``).
+    interval : dict name -> (low, high)
+        95 % Wald intervals of the parameters, in ln p for positive ones.
+    rows : tuple of dict
+        Per held-out entry: case, entry, plane, measured, model, ``half_width_hz`` (95 %),
+        ``inside``.
+    coverage_95 : float
+        Fraction of held-out measurements inside their 95 % prediction interval.
+    """
+
+    sigma_rel: float
+    std: dict
+    interval: dict
+    rows: tuple
+    coverage_95: float
+
+    def _summary(self):
+        return [("sigma_rel", self.sigma_rel), ("coverage_95", self.coverage_95)]
+
+
+def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
+                         level: float = 0.95) -> PredictionIntervals:
+    """Covariance at the calibrated point and prediction intervals on the held-out entries.
+
+    The noise is ``sigma_i = sqrt((s f_i)^2 + resolution^2 / 12)`` with ``s`` the relative
+    RMS of the fit residuals corrected for the degrees of freedom; the parameter covariance
+    is ``s^2 (J^T J)^-1`` (the calibration's, exact Jacobian) and the prediction variance of
+    a held-out frequency ``g^T C g + sigma_i^2`` with ``g`` its exact gradient.  Quantiles
+    from Student's t with ``m - n`` degrees of freedom.
+    """
+    from scipy.stats import t as student
+
+    res = pc.result
+    names = res.names
+    m, n = len(res.fit.table), len(names)
+    e = res.fit.errors
+    s = float(np.sqrt(e @ e / (m - n)))
+    C = np.asarray(res.covariance)
+    q = float(student.ppf(0.5 + level / 2, m - n))
+    std = {k: float(np.sqrt(C[i, i])) for i, k in enumerate(names)}
+    # positive parameters: the interval in ln p (a stiffness cannot change sign; a Wald
+    # interval in p reaches below 0 once sigma > value / q)
+    interval = {k: ((res.parameters[k] * np.exp(-q * std[k] / res.parameters[k]),
+                     res.parameters[k] * np.exp(q * std[k] / res.parameters[k]))
+                    if res.parameters[k] > 0 else
+                    (res.parameters[k] - q * std[k], res.parameters[k] + q * std[k]))
+                for k in names}
+    fe = dict(res.settings["fe_options"])
+    cases = _paper_cases(pc.test_configs, pc.target, pc.tensions, _tip_mass())
+    model = _Model(cases, names, res.fixed, res.settings["n_elements"], res.settings["n_modes"],
+                   fe, res.settings["static_options"])
+    theta = np.array([res.parameters[k] for k in names])
+    f, J = model.evaluate(theta)
+    rows, inside = [], []
+    for case in cases:
+        for i, fm in enumerate(case.measured_hz):
+            if np.isnan(fm):
+                continue
+            fi, g = f[case.name][i], J[case.name][i]
+            var = float(g @ C @ g) + (s * fi) ** 2 + resolution_hz**2 / 12.0
+            hw = q * np.sqrt(var)
+            ok = bool(abs(fm - fi) <= hw)
+            inside.append(ok)
+            rows.append({"case": case.name, "entry": i, "plane": str(case.planes[i]),
+                         "measured_hz": float(fm), "model_hz": float(fi),
+                         "half_width_hz": float(hw), "inside": ok})
+    return PredictionIntervals(s, std, interval, tuple(rows), float(np.mean(inside)))
+
+
+def profile_likelihood(pc: PaperCalibration, name: str, *, n_points: int = 7, span: float = 3.0,
+                       **options) -> dict:
+    """Profile of the fit's RSS over ``name`` (others re-calibrated) vs its Wald interval.
+
+    Grid ``ln value +- span sigma(ln p)`` for positive parameters; returns the grid, RSS, the likelihood
+    ratio ``m ln(RSS / RSS_min)`` and the 95 % profile interval (where it crosses 3.84).
+    """
+    res = pc.result
+    v0, sd = res.parameters[name], res.std[name]
+    # a grid in ln p for positive parameters (+- span sigma of ln p = sd / value)
+    grid = v0 * np.exp(np.linspace(-span, span, n_points) * sd / v0) if v0 > 0 else \
+        np.linspace(v0 - span * sd, v0 + span * sd, n_points)
+    others = tuple(k for k in res.names if k != name)
+    fe = dict(res.settings["fe_options"])
+    rss = []
+    for v in grid:
+        phys = dict(fe.get("physics") or {})
+        fo = {k: w for k, w in fe.items() if k != "physics"}
+        init = {k: res.parameters[k] for k in others}
+        r = _recalibrate(pc, others, {name: float(v)}, init, phys, fo, **options)
+        e = r.fit.errors
+        rss.append(float(e @ e))
+    rss = np.array(rss)
+    m = len(res.fit.table)
+    e0 = res.fit.errors
+    lr = m * np.log(rss / float(e0 @ e0))
+    inside = grid[lr <= 3.84]
+    # open ends: the profile stays below the 95 % threshold at the end of the grid
+    return {"parameter": name, "grid": grid, "rss": rss, "lr": lr,
+            "profile_95": (float(inside.min()), float(inside.max())) if inside.size else None,
+            "open_low": bool(lr[0] <= 3.84), "open_high": bool(lr[-1] <= 3.84),
+            "wald_95": (v0 - 1.96 * sd, v0 + 1.96 * sd)}
+
+
+def _recalibrate(pc, names, fixed, initial, physics, fe, **options):
+    from .calibration import calibrate
+    cases = _paper_cases(pc.fit_configs, pc.target, pc.tensions, _tip_mass())
+    return calibrate(cases, names, fixed=fixed, initial=initial, physics=physics,
+                     n_elements=pc.result.settings["n_elements"],
+                     n_modes=pc.result.settings["n_modes"], **fe, **options)
+
+
+def _tip_mass():
+    from .. import paper
+    return paper.TIP_MASS
+
+
