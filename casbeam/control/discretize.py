@@ -16,7 +16,7 @@ import numpy as np
 from .. import _threads
 from .. import _validate as _v
 from ..errors import CasbeamWarning, DesignWarning
-from ..lti import LTISystem
+from ._linalg import _abcd
 from ._controllers import DiscreteController, _controller_abcd, _freq, _residualize
 
 __all__ = ["DiscreteController", "discretize_controller"]
@@ -189,15 +189,11 @@ def _plant_channel(plant):
         return A, B[:, nw:], C[-1:], D[-1:, nw:]
     if getattr(plant, "dt", 0) not in (0, None):
         raise ValueError("plant must be continuous-time (it is ZOH-discretised here)")
-    if isinstance(plant, (tuple, list)) and len(plant) == 4:
-        mats = plant
-    elif all(hasattr(plant, k) for k in "ABCD"):
-        mats = (plant.A, plant.B, plant.C, plant.D)
-    else:
+    try:
+        return _abcd(plant)
+    except TypeError:
         raise TypeError(f"plant must be a BeamPlant or an LTI system u -> y, got "
-                        f"{type(plant).__name__}")
-    G = LTISystem(*(np.asarray(m, dtype=float) for m in mats))
-    return G.A, G.B, G.C, G.D
+                        f"{type(plant).__name__}") from None
 
 
 def _plant_zoh(plant, dt, Kd):
