@@ -516,9 +516,11 @@ def build_fe_model(
     n_modes_checked : int
         How many of the lowest frequencies ``"auto"`` checks (1..100).
     physics : mapping, optional
-        Compliant clamp and extended tip body, keys ``root_rotational_stiffness`` [N m/rad],
-        ``root_translational_stiffness`` [N/m], ``tip_body_drop`` [m], ``tip_body_inertia``
-        [kg m^2] (:mod:`casbeam.fem._physics`, docs/sensitivity.md).
+        Compliant clamp, extended tip body, shear and the sensor cable: keys
+        ``root_rotational_stiffness`` [N m/rad], ``root_translational_stiffness`` [N/m],
+        ``tip_body_drop`` [m], ``tip_body_inertia`` [kg m^2], ``rod_shear_coefficient`` [-]
+        (Timoshenko), ``sensor_cable_stiffness`` [N/m] (:data:`casbeam.fem.PHYSICS_OPTIONS`,
+        docs/sensitivity.md).
 
     Returns
     -------

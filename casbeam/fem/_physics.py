@@ -13,6 +13,19 @@
   mass is the model's dynamic tip mass; the inertia coupling is exact for small rotations
   (``u_cg = u + th x r``), and the weight of the hanging body (the static tip mass times
   gravity) adds the pendulum load stiffness ``m g drop`` on the tip rotations about X and Z.
+* ``sensor_cable_stiffness`` [N/m]: the accelerometer's signal cable as a spring from the tip
+  translations to the ground, scalar (isotropic) or (3,) along X, Y, Z (0 / None = none).
+  The sensor's own mass is the tip mass (``tip_mass`` / the calibrated dynamic tip mass); a
+  lumped share of the cable's mass on the tip is the same term, so it has no option of its own.
+* ``rod_shear_coefficient`` [-]: Timoshenko beam (shear deformation and rotary inertia of the
+  rod's sections) with shear coefficient ``kappa`` (solid circle ``6 (1 + nu) / (7 + 6 nu)``,
+  :func:`circular_shear_coefficient`); ``inf`` = rotary inertia only (Rayleigh beam).  Added to
+  the Euler-Bernoulli elements as the difference between the two-node Timoshenko element with
+  interdependent interpolation (Friedman & Kosmatka 1993, shear parameter
+  ``phi = 12 EI / (kappa G A L^2)``) and the Hermite element, on both bending planes, with the
+  element-mean section (the taper's effect on this ~1e-4 correction is of second order).  The
+  derivatives of E, rho and the diameters (computed by the assembly) omit the correction's
+  own dependence on them (a relative 1e-4 of those Jacobian columns).
 
 Every term is constant in the other parameters except the body's mass coupling (linear in
 the dynamic tip mass); :func:`derivative` gives the exact (dK, dM) of each physics
@@ -27,11 +40,13 @@ from collections.abc import Mapping
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["PHYSICS_OPTIONS", "RIGID_FACTOR", "apply", "check", "derivative", "needs_free_root"]
+__all__ = ["PHYSICS_OPTIONS", "RIGID_FACTOR", "apply", "check", "circular_shear_coefficient",
+           "derivative", "needs_free_root"]
 
 #: Names accepted in ``build_fe_model(physics=...)``.
 PHYSICS_OPTIONS = ("root_rotational_stiffness", "root_translational_stiffness",
-                   "tip_body_drop", "tip_body_inertia")
+                   "tip_body_drop", "tip_body_inertia", "sensor_cable_stiffness",
+                   "rod_shear_coefficient")
 #: Penalty of a rigid root direction, relative to the root node's diagonal stiffness of the
 #: unclamped assembly (frequencies within ~1e-6 of the clamped model, tests/test_physics.py).
 RIGID_FACTOR = 1e6
@@ -64,11 +79,17 @@ def check(physics) -> dict:
     for k, v in physics.items():
         if k in _ROOT:
             out[k] = _vec3(k, v)
-        elif k == "tip_body_inertia":
-            j = _vec3(k, v)
+        elif k in ("tip_body_inertia", "sensor_cable_stiffness"):
+            j = np.zeros(3) if v is None else _vec3(k, v)
             if not np.all(np.isfinite(j)):
-                raise ValueError(f"physics['tip_body_inertia'] must be finite, got {v!r}")
+                raise ValueError(f"physics[{k!r}] must be finite, got {v!r}")
             out[k] = j
+        elif k == "rod_shear_coefficient":
+            kap = float(np.inf if v is None else v)
+            if np.isnan(kap) or kap <= 0:
+                raise ValueError(f"physics['rod_shear_coefficient'] must be > 0 (inf = no shear "
+                                 f"deformation), got {v!r}")
+            out[k] = kap
         else:
             d = float(v)
             if not np.isfinite(d) or d < 0:
@@ -112,10 +133,103 @@ def _tip_body(model, phys, static, unit_mass=False):
     return Kb, Mb, model.dof_map[model.tip_node]
 
 
+def circular_shear_coefficient(nu: float) -> float:
+    """Timoshenko shear coefficient of a solid circular section, ``6 (1 + nu) / (7 + 6 nu)``."""
+    return 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
+
+
+def _timoshenko_plane(L, EI, kGA, rA, rI):
+    """Timoshenko minus Euler-Bernoulli (k, m) of one bending plane, DOFs (w1, t1, w2, t2)
+    with t = dw/dx at phi = 0, each (ne, 4, 4); complex-safe in ``kGA``."""
+    phi = 12.0 * EI / (kGA * L * L)
+    ne = L.shape[0]
+    dt = np.result_type(phi, float)
+
+    def stiff(ph):
+        a = EI / ((1.0 + ph) * L**3)
+        k = np.zeros((ne, 4, 4), dtype=dt)
+        rows = [[12, 6 * L, -12, 6 * L], [6 * L, (4 + ph) * L * L, -6 * L, (2 - ph) * L * L],
+                [-12, -6 * L, 12, -6 * L], [6 * L, (2 - ph) * L * L, -6 * L, (4 + ph) * L * L]]
+        for i in range(4):
+            for j in range(4):
+                k[:, i, j] = a * rows[i][j]
+        return k
+
+    def mass(ph, rI):
+        c = rA * L / (210.0 * (1.0 + ph) ** 2)
+        a11, a22 = 70 * ph**2 + 147 * ph + 78, (7 * ph**2 + 14 * ph + 8) * L * L / 4
+        a12, a13 = (35 * ph**2 + 77 * ph + 44) * L / 4, 35 * ph**2 + 63 * ph + 27
+        a14, a24 = -(35 * ph**2 + 63 * ph + 26) * L / 4, -(7 * ph**2 + 14 * ph + 6) * L * L / 4
+        mA = [[a11, a12, a13, a14], [a12, a22, -a14, a24], [a13, -a14, a11, -a12],
+              [a14, a24, -a12, a22]]
+        d = rI / (30.0 * (1.0 + ph) ** 2 * L)
+        b12, b22, b24 = -(15 * ph - 3) * L, (10 * ph**2 + 5 * ph + 4) * L * L, \
+            (5 * ph**2 - 5 * ph - 1) * L * L
+        mI = [[36, b12, -36, b12], [b12, b22, -b12, b24], [-36, -b12, 36, -b12],
+              [b12, b24, -b12, b22]]
+        m = np.zeros((ne, 4, 4), dtype=dt)
+        for i in range(4):
+            for j in range(4):
+                m[:, i, j] = c * mA[i][j] + d * mI[i][j]
+        return m
+
+    zero = np.zeros_like(phi)
+    # the Euler-Bernoulli elements have no rotary inertia: subtract their translational mass only
+    return stiff(phi) - stiff(zero), mass(phi, rI) - mass(zero, 0.0 * rI) + 0.0 * phi[:, None, None]
+
+
+def _timoshenko(model, kappa):
+    """Global (K, M) extra terms (dense) of Timoshenko shear and rotary inertia."""
+    from . import _elements as _el
+    beam = model.beam
+    R, L, _ = _el.frames(model.node_coords, model.orientation)
+    xi, w = _el.gauss(model.n_gauss)
+    s = model.s_nodes
+    sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
+    D = np.asarray(beam.diameter(sg), dtype=float).reshape(sg.shape)
+    A = np.pi / 4.0 * D**2 @ w
+    Iy = np.pi / 64.0 * D**4 @ w
+    G = beam.E / (2.0 * (1.0 + beam.nu))
+    rA, rI, EI = beam.rho * A, beam.rho * Iy, beam.E * Iy
+    kGA = kappa * G * A if np.isfinite(np.real(kappa)) else np.full_like(A, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dk, dm = _timoshenko_plane(L, EI, kGA, rA, rI)
+    dk, dm = np.nan_to_num(dk), np.nan_to_num(dm)
+    ne = L.shape[0]
+    kl = np.zeros((2 * ne, 12, 12), dtype=np.result_type(dk, dm))
+    # plane 1-2: (u2, th3) = (1, 5, 7, 11); plane 1-3: (u3, th2) with th2 = -u3'
+    for idx, sgn in (((1, 5, 7, 11), np.array([1, 1, 1, 1])), ((2, 4, 8, 10),
+                                                                 np.array([1, -1, 1, -1]))):
+        S = np.outer(sgn, sgn)
+        ix = np.ix_(idx, idx)
+        kl[:ne][(slice(None),) + ix] += dk * S
+        kl[ne:][(slice(None),) + ix] += dm * S
+    g = _el.to_global(kl, np.concatenate([R, R]))
+    n = model.n_dof
+    K = np.zeros((n, n), dtype=g.dtype)
+    M = np.zeros((n, n), dtype=g.dtype)
+    for e in range(ne):
+        dofs = np.concatenate([model.dof_map[e], model.dof_map[e + 1]])
+        ok = dofs >= 0
+        ij = np.ix_(dofs[ok], dofs[ok])
+        K[ij] += g[e][np.ix_(ok, ok)]
+        M[ij] += g[ne + e][np.ix_(ok, ok)]
+    return K, M
+
+
 def _extras(model, phys, static):
     n = model.n_dof
-    K = np.zeros((n, n))
-    M = np.zeros((n, n))
+    dt = complex if np.iscomplexobj(phys.get("rod_shear_coefficient", 0.0)) else float
+    K = np.zeros((n, n), dtype=dt)
+    M = np.zeros((n, n), dtype=dt)
+    if "rod_shear_coefficient" in phys:
+        Kt, Mt = _timoshenko(model, phys["rod_shear_coefficient"])
+        K += Kt
+        M += Mt
+    if "sensor_cable_stiffness" in phys:
+        tip = model.dof_map[model.tip_node][:3]
+        ok = tip >= 0
+        K[tip[ok], tip[ok]] += phys["sensor_cable_stiffness"][ok]
     root = _root_springs(model, phys)
     if root is not None:
         K[root[1], root[1]] += root[0]
@@ -175,6 +289,17 @@ def derivative(model, name: str):
             _, Mb, _ = _tip_body(model, phys, None, unit_mass=True)
             dM[np.ix_(tip[ok], tip[ok])] += Mb[np.ix_(ok, ok)]
         return dK, dM
+    if name == "sensor_cable_stiffness":
+        t = tip[:3][ok[:3]]
+        dK[t, t] = 1.0
+        return dK, dM
+    if name == "rod_shear_coefficient":
+        kap = phys.get("rod_shear_coefficient", np.inf)
+        if not np.isfinite(kap):
+            raise ValueError("the derivative of 'rod_shear_coefficient' needs a finite value")
+        h = 1e-30 * kap        # complex step: the Timoshenko terms are analytic in kappa
+        Kc, Mc = _timoshenko(model, kap + 1j * h)
+        return np.imag(Kc) / h, np.imag(Mc) / h
     if name == "tip_body_inertia":
         r = tip[3:][ok[3:]]
         dM[r, r] = 1.0

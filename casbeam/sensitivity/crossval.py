@@ -28,6 +28,7 @@ __all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "PLAUSIBLE", "RESOLUTION_H
 #: The default calibration's parameters (dynamic tip mass, E, cable spring stiffness).
 BASE_PARAMETERS = ("dynamic_tip_mass", "E", "cable_stiffness")
 _R = ("root_rotational_stiffness", "root_translational_stiffness")
+_KAPPA = 6.0 * 1.3 / (7.0 + 6.0 * 0.3)      # Timoshenko coefficient of a solid circle, nu = 0.3
 #: Candidate physics: name -> (extra calibrated parameters, physics options with the start
 #: values).  Clamp springs act on the root's lateral directions (global Y, Z; the rod leaves
 #: the clamp along X): bending rotations about Y, Z [N m/rad] and lateral translations [N/m];
@@ -41,6 +42,15 @@ CANDIDATES: dict = {
     "tip_drop": (("tip_body_drop",), {"tip_body_drop": 0.01}),
     "clamp_translation+tip_inertia": ((_R[1], "tip_body_inertia"),
                                       {_R[1]: (np.inf, 2e4, 2e4), "tip_body_inertia": 1e-7}),
+    # Timoshenko shear and rotary inertia of the rod: no free parameter (kappa of a solid
+    # circle at nu = 0.3, 0.886); the sensor's signal cable as an isotropic tip spring [N/m]
+    "timoshenko": ((), {"rod_shear_coefficient": _KAPPA}),
+    "sensor_cable": (("sensor_cable_stiffness",), {"sensor_cable_stiffness": 2.0}),
+    "clamp_both+timoshenko": (_R, {_R[0]: (np.inf, 200.0, 200.0), _R[1]: (np.inf, 2e4, 2e4),
+                                   "rod_shear_coefficient": _KAPPA}),
+    "clamp_both+sensor_cable": (_R + ("sensor_cable_stiffness",),
+                                {_R[0]: (np.inf, 200.0, 200.0), _R[1]: (np.inf, 2e4, 2e4),
+                                 "sensor_cable_stiffness": 2.0}),
 }
 
 
@@ -50,12 +60,14 @@ CANDIDATES: dict = {
 #: (c) has no physics parameter at a bound on most splits; the lowest BIC among those wins.
 #: Measured (docs/sensitivity.md): clamp_rotation 16/20, median 8.20 %, BIC -222.8;
 #: clamp_both 16/20, 8.10 %, BIC -225.0; clamp_translation 14/20 but 8.46 % (> 8.42 %).
+#: Second pass: timoshenko 20/20 by 0.006 %, 8.41 %, BIC -224.8; clamp_both+timoshenko 16/20,
+#: 8.10 %, BIC -224.97 (> clamp_both's); sensor_cable at its bound (0) on 19/20 splits.
 CHOSEN = "clamp_both"
 #: Physically plausible ranges [SI] of the calibrated parameters (docs/sensitivity.md).
 PLAUSIBLE = {"dynamic_tip_mass": (0.003, 0.015), "E": (25e9, 45e9),
              "cable_stiffness": (300.0, 3000.0), "root_rotational_stiffness": (20.0, 2e4),
              "root_translational_stiffness": (2e3, 1e6), "tip_body_inertia": (0.0, 1e-6),
-             "tip_body_drop": (0.0, 0.03)}
+             "tip_body_drop": (0.0, 0.03), "sensor_cable_stiffness": (0.0, 20.0)}
 #: Spectral line spacing assumed for the measured frequencies [Hz]: 2.81, 3.28 and 4.06 Hz
 #: (repeated entries of Table 3) are 18, 21 and 26 lines of 0.15625 Hz (800 Hz / 5120).
 RESOLUTION_HZ = 0.15625
