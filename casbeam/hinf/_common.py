@@ -3,6 +3,7 @@ D22 loop shifting and the independent closed-loop verification."""
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,12 @@ __all__ = ["HinfResult"]
 
 #: closed-loop norm may exceed the certified gamma by this relative amount (hinfnorm rounding)
 NORM_RTOL = 1e-6
+
+# How each verified closed loop's norm was evaluated (see :func:`verify`): loop -> dict with
+# "norm_accuracy" (estimated relative error of closed_loop_norm), "norm_evaluation"
+# ("double", "long double" or "mpmath") and, for the extended ones, "norm_double" (the
+# double-precision value it replaced).  Weak keys: nothing outlives its loop.
+_NORM_INFO: "weakref.WeakKeyDictionary[LTISystem, dict]" = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -44,7 +51,12 @@ class HinfResult(SummaryMixin):
         Solver status (``"optimal"``, ``"optimal_inaccurate"``, ...).
     diagnostics : dict
         Method-specific numbers (gamma iterations and bounds, Riccati margins, SDP solver name,
-        compile/solve times, ...).
+        compile/solve times, ...), and how ``closed_loop_norm`` was evaluated:
+        ``norm_accuracy`` (its estimated relative error), ``norm_evaluation`` (``"double"``;
+        ``"long double"`` or ``"mpmath"`` for loops whose double-precision model is too
+        ill-conditioned, e.g. controller gains of 1e9 and more: the norm is then evaluated
+        from the plant's and controller's own frequency responses, and ``norm_double`` is
+        the double-precision value it replaced).
 
     Examples
     --------
@@ -150,14 +162,47 @@ def verify(P: LTISystem, K: LTISystem, nmeas: int, ncon: int, gamma: float
         return False, None, float("inf"), str(exc)
     if not is_stable(cl):
         return False, cl, float("inf"), "closed loop is unstable"
-    nrm, _ = hinfnorm(cl)
+    nrm, wpk = hinfnorm(cl)
+    nrm = _checked_norm(P, K, nmeas, ncon, cl, nrm, wpk)
     if not nrm <= gamma * (1.0 + NORM_RTOL):
         return False, cl, nrm, f"closed-loop norm {nrm:.9g} exceeds gamma {gamma:.9g}"
     return True, cl, nrm, ""
 
 
+def _checked_norm(P: LTISystem, K: LTISystem, nmeas: int, ncon: int, cl: LTISystem,
+                  nrm: float, wpk: float) -> float:
+    """The loop's norm to ~1e-9 relative even where the double-precision loop is not.
+
+    ``cl`` is formed in double precision; with controller gains of 1e9..1e15 its matrices
+    (and any norm computed from them) are off by ~eps |K| (1e-7..1e-1).  A cheap test at the
+    peak (:func:`._precise.needs_precision`: one frequency) decides; only the loops it flags
+    are re-evaluated from P's and K's own realisations in extended precision
+    (:func:`._precise.precise_norm`), whose value then replaces ``nrm``.
+    """
+    from . import _precise
+    info = {"norm_accuracy": _precise.TRIGGER_RTOL, "norm_evaluation": "double"}
+    if np.isfinite(nrm) and _precise.needs_precision(P, K, nmeas, ncon, nrm, wpk):
+        pn, _pw, acc, how = _precise.precise_norm(P, K, nmeas, ncon, cl, wpk)
+        if np.isfinite(pn):
+            info = {"norm_accuracy": float(acc), "norm_evaluation": how,
+                    "norm_double": float(nrm)}
+            nrm = pn
+    _NORM_INFO[cl] = info
+    return float(nrm)
+
+
+def precisely_verified(cl: LTISystem) -> bool:
+    """True if :func:`verify` evaluated this loop's norm in extended precision."""
+    info = _NORM_INFO.get(cl) if cl is not None else None
+    return bool(info) and info["norm_evaluation"] != "double"
+
+
 def result(gamma: float, K: LTISystem, cl: LTISystem, nrm: float, method: str, t: float,
            status: str, diag: dict[str, Any]) -> HinfResult:
+    diag = dict(diag)
+    info = _NORM_INFO.get(cl) if cl is not None else None
+    if info is not None and "norm_accuracy" not in diag:
+        diag.update(info)
     return HinfResult(gamma=float(gamma), controller=K, closed_loop=cl, closed_loop_norm=float(nrm),
                       method=method, solve_time=float(t), status=status, diagnostics=dict(diag))
 

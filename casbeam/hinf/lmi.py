@@ -43,8 +43,8 @@ from .. import _threads
 from .._validate import real_scalar
 from ..errors import InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem
-from ._common import (HinfResult, Plant, as_partitioned, balanced, pbh_check, restore_d22,
-                      result, verify)
+from ._common import (HinfResult, Plant, as_partitioned, balanced, pbh_check,
+                      precisely_verified, restore_d22, result, verify)
 from .riccati import hinfsyn_riccati
 
 __all__ = ["hinfsyn_lmi"]
@@ -500,7 +500,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             return
         # a second, cheap look at the gain (balanced, LU solves on a grid): a level-set norm
         # misled by a stiff loop must not certify a gamma below an attained gain
-        nrm = max(nrm, _gain_floor(cl))
+        if not precisely_verified(cl):        # (extended precision: its own sampling)
+            nrm = max(nrm, _gain_floor(cl))
         if best is None or nrm < best[0]:
             best = (nrm, K, cl, bo, gb * c_g, how)
 
