@@ -12,9 +12,16 @@ buffers, no error estimate, stability check or solution object); the sweep row i
 100-point tension sweep 0..5 N with the branch check, its floor the bare Newton calls from
 each previous point.
 
-Also: the 10,000-element model (assembly, eigen, sensitivities), the overhead of the
-``_threads.limited`` decorator, and a 100-point study serial / 2 processes / dask LocalCluster
-with the default chunking.
+Also: the largest FE model (10,000 elements, or ``MAX_ELEMENTS`` where the code caps it:
+assembly, eigen, sensitivities), the overhead of the ``_threads.limited`` decorator, and a
+100-point study serial / 2 processes / dask LocalCluster with the default chunking.
+
+Issue 21 and 22 rows, printed next to their floors and written to the JSON under
+``new.targets``: the warm solve against the bare Newton measured in alternating batches
+(target ratio <= 1.5 and <= 0.45 ms), the first solve of the paper's mesh in a new process
+against a cold solve on a mesh already built (target < 10 ms), and ``import casbeam``
+against numpy + scipy.linalg/sparse + casadi (target <= 0.6 CPU-s; see also
+``bench_import.py``).
 
 Usage: python benchmarks/bench_study.py [--quick] [--old REV]
 Writes benchmarks/results/bench_study.json and bench_study.png.
@@ -135,6 +142,118 @@ def _median(fn, repeat=7, min_time=0.05):
     return float(np.median(out))
 
 
+def _interleaved(fn, floor, rounds=15, min_time=0.02):
+    """(median of fn, median of floor, median of the per-round ratio) [s]: the two measured
+    in alternating batches, so that a load change on the shared machine hits both alike."""
+    fn()
+    floor()
+    n = 1
+    while True:
+        t = time.process_time()
+        for _ in range(n):
+            fn()
+        if time.process_time() - t >= min_time or n >= 4096:
+            break
+        n *= 2
+    a, b = [], []
+    for _ in range(rounds):
+        for f, out in ((fn, a), (floor, b)):
+            t = time.process_time()
+            for _ in range(n):
+                f()
+            out.append((time.process_time() - t) / n)
+    return (float(np.median(a)), float(np.median(b)),
+            float(np.median(np.array(a) / np.array(b))))
+
+
+_FIRST_SOLVE = r"""
+import json, resource, sys, time
+import casbeam as cb
+from casbeam import paper
+t = time.process_time()
+cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+first = time.process_time() - t
+t = time.process_time()
+cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(3), tip_mass=paper.TIP_MASS)
+print(json.dumps({"first": first, "built": time.process_time() - t}))
+"""
+
+_IMPORT = r"""
+import json, resource
+import {mod}
+r = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({{"cpu": r.ru_utime + r.ru_stime}}))
+"""
+
+
+_COMPILED_WARM = r"""
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+from bench_study import _interleaved, _newton_start
+import casbeam as cb
+from casbeam import paper
+from casbeam.elastica import _warm
+beam, cable = paper.TABLE1_BEAM, paper.cable(2)
+base = cb.solve_elastica(beam, cable=cable, tip_mass=paper.TIP_MASS)
+c2 = cable.replace(tension=cable.tension + 0.01)
+warm = lambda: cb.solve_elastica(beam, cable=c2, tip_mass=paper.TIP_MASS, initial=base)
+st = warm()
+fn = _warm.warm_function(base._impl.prob, 2)
+t0 = time.time()
+while not fn.compiled and time.time() - t0 < 300:     # the background compile
+    time.sleep(0.5)
+    fn._next_check = 0.0
+    fn.try_compiled()
+prob = base._impl.prob
+z, p = _newton_start(prob, base._impl.w), st._impl.p
+a, b, r = _interleaved(warm, lambda: prob._rf_num(z, p))
+print(json.dumps({"compiled": fn.compiled, "compile_wait_s": time.time() - t0,
+                  "warm": a, "floor": b, "ratio": r}))
+"""
+
+
+def compiled_warm() -> dict:
+    """The warm solve with the opt-in compiled cache (``CASBEAM_COMPILE=1``, a temporary
+    ``CASBEAM_CACHE_DIR``), against the same bare Newton, in a fresh process."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "PYTHONPATH": str(HERE.parent), "OPENBLAS_NUM_THREADS": "1",
+               "CASBEAM_COMPILE": "1", "CASBEAM_CACHE_DIR": tmp}
+        res = subprocess.run([sys.executable, "-c", _COMPILED_WARM, str(HERE)], env=env,
+                             cwd=str(HERE.parent), capture_output=True, text=True)
+        if res.returncode:
+            return {"error": res.stderr[-500:]}
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def startup(runs: int = 5) -> dict:
+    """New-process costs: the first solve of the paper's mesh (its build included) against a
+    cold solve on a mesh already built, and ``import casbeam`` against numpy + scipy.linalg /
+    sparse + casadi (CPU seconds, medians of ``runs`` fresh interpreters; bytecode cached)."""
+    import tempfile
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(PYTHONPATH=str(HERE.parent), OPENBLAS_NUM_THREADS="1")
+
+    def run(code):
+        res = subprocess.run([sys.executable, "-c", code], env=env, cwd=str(HERE.parent),
+                             check=True, capture_output=True, text=True)
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env["PYTHONPYCACHEPREFIX"] = tmp
+        run(_IMPORT.format(mod="casbeam"))
+        first = [run(_FIRST_SOLVE) for _ in range(runs)]
+        imp = [run(_IMPORT.format(mod="casbeam"))["cpu"] for _ in range(runs)]
+        base = [run(_IMPORT.format(mod="numpy, scipy.linalg, scipy.sparse, casadi"))["cpu"]
+                for _ in range(runs)]
+    return {"first_solve_new_process": float(np.median([f["first"] for f in first])),
+            "cold_solve_built_mesh": float(np.median([f["built"] for f in first])),
+            "import_casbeam": float(np.median(imp)),
+            "import_floor": float(np.median(base))}
+
+
 def _forget(st):
     # benchmark only: drop the static derivative caches so every call pays for it
     getattr(st, "_cache", {}).clear()
@@ -216,6 +335,11 @@ def measure(quick: bool) -> dict:
     out["dfdT"] = np.asarray(d.dfdp).tolist()
     # large model: one run each (seconds), linear memory is checked in bench_modal
     n_big = 2000 if quick else 10000
+    try:        # issue 20 capped the FE model (MAX_ELEMENTS): the largest allowed
+        from casbeam.fem._model import MAX_ELEMENTS
+        n_big = min(n_big, MAX_ELEMENTS)
+    except ImportError:
+        pass
     for key in ("big_assembly", "big_eigen", "big_sensitivities"):
         out[key] = float("inf")
     for _ in range(2):  # best of 2: seconds-long runs on a shared machine
@@ -269,6 +393,10 @@ def measure(quick: bool) -> dict:
     if prob is not None and hasattr(prob, "_rf_num"):
         w_start = _newton_start(prob, impl.w)
         out["floor_warm_static"] = _median(lambda: prob._rf_num(w_start, p2))
+        # the issue-21 target is a ratio: warm solve and bare Newton in alternating batches
+        a, b, r = _interleaved(warm, lambda: prob._rf_num(w_start, p2))
+        out["warm_static_interleaved"], out["floor_warm_static_interleaved"] = a, b
+        out["warm_static_over_floor"] = r
         path = [(s_._impl.prob, s_._impl.p) for s_ in sweep_sol.solutions]
         starts = [_newton_start(s_._impl.prob, s_._impl.w) for s_ in sweep_sol.solutions[:-1]]
 
@@ -408,6 +536,42 @@ def main(quick: bool, old: str | None, runs: int = 2):
     print(f"floor vs casbeam: frequencies {new['floor_freq_rel_dev']:.1e}, d lambda "
           f"{new['floor_dlam_rel_dev']:.1e}")
     print(f"_threads.limited overhead per call: {1e6 * new['limited_overhead']:.1f} us")
+    if "warm_static_over_floor" in new:
+        print(f"\nwarm static solve vs bare Newton, alternating batches: "
+              f"{1e3 * new['warm_static_interleaved']:.3f} vs "
+              f"{1e3 * new['floor_warm_static_interleaved']:.3f} ms, ratio "
+              f"{new['warm_static_over_floor']:.2f} (issue 21 target: <= 1.5 and <= 0.45 ms)")
+    cw = compiled_warm()
+    new["compiled_warm"] = cw
+    if cw.get("compiled"):
+        print(f"the same with the opt-in compiled cache (CASBEAM_COMPILE=1, compiled in the "
+              f"background in {cw['compile_wait_s']:.0f} s): {1e3 * cw['warm']:.3f} vs "
+              f"{1e3 * cw['floor']:.3f} ms, ratio {cw['ratio']:.2f}")
+    else:
+        print(f"compiled cache not available: {cw}")
+    su = startup(3 if quick else 5)
+    print(table([("first solve of the paper's mesh in a new process",
+                  f"{1e3 * su['first_solve_new_process']:.1f}",
+                  f"{1e3 * su['cold_solve_built_mesh']:.1f}", "< 10 ms"),
+                 ("import casbeam", f"{1e3 * su['import_casbeam']:.0f}",
+                  f"{1e3 * su['import_floor']:.0f}", "<= 600 ms")],
+                ["new process [CPU ms]", "casbeam", "floor", "target"]))
+    print("(floors: a cold solve on a mesh already built; numpy + scipy.linalg/sparse + casadi)")
+    new["startup"] = su
+    targets = {
+        "warm_static_over_bare_newton": {"value": new.get("warm_static_over_floor"),
+                                         "target": 1.5},
+        "warm_static_over_bare_newton_compiled_cache": {"value": cw.get("ratio"),
+                                                        "target": 1.5},
+        "warm_static_ms": {"value": 1e3 * new.get("warm_static_interleaved", new["warm_static"]),
+                           "target": 0.45},
+        "first_solve_new_process_ms": {"value": 1e3 * su["first_solve_new_process"],
+                                       "target": 10.0},
+        "import_casbeam_cpu_s": {"value": su["import_casbeam"], "target": 0.6},
+    }
+    for v in targets.values():
+        v["met"] = v["value"] is not None and v["value"] <= v["target"]
+    new["targets"] = targets
     sc = study_scaling(quick)
     print(f"\n{sc['points']}-point tension study [s wall]: serial {sc['serial_s']:.2f}; 2 "
           f"processes {sc['processes2_s']:.2f} with auto chunks of {sc['auto_chunk_2_workers']}"

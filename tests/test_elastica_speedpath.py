@@ -238,7 +238,8 @@ def test_warm_path_hessian_parts_off_the_paper_rod(case):
     base = solve_elastica(beam, **kw)
     warm = solve_elastica(beam, initial=base, **kw2)
     impl = warm._impl
-    assert impl._hess_parts is not None          # the fast path ran
+    # the fast path ran: the one-call warm solve (the Hessian itself) or newton_steps (parts)
+    assert impl._hess is not None or impl._hess_parts is not None
     H = impl.reduced_hessian()
     H_ref = impl.prob.energy_hessian(impl.w, impl.p)
     assert np.max(np.abs(H - H_ref)) <= 1e-13 * np.max(np.abs(H_ref))
@@ -268,3 +269,219 @@ def test_study_chain_predictor_same_equilibria_fewer_iterations():
             assert its < its_ref, (k, its, its_ref)
         prev = ref
     assert len(history) == 5 and history[-1][0] == path[-1]
+
+
+def _general_path(fn):
+    """``fn()`` with the one-call warm solve switched off (the step-by-step general path)."""
+    from casbeam.elastica import _warm
+    real = _warm.solve
+    _warm.solve = lambda *a: (None, None)
+    try:
+        return fn()
+    finally:
+        _warm.solve = real
+
+
+_FIELDS = ("s", "x", "y", "psi", "moment", "force_x", "force_y", "axial_force",
+           "shear_force", "tip", "clamp_force")
+
+
+@pytest.mark.parametrize("case", ["paper", "no cable", "stepped profile", "predictor"])
+def test_one_call_warm_solve_equals_the_general_path(case):
+    # the warm solve in one CasADi call (Newton, residuals, Hessian, estimate and fields,
+    # casbeam.elastica._warm) against the step-by-step path on the same inputs.  Newton
+    # runs the same MX graph, and the fields and the Hessian the same arithmetic in the
+    # same order: equal bit for bit.  The estimate sums the defects (1e-10 of O(1)
+    # derivatives, which cancel) in another order (sparse products instead of BLAS), so
+    # it agrees to the rounding of the defect relative to its size: measured 1e-5, 1e-3
+    # allowed (the estimate is itself accurate to ~10 %)
+    from casbeam import Cable, TaperedBeam
+    from casbeam.elastica import _warm
+    from casbeam.elastica._solve import solve_elastica_chained
+    beam, kw, kw2 = BEAM, dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS), None
+    if case == "no cable":
+        kw, kw2 = dict(tip_force=(0.0, -1.0), tip_mass=0.01), dict(tip_force=(0.0, -1.002),
+                                                                    tip_mass=0.01)
+    elif case == "stepped profile":
+        beam = TaperedBeam.from_profile(1.2, ([0.0, 0.6, 0.6, 1.2], [0.01, 0.01, 0.006, 0.006]),
+                                        70e9, 2700.0)
+        kw = dict(cable=Cable(anchor=(0.9, -0.6), tension=2.0), tip_mass=0.02)
+        kw2 = dict(cable=Cable(anchor=(0.9, -0.6), tension=2.02), tip_mass=0.02)
+    if kw2 is None:
+        kw2 = dict(kw, cable=kw["cable"].replace(tension=kw["cable"].tension + 0.01))
+    calls = []
+    real = _warm.solve
+
+    def spy(*a):
+        out = real(*a)
+        calls.append(out[0] is not None)
+        return out
+
+    _warm.solve = spy
+    try:
+        if case == "predictor":
+            # a study's chain: once its points converge in two iterations, Newton starts
+            # from the extrapolation of the line and the one call takes one iteration
+            inputs = dict(beam=beam, **kw)
+            history = []
+            ts = paper.cable(2).tension + 0.01 * np.arange(7)
+            for t in ts:
+                solve_elastica_chained(dict(inputs, cable=paper.cable(2, tension=t)), history,
+                                       (t,), {})
+            history.pop()
+            inp = dict(inputs, cable=paper.cable(2, tension=ts[-1]))
+            fast = solve_elastica_chained(inp, history, (ts[-1],), {})
+            history.pop()
+            slow = _general_path(lambda: solve_elastica_chained(inp, history, (ts[-1],), {}))
+            assert fast.stats["iterations"] == 2
+        else:
+            base = solve_elastica(beam, **kw)
+            fast = solve_elastica(beam, initial=base, **kw2)
+            slow = _general_path(lambda: solve_elastica(beam, initial=base, **kw2))
+    finally:
+        _warm.solve = real
+    assert calls and calls[-1], calls                 # the one-call path answered
+    for f in _FIELDS:
+        np.testing.assert_array_equal(getattr(fast, f), getattr(slow, f), err_msg=f)
+    assert (fast.tip_angle, fast.clamp_moment, fast.branch) == \
+        (slow.tip_angle, slow.clamp_moment, slow.branch)
+    np.testing.assert_array_equal(fast._impl.reduced_hessian(), slow._impl.reduced_hessian())
+    assert fast.stable == slow.stable and fast.stability_margin == slow.stability_margin
+    assert {k: v for k, v in fast.stats.items() if k != "time"} == \
+        {k: v for k, v in slow.stats.items() if k != "time"}
+    ef, es = fast.error_estimate, slow.error_estimate
+    # plus a rounding floor of 1e-13 L: the stepped rod's two arcs are nearly exact
+    # (estimate 4e-15 m, all of it rounding, which differs by 20 % between the two sums)
+    tol = 1e-3 * es.tip + 1e-13 * beam.length
+    assert abs(ef.tip - es.tip) <= tol and abs(ef.max - es.max) <= tol
+    np.testing.assert_allclose(ef.tip_vector, es.tip_vector, rtol=0, atol=tol)
+    np.testing.assert_allclose(ef.per_interval, es.per_interval, rtol=0, atol=tol)
+    assert (ef.n_intervals, ef.refinements, ef.tolerance) == \
+        (es.n_intervals, es.refinements, es.tolerance)
+    # what is computed later from the solution (derivatives, evaluation off the grid) is the
+    # same too: the tip force the fields used is cached on the solution
+    np.testing.assert_array_equal(fast.sensitivity("tip_mass").y, slow.sensitivity("tip_mass").y)
+    s = np.linspace(0.0, beam.length, 7)
+    np.testing.assert_array_equal(fast.evaluate(s).shear_force, slow.evaluate(s).shear_force)
+
+
+def test_one_call_warm_solve_leaves_unusual_steps_to_the_general_path():
+    # a 1 N step needs more Newton iterations than the one call takes, a step to an
+    # unstable equilibrium must warn, and an estimate near the tolerance needs a fresh
+    # adjoint: the one-call path declines (returns None) and the general path answers
+    from casbeam.elastica import _warm
+    base = _solve(paper.cable(2).tension)
+    answered = []
+    real = _warm.solve
+
+    def spy(*a):
+        out = real(*a)
+        answered.append(out[0] is not None)
+        return out
+
+    _warm.solve = spy
+    try:
+        big = _solve(3.0, initial=base)
+        assert answered == [False] and big.stats["iterations"] > 3
+        tight = solve_elastica(BEAM, cable=paper.cable(2, tension=paper.cable(2).tension + 0.01),
+                               tip_mass=paper.TIP_MASS, initial=base, tol_position=2e-10)
+        assert answered[-1] is False and tight._impl.adjoint_fresh
+    finally:
+        _warm.solve = real
+    np.testing.assert_allclose(big.tip, _solve(3.0).tip, rtol=0, atol=5e-12)
+
+
+def test_import_loads_no_heavy_optional_module():
+    # start-up (issue 22): ``import casbeam`` (and the CLI's modules) must not load the heavy
+    # optional libraries; they are imported inside the functions that use them.  A fresh
+    # interpreter, so that earlier tests' imports do not count.  Time itself is measured by
+    # benchmarks/bench_import.py (0.39 CPU-s with a bytecode cache, target 0.6)
+    import json
+    import subprocess
+    import sys
+    heavy = ("scipy.signal", "scipy.optimize", "scipy.integrate", "scipy.stats",
+             "scipy.special", "scipy.interpolate", "cvxpy", "clarabel", "matplotlib", "pandas",
+             "control", "tqdm")
+    code = ("import json, sys; import casbeam, casbeam.cli, casbeam.report; "
+            f"print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                         text=True).stdout
+    assert json.loads(out.strip().splitlines()[-1]) == []
+
+
+def test_store_is_off_by_default_and_keys_what_builds_the_function(monkeypatch, tmp_path):
+    # the compiled-function cache writes nothing unless CASBEAM_COMPILE=1; its directory
+    # follows CASBEAM_CACHE_DIR, then XDG_CACHE_HOME; "off" disables it.  The key changes
+    # with the mesh and the function and is None for a callable profile (an object id)
+    from casbeam import TaperedBeam
+    from casbeam.elastica import _store
+    monkeypatch.delenv("CASBEAM_COMPILE", raising=False)
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path))
+    assert not _store.enabled() and _store.cache_dir() == tmp_path
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", "off")
+    monkeypatch.setenv("CASBEAM_COMPILE", "1")
+    assert _store.cache_dir() is None and not _store.enabled()
+    monkeypatch.delenv("CASBEAM_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert _store.cache_dir() == tmp_path / "xdg" / "casbeam"
+    a = _solve(2.0)._impl.prob
+    b = solve_elastica(BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS, n_intervals=4,
+                       adaptive=False, tol_position=1e-3)._impl.prob
+    assert _store.key(a, "warm2") != _store.key(b, "warm2") != _store.key(b, "warm1")
+    rod = TaperedBeam.from_profile(1.0, lambda s: 0.01 - 0.004 * s, 70e9, 2700.0)
+    c = solve_elastica(rod, tip_force=(0.0, -1.0), n_intervals=2, adaptive=False,
+                       tol_position=1e-3)._impl.prob
+    assert _store.key(c, "warm2") is None
+    assert not list(tmp_path.rglob("*.so"))
+
+
+def test_compiled_warm_function_equals_the_vm_and_survives_a_corrupt_library(monkeypatch,
+                                                                            tmp_path):
+    # opt-in (CASBEAM_COMPILE=1): the warm solve's one-call function as generated C,
+    # compiled in the background, loaded with casadi.external.  The same operations in the
+    # same order (no fused multiply-adds): every field, the Hessian and the estimate equal
+    # the virtual machine's bit for bit.  A corrupt library fails its checksum, is deleted
+    # and rebuilt, and the solve runs on the virtual machine meanwhile
+    import shutil
+    import time
+    from casbeam.elastica import _store, _warm
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("CASBEAM_COMPILE", "1")
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path))
+    kw = dict(tip_mass=paper.TIP_MASS, n_intervals=2, degree=3, adaptive=False,
+              tol_position=1e-3)
+    base = solve_elastica(BEAM, cable=paper.cable(2), **kw)
+    prob = base._impl.prob
+    prob.__dict__.pop("_warm_fns", None)
+    c2 = paper.cable(2, tension=paper.cable(2).tension + 0.01)
+    try:
+        vm = solve_elastica(BEAM, cable=c2, initial=base, **kw)
+        fn = _warm.warm_function(prob, 2)
+        assert not fn.compiled and vm._impl._hess is not None   # the one-call path ran
+        t0 = time.time()
+        while not fn.compiled and time.time() - t0 < 240:
+            time.sleep(0.5)
+            fn._next_check = 0.0
+            fn.try_compiled()
+        assert fn.compiled, "the background compile did not finish in 240 s"
+        cm = solve_elastica(BEAM, cable=c2, initial=base, **kw)
+        for f in _FIELDS:
+            np.testing.assert_array_equal(getattr(cm, f), getattr(vm, f), err_msg=f)
+        np.testing.assert_array_equal(cm._impl.reduced_hessian(), vm._impl.reduced_hessian())
+        assert cm.error_estimate.tip == vm.error_estimate.tip
+        # corrupt the library: the checksum fails, it is deleted, the VM answers.  (A new
+        # file renamed over it, as casbeam itself writes: truncating a mapped library in
+        # place would crash every process that has it loaded, SIGBUS)
+        (so,) = tmp_path.glob("*.so")
+        bad = so.with_suffix(".bad")
+        bad.write_bytes(so.read_bytes()[:1000])
+        bad.replace(so)
+        prob.__dict__.pop("_warm_fns", None)
+        again = solve_elastica(BEAM, cable=c2, initial=base, **kw)
+        assert not _warm.warm_function(prob, 2).compiled
+        np.testing.assert_array_equal(again.x, vm.x)
+    finally:
+        prob.__dict__.pop("_warm_fns", None)
+        for c in _store._children:
+            c.wait(timeout=240)

@@ -161,8 +161,8 @@ class Collocation:
         g = self._residual(w, p)
         self.g = ca.Function("g", [w, p], [g])
         self.res_norm = ca.Function("res_norm", [w, p], [ca.norm_inf(g)])
-        Jw, Jp = ca.jacobian(g, w), ca.jacobian(g, p)
-        self.jac = ca.Function("elastica_jac", [w, p], [Jw, Jp])
+        Jw = ca.jacobian(g, w)
+        self._jac_sym = (w, p, Jw, g)     # self.jac (with dg/dp) is built on first use
         jac_w = ca.Function("elastica_jac_w", [w, p], [Jw])
         # Newton runs on the condensed system (x, y, m eliminated inside the intervals:
         # 76 instead of 196 unknowns on the paper's mesh, half the QR work); its solution
@@ -185,10 +185,10 @@ class Collocation:
             opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
             if solver == "newton":
                 opts["line_search"] = False
-        self.rf = ca.rootfinder("rf", solver, gz_aux, opts)
+        self._rf_args = (solver, gz_aux, opts)      # self.rf is built on first use
         # predictor-corrector steps: a corrector needing many iterations means "step too long"
         self.rf_short = ca.rootfinder("rf_short", solver, gz_aux, {**opts, "max_iter": 8})
-        self._rf_num, self._rf_short_num = _Numeric(self.rf), _Numeric(self.rf_short)
+        self._rf_short_num = _Numeric(self.rf_short)
         self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
         # tangent of the solution path w(t) for a parameter direction dp, on the condensed
@@ -218,7 +218,28 @@ class Collocation:
         # plain Newton steps in one call (built on first use): the warm-start fast path
         self._hess_parts_fn = ca.Function("hess_parts", [w, p], [self._hessian_parts_sym(w, p)])
         self._fixed = {}
-        self._fixed_lock = threading.Lock()
+        self._fixed_lock = threading.RLock()
+
+    def __getattr__(self, name):
+        # built on first use, because a cold solve needs neither (about 10 ms of the mesh's
+        # build): the full-length root finder (warm steps beyond the fixed iterations,
+        # refinement) and the full Jacobians with dg/dp (arclength continuation)
+        d = self.__dict__
+        if name in ("rf", "_rf_num") and "_rf_args" in d:
+            with d["_fixed_lock"]:
+                if "rf" not in d:
+                    solver, gz_aux, opts = d["_rf_args"]
+                    rf = ca.rootfinder("rf", solver, gz_aux, opts)
+                    d["_rf_num"] = _Numeric(rf)
+                    d["rf"] = rf
+            return d[name]
+        if name == "jac" and "_jac_sym" in d:
+            with d["_fixed_lock"]:
+                if "jac" not in d:
+                    w, p, Jw, g = d["_jac_sym"]
+                    d["jac"] = ca.Function("elastica_jac", [w, p], [Jw, ca.jacobian(g, p)])
+            return d["jac"]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def _precompute(self, beam):
         """Constant matrices of the estimate and of the energy Hessian (NumPy)."""
@@ -631,23 +652,27 @@ class Collocation:
                 fn = self._fixed.get(k)
                 if fn is None:
                     wm, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
-                    lin = ca.Linsol(f"newton{k}_qr", "qr", self._jac_gz.sparsity_out(0))
-                    z, its, abstol = wm[self.z_idx], 1, self.tol * 1e-2
-                    for _ in range(k):
-                        # the root finder's iteration: J and g at z, the QR step taken only
-                        # while the residual is above its tolerance (a select: a
-                        # short-circuit branch would redo the QR's symbolic analysis per
-                        # call, 1.7x the cost)
-                        J, g = self._jac_gz(z, pm)
-                        more = ca.norm_inf(g) > abstol
-                        z = ca.if_else(more, z - lin.solve(J, g), z)
-                        its = its + more
-                    w, res = self.expand(z, pm)
+                    w, res, rz, its = self.newton_graph(k, wm, pm, f"newton{k}_qr")
                     fn = _Numeric(ca.Function(f"newton{k}", [wm, pm],
-                                              [w, res, ca.norm_inf(self.gz(z, pm)), its,
-                                               self._hess_parts_fn(w, pm)]))
+                                              [w, res, rz, its, self._hess_parts_fn(w, pm)]))
                     self._fixed[k] = fn
         return fn
+
+    def newton_graph(self, k, wm, pm, name):
+        """MX of up to ``k`` root-finder iterations from the full vector ``wm``:
+        ``(w, full residual, condensed residual, iterations)`` (see :meth:`newton_steps`)."""
+        lin = ca.Linsol(name, "qr", self._jac_gz.sparsity_out(0))
+        z, its, abstol = wm[self.z_idx], 1, self.tol * 1e-2
+        for _ in range(k):
+            # the root finder's iteration: J and g at z, the QR step taken only while the
+            # residual is above its tolerance (a select: a short-circuit branch would redo
+            # the QR's symbolic analysis per call, 1.7x the cost)
+            J, g = self._jac_gz(z, pm)
+            more = ca.norm_inf(g) > abstol
+            z = ca.if_else(more, z - lin.solve(J, g), z)
+            its = its + more
+        w, res = self.expand(z, pm)
+        return w, res, ca.norm_inf(self.gz(z, pm)), its
 
     def newton_steps(self, w0, p, k):
         """Up to ``k`` Newton iterations in one CasADi call, then the residual check; the

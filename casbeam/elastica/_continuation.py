@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError, NoEquilibriumError
 from ._results import _IDX, _LAM, _LEN
@@ -116,6 +115,12 @@ def continuation(prob, w_a, p_a, p_b, max_jump, stats=None, first_step=1.0, min_
     return _arclength(path, w, t, max_jump, min_step)
 
 
+def _splu(A):
+    # lazy: scipy.sparse.linalg costs about 60 ms at import, and only arclength steps use it
+    from scipy.sparse.linalg import splu
+    return splu(A)
+
+
 def _bordered(Jw, col, row):
     """Sparse [[Jw, col], [row^T]] of the arclength-augmented system."""
     n = Jw.shape[0]
@@ -134,7 +139,7 @@ def _arclength(path, w, t, max_jump, min_step):
         A = _bordered(Jw, Jp @ path.dp, v_prev)
         rhs = np.zeros(n + 1)
         rhs[n] = 1.0
-        v = spla.splu(A).solve(rhs)
+        v = _splu(A).solve(rhs)
         return v / np.linalg.norm(v)
 
     v = np.zeros(n + 1)
@@ -238,7 +243,7 @@ def _corrector(prob, path, z0, v, max_iter=12):
         Jw, Jp = prob.jacobians(w, p)
         A = _bordered(Jw, Jp @ path.dp, v)
         try:
-            z = z - spla.splu(A).solve(F)
+            z = z - _splu(A).solve(F)
         except RuntimeError:  # singular augmented Jacobian
             return z, False, it, res
     w, t = z[:n], z[n]

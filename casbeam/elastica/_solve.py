@@ -16,6 +16,7 @@ from .. import _validate as _v
 from ..beam import Cable, TaperedBeam, load_hints, unit_hints
 from ..errors import (AccuracyWarning, CasbeamWarning, ConvergenceError, NoEquilibriumError,
                       UnitsWarning, UnstableEquilibriumWarning)
+from . import _warm
 from ._collocation import problem
 from ._continuation import continuation
 from ._path import BRANCH_OPTIONS, describe, follow_path, symmetric_warning
@@ -36,12 +37,20 @@ _MAX_INTERVALS = 256
 _MAX_ANGLES = 1280
 
 
+def _scalar(name, v, low, high):
+    # a float in range passes without the general check (NaN and inf fail the comparison
+    # and get the general check's message): warm solves validate on every call
+    if type(v) is float and low <= v <= high:
+        return v
+    return _v.real_scalar(name, v, low=low, high=high)
+
+
 def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
     if not isinstance(beam, TaperedBeam):
         raise TypeError(f"beam must be a TaperedBeam, got {type(beam).__name__}")
     if cable is not None and not isinstance(cable, Cable):
         raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
-    tip_mass = _v.real_scalar("tip_mass", tip_mass, low=0.0, high=1e9)
+    tip_mass = _scalar("tip_mass", tip_mass, 0.0, 1e9)
     if isinstance(tip_force, tuple) and len(tip_force) == 2 and \
             all(type(v) is float and abs(v) <= 1e12 for v in tip_force):
         tf = tip_force                     # the common case, checked without NumPy
@@ -50,8 +59,8 @@ def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
         if np.max(np.abs(tf)) > 1e12:
             raise ValueError(f"tip_force = {tuple(tf)} is out of range (allowed: |component| "
                              "<= 1e12 N)")
-    tip_moment = _v.real_scalar("tip_moment", tip_moment, low=-1e12, high=1e12)
-    gravity = _v.real_scalar("gravity", gravity, low=0.0, high=1e4)
+    tip_moment = _scalar("tip_moment", tip_moment, -1e12, 1e12)
+    gravity = _scalar("gravity", gravity, 0.0, 1e4)
     if cable is not None:
         gap = math.hypot(cable.anchor[0] - beam.length, cable.anchor[1])
         if gap < 1e-9 * beam.length:
@@ -354,6 +363,14 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         n0 = max(n0, min(initial._impl.prob.N, o["max_intervals"]))
     prob = _prob(beam, cable, o, n0)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
+    if initial is not None and o["continuation"] != "always":
+        # the common warm step in one CasADi call (None: the general path below decides)
+        sol, pre = _warm.solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p,
+                               initial, predictor, o, t0, time.perf_counter)
+        if sol is not None:
+            return sol
+    else:
+        pre = None
     stats = {"continuation_steps": 0}
     sym_warning = None
     if initial is None and o["continuation"] != "never":
@@ -364,7 +381,7 @@ def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *,
         sym_warning = symmetric_warning(events, o["branch"])
     else:
         w, iters, res, branch, donor, parts = _solve_on(prob, p, beam, cable, initial, o, stats,
-                                                        predictor)
+                                                        predictor, pre)
         if initial is None:
             branch = "direct Newton from the linear solution (continuation='never': the " \
                      "loading path was not followed)"
@@ -442,12 +459,14 @@ def _estimate(impl, tol_position, refinements):
                          refinements, per)
 
 
-def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
+def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None, pre=None):
     """Newton (warm or from the linear solution), falling back to load continuation.
 
     ``predictor`` (optional): ``(prob, w)``, a better Newton start than ``initial`` on the
     same nondimensional mesh (the sweep's extrapolation); the jump check still measures
-    from ``initial``.
+    from ``initial``.  ``pre`` (optional): the warm step's Newton result
+    ``(w, converged, iterations, residual, parts)`` already computed by the one-call warm
+    solve (:mod:`._warm`), used instead of computing it again.
     """
     w = donor = parts = parts_w = None  # donor: the initial solution whose adjoint is reused
     iters, res = 0, np.inf
@@ -495,7 +514,9 @@ def _solve_on(prob, p, beam, cable, initial, o, stats, predictor=None):
             # initial solution converged that fast (a chain of equal steps repeats its
             # iteration count: at 1 N a 0.02 N step of the paper's rod needs three, where
             # the root finder alone is cheaper than two steps and a fallback)
-            w, ok, iters, res, parts = prob.newton_steps(start, p, 1 if start is not w0 else 2)
+            # (``pre``: the same Newton, already run by the one-call warm solve)
+            w, ok, iters, res, parts = pre if pre is not None else \
+                prob.newton_steps(start, p, 1 if start is not w0 else 2)
             parts_w = w
         else:
             w, ok, iters, res = prob.newton(start, p, short=initial is None)

@@ -123,6 +123,15 @@ class CrossValidation(SummaryMixin):
         Splits on which the candidate beats the baseline's held-out RMS.
     aic, bic : dict name -> float
         From a fit on all six configurations: ``n ln(RSS / n) + 2 k`` and ``+ k ln n``.
+
+    Examples
+    --------
+    Get one from :func:`cross_validate` (here one split and the baseline model only):
+
+    >>> from casbeam import cross_validate
+    >>> cv = cross_validate(["baseline"], splits=[(2, 3, 6)], criteria=False)
+    >>> cv.splits, round(float(cv.held_out["baseline"][0]), 1)      # held-out RMS [%]
+    (((2, 3, 6),), 6.9)
     """
 
     splits: tuple
@@ -183,6 +192,20 @@ def cross_validate(candidates: Sequence[str] | Mapping | None = None, *,
         Also fit every candidate on all six configurations for AIC/BIC.
     **options
         Passed to :func:`calibrate_paper` (e.g. ``n_elements``).
+
+    Returns
+    -------
+    CrossValidation
+
+    Examples
+    --------
+    The paper's split (fit on configurations 2, 3, 6; predict 1, 4, 5), baseline and the
+    compliant clamp:
+
+    >>> from casbeam import cross_validate
+    >>> cv = cross_validate(["baseline", "clamp_both"], splits=[(2, 3, 6)], criteria=False)
+    >>> bool(cv.held_out["clamp_both"][0] < cv.held_out["baseline"][0])
+    True
     """
     if candidates is None:
         cands = dict(CANDIDATES)
@@ -235,6 +258,15 @@ class PredictionIntervals(SummaryMixin):
         ``inside``.
     coverage_95 : float
         Fraction of held-out measurements inside their 95 % prediction interval.
+
+    Examples
+    --------
+    Get one from :func:`prediction_intervals`:
+
+    >>> from casbeam import calibrate_paper, prediction_intervals
+    >>> pi = prediction_intervals(calibrate_paper())
+    >>> bool(pi.coverage_95 >= 0.9), bool(0.0 < pi.sigma_rel < 0.2)
+    (True, True)
     """
 
     sigma_rel: float
@@ -256,6 +288,14 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
     is ``s^2 (J^T J)^-1`` (the calibration's, exact Jacobian) and the prediction variance of
     a held-out frequency ``g^T C g + sigma_i^2`` with ``g`` its exact gradient.  Quantiles
     from Student's t with ``m - n`` degrees of freedom.
+
+    Examples
+    --------
+    >>> from casbeam import calibrate_paper, prediction_intervals
+    >>> pi = prediction_intervals(calibrate_paper())     # fit on configs 2, 3, 6
+    >>> r = pi.rows[0]                                   # config 1, first entry
+    >>> r["case"], r["measured_hz"], bool(r["half_width_hz"] > 0), r["inside"]   # [Hz]
+    ('1', 3.3, True, True)
     """
     from scipy.stats import t as student
 
