@@ -43,6 +43,15 @@ class _Region:
         phi = np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, self.lam))
         return (self.V @ (e * z0 + phi * gz)).real
 
+    def flow_many(self, z0, gz, taus):
+        """States after each of ``taus`` (rows), :meth:`flow` for many times in one product."""
+        lt = self.lam[None, :] * taus[:, None]
+        e = np.exp(lt)
+        small = np.abs(lt) < 1e-8
+        phi = np.where(small, taus[:, None] * (1 + lt / 2),
+                       (e - 1) / np.where(small, 1.0, self.lam[None, :]))
+        return ((e * z0 + phi * gz) @ self.V.T).real
+
     def flow_expm(self, X, Ue, tau):
         n, m = self.B.shape
         big = np.zeros((n + m, n + m))
@@ -265,11 +274,12 @@ def _crosses_inside(R, X, Ue, elems, key, left, taus):
     if not R.ok_eig:
         return False
     z0, gz = R.modal(X, Ue)
-    for tau in taus[:-1]:
-        Xt = R.flow(z0, gz, tau)
-        for (c, d, bp, _p, _b), k in zip(elems, key):
-            if int(np.searchsorted(bp, c @ Xt + d @ Ue, side="left")) != k:
-                return True
+    # all interior sample times at once (one product instead of one per time: this check
+    # runs at every step of the clipped-cable simulation)
+    Xt = R.flow_many(z0, gz, np.asarray(taus[:-1], dtype=float))
+    for (c, d, bp, _p, _b), k in zip(elems, key):
+        if np.any(np.searchsorted(bp, Xt @ c + d @ Ue, side="left") != k):
+            return True
     return False
 
 
