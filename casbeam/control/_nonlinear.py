@@ -43,14 +43,29 @@ class _Region:
         phi = np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, self.lam))
         return (self.V @ (e * z0 + phi * gz)).real
 
-    def flow_many(self, z0, gz, taus):
-        """States after each of ``taus`` (rows), :meth:`flow` for many times in one product."""
-        lt = self.lam[None, :] * taus[:, None]
-        e = np.exp(lt)
-        small = np.abs(lt) < 1e-8
-        phi = np.where(small, taus[:, None] * (1 + lt / 2),
-                       (e - 1) / np.where(small, 1.0, self.lam[None, :]))
-        return ((e * z0 + phi * gz) @ self.V.T).real
+    def modal_many(self, z0, gz, taus):
+        """Modal states after each of ``taus`` (rows): :meth:`flow` before the map back by V.
+
+        The factors depend on the times only, and nearly every step asks for the same ones
+        (the fixed sub-sample grid of a full step): they are kept for the last times asked.
+        """
+        key = taus.tobytes()
+        if getattr(self, "_times_key", None) != key:
+            lt = self.lam[None, :] * taus[:, None]
+            e = np.exp(lt)
+            small = np.abs(lt) < 1e-8
+            phi = np.where(small, taus[:, None] * (1 + lt / 2),
+                           (e - 1) / np.where(small, 1.0, self.lam[None, :]))
+            self._times_key, self._times = key, (e, phi)
+        e, phi = self._times
+        return e * z0 + phi * gz
+
+    def output_row(self, i, c):
+        """``V^T c`` for element ``i``'s output row ``c``: outputs of modal states directly."""
+        rows = self.__dict__.setdefault("_rows", {})
+        if i not in rows:
+            rows[i] = self.V.T @ c
+        return rows[i]
 
     def flow_expm(self, X, Ue, tau):
         n, m = self.B.shape
@@ -276,9 +291,10 @@ def _crosses_inside(R, X, Ue, elems, key, left, taus):
     z0, gz = R.modal(X, Ue)
     # all interior sample times at once (one product instead of one per time: this check
     # runs at every step of the clipped-cable simulation)
-    Xt = R.flow_many(z0, gz, np.asarray(taus[:-1], dtype=float))
-    for (c, d, bp, _p, _b), k in zip(elems, key):
-        if np.any(np.searchsorted(bp, Xt @ c + d @ Ue, side="left") != k):
+    Z = R.modal_many(z0, gz, np.asarray(taus[:-1], dtype=float))
+    for i, ((c, d, bp, _p, _b), k) in enumerate(zip(elems, key)):
+        vals = (Z @ R.output_row(i, c)).real + d @ Ue
+        if np.any(np.searchsorted(bp, vals, side="left") != k):
             return True
     return False
 
