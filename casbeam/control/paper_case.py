@@ -341,8 +341,11 @@ def paper_design_case(variant: str = "as_reproduced", method: str = "lmi", *,
     W = src.weights(plant, weights, n_modes)
     if not src.is_paper:
         variant, config, rod = "user", 0, f"TaperedBeam(L={rod.length:g} m)"
+    # gated like every design (a missed target warns); the LQG yardstick is not part of the
+    # paper's case, so it is not computed
     prob, syn = design_controller(plant, weights=W, n_modes=n_modes,
-                                  static_correction=static_correction, method=method)
+                                  static_correction=static_correction, method=method,
+                                  yardstick=False)
     metrics, resp = _tests(plant, syn.controller, t_impulse=t_impulse, dt_impulse=dt,
                            random_duration=random_duration, random_dt=dt,
                            random_seed=random_seed, random_bandwidth=random_bandwidth)
