@@ -122,6 +122,13 @@ def load_hints(beam, tip_mass=0.0, tension=0.0, gravity=9.81) -> dict:
     return out
 
 
+def tube_d4(D, t):
+    """``D^4 - (D - 2 t)^4`` [m^4] without cancellation for thin walls (any array type,
+    complex included: the FE complex step goes through it)."""
+    Di = D - 2.0 * t
+    return (D * D + Di * Di) * (D + Di) * (2.0 * t)
+
+
 @dataclass(frozen=True, eq=False)
 class TaperedBeam:
     """Solid circular rod with a diameter profile along its arc length.
@@ -147,11 +154,18 @@ class TaperedBeam:
         :data:`MAX_PROFILE_POINTS` (257) points.  When a
         profile is given, ``d_root`` and ``d_tip`` must match its end values;
         use :meth:`from_profile` to have them filled in.
+    wall : float, optional
+        Constant wall thickness ``t`` [m] of a hollow tube (fishing rod, mast, whip),
+        ``0 < t <= D(s) / 2`` everywhere (``t = D/2`` is locally solid).  ``None`` (default):
+        a solid rod.  The inner diameter is ``D - 2 t``; see :meth:`inner_diameter`.
 
     Notes
     -----
     Section properties: ``A = pi D^2 / 4``, ``I = pi D^4 / 64`` (eq. 5) and the
-    polar moment ``J = pi D^4 / 32`` (exact torsion constant of a solid circle).
+    polar moment ``J = pi D^4 / 32`` (exact torsion constant of a solid circle).  For a
+    tube (``wall = t``, inner diameter ``Di = D - 2 t``) the exact annulus values
+    ``A = pi t (D - t)``, ``I = pi (D^4 - Di^4) / 64`` and ``J = 2 I`` (the exact torsion
+    constant of a circular annulus); mass and rotary inertia follow as ``rho A``, ``rho I``.
 
     Examples
     --------
@@ -168,6 +182,7 @@ class TaperedBeam:
     rho: float
     nu: float = 0.3
     profile: Callable | tuple | None = field(default=None, repr=False)
+    wall: float | None = None
     _table: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
@@ -190,8 +205,11 @@ class TaperedBeam:
         set_("nu", _v.real_scalar("nu", self.nu, low=-1.0, high=0.5, low_open=True))
         for msg in unit_hints(L, self.d_root, self.d_tip, self.E, self.rho).values():
             warnings.warn(msg, UnitsWarning, stacklevel=4)
+        if self.wall is not None:
+            set_("wall", _v.real_scalar("wall", self.wall, low=0.0, low_open=True, high=L))
         prof = self.profile
         if prof is None:
+            self._check_wall(min(self.d_root, self.d_tip))
             return
         if callable(prof):
             probe = np.asarray(prof(np.linspace(0.0, self.length, 257)), dtype=float)
@@ -201,6 +219,7 @@ class TaperedBeam:
             if not np.all(np.isfinite(probe)) or np.any(probe <= 0):
                 raise ValueError("profile must give finite diameters > 0 on [0, length]")
             ends = probe[0], probe[-1]
+            self._check_wall(float(probe.min()))
         else:
             if not isinstance(prof, (tuple, list)) or len(prof) != 2:
                 raise TypeError("profile must be a callable or an (s, D) pair of arrays")
@@ -224,15 +243,25 @@ class TaperedBeam:
             s_tab[0], s_tab[-1] = 0.0, self.length
             set_("_table", (s_tab, d_tab))
             ends = d_tab[0], d_tab[-1]
+            self._check_wall(float(d_tab.min()))
         for name, want, got in (("d_root", ends[0], self.d_root), ("d_tip", ends[1], self.d_tip)):
             if abs(want - got) > 1e-9 * max(want, got):
                 raise ValueError(f"{name} = {got!r} does not match the profile's end diameter "
                                  f"{want!r}; use TaperedBeam.from_profile(...)")
 
+    def _check_wall(self, d_min: float) -> None:
+        t = self.wall
+        if t is None or t <= 0.5 * d_min * (1 + 1e-12):
+            return
+        hint = (f"; did you mean wall = {t / 1000:g} m ({t:g} mm)?"
+                if t / 1000 <= 0.5 * d_min else "")
+        raise ValueError(f"wall = {t!r} m is thicker than half the smallest outer diameter "
+                         f"({d_min:g} m): a tube needs 0 < wall <= D/2 everywhere{hint}")
+
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_profile(cls, length: float, profile, E: float, rho: float, nu: float = 0.3
-                     ) -> "TaperedBeam":
+    def from_profile(cls, length: float, profile, E: float, rho: float, nu: float = 0.3,
+                     wall: float | None = None) -> "TaperedBeam":
         """Beam with a general diameter profile (callable or ``(s, D)`` table) [m]."""
         length = _v.positive("length", length)
         if callable(profile):
@@ -244,7 +273,7 @@ class TaperedBeam:
             if d_tab.size < 2:
                 raise ValueError("profile needs at least two points")
             d0, d1 = d_tab[0], d_tab[-1]
-        return cls(length, d0, d1, E, rho, nu, profile=profile)
+        return cls(length, d0, d1, E, rho, nu, profile=profile, wall=wall)
 
     def replace(self, **changes) -> "TaperedBeam":
         """Copy with some fields changed (validated again)."""
@@ -257,6 +286,11 @@ class TaperedBeam:
     def is_linear_taper(self) -> bool:
         """True when the diameter is the linear taper of eq. 6 (no general profile)."""
         return self.profile is None
+
+    @property
+    def is_tube(self) -> bool:
+        """True for a hollow tube (``wall`` given)."""
+        return self.wall is not None
 
     @property
     def G(self) -> float:
@@ -300,16 +334,28 @@ class TaperedBeam:
             raise ValueError(f"s must be finite and lie in [0, length={self.length}] m, got "
                              f"values in [{lo!r}, {hi!r}]")
 
+    def inner_diameter(self, s):
+        """Inner diameter ``D(s) - 2 wall`` [m] (0 for a solid rod)."""
+        d = np.asarray(self.diameter(s))
+        out = np.zeros_like(d) if self.wall is None else d - 2.0 * self.wall
+        return out if out.ndim else float(out)
+
     def area(self, s):
-        """Cross-section area ``pi D^2 / 4`` [m^2]."""
+        """Cross-section area ``pi D^2 / 4`` [m^2] (tube: ``pi t (D - t)``)."""
+        if self.wall is not None:
+            return np.pi * self.wall * (np.asarray(self.diameter(s)) - self.wall)
         return np.pi * np.asarray(self.diameter(s)) ** 2 / 4.0
 
     def inertia(self, s):
-        """Second moment of area ``pi D^4 / 64`` [m^4] (eq. 5)."""
+        """Second moment of area ``pi D^4 / 64`` [m^4] (eq. 5; tube: ``pi (D^4 - Di^4) / 64``)."""
+        if self.wall is not None:
+            return np.pi / 64.0 * tube_d4(np.asarray(self.diameter(s)), self.wall)
         return np.pi * np.asarray(self.diameter(s)) ** 4 / 64.0
 
     def polar(self, s):
-        """Polar moment / torsion constant of a solid circle ``pi D^4 / 32`` [m^4]."""
+        """Polar moment / torsion constant ``pi D^4 / 32`` [m^4] (tube: ``2 I``, exact)."""
+        if self.wall is not None:
+            return np.pi / 32.0 * tube_d4(np.asarray(self.diameter(s)), self.wall)
         return np.pi * np.asarray(self.diameter(s)) ** 4 / 32.0
 
     def EA(self, s):
@@ -336,7 +382,10 @@ class TaperedBeam:
         s_arr = np.asarray(s, dtype=float)
         self._check_s(s_arr)
         s_arr = np.atleast_1d(s_arr)
-        if self.profile is None:
+        if self.wall is not None and (self.profile is None or self._table is not None):
+            # tube: pi t (int_0^s D - t s), int D exact (linear in every segment)
+            out = np.pi * self.wall * (self._diameter_integral(s_arr) - self.wall * s_arr)
+        elif self.profile is None:
             d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
             u = s_arr / L
             out = np.pi / 4.0 * L * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3.0)
@@ -346,6 +395,25 @@ class TaperedBeam:
             nodes = np.linspace(0.0, self.length, 129)
             out = np.array([self._integrate_area(nodes, si) for si in s_arr])
         return out.reshape(np.shape(s)) if np.ndim(s) else float(out[0])
+
+    def _diameter_integral(self, s_arr):
+        """``int_0^s D`` [m^2]: exact for the linear taper and tables, composite Gauss on a
+        fine grid for a callable (as :meth:`area_integral`); vectorised."""
+        s_arr = np.atleast_1d(np.asarray(s_arr, dtype=float))
+        if self.profile is not None and self._table is None:
+            nodes = np.linspace(0.0, self.length, 129)
+            return np.array([self._integrate_area(nodes, si, self.diameter) for si in s_arr])
+        if self.profile is None:
+            L, d0, dd = self.length, self.d_root, self.d_tip - self.d_root
+            u = s_arr / L
+            return L * (d0 * u + dd * u**2 / 2.0)
+        st, dt = self._table
+        h = np.diff(st)
+        cum = np.concatenate([[0.0], np.cumsum(h * (dt[:-1] + dt[1:]) / 2.0)])
+        k = np.clip(np.searchsorted(st, s_arr, side="right") - 1, 0, len(h) - 1)
+        x = np.clip(s_arr - st[k], 0.0, None)
+        slope = np.divide(dt[k + 1] - dt[k], h[k], out=np.zeros_like(x), where=h[k] > 0)
+        return cum[k] + dt[k] * x + slope * x**2 / 2.0
 
     def _table_area_integral(self, s_arr):
         """Exact ``int_0^s pi D^2 / 4`` of the piecewise-linear table, vectorised [m^3]."""
@@ -360,7 +428,8 @@ class TaperedBeam:
         part = dt[k] ** 2 * x + dt[k] * slope * x**2 + slope**2 * x**3 / 3.0
         return cum[k] + np.pi / 4.0 * part
 
-    def _integrate_area(self, nodes, s_end):
+    def _integrate_area(self, nodes, s_end, f=None):
+        f = self.area if f is None else f
         total = 0.0
         for a, b in zip(nodes[:-1], nodes[1:]):
             if a >= s_end:
@@ -370,7 +439,7 @@ class TaperedBeam:
                 continue
             xs = 0.5 * (a + b) + 0.5 * (b - a) * _GL_X
             # evaluate strictly inside the segment so steps take the correct side
-            total += 0.5 * (b - a) * float(_GL_W @ self.area(xs))
+            total += 0.5 * (b - a) * float(_GL_W @ f(xs))
         return total
 
     @property

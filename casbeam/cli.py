@@ -69,7 +69,7 @@ _SOLVER_KEYS = {"n_intervals", "degree", "scheme", "grading", "solver", "tol", "
                 "continuation", "max_jump", "adaptive", "tol_position", "max_intervals",
                 "check_stability"}
 _SCHEMA = {
-    "beam": {"length", "d_root", "d_tip", "E", "rho", "nu", "profile"},
+    "beam": {"length", "d_root", "d_tip", "E", "rho", "nu", "profile", "wall"},
     "cable": {"anchor", "tension", "stiffness"},
     "loads": {"tip_mass", "tip_force", "tip_moment", "gravity"},
     # n_intervals/degree are accepted under [mesh] too (older case files put them there)
@@ -246,7 +246,8 @@ def load_case(path, *, check_units: bool = True) -> Case:
             raise CaseError(f"{path}: [{section}] {text}"
                             + (f"; {hint.split('; ')[-1]}" if hint else "")) from None
 
-    units = {"length": "m", "d_root": "m", "d_tip": "m", "E": "Pa", "rho": "kg/m^3", "nu": ""}
+    units = {"length": "m", "d_root": "m", "d_tip": "m", "E": "Pa", "rho": "kg/m^3", "nu": "",
+             "wall": "m"}
     for k in set(b) & set(units):
         _num(path, "beam", k, b[k], unit=units[k], low=None if k == "nu" else 0.0)
     if "profile" in b:
@@ -259,7 +260,8 @@ def load_case(path, *, check_units: bool = True) -> Case:
         if missing:
             raise CaseError(f"{path}: [beam] missing field(s) {sorted(missing)}")
         beam = build("beam", lambda: TaperedBeam.from_profile(b["length"], (prof["s"], prof["d"]),
-                                                            b["E"], b["rho"], b.get("nu", 0.3)))
+                                                            b["E"], b["rho"], b.get("nu", 0.3),
+                                                            wall=b.get("wall")))
     else:
         missing = {"length", "d_root", "d_tip", "E", "rho"} - set(b)
         if missing:

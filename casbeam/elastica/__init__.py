@@ -39,12 +39,13 @@ Methods
     :func:`scipy.integrate.solve_bvp`, an independent cross-check.
 """
 
-from ._results import (PARAMETERS, ElasticaSensitivity, ElasticaSolution, ElasticaState,
+from ._results import (PARAMETERS, TUBE_PARAMETERS, ElasticaSensitivity, ElasticaSolution, ElasticaState,
                        ElasticaSweep, ErrorEstimate)
 from ._solve import solve_elastica, solve_elastica_sweep
 
 __all__ = [
     "PARAMETERS",
+    "TUBE_PARAMETERS",
     "ElasticaState",
     "ElasticaSolution",
     "ElasticaSensitivity",

@@ -17,6 +17,7 @@ import scipy.sparse as sp
 
 from . import _condensed
 from ._numeric import _Numeric, to_csc
+from . import _tube
 from ._results import _IDX, _LAM, _LEN, _NP
 
 #: quadrature points per interval of the error estimate (exact beyond the defect's degree)
@@ -126,6 +127,8 @@ class Collocation:
     def __init__(self, beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
                  max_iter):
         self.linear = beam.is_linear_taper
+        # hollow tube: the wall thickness is a parameter (p[wall]) of the residual
+        self.tube = beam.is_tube
         self.has_cable = has_cable
         self.degree, self.scheme, self.solver, self.tol = degree, scheme, solver, tol
         self.bounds = mesh(beam, n_intervals, grading)
@@ -325,6 +328,9 @@ class Collocation:
             self._aint_q = beam.area_integral(self.uq * L)
             self._ratio_c = (beam.diameter(self.u_coll * L) / beam.d_root) ** 4
             self._aint_c = beam.area_integral(self.u_coll * L)
+            if self.tube:     # wall-independent profile data: D and int_0^s D
+                _tube.precompute(self, beam, self.u_grid * L,
+                                 _interior(self.u_grid * L, self.bounds * L))
 
     # -- symbolic model ----------------------------------------------------------------------
     def _scales(self, p):
@@ -351,7 +357,9 @@ class Collocation:
         d, N = self.degree, self.N
         _, _, M0, F0 = self._scales(p)
         u_c = self.u_coll
-        if self.linear:
+        if self.tube:
+            ratio_all = _tube.ratio_sym(self, p)
+        elif self.linear:
             d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
             ratio_all = ((d0 + (d1 - d0) * ca.DM(u_c)) / d0) ** 4
         else:
@@ -405,6 +413,8 @@ class Collocation:
     def _weight_span_sym(self, p, u):
         """lam rho g (A_int(L) - A_int(u)) [N] at the numeric points u (CasADi column)."""
         wline = p[_LAM] * p[_IDX["rho"]] * p[_IDX["gravity"]]
+        if self.tube:
+            return _tube.weight_span_sym(self, p, u, wline)
         if self.linear:
             d0 = p[_IDX["d_root"]]
             dd = p[_IDX["d_tip"]] - d0
@@ -420,14 +430,17 @@ class Collocation:
         """Profile-dependent arrays for (L, d_root, d_tip), cached (one rod at a time):
         E I / E I_root and the span integral A_int(L) - A_int(u) [m^3] at the quadrature
         and collocation points, and the bending part of the reduced energy Hessian."""
-        key = (float(p[_LEN]), float(p[_IDX["d_root"]]), float(p[_IDX["d_tip"]]))
+        key = (float(p[_LEN]), float(p[_IDX["d_root"]]), float(p[_IDX["d_tip"]]),
+               float(p[_IDX["wall"]]))
         cached = self._geo          # one (key, arrays) tuple: read once (threads share meshes)
         if cached is not None and cached[0] == key:
             return cached[1]
-        L, d0, d1 = key
+        L, d0, d1, t = key
         out = {}
         for which, u in (("q", self.uq), ("c", self.u_coll)):
-            if self.linear:
+            if self.tube:
+                ratio, span = _tube.geometry(self, which, u, key)
+            elif self.linear:
                 dd = d1 - d0
                 ratio = ((d0 + dd * u) / d0) ** 4
                 span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
@@ -461,8 +474,10 @@ class Collocation:
         key = s.tobytes()
         span = geo.get(key)
         if span is None:
-            if self.linear:
-                L, d0, d1 = geo["key"]
+            if self.tube:
+                span = _tube.span(self, beam, s, geo["key"])
+            elif self.linear:
+                L, d0, d1, _ = geo["key"]
                 u, dd = s / L, d1 - d0
                 span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
                                         + dd**2 * (1 - u**3) / 3)
@@ -749,6 +764,12 @@ _PROBLEMS: dict = {}
 
 
 def _profile_key(beam):
+    if beam.is_tube:      # a tube has its own residual (the wall is a parameter of it)
+        return ("tube", _solid_profile_key(beam))
+    return _solid_profile_key(beam)
+
+
+def _solid_profile_key(beam):
     prof = beam.profile
     if prof is None:
         return None
@@ -779,5 +800,6 @@ def _rebuild(key, beam):
     _, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter = key
     if beam is None:
         from ..beam import TaperedBeam
-        beam = TaperedBeam(1.0, 0.01, 0.01, 1e9, 1000.0)   # placeholder: L, E, d are parameters
+        beam = TaperedBeam(1.0, 0.01, 0.01, 1e9, 1000.0,     # placeholder: L, E, d are parameters
+                           wall=1e-3 if key[0] == ("tube", None) else None)
     return problem(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter)

@@ -96,9 +96,10 @@ class CollocationImpl:
             dfy = dfy0 - lam * g * span
         elif parameter == "gravity":
             dfy = dfy0 - lam * rho * span
-        elif parameter in ("d_root", "d_tip") and prob.linear:
-            _, daint = area_integral_and_gradient(sol.beam, p, s, True)
-            _, daint_L = area_integral_and_gradient(sol.beam, p, np.array([sol.beam.length]), True)
+        elif parameter in ("d_root", "d_tip") and prob.linear or parameter == "wall":
+            lin = prob.linear
+            _, daint = area_integral_and_gradient(sol.beam, p, s, lin)
+            _, daint_L = area_integral_and_gradient(sol.beam, p, np.array([sol.beam.length]), lin)
             dfy = dfy0 - lam * rho * g * (daint_L[j][0] - daint[j])
         else:
             dfy = np.full_like(s, dfy0)

@@ -15,8 +15,11 @@ PARAMETERS = (
     "tension", "tip_mass", "tip_force_x", "tip_force_y", "tip_moment", "E", "rho",
     "gravity", "anchor_x", "anchor_y", "d_root", "d_tip",
 )
-_IDX = {name: i for i, name in enumerate(PARAMETERS)}
-_LAM = len(PARAMETERS)      # index of the internal load-homotopy factor
+#: Parameters defined for hollow tubes only (``TaperedBeam(wall=...)``): the wall thickness
+#: [m].  Kept out of :data:`PARAMETERS`, which every rod (solid ones too) is differentiable in.
+TUBE_PARAMETERS = ("wall",)
+_IDX = {name: i for i, name in enumerate(PARAMETERS + TUBE_PARAMETERS)}
+_LAM = len(PARAMETERS) + len(TUBE_PARAMETERS)   # index of the internal load-homotopy factor
 _LEN = _LAM + 1             # rod length: a parameter so one mesh serves every length
 _NP = _LEN + 1
 _FIELDS = ("x", "y", "psi", "moment", "force_x", "force_y", "axial_force", "shear_force")
@@ -306,10 +309,12 @@ class ElasticaSolution(SummaryMixin):
 
     @property
     def parameters(self) -> dict:
-        """Values of the differentiable parameters (see :data:`PARAMETERS`)."""
-        return dict(zip(PARAMETERS, parameter_vector(self.beam, self.cable, self.tip_mass,
-                                                      self.tip_force, self.tip_moment,
-                                                      self.gravity)[:_LAM]))
+        """Values of the differentiable parameters (see :data:`PARAMETERS`; tubes also
+        ``"wall"``)."""
+        names = PARAMETERS + (TUBE_PARAMETERS if self.beam.is_tube else ())
+        return dict(zip(names, parameter_vector(self.beam, self.cable, self.tip_mass,
+                                                 self.tip_force, self.tip_moment,
+                                                 self.gravity)[:_LAM]))
 
     # -- derivatives -----------------------------------------------------------------------
     def sensitivity(self, parameter: str) -> ElasticaSensitivity:
@@ -382,10 +387,14 @@ class ElasticaSolution(SummaryMixin):
 
     def _check_parameter(self, parameter):
         if not isinstance(parameter, str) or parameter not in _IDX:
-            raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+            raise ValueError(f"parameter must be one of {PARAMETERS} (tubes also "
+                             f"{TUBE_PARAMETERS}), got {parameter!r}")
         if self.method != "collocation":
             raise ValueError("derivatives need method='collocation' (exact AD); this "
                              f"solution was computed with method={self.method!r}")
+        if parameter == "wall" and not self.beam.is_tube:
+            raise ValueError("sensitivity to 'wall' needs a hollow tube (TaperedBeam(wall=...)); "
+                             "this beam is solid")
         if parameter in ("d_root", "d_tip") and not self.beam.is_linear_taper:
             raise ValueError(f"sensitivity to {parameter!r} is defined for the linear taper only; "
                              "this beam has a general diameter profile")
@@ -479,6 +488,7 @@ def parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity, lam=
     p[_IDX["gravity"]] = gravity
     p[_IDX["d_root"]] = beam.d_root
     p[_IDX["d_tip"]] = beam.d_tip
+    p[_IDX["wall"]] = 0.0 if beam.wall is None else beam.wall
     p[_LAM] = lam
     p[_LEN] = beam.length
     return p

@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ..beam import tube_d4
+
 #: Up to this many free DOFs the assembly also returns dense matrices (the modal stage's
 #: dense ``eigh`` path and the sensitivities use them directly).
 DENSE_MAX_DOF = 240
@@ -203,6 +205,7 @@ class Params:
     anchor: np.ndarray | None   # (3,)
     ground: np.ndarray | None   # (3,)
     forces_g: np.ndarray | None  # (ne, ng, 6) global n (3) and m (3)
+    wall: Any = None            # tube wall thickness [m] (None: solid)
 
 
 def element_values(p: Params, orientation, n_gauss: int, prestress: bool, fr=None):
@@ -214,9 +217,13 @@ def element_values(p: Params, orientation, n_gauss: int, prestress: bool, fr=Non
     (PK, exK), (PM, exM) = _tables(n_gauss)
     _, w = gauss(n_gauss)
     ne = L.shape[0]
-    D2 = p.D_g * p.D_g
-    A = (np.pi / 4.0) * D2 * w
-    I2 = (np.pi / 64.0) * D2 * D2 * w
+    if p.wall is None:
+        D2 = p.D_g * p.D_g
+        A = (np.pi / 4.0) * D2 * w
+        I2 = (np.pi / 64.0) * D2 * D2 * w
+    else:   # annulus, exact (thin walls without cancellation); J = 2 I as for the solid
+        A = (np.pi * p.wall) * (p.D_g - p.wall) * w
+        I2 = (np.pi / 64.0) * tube_d4(p.D_g, p.wall) * w
     G = p.E / (2.0 * (1.0 + p.nu))
     EI = p.E * I2
     ck = np.concatenate([p.E * A, (2.0 * G) * I2, EI, EI], axis=1)      # J = 2 I

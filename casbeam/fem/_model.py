@@ -224,7 +224,7 @@ def _rod_volume(model: FEModel) -> float:
     sa, sb = model.s_nodes[:-1], model.s_nodes[1:]
     sg = sa[:, None] + xi[None, :] * (sb - sa)[:, None]
     L = np.linalg.norm(np.diff(model.node_coords, axis=0), axis=1)
-    A = np.pi * np.asarray(model.beam.diameter(sg)) ** 2 / 4.0
+    A = np.asarray(model.beam.area(sg))
     return float(np.sum(w[None, :] * L[:, None] * A))
 
 
@@ -393,7 +393,7 @@ def build_fe_model_from_geometry(
         dof_map = dof_map - 6
         dof_map[0] = -1
     p = _el.Params(X, D_g, beam.E, beam.rho, beam.nu, tip_mass, rot, k_cable, tension, anc,
-                   ground, forces_g)
+                   ground, forces_g, beam.wall)
     pat = _el.pattern(n_nodes, clamp)
     kv, mv = _el.values(p, orient, int(n_gauss), prestress, fr)
     dense = pat.n <= _el.DENSE_MAX_DOF
@@ -668,7 +668,7 @@ def _build_on_static(static, s, options):
 
 # ---------------------------------------------------------------------------------- derivatives
 _SCALAR_KEYS = ("E", "rho", "nu", "d_root", "d_tip", "tip_mass", "cable_stiffness",
-                "cable_tension", "anchor_x", "anchor_y")
+                "cable_tension", "anchor_x", "anchor_y", "wall")
 
 
 @_threads.limited
@@ -684,7 +684,7 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
         elastica sensitivity ``(dx, dy, 0)`` at ``model.s_nodes``).
     d_params : mapping, optional
         Derivatives of scalar inputs, keys among ``"E", "rho", "nu", "d_root",
-        "d_tip"`` (linear taper only), ``"tip_mass", "cable_stiffness",
+        "d_tip"`` (linear taper only), ``"wall"`` (tubes), ``"tip_mass", "cable_stiffness",
         "cable_tension", "anchor_x", "anchor_y"``, ``"tip_rotary_inertia"`` (3,),
         and for prestressed models ``"internal_forces"``: the derivative of the
         internal forces, either a callable ``s -> (dn (k, 3), dm (k, 3))`` or an
@@ -756,6 +756,9 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
             raise ValueError("d_root/d_tip derivatives need a linear-taper beam (no profile)")
         u = sg / beam.length
         D_g = D_g + j * (sc["d_root"] * (1 - u) + sc["d_tip"] * u)
+    if sc["wall"] and not beam.is_tube:
+        raise ValueError("a 'wall' derivative needs a hollow tube (TaperedBeam(wall=...))")
+    wall = None if beam.wall is None else cs_wall(beam.wall, sc["wall"], j)
     d_anchor = np.array([sc["anchor_x"], sc["anchor_y"], 0.0])
     moved = bool(np.any(d_anchor))
     anchor = None if model.anchor is None else (model.anchor + j * d_anchor if moved
@@ -786,9 +789,14 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
                    cs(beam.nu, sc["nu"]), cs(model.tip_mass, sc["tip_mass"]),
                    cs(model.tip_rotary_inertia, drot),
                    cs(model.cable_stiffness, sc["cable_stiffness"]),
-                   cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces)
+                   cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces, wall)
     kv, mv = _el.values(p, model.orientation, model.n_gauss, model.prestress)
     return np.imag(kv) / h, np.imag(mv) / h
+
+
+def cs_wall(t, dt, j):
+    """Wall thickness with its complex-step direction (real when dt == 0)."""
+    return t + j * dt if dt else t
 
 
 def _refined(model, factor: int = 2):

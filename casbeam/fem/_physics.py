@@ -187,8 +187,13 @@ def _timoshenko(model, kappa):
     s = model.s_nodes
     sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
     D = np.asarray(beam.diameter(sg), dtype=float).reshape(sg.shape)
-    A = np.pi / 4.0 * D**2 @ w
-    Iy = np.pi / 64.0 * D**4 @ w
+    if beam.wall is None:
+        A = np.pi / 4.0 * D**2 @ w
+        Iy = np.pi / 64.0 * D**4 @ w
+    else:   # hollow tube: annulus area and second moment (rotary inertia rho I)
+        from ..beam import tube_d4
+        A = np.pi * beam.wall * (D - beam.wall) @ w
+        Iy = np.pi / 64.0 * tube_d4(D, beam.wall) @ w
     G = beam.E / (2.0 * (1.0 + beam.nu))
     rA, rI, EI = beam.rho * A, beam.rho * Iy, beam.E * Iy
     kGA = kappa * G * A if np.isfinite(np.real(kappa)) else np.full_like(A, np.inf)

@@ -48,6 +48,7 @@ from .calibration import (
 from .core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
+    TUBE_SENSITIVITY_PARAMETERS,
     FrequencySensitivity,
     ModeShapeSensitivity,
     frequency_sensitivities,
@@ -82,7 +83,8 @@ from .tension import TensionEstimate, TipPositioning, identify_tension, tension_
 
 __all__ = [
     # core
-    "GAP_RTOL", "SENSITIVITY_PARAMETERS", "FrequencySensitivity", "ModeShapeSensitivity",
+    "GAP_RTOL", "SENSITIVITY_PARAMETERS", "TUBE_SENSITIVITY_PARAMETERS",
+    "FrequencySensitivity", "ModeShapeSensitivity",
     "frequency_sensitivities", "frequency_sensitivity", "mode_shape_sensitivity",
     # studies
     "StudyMap", "StudyResult", "parameter_map", "parameter_study", "tension_sweep",

@@ -34,6 +34,9 @@ __all__ = [
 #: Parameters accepted by :func:`frequency_sensitivity` (SI units): those of the elastica
 #: plus the FE-only ``"cable_stiffness"`` [N/m] and ``"nu"`` [-].
 SENSITIVITY_PARAMETERS = tuple(_STATIC_PARAMETERS) + ("cable_stiffness", "nu")
+#: Further parameters accepted for hollow tubes only: the wall thickness ``"wall"`` [m].
+TUBE_SENSITIVITY_PARAMETERS = ("wall",)
+_ALL = SENSITIVITY_PARAMETERS + TUBE_SENSITIVITY_PARAMETERS
 
 #: Default relative eigenvalue gap below which modes are treated as one degenerate cluster.
 GAP_RTOL = 1e-6
@@ -162,8 +165,12 @@ class ModeShapeSensitivity(SummaryMixin):
 
 # ---------------------------------------------------------------------------------- helpers
 def _check_parameter(parameter, static, fe_options):
-    if not isinstance(parameter, str) or parameter not in SENSITIVITY_PARAMETERS:
-        raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS}, got {parameter!r}")
+    if not isinstance(parameter, str) or parameter not in _ALL:
+        raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS} (tubes also "
+                         f"{TUBE_SENSITIVITY_PARAMETERS}), got {parameter!r}")
+    if parameter == "wall" and not static.beam.is_tube:
+        raise ValueError("parameter 'wall' needs a hollow tube (TaperedBeam(wall=...)); this "
+                         "beam is solid")
     if parameter in ("tension", "anchor_x", "anchor_y", "cable_stiffness") and static.cable is None:
         raise ValueError(f"parameter {parameter!r} needs a static solution with a cable")
     if parameter in ("d_root", "d_tip") and not static.beam.is_linear_taper:
@@ -214,7 +221,7 @@ def _fe_directions(static, model: FEModel, parameter: str, fe_options: Mapping, 
     """
     d_params: dict = {}
     dX = None
-    if parameter in _STATIC_PARAMETERS:
+    if parameter in _STATIC_PARAMETERS or parameter == "wall":
         # one parameter, at the nodes only: a back-substitution with the cached LU
         ev = static.derivative_at(parameter, model.s_nodes)
         dX = np.zeros((model.n_nodes, 3))
@@ -222,6 +229,7 @@ def _fe_directions(static, model: FEModel, parameter: str, fe_options: Mapping, 
         if model.prestress:
             d_params["internal_forces"] = _DerivativeField(static, parameter)
     direct = {"E": "E", "rho": "rho", "d_root": "d_root", "d_tip": "d_tip", "nu": "nu",
+              "wall": "wall",
               "tension": "cable_tension", "anchor_x": "anchor_x", "anchor_y": "anchor_y",
               "cable_stiffness": "cable_stiffness"}
     if parameter in direct:
@@ -515,7 +523,7 @@ def _static_options(static) -> dict:
 
 def _get_parameter(inputs: Mapping, fe_options: Mapping, parameter: str) -> float:
     beam, cable = inputs["beam"], inputs["cable"]
-    if parameter in ("E", "rho", "d_root", "d_tip", "nu"):
+    if parameter in ("E", "rho", "d_root", "d_tip", "nu", "wall"):
         return float(getattr(beam, parameter))
     if parameter == "tension":
         return float(cable.tension)
@@ -536,7 +544,7 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
     inputs, fe_options = dict(inputs), dict(fe_options)
     beam, cable = inputs["beam"], inputs["cable"]
     value = float(value)
-    if parameter in ("E", "rho", "d_root", "d_tip", "nu"):
+    if parameter in ("E", "rho", "d_root", "d_tip", "nu", "wall"):
         inputs["beam"] = beam.replace(**{parameter: value})
     elif parameter in ("tension", "anchor_x", "anchor_y", "cable_stiffness"):
         if cable is None:
