@@ -123,7 +123,8 @@ def _floor_point(beam, X, s, dX, m_tip, k_c, ground):
 
 
 # ------------------------------------------------------------------ timing helpers
-def _median(fn, repeat=7, min_time=0.05):
+def _batch(fn, min_time):
+    """Calls per timed batch so that one batch lasts at least ``min_time`` CPU-s."""
     fn()
     n = 1
     while True:
@@ -131,8 +132,12 @@ def _median(fn, repeat=7, min_time=0.05):
         for _ in range(n):
             fn()
         if time.process_time() - t >= min_time or n >= 4096:
-            break
+            return n
         n *= 2
+
+
+def _median(fn, repeat=7, min_time=0.05):
+    n = _batch(fn, min_time)
     out = []
     for _ in range(repeat):
         t = time.process_time()
@@ -145,16 +150,8 @@ def _median(fn, repeat=7, min_time=0.05):
 def _interleaved(fn, floor, rounds=15, min_time=0.02):
     """(median of fn, median of floor, median of the per-round ratio) [s]: the two measured
     in alternating batches, so that a load change on the shared machine hits both alike."""
-    fn()
     floor()
-    n = 1
-    while True:
-        t = time.process_time()
-        for _ in range(n):
-            fn()
-        if time.process_time() - t >= min_time or n >= 4096:
-            break
-        n *= 2
+    n = _batch(fn, min_time)
     a, b = [], []
     for _ in range(rounds):
         for f, out in ((fn, a), (floor, b)):

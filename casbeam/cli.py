@@ -732,6 +732,7 @@ def main(argv=None) -> int:
     >>> main(["cases"])
     paper_config2.toml
     stepped_rod.toml
+    tapered_tube.toml
     0
     """
     from ._threads import blas_threads, get_threads

@@ -129,3 +129,24 @@ class Reference:
 def reference_norm(A, B, C, D) -> tuple[float, float]:
     """Independent (norm, peak frequency) of a stable (A, B, C, D)."""
     return Reference(A, B, C, D).norm()
+
+
+def golden_max(f, a: float, b: float, iters: int):
+    """Golden-section search for the largest ``f`` on [a, b]; returns the best value seen.
+
+    Each iteration shrinks the bracket by 0.618, so ``iters`` sets the resolution in the
+    argument (70 iterations: 0.618^70 ~ 2e-15 of the bracket).
+    """
+    r = (np.sqrt(5.0) - 1.0) / 2.0
+    x1, x2 = b - r * (b - a), a + r * (b - a)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(iters):
+        if f1 < f2:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + r * (b - a)
+            f2 = f(x2)
+        else:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - r * (b - a)
+            f1 = f(x1)
+    return max(f1, f2)

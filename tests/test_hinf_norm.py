@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-from _hinf_reference import Reference
+from _hinf_reference import Reference, golden_max
 from casbeam.errors import InaccurateSolutionWarning
 from casbeam.hinf import hinfnorm
 from casbeam.errors import UnstableSystemWarning
@@ -316,20 +316,9 @@ def _mp_norm(A, B, C, D, starts):
     with mp.workdps(40):
         for w0 in starts:
             f = (lambda t: _mp_gain(A, B, C, D, float(np.exp(t)), mp))
-            a, b = np.log(w0) - np.log(10.0), np.log(w0) + np.log(10.0)
-            r = (np.sqrt(5.0) - 1.0) / 2.0
-            x1, x2 = b - r * (b - a), a + r * (b - a)
-            f1, f2 = f(x1), f(x2)
-            for _ in range(70):                   # 0.618^70 * 4.6 ~ 1e-14 in log w
-                if f1 < f2:
-                    a, x1, f1 = x1, x2, f2
-                    x2 = a + r * (b - a)
-                    f2 = f(x2)
-                else:
-                    b, x2, f2 = x2, x1, f1
-                    x1 = b - r * (b - a)
-                    f1 = f(x1)
-            best = max(best, f1, f2, _mp_gain(A, B, C, D, float(w0), mp))
+            # 70 golden steps: 0.618^70 * 4.6 ~ 1e-14 in log w
+            peak = golden_max(f, np.log(w0) - np.log(10.0), np.log(w0) + np.log(10.0), 70)
+            best = max(best, peak, _mp_gain(A, B, C, D, float(w0), mp))
         best = max(best, _mp_gain(A, B, C, D, 0.0, mp))
     return float(best)
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from _compleib import load
+from _hinf_reference import golden_max
 from casbeam.errors import InaccurateSolutionWarning
 from casbeam.hinf import hinfnorm, hinfsyn
 from casbeam.hinf._precise import LoopGain, needs_precision, precise_norm
@@ -59,20 +60,8 @@ def _mp_gain(P, K, ny, nu, w):
 
 def _mp_norm_near(P, K, ny, nu, w0, span=1.5, iters=40):
     f = (lambda t: _mp_gain(P, K, ny, nu, float(np.exp(t))))
-    a, b = np.log(w0) - np.log(span), np.log(w0) + np.log(span)
-    r = (np.sqrt(5.0) - 1.0) / 2.0
-    x1, x2 = b - r * (b - a), a + r * (b - a)
-    f1, f2 = f(x1), f(x2)
-    for _ in range(iters):
-        if f1 < f2:
-            a, x1, f1 = x1, x2, f2
-            x2 = a + r * (b - a)
-            f2 = f(x2)
-        else:
-            b, x2, f2 = x2, x1, f1
-            x1 = b - r * (b - a)
-            f1 = f(x1)
-    return max(f1, f2, _mp_gain(P, K, ny, nu, w0))
+    best = golden_max(f, np.log(w0) - np.log(span), np.log(w0) + np.log(span), iters)
+    return max(best, _mp_gain(P, K, ny, nu, w0))
 
 
 def _reference(P, r, ny, nu):
