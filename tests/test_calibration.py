@@ -226,8 +226,15 @@ def test_physics_jacobian_is_exact_in_calibration():
     model = _Model(cases, names, {}, 10, 12, fe, {})
     theta = np.array([0.009, 180.0, 1.9e4])
     f, J = model.evaluate(theta)
+    # Central-difference error = truncation ~ (h/theta)^2 (smooth in the springs: ~1e-6 at
+    # h = 1e-3 theta, far inside rtol) + noise delta_f / h, delta_f = the rounding of the
+    # frequency evaluation.  The worst-conditioned frequency (mode 2 of case 6) carries
+    # delta_f ~ 3e4 eps f (measured on two numpy/scipy/OpenBLAS stacks), i.e. 2.4e-13 of max f:
+    # the atol below (1e-9 max f / theta) needs h >= 2.4e-4 theta.  h = 1e-5 theta amplified
+    # that rounding 100x and failed on scipy 1.13 / OpenBLAS 0.3.27; at 1e-3 theta the
+    # worst error is 6 % of the tolerance there.
     for k in range(3):
-        h = 1e-5 * theta[k]
+        h = 1e-3 * theta[k]
         fp, _ = model.evaluate(theta + h * np.eye(3)[k], jacobian=False)
         fm, _ = model.evaluate(theta - h * np.eye(3)[k], jacobian=False)
         for c in ("2", "6"):
