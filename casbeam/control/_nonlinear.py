@@ -15,6 +15,15 @@ from ..errors import CasbeamError
 # (simulation imports this module, and modules import in one direction only).
 
 
+def _exp_factors(lam, tau):
+    """``exp(lam tau)`` and ``(exp(lam tau) - 1) / lam`` (its tau-limit for tiny lam tau),
+    for a scalar tau or a column of times against a row of eigenvalues."""
+    lt = lam * tau
+    e = np.exp(lt)
+    small = np.abs(lt) < 1e-8
+    return e, np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, lam))
+
+
 class _Region:
     """Affine closed-loop dynamics ``X' = A X + B [w; n; 1]`` on one piece of the nonlinearity."""
 
@@ -30,6 +39,8 @@ class _Region:
         self.ok_eig = bool(np.linalg.cond(V) < 1e8)
         self.lam, self.V = lam, V
         self.Vinv = np.linalg.inv(V) if self.ok_eig else None
+        self._times_key, self._times = None, None   # modal_many's factors, last times asked
+        self._rows = {}                             # output_row's V^T c per element
 
     def modal(self, X, Ue):
         """Modal coordinates of the state and of the (constant) forcing."""
@@ -37,10 +48,7 @@ class _Region:
 
     def flow(self, z0, gz, tau):
         """State after ``tau`` from modal data (exact for constant forcing)."""
-        lt = self.lam * tau
-        e = np.exp(lt)
-        small = np.abs(lt) < 1e-8
-        phi = np.where(small, tau * (1 + lt / 2), (e - 1) / np.where(small, 1.0, self.lam))
+        e, phi = _exp_factors(self.lam, tau)
         return (self.V @ (e * z0 + phi * gz)).real
 
     def modal_many(self, z0, gz, taus):
@@ -50,22 +58,16 @@ class _Region:
         (the fixed sub-sample grid of a full step): they are kept for the last times asked.
         """
         key = taus.tobytes()
-        if getattr(self, "_times_key", None) != key:
-            lt = self.lam[None, :] * taus[:, None]
-            e = np.exp(lt)
-            small = np.abs(lt) < 1e-8
-            phi = np.where(small, taus[:, None] * (1 + lt / 2),
-                           (e - 1) / np.where(small, 1.0, self.lam[None, :]))
-            self._times_key, self._times = key, (e, phi)
+        if self._times_key != key:
+            self._times_key, self._times = key, _exp_factors(self.lam[None, :], taus[:, None])
         e, phi = self._times
         return e * z0 + phi * gz
 
     def output_row(self, i, c):
         """``V^T c`` for element ``i``'s output row ``c``: outputs of modal states directly."""
-        rows = self.__dict__.setdefault("_rows", {})
-        if i not in rows:
-            rows[i] = self.V.T @ c
-        return rows[i]
+        if i not in self._rows:
+            self._rows[i] = self.V.T @ c
+        return self._rows[i]
 
     def flow_expm(self, X, Ue, tau):
         n, m = self.B.shape
