@@ -11,7 +11,14 @@ nodes, the warm solve and sweep next to their bare root-finder calls (issue 13),
 ``tests/_elastica_reference.py`` (share within 1e-6 L, estimate / true error, solve times,
 continuation steps).
 
-Run:  python benchmarks/bench_elastica.py [--quick]
+Issue 20 sections: the seeded near-bifurcation campaign of ``tests/test_elastica_branches.py``
+(its generator, more cases: each cold solve against the load followed from zero; counts of
+right / flagged / wrong and CPU times) and a random-tube campaign (constant walls, linear and
+tabulated bores) against independent references: the unit-load deflection and the mass by
+adaptive quadrature of the textbook annulus sections, the first frequency by Rayleigh-Ritz.
+
+Run:  python benchmarks/bench_elastica.py [--quick] [--only bifurcation,tubes]
+      (``--only`` runs those sections and updates them in the existing JSON, keeping the rest)
 """
 
 from __future__ import annotations
@@ -255,10 +262,259 @@ def run_speedpath(quick=False):
                 sweep100_rootfinder_s=sweep_bare)
 
 
+def _caught(fn, *a, **kw):
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = fn(*a, **kw)
+    return out, caught
+
+
+def _flagged(caught) -> bool:
+    """A branch warning: the symmetric-bifurcation warning (plain CasbeamWarning, naming the
+    other branch) or an UnstableEquilibriumWarning."""
+    from casbeam import CasbeamWarning, UnstableEquilibriumWarning
+    return any(w.category is CasbeamWarning or issubclass(w.category, UnstableEquilibriumWarning)
+               for w in caught)
+
+
+def run_bifurcation(quick=False):
+    """Near-bifurcation campaign (issue 20): cold solve vs the load followed from zero.
+
+    The cases come from the generator of ``tests/test_elastica_branches.py`` (taper 0.3-1,
+    imperfection +-1e-9..1e-2 L, a cable anchored behind the clamp at 1.2-3 times the
+    buckling load or a dead axial load at 1.2-20 times).  The loading path's side: the
+    linear response at a third of the critical load (the unique, stable equilibrium there)
+    deflects to the imperfection's side, and the path keeps it.  right: the cold solve is
+    stable and on that side; flagged: it is not, but a branch warning says so; wrong:
+    silently not (a NoEquilibriumError counts as wrong).  For cables the cold tip is also
+    compared with the end of ``solve_elastica_sweep`` over 81 tensions 0..P (1e-7 L): with
+    imperfections below ~1e-6 L such a sweep's steps cross the bifurcation too coarsely to
+    keep the side, and it may end on the mirror image or the unstable straight state
+    (``sweep_differs``; the sweep parameterises cable tensions only, so dead loads have
+    the side criterion alone: a plain warm-started chain of solves stalls on the unstable
+    straight state of a tiny imperfection and is no reference).
+    """
+    from casbeam import Cable, CasbeamError
+    from test_elastica_branches import _campaign, _critical, _loads
+
+    n = 16 if quick else 48
+    rows = []
+    for k, (beam, kind, eps, factor, ax) in enumerate(_campaign(n, 20261223)):
+        try:
+            Pc = _critical(beam, kind, ax)
+        except Exception as err:  # noqa: BLE001 - a crash of the reference is a finding
+            # (seed 20261223, case 26: a continuation='never' solve of the perfect problem
+            # raises a RuntimeError from the CasADi adjoint, a statics bug to report)
+            rows.append(dict(case=k, kind=kind, verdict="reference_failed", error=repr(err)))
+            continue
+        P = factor * Pc
+        t0 = time.process_time()
+        try:
+            sol, caught = _caught(solve_elastica, beam, **_loads(beam, kind, eps, P, ax))
+        except CasbeamError as err:
+            sol, caught = err, []
+        t_cold = time.process_time() - t0
+        pre, _ = _caught(solve_elastica, beam, **_loads(beam, kind, eps, Pc / 3, ax))
+        side = float(np.sign(np.mean(pre.psi)))
+        t0 = time.process_time()
+        path = dist = None
+        if kind == "cable":
+            try:
+                sw, _ = _caught(solve_elastica_sweep, beam, np.linspace(0.0, P, 81),
+                                cable=Cable((ax, eps), P), gravity=0.0)
+                path = sw.tip[-1]
+            except CasbeamError:
+                pass
+        t_path = time.process_time() - t0
+        if isinstance(sol, Exception):
+            verdict = "wrong"
+        else:
+            if path is not None:
+                dist = float(np.max(np.abs(sol.tip - path)))
+            same = bool(sol.stable) and side == float(np.sign(np.mean(sol.psi)))
+            verdict = "right" if same else ("flagged" if _flagged(caught) else "wrong")
+        rows.append(dict(case=k, kind=kind, critical_load_n=Pc, taper=beam.d_tip / beam.d_root,
+                         imperfection=eps,
+                         load_over_critical=factor, verdict=verdict, distance_m=dist,
+                         warned=_flagged(caught), cold_cpu_s=t_cold, path_cpu_s=t_path,
+                         sweep_differs=dist is not None and dist > 1e-7 * beam.length,
+                         branch=getattr(sol, "branch", repr(sol))))
+    count = {v: sum(r["verdict"] == v for r in rows) for v in ("right", "flagged", "wrong",
+                                                               "reference_failed")}
+    count["sweep_differs"] = sum(bool(r.get("sweep_differs")) for r in rows)
+    done = [r for r in rows if "cold_cpu_s" in r]
+    summary = dict(cases=len(rows), **count,
+                   median_cold_cpu_s=float(np.median([r["cold_cpu_s"] for r in done])),
+                   max_cold_cpu_s=float(np.max([r["cold_cpu_s"] for r in done])),
+                   median_path_cpu_s=float(np.median([r["path_cpu_s"] for r in done
+                                                      if r["kind"] == "cable"])))
+    return dict(summary=summary, cases=rows)
+
+
+def _random_tube(rng):
+    """A random tube: L 0.5-3 m, D_root 5-30 mm, taper 0.3-1, E 10-200 GPa, rho 1000-8000,
+    and a bore: constant wall, linear inner taper or a 5-point tabulated bore."""
+    L = rng.uniform(0.5, 3.0)
+    d0 = rng.uniform(0.005, 0.03)
+    d1 = d0 * rng.uniform(0.3, 1.0)
+    E, rho = np.exp(rng.uniform(np.log(1e10), np.log(2e11))), rng.uniform(1000.0, 8000.0)
+    kind = ("wall", "inner", "inner-table")[int(rng.integers(3))]
+    if kind == "wall":
+        beam = TaperedBeam(L, d0, d1, E, rho, wall=0.5 * d1 * rng.uniform(0.02, 0.9))
+    elif kind == "inner":
+        r0, r1 = rng.uniform(0.0, 0.95, 2)
+        beam = TaperedBeam(L, d0, d1, E, rho, d_inner_root=r0 * d0, d_inner_tip=r1 * d1)
+    else:
+        s = np.linspace(0.0, L, 5)
+        D = d0 + (d1 - d0) * s / L
+        beam = TaperedBeam.from_profile(L, (s, D, D * rng.uniform(0.0, 0.95, 5)), E, rho)
+    return beam, kind
+
+
+def _tube_references(beam, f_guess):
+    """(unit-load tip deflection per newton [m/N], mass [kg], f1 [Hz]) from the textbook
+    annulus sections: adaptive quadrature (split at the profile's breakpoints), and the
+    first root of the clamped-free Euler-Bernoulli frequency determinant, integrating
+    ``w' = theta, theta' = M / EI, M' = V, V' = omega^2 rho A w`` from the clamp (DOP853,
+    rtol 1e-12, restarted at every breakpoint) with brentq near ``f_guess`` [Hz].  (A
+    textbook FE reference lost ~1e-7 to the eigensolver's rounding at fine meshes, and a
+    global polynomial Ritz basis converged only to ~1e-4 on the kinked tabulated bores.)"""
+    from scipy.integrate import quad, solve_ivp
+    from scipy.optimize import brentq
+    L = beam.length
+    kind = beam._hollow
+    if kind == "inner-table":
+        s_t, D_t = beam._table
+        Di_t = beam._inner_table[1]
+        D = lambda s: np.interp(s, s_t, D_t)          # noqa: E731
+        Di = lambda s: np.interp(s, s_t, Di_t)        # noqa: E731
+    else:
+        D = lambda s: beam.d_root + (beam.d_tip - beam.d_root) * s / L   # noqa: E731
+        if kind == "wall":
+            Di = lambda s: D(s) - 2 * beam.wall       # noqa: E731
+        else:
+            di0, di1 = beam.d_inner_root, beam.d_inner_tip
+            Di = lambda s: di0 + (di1 - di0) * s / L  # noqa: E731
+    EI = lambda s: beam.E * np.pi / 64 * (D(s) ** 4 - Di(s) ** 4)   # noqa: E731
+    mA = lambda s: beam.rho * np.pi / 4 * (D(s) ** 2 - Di(s) ** 2)  # noqa: E731
+    bp = beam.breakpoints
+    opt = dict(epsabs=0.0, epsrel=1e-12, limit=200)
+    defl = sum(quad(lambda s: (L - s) ** 2 / EI(s), a, b, **opt)[0] for a, b in zip(bp, bp[1:]))
+    mass = sum(quad(mA, a, b, **opt)[0] for a, b in zip(bp, bp[1:]))
+
+    # nondimensional (u = s / L, w / L, M L / EI_0, V L^2 / EI_0): every state is O(1), so
+    # one absolute tolerance fits all
+    EI0, m0 = EI(0.0), mA(0.0)
+
+    def det(f):
+        om2 = (2 * np.pi * f) ** 2 * m0 * L**4 / EI0
+        rhs = lambda u, y: [y[1], y[2] * EI0 / EI(u * L), y[3],   # noqa: E731
+                            om2 * mA(u * L) / m0 * y[0]]
+        ends = []
+        for y in ([0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]):
+            for a, b in zip(bp / L, bp[1:] / L):
+                y = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
+            ends.append(y[2:])
+        return ends[0][0] * ends[1][1] - ends[0][1] * ends[1][0]
+
+    for width in (1e-3, 1e-2, 1e-1):
+        lo, hi = f_guess * (1 - width), f_guess * (1 + width)
+        if det(lo) * det(hi) < 0:
+            return defl, mass, brentq(det, lo, hi, xtol=1e-14 * f_guess, rtol=1e-14)
+    raise RuntimeError(f"no frequency root within 10 % of {f_guess} Hz")
+
+
+def run_tubes(quick=False):
+    """Random tubes against independent references (issue 20): worst errors and CPU time."""
+    from casbeam import build_fe_model, modal_analysis
+    rng = np.random.default_rng(20261223)
+    rows = []
+    for _ in range(12 if quick else 60):
+        beam, kind = _random_tube(rng)
+        st0 = solve_elastica(beam, gravity=0.0)
+        t0 = time.process_time()
+        mod = modal_analysis(build_fe_model(st0, n_elements=40), n_modes=2)
+        t_modal = time.process_time() - t0
+        f1 = float(np.asarray(mod.frequencies_hz)[0])
+        defl, mass, f1_ref = _tube_references(beam, f1)
+        P = 1e-5 * beam.length / defl           # tip deflection 1e-5 L: nonlinearity ~1e-10
+        t0 = time.process_time()
+        sol = solve_elastica(beam, tip_force=(0.0, -P), gravity=0.0)
+        t_static = time.process_time() - t0
+        est = modal_analysis(build_fe_model(st0, n_elements=40), n_modes=2,
+                             error_estimate=True).frequency_error[0] / f1
+        err = abs(-sol.tip[1] - P * defl)
+        # relative to the 1e-5 L deflection; the solver's tolerance is on the position (in L)
+        rows.append(dict(kind=kind, length=beam.length, deflection_rel_error=float(
+            err / (P * defl)), deflection_error_over_L=float(err / beam.length),
+            estimate_over_error=float(sol.error_estimate.tip / max(err, 1e-300)),
+            mass_rel_error=float(abs(beam.mass / mass - 1)),
+            f1_rel_error=float(abs(f1 / f1_ref - 1)),
+            f1_error_estimate=float(abs(est)), static_cpu_s=t_static,
+            modal_cpu_s=t_modal))
+    summary = {"tubes": len(rows)}
+    for kind in ("wall", "inner", "inner-table", None):
+        sel = [r for r in rows if kind is None or r["kind"] == kind]
+        if not sel:
+            continue
+        summary[kind or "all"] = dict(
+            n=len(sel), worst_deflection_rel_error=max(r["deflection_rel_error"] for r in sel),
+            worst_deflection_error_over_L=max(r["deflection_error_over_L"] for r in sel),
+            worst_mass_rel_error=max(r["mass_rel_error"] for r in sel),
+            worst_f1_rel_error=max(r["f1_rel_error"] for r in sel),
+            f1_estimate_over_error=[float(min(q)), float(max(q))] if (q := [
+                r["f1_error_estimate"] / r["f1_rel_error"] for r in sel
+                if r["f1_rel_error"] > 1e-9]) else None,
+            median_static_cpu_s=float(np.median([r["static_cpu_s"] for r in sel])),
+            median_modal_cpu_s=float(np.median([r["modal_cpu_s"] for r in sel])))
+    return dict(summary=summary, cases=rows)
+
+
+def _print_issue20(res):
+    b = res["bifurcation"]["summary"]
+    print(f"\nnear-bifurcation campaign ({b['cases']} cases): cold solve on the path's side "
+          f"{b['right']}, flagged {b['flagged']}, wrong {b['wrong']}, reference crashed "
+          f"{b['reference_failed']} (81-point sweep from zero ends elsewhere: "
+          f"{b['sweep_differs']}); cold CPU median {b['median_cold_cpu_s'] * 1e3:.1f} ms, max "
+          f"{b['max_cold_cpu_s'] * 1e3:.0f} ms; cable sweep from zero median "
+          f"{b['median_path_cpu_s'] * 1e3:.0f} ms")
+    t = res["tubes"]["summary"]
+    print(table([(k, v["n"], f"{v['worst_deflection_rel_error']:.1e}",
+                  f"{v['worst_deflection_error_over_L']:.1e}",
+                  f"{v['worst_mass_rel_error']:.1e}", f"{v['worst_f1_rel_error']:.1e}",
+                  "-" if v["f1_estimate_over_error"] is None else
+                  "{:.2f}-{:.2f}".format(*v["f1_estimate_over_error"]),
+                  f"{v['median_static_cpu_s'] * 1e3:.1f}", f"{v['median_modal_cpu_s'] * 1e3:.1f}")
+                 for k, v in t.items() if k != "tubes"],
+                ["tubes", "n", "deflection err", "(in L)", "mass err", "f1 err (40 el.)",
+                 "f1 est/err", "static [ms]", "modal [ms]"]))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", metavar="SECTIONS",
+                    help="comma-separated sections among bifurcation,tubes: run those only and "
+                         "update them in the existing JSON")
     args = ap.parse_args(argv)
+    if args.only:
+        import json
+
+        from _common import RESULTS
+        only = set(args.only.split(","))
+        if not only <= {"bifurcation", "tubes"}:
+            ap.error(f"--only takes bifurcation and/or tubes, got {args.only!r}")
+        path = RESULTS / "bench_elastica.json"
+        res = json.loads(path.read_text()) if path.exists() else {}
+        res.pop("machine", None)
+        for name, fn in (("bifurcation", run_bifurcation), ("tubes", run_tubes)):
+            if name in only:
+                res[name] = fn(args.quick)
+        if {"bifurcation", "tubes"} <= set(res):
+            _print_issue20(res)
+        print(f"wrote {write_json('bench_elastica', res)}")
+        return
     res = run(args.quick)
     rows = []
     for r in res["records"]:
@@ -320,6 +576,9 @@ def main(argv=None):
           "estimate / L": (np.arange(len(pts)), [max(r["estimate_m"] / r["L"], 1e-17)
                                                  for r in pts])},
          xlabel="rod", ylabel="tip error / L", title="random rods: estimate vs reference")
+    res["bifurcation"] = run_bifurcation(args.quick)
+    res["tubes"] = run_tubes(args.quick)
+    _print_issue20(res)
     path = write_json("bench_elastica", res)
     fig = plot("bench_elastica", {f"{r['case']}\n{r['method']}, {w}": r[f"{w}_s"] * 1e3
                                   for r in res["records"] for w in ("cold", "warm")},

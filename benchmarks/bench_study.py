@@ -21,7 +21,10 @@ Issue 21 and 22 rows, printed next to their floors and written to the JSON under
 (target ratio <= 1.5 and <= 0.45 ms), the first solve of the paper's mesh in a new process
 against a cold solve on a mesh already built (target < 10 ms), and ``import casbeam``
 against numpy + scipy.linalg/sparse + casadi (target <= 0.6 CPU-s; see also
-``bench_import.py``).
+``bench_import.py``).  The first solve is also split into its parts in fresh processes
+(the BLAS thread-pool scan of the first casbeam call, the mesh's CasADi build, the solve)
+and set against the alternative of a persistent cache of the mesh's functions: their
+CasADi serialization loaded in a new process (``new.cold_start``).
 
 Usage: python benchmarks/bench_study.py [--quick] [--old REV]
 Writes benchmarks/results/bench_study.json and bench_study.png.
@@ -249,6 +252,82 @@ def startup(runs: int = 5) -> dict:
             "cold_solve_built_mesh": float(np.median([f["built"] for f in first])),
             "import_casbeam": float(np.median(imp)),
             "import_floor": float(np.median(base))}
+
+
+_COLD_PARTS = r"""
+import json, time
+import casbeam as cb
+from casbeam import _threads, paper
+from casbeam.elastica import _collocation
+t = time.process_time()
+_threads._blas_libs()                       # threadpoolctl: import and library scan
+t1 = time.process_time()
+prob = _collocation.problem(paper.TABLE1_BEAM, True, 8, 5, "legendre", 1.6, "newton", 1e-10, 30)
+t2 = time.process_time()
+cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+t3 = time.process_time()
+print(json.dumps({"blas_scan": t1 - t, "build_mesh": t2 - t1, "solve_on_built_mesh": t3 - t2}))
+"""
+
+#: the functions a cold solve evaluates (root finder, expansion, residual, tangent, adjoint),
+#: the warm path's, and the energy Hessian's parts: what a persistent cache would hold
+_SERIALIZED = ("g", "res_norm", "gz", "expand", "_jac_gz", "rf_short", "tangent_fn",
+               "adjoint_fn", "_hess_parts_fn")
+
+_SERIALIZE = r"""
+import json, sys, time
+import casadi as ca
+from casbeam import paper
+from casbeam.elastica import _collocation
+t = time.process_time()
+prob = _collocation.problem(paper.TABLE1_BEAM, True, 8, 5, "legendre", 1.6, "newton", 1e-10, 30)
+build = time.process_time() - t
+names = sys.argv[2].split(",")
+fs = ca.FileSerializer(sys.argv[1])
+for n in names:
+    fs.pack(getattr(prob, n))
+del fs
+print(json.dumps({"build": build}))
+"""
+
+_DESERIALIZE = r"""
+import json, os, sys, time
+import casadi as ca
+import casbeam
+t = time.process_time()
+fd = ca.FileDeserializer(sys.argv[1])
+fns = [fd.unpack() for _ in sys.argv[2].split(",")]
+print(json.dumps({"deserialize": time.process_time() - t, "bytes": os.path.getsize(sys.argv[1])}))
+"""
+
+
+def cold_start(runs: int = 3) -> dict:
+    """Where the first solve of the paper's mesh in a new process goes (CPU s, medians of
+    fresh interpreters): the BLAS thread-pool scan of the first casbeam call, the mesh's
+    CasADi build, and the solve itself; and the alternative of a persistent cache of the
+    mesh's functions: CasADi's own serialization (``FileSerializer``, binary, root finder
+    included) of what the build makes, loaded in a fresh process."""
+    import tempfile
+
+    env = {**os.environ, "PYTHONPATH": str(HERE.parent), "OPENBLAS_NUM_THREADS": "1"}
+
+    def run(code, *args):
+        res = subprocess.run([sys.executable, "-c", code, *args], env=env, check=True,
+                             cwd=str(HERE.parent), capture_output=True, text=True)
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    parts = [run(_COLD_PARTS) for _ in range(runs)]
+    out = {k: float(np.median([r[k] for r in parts])) for k in parts[0]}
+    names = ",".join(_SERIALIZED)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = str(Path(tmp) / "mesh.casadi")
+        out["build_serialized_set"] = float(np.median([run(_SERIALIZE, path, names)["build"]
+                                                       for _ in range(runs)]))
+        des = [run(_DESERIALIZE, path, names) for _ in range(runs)]
+    out["deserialize_serialized_set"] = float(np.median([d["deserialize"] for d in des]))
+    out["serialized_bytes"] = des[0]["bytes"]
+    out["serialized_functions"] = list(_SERIALIZED)
+    return out
 
 
 def _forget(st):
@@ -533,28 +612,41 @@ def main(quick: bool, old: str | None, runs: int = 2):
     print(f"floor vs casbeam: frequencies {new['floor_freq_rel_dev']:.1e}, d lambda "
           f"{new['floor_dlam_rel_dev']:.1e}")
     print(f"_threads.limited overhead per call: {1e6 * new['limited_overhead']:.1f} us")
-    if "warm_static_over_floor" in new:
-        print(f"\nwarm static solve vs bare Newton, alternating batches: "
-              f"{1e3 * new['warm_static_interleaved']:.3f} vs "
-              f"{1e3 * new['floor_warm_static_interleaved']:.3f} ms, ratio "
-              f"{new['warm_static_over_floor']:.2f} (issue 21 target: <= 1.5 and <= 0.45 ms)")
     cw = compiled_warm()
     new["compiled_warm"] = cw
-    if cw.get("compiled"):
-        print(f"the same with the opt-in compiled cache (CASBEAM_COMPILE=1, compiled in the "
-              f"background in {cw['compile_wait_s']:.0f} s): {1e3 * cw['warm']:.3f} vs "
-              f"{1e3 * cw['floor']:.3f} ms, ratio {cw['ratio']:.2f}")
-    else:
-        print(f"compiled cache not available: {cw}")
     su = startup(3 if quick else 5)
-    print(table([("first solve of the paper's mesh in a new process",
-                  f"{1e3 * su['first_solve_new_process']:.1f}",
-                  f"{1e3 * su['cold_solve_built_mesh']:.1f}", "< 10 ms"),
-                 ("import casbeam", f"{1e3 * su['import_casbeam']:.0f}",
-                  f"{1e3 * su['import_floor']:.0f}", "<= 600 ms")],
-                ["new process [CPU ms]", "casbeam", "floor", "target"]))
-    print("(floors: a cold solve on a mesh already built; numpy + scipy.linalg/sparse + casadi)")
+    # issue 21's statics rows next to their floors (warm: alternating batches, CPU ms)
+    nan = float("nan")
+    rows = [("warm re-solve (default: CasADi VM)", 1e3 * new.get("warm_static_interleaved", nan),
+             1e3 * new.get("floor_warm_static_interleaved", nan),
+             new.get("warm_static_over_floor", nan), "<= 1.5 and <= 0.45 ms"),
+            ("warm re-solve (opt-in compiled cache)", 1e3 * cw.get("warm", nan),
+             1e3 * cw.get("floor", nan), cw.get("ratio", nan), "<= 1.5"),
+            ("first solve of the paper's mesh in a new process",
+             1e3 * su["first_solve_new_process"], 1e3 * su["cold_solve_built_mesh"],
+             su["first_solve_new_process"] / su["cold_solve_built_mesh"], "< 10 ms"),
+            ("import casbeam", 1e3 * su["import_casbeam"], 1e3 * su["import_floor"],
+             su["import_casbeam"] / su["import_floor"], "<= 600 ms")]
+    print()
+    print(table([(r[0], f"{r[1]:.3f}", f"{r[2]:.3f}", f"{r[3]:.2f}", r[4]) for r in rows],
+                ["statics (issue 21) [CPU ms]", "casbeam", "floor", "ratio", "target"]))
+    if not cw.get("compiled"):
+        print(f"compiled cache not available: {cw}")
+    else:
+        print(f"(compiled cache: compiled in the background in {cw['compile_wait_s']:.0f} s)")
+    print("(floors: the bare CasADi root finder from the same start (warm rows); a cold solve "
+          "on a mesh already built; numpy + scipy.linalg/sparse + casadi)")
     new["startup"] = su
+    cs = cold_start(3)
+    new["cold_start"] = cs
+    print(table([("BLAS thread-pool scan (first casbeam call)", f"{1e3 * cs['blas_scan']:.1f}"),
+                 ("build of the paper's mesh (CasADi problem)", f"{1e3 * cs['build_mesh']:.1f}"),
+                 ("the cold solve on the built mesh", f"{1e3 * cs['solve_on_built_mesh']:.1f}"),
+                 ("persistent cache: build of its functions",
+                  f"{1e3 * cs['build_serialized_set']:.1f}"),
+                 (f"persistent cache: casadi deserialization ({cs['serialized_bytes'] / 1e6:.1f}"
+                  " MB)", f"{1e3 * cs['deserialize_serialized_set']:.1f}")],
+                ["first solve in a new process, by part", "CPU ms"]))
     targets = {
         "warm_static_over_bare_newton": {"value": new.get("warm_static_over_floor"),
                                          "target": 1.5},
@@ -564,6 +656,8 @@ def main(quick: bool, old: str | None, runs: int = 2):
                            "target": 0.45},
         "first_solve_new_process_ms": {"value": 1e3 * su["first_solve_new_process"],
                                        "target": 10.0},
+        "deserialize_over_build": {"value": cs["deserialize_serialized_set"]
+                                   / cs["build_serialized_set"], "target": 1.0},
         "import_casbeam_cpu_s": {"value": su["import_casbeam"], "target": 0.6},
     }
     for v in targets.values():

@@ -1,11 +1,12 @@
 """Beam geometry, material and loads: the inputs of every casbeam stage.
 
-A :class:`TaperedBeam` is a solid circular rod whose diameter varies along the
+A :class:`TaperedBeam` is a circular rod whose diameter varies along the
 arc length ``s`` (0 at the clamp, ``length`` at the free tip).  By default the
 diameter tapers linearly from ``d_root`` to ``d_tip`` (paper, eq. 6); any other
 profile (stepped, multi-taper, measured) can be given as a callable or as an
-``(s, D)`` table.  A :class:`Cable` pulls the tip towards a fixed anchor with a
-constant tension.
+``(s, D)`` table.  Hollow tubes have a constant wall (``wall``), a linearly tapered inner
+diameter (``d_inner_root``, ``d_inner_tip``) or a tabulated one (an ``(s, D, Di)`` table).
+A :class:`Cable` pulls the tip towards a fixed anchor with a constant tension.
 
 All quantities are SI: metres, newtons, pascals, kilograms.
 """
@@ -129,9 +130,40 @@ def tube_d4(D, t):
     return (D * D + Di * Di) * (D + Di) * (2.0 * t)
 
 
+def annulus_d4(D, Di):
+    """``D^4 - Di^4`` [m^4] of outer/inner diameters [m], factored so that only the given
+    ``D - Di`` carries the thin-wall cancellation (any array type, complex and CasADi too).
+
+    Examples
+    --------
+    >>> from casbeam.beam import annulus_d4
+    >>> annulus_d4(2.0, 1.0)
+    15.0
+    """
+    return (D * D + Di * Di) * (D + Di) * (D - Di)
+
+
+def annulus_d2(D, Di):
+    """``D^2 - Di^2`` [m^2] of outer/inner diameters [m] (factored as :func:`annulus_d4`).
+
+    Examples
+    --------
+    >>> from casbeam.beam import annulus_d2
+    >>> annulus_d2(2.0, 1.0)
+    3.0
+    """
+    return (D + Di) * (D - Di)
+
+
+def _linear_square_integral(L, a, b, u):
+    """``int_0^{u L} (a + (b - a) s / L)^2 ds`` [m^3] of a linear diameter (vectorised)."""
+    dd = b - a
+    return L * (a * a * u + a * dd * u**2 + dd * dd * u**3 / 3.0)
+
+
 @dataclass(frozen=True, eq=False)
 class TaperedBeam:
-    """Solid circular rod with a diameter profile along its arc length.
+    """Circular rod, solid or a hollow tube, with a diameter profile along its arc length.
 
     Parameters
     ----------
@@ -151,13 +183,20 @@ class TaperedBeam:
         diameter(s) [m] (vectorised); a table is a pair of equal-length arrays
         ``(s, D)`` with ``s`` non-decreasing from 0 to ``length`` and linear
         interpolation in between (repeat an ``s`` value to make a step), at most
-        :data:`MAX_PROFILE_POINTS` (257) points.  When a
+        :data:`MAX_PROFILE_POINTS` (257) points.  A table ``(s, D, Di)`` also gives the
+        inner diameter ``Di`` [m] of a tube at the same points.  When a
         profile is given, ``d_root`` and ``d_tip`` must match its end values;
         use :meth:`from_profile` to have them filled in.
     wall : float, optional
         Constant wall thickness ``t`` [m] of a hollow tube (fishing rod, mast, whip),
         ``0 < t <= D(s) / 2`` everywhere (``t = D/2`` is locally solid).  ``None`` (default):
         a solid rod.  The inner diameter is ``D - 2 t``; see :meth:`inner_diameter`.
+    d_inner_root, d_inner_tip : float, optional
+        Inner diameter [m] of a hollow tube at the clamp and at the tip, linear in between
+        and independent of the outer profile (a tube drawn on a tapered mandrel), with
+        ``0 <= Di(s) < D(s)`` everywhere.  Give both or neither; exclusive of ``wall`` and of
+        a tabulated inner diameter.  A tabulated inner diameter is a third column of the
+        profile table, ``profile=(s, D, Di)`` (linear in every segment as ``D``).
 
     Notes
     -----
@@ -166,6 +205,7 @@ class TaperedBeam:
     tube (``wall = t``, inner diameter ``Di = D - 2 t``) the exact annulus values
     ``A = pi t (D - t)``, ``I = pi (D^4 - Di^4) / 64`` and ``J = 2 I`` (the exact torsion
     constant of a circular annulus); mass and rotary inertia follow as ``rho A``, ``rho I``.
+    With an inner diameter profile ``Di(s)``: ``A = pi (D^2 - Di^2) / 4`` and the same I, J.
 
     Examples
     --------
@@ -173,6 +213,12 @@ class TaperedBeam:
     >>> rod = TaperedBeam(length=0.965, d_root=8.1e-3, d_tip=1.5e-3, E=35e9, rho=2150.0)
     >>> round(rod.diameter(0.965 / 2) * 1e3, 3)
     4.8
+
+    A tube whose bore tapers from 6 mm to 1 mm (inner diameter at mid-length, [m]):
+
+    >>> tube = rod.replace(d_inner_root=6e-3, d_inner_tip=1e-3)
+    >>> round(tube.inner_diameter(0.965 / 2) * 1e3, 3)
+    3.5
     """
 
     length: float
@@ -183,7 +229,11 @@ class TaperedBeam:
     nu: float = 0.3
     profile: Callable | tuple | None = field(default=None, repr=False)
     wall: float | None = None
+    d_inner_root: float | None = None
+    d_inner_tip: float | None = None
     _table: tuple | None = field(default=None, init=False, repr=False)
+    #: ``(s, Di)`` of a tabulated inner diameter (third profile column), else None
+    _inner_table: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 (frozen dataclass)
@@ -207,9 +257,11 @@ class TaperedBeam:
             warnings.warn(msg, UnitsWarning, stacklevel=4)
         if self.wall is not None:
             set_("wall", _v.real_scalar("wall", self.wall, low=0.0, low_open=True, high=L))
+        self._init_inner()
         prof = self.profile
         if prof is None:
             self._check_wall(min(self.d_root, self.d_tip))
+            self._check_inner(np.array([0.0, L]), np.array([self.d_root, self.d_tip]))
             return
         if callable(prof):
             probe = np.asarray(prof(np.linspace(0.0, self.length, 257)), dtype=float)
@@ -220,9 +272,12 @@ class TaperedBeam:
                 raise ValueError("profile must give finite diameters > 0 on [0, length]")
             ends = probe[0], probe[-1]
             self._check_wall(float(probe.min()))
+            # a callable is checked on its probe grid (the finest a general function allows)
+            self._check_inner(np.linspace(0.0, self.length, 257), probe)
         else:
-            if not isinstance(prof, (tuple, list)) or len(prof) != 2:
-                raise TypeError("profile must be a callable or an (s, D) pair of arrays")
+            if not isinstance(prof, (tuple, list)) or len(prof) not in (2, 3):
+                raise TypeError("profile must be a callable, an (s, D) pair or an (s, D, Di) "
+                                "triple of arrays")
             s_tab = _v.finite_array("profile s", prof[0], ndim=1)
             d_tab = _v.finite_array("profile D", prof[1], ndim=1)
             if s_tab.shape != d_tab.shape or s_tab.size < 2:
@@ -244,10 +299,70 @@ class TaperedBeam:
             set_("_table", (s_tab, d_tab))
             ends = d_tab[0], d_tab[-1]
             self._check_wall(float(d_tab.min()))
+            if len(prof) == 3:
+                self._init_inner_table(s_tab, d_tab, prof[2])
+            # D - Di is piecewise linear between the table points: checking them is exact
+            self._check_inner(s_tab, d_tab)
         for name, want, got in (("d_root", ends[0], self.d_root), ("d_tip", ends[1], self.d_tip)):
             if abs(want - got) > 1e-9 * max(want, got):
                 raise ValueError(f"{name} = {got!r} does not match the profile's end diameter "
                                  f"{want!r}; use TaperedBeam.from_profile(...)")
+
+    def _init_inner(self) -> None:
+        """Validate ``d_inner_root``/``d_inner_tip`` (both or neither, not with ``wall``)."""
+        di0, di1 = self.d_inner_root, self.d_inner_tip
+        if di0 is None and di1 is None:
+            return
+        if di0 is None or di1 is None:
+            given = "d_inner_root" if di1 is None else "d_inner_tip"
+            raise ValueError(f"{given} needs its partner: give both d_inner_root and d_inner_tip "
+                             "[m] (equal values for a constant bore)")
+        if self.wall is not None:
+            raise ValueError(f"wall = {self.wall!r} and d_inner_root/d_inner_tip both give the "
+                             "inner diameter: use one of them")
+        for k in ("d_inner_root", "d_inner_tip"):
+            # no upper bound here: Di < D is checked with the outer profile (and a mm hint)
+            object.__setattr__(self, k, _v.real_scalar(k, getattr(self, k), low=0.0,
+                                                       allowed="0 <= Di < D [m]"))
+
+    def _init_inner_table(self, s_tab, d_tab, di) -> None:
+        di_tab = _v.finite_array("profile Di", di, ndim=1)
+        if di_tab.shape != s_tab.shape:
+            raise ValueError(f"profile Di must have as many points as s ({s_tab.size}), got "
+                             f"{di_tab.size}")
+        if self.wall is not None or self.d_inner_root is not None:
+            raise ValueError("an (s, D, Di) profile gives the inner diameter: wall and "
+                             "d_inner_root/d_inner_tip must then be None")
+        if np.any(di_tab < 0):
+            k = int(np.argmin(di_tab))
+            raise ValueError(f"profile Di = {di_tab[k]!r} m at s = {s_tab[k]:g} m is out of "
+                             "range (allowed: 0 <= Di < D)")
+        object.__setattr__(self, "_inner_table", (s_tab, di_tab))
+
+    def _check_inner(self, s_pts, d_pts) -> None:
+        """Raise unless ``0 <= Di < D`` at the points (s_pts, D = d_pts) [m]."""
+        if self.d_inner_root is None and self._inner_table is None:
+            return
+        if self._inner_table is not None:
+            di = self._inner_table[1]
+        else:
+            u = s_pts / self.length
+            di = self.d_inner_root + (self.d_inner_tip - self.d_inner_root) * u
+        bad = np.flatnonzero(di >= d_pts)
+        if bad.size == 0:
+            return
+        k = int(bad[np.argmax(di[bad] - d_pts[bad])])      # the worst point
+        if self._inner_table is not None:
+            name, val = "profile Di", float(di[k])
+        else:   # name the end of the linear bore nearest the worst point
+            name = "d_inner_root" if s_pts[k] < 0.5 * self.length else "d_inner_tip"
+            val = float(getattr(self, name))
+        # a bore wider than the rod that fits once read as mm is a unit slip
+        hint = (f"; did you mean {name} = {val / 1000:g} m ({val:g} mm)?"
+                if val > float(np.max(d_pts)) and np.all(di / 1000 < d_pts) else "")
+        raise ValueError(f"{name} = {val!r} m gives an inner diameter {di[k]:g} m >= the outer "
+                         f"diameter {d_pts[k]:g} m at s = {s_pts[k]:g} m: a tube needs "
+                         f"0 <= Di < D everywhere{hint}")
 
     def _check_wall(self, d_min: float) -> None:
         t = self.wall
@@ -261,19 +376,38 @@ class TaperedBeam:
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_profile(cls, length: float, profile, E: float, rho: float, nu: float = 0.3,
-                     wall: float | None = None) -> "TaperedBeam":
-        """Beam with a general diameter profile (callable or ``(s, D)`` table) [m]."""
+                     wall: float | None = None, d_inner_root: float | None = None,
+                     d_inner_tip: float | None = None) -> "TaperedBeam":
+        """Beam with a general diameter profile [m], ``d_root``/``d_tip`` read from it.
+
+        Parameters
+        ----------
+        length, E, rho, nu, wall, d_inner_root, d_inner_tip
+            As for :class:`TaperedBeam` (SI units).
+        profile : callable, (s, D) or (s, D, Di) table
+            Outer diameter ``D(s)`` [m]; a third table column is the inner diameter [m].
+
+        Examples
+        --------
+        >>> from casbeam import TaperedBeam
+        >>> tube = TaperedBeam.from_profile(1.0, ([0, 0.5, 1.0], [0.02, 0.015, 0.01],
+        ...                                       [0.016, 0.012, 0.0]), 70e9, 2700.0)
+        >>> tube.is_tube, round(tube.inner_diameter(0.25) * 1e3, 3)
+        (True, 14.0)
+        """
         length = _v.positive("length", length)
         if callable(profile):
             d0, d1 = (float(v) for v in np.asarray(profile(np.array([0.0, length])), float))
         else:
-            if not isinstance(profile, (tuple, list)) or len(profile) != 2:
-                raise TypeError("profile must be a callable or an (s, D) pair of arrays")
+            if not isinstance(profile, (tuple, list)) or len(profile) not in (2, 3):
+                raise TypeError("profile must be a callable, an (s, D) pair or an (s, D, Di) "
+                                "triple of arrays")
             d_tab = _v.finite_array("profile D", profile[1], ndim=1)
             if d_tab.size < 2:
                 raise ValueError("profile needs at least two points")
             d0, d1 = d_tab[0], d_tab[-1]
-        return cls(length, d0, d1, E, rho, nu, profile=profile, wall=wall)
+        return cls(length, d0, d1, E, rho, nu, profile=profile, wall=wall,
+                   d_inner_root=d_inner_root, d_inner_tip=d_inner_tip)
 
     def replace(self, **changes) -> "TaperedBeam":
         """Copy with some fields changed (validated again)."""
@@ -289,8 +423,19 @@ class TaperedBeam:
 
     @property
     def is_tube(self) -> bool:
-        """True for a hollow tube (``wall`` given)."""
-        return self.wall is not None
+        """True for a hollow tube (``wall``, ``d_inner_root``/``d_inner_tip`` or an
+        ``(s, D, Di)`` profile table given)."""
+        return self._hollow != "solid"
+
+    @property
+    def _hollow(self) -> str:
+        """How the bore is given: "solid", "wall" (constant wall), "inner" (linear inner
+        taper, its diameters are parameters) or "inner-table" (tabulated, numeric only)."""
+        if self.wall is not None:
+            return "wall"
+        if self.d_inner_root is not None:
+            return "inner"
+        return "solid" if self._inner_table is None else "inner-table"
 
     @property
     def G(self) -> float:
@@ -335,27 +480,45 @@ class TaperedBeam:
                              f"values in [{lo!r}, {hi!r}]")
 
     def inner_diameter(self, s):
-        """Inner diameter ``D(s) - 2 wall`` [m] (0 for a solid rod)."""
-        d = np.asarray(self.diameter(s))
-        out = np.zeros_like(d) if self.wall is None else d - 2.0 * self.wall
+        """Inner diameter ``Di(s)`` [m] at arc length(s) ``s`` [m]: ``D - 2 wall``, the
+        linear ``d_inner_root .. d_inner_tip`` or the table's ``Di``; 0 for a solid rod."""
+        kind = self._hollow
+        if kind in ("solid", "wall"):
+            d = np.asarray(self.diameter(s))
+            out = np.zeros_like(d) if kind == "solid" else d - 2.0 * self.wall
+        else:
+            s_arr = np.asarray(s, dtype=float)
+            self._check_s(s_arr)
+            if kind == "inner":
+                di0 = self.d_inner_root
+                out = di0 + (self.d_inner_tip - di0) * (s_arr / self.length)
+            else:
+                out = np.interp(s_arr, *self._inner_table)
         return out if out.ndim else float(out)
 
     def area(self, s):
-        """Cross-section area ``pi D^2 / 4`` [m^2] (tube: ``pi t (D - t)``)."""
+        """Cross-section area ``pi D^2 / 4`` [m^2] (tube: ``pi t (D - t)`` or
+        ``pi (D^2 - Di^2) / 4``)."""
         if self.wall is not None:
             return np.pi * self.wall * (np.asarray(self.diameter(s)) - self.wall)
+        if self.is_tube:
+            return np.pi / 4.0 * annulus_d2(np.asarray(self.diameter(s)),
+                                            np.asarray(self.inner_diameter(s)))
         return np.pi * np.asarray(self.diameter(s)) ** 2 / 4.0
 
     def inertia(self, s):
         """Second moment of area ``pi D^4 / 64`` [m^4] (eq. 5; tube: ``pi (D^4 - Di^4) / 64``)."""
         if self.wall is not None:
             return np.pi / 64.0 * tube_d4(np.asarray(self.diameter(s)), self.wall)
+        if self.is_tube:
+            return np.pi / 64.0 * annulus_d4(np.asarray(self.diameter(s)),
+                                             np.asarray(self.inner_diameter(s)))
         return np.pi * np.asarray(self.diameter(s)) ** 4 / 64.0
 
     def polar(self, s):
         """Polar moment / torsion constant ``pi D^4 / 32`` [m^4] (tube: ``2 I``, exact)."""
-        if self.wall is not None:
-            return np.pi / 32.0 * tube_d4(np.asarray(self.diameter(s)), self.wall)
+        if self.is_tube:
+            return 2.0 * self.inertia(s)
         return np.pi * np.asarray(self.diameter(s)) ** 4 / 32.0
 
     def EA(self, s):
@@ -382,15 +545,13 @@ class TaperedBeam:
         s_arr = np.asarray(s, dtype=float)
         self._check_s(s_arr)
         s_arr = np.atleast_1d(s_arr)
-        if self.wall is not None and (self.profile is None or self._table is not None):
+        exact = self.profile is None or self._table is not None
+        if self.wall is not None and exact:
             # tube: pi t (int_0^s D - t s), int D exact (linear in every segment)
             out = np.pi * self.wall * (self._diameter_integral(s_arr) - self.wall * s_arr)
-        elif self.profile is None:
-            d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
-            u = s_arr / L
-            out = np.pi / 4.0 * L * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3.0)
-        elif self._table is not None:
-            out = self._table_area_integral(s_arr)
+        elif exact:
+            # solid outer disc minus the bore (both exact: linear in every segment)
+            out = self._outer_area_integral(s_arr) - self._inner_area_integral(s_arr)
         else:  # smooth callable: composite Gauss on a fine grid
             nodes = np.linspace(0.0, self.length, 129)
             out = np.array([self._integrate_area(nodes, si) for si in s_arr])
@@ -415,9 +576,28 @@ class TaperedBeam:
         slope = np.divide(dt[k + 1] - dt[k], h[k], out=np.zeros_like(x), where=h[k] > 0)
         return cum[k] + dt[k] * x + slope * x**2 / 2.0
 
-    def _table_area_integral(self, s_arr):
+    def _outer_area_integral(self, s_arr):
+        """``int_0^s pi D^2 / 4`` [m^3] of the outer disc (linear taper or table: exact)."""
+        if self.profile is None:   # the solid rod's expression, kept bit-identical
+            d0, dd, L = self.d_root, self.d_tip - self.d_root, self.length
+            u = s_arr / L
+            return np.pi / 4.0 * L * (d0**2 * u + d0 * dd * u**2 + dd**2 * u**3 / 3.0)
+        return self._table_area_integral(s_arr)
+
+    def _inner_area_integral(self, s_arr):
+        """``int_0^s pi Di^2 / 4`` [m^3] of the bore (0 for solid rods and walls), exact."""
+        kind = self._hollow
+        if kind == "inner":
+            u = s_arr / self.length
+            return np.pi / 4.0 * _linear_square_integral(self.length, self.d_inner_root,
+                                                         self.d_inner_tip, u)
+        if kind == "inner-table":
+            return self._table_area_integral(s_arr, self._inner_table)
+        return np.zeros_like(s_arr)
+
+    def _table_area_integral(self, s_arr, table=None):
         """Exact ``int_0^s pi D^2 / 4`` of the piecewise-linear table, vectorised [m^3]."""
-        st, dt = self._table
+        st, dt = self._table if table is None else table
         h = np.diff(st)
         seg = np.pi / 4.0 * h * (dt[:-1] ** 2 + dt[:-1] * dt[1:] + dt[1:] ** 2) / 3.0
         cum = np.concatenate([[0.0], np.cumsum(seg)])

@@ -69,7 +69,8 @@ _SOLVER_KEYS = {"n_intervals", "degree", "scheme", "grading", "solver", "tol", "
                 "continuation", "max_jump", "adaptive", "tol_position", "max_intervals",
                 "check_stability"}
 _SCHEMA = {
-    "beam": {"length", "d_root", "d_tip", "E", "rho", "nu", "profile", "wall"},
+    "beam": {"length", "d_root", "d_tip", "E", "rho", "nu", "profile", "wall", "d_inner_root",
+             "d_inner_tip"},
     "cable": {"anchor", "tension", "stiffness"},
     "loads": {"tip_mass", "tip_force", "tip_moment", "gravity"},
     # n_intervals/degree are accepted under [mesh] too (older case files put them there)
@@ -247,21 +248,25 @@ def load_case(path, *, check_units: bool = True) -> Case:
                             + (f"; {hint.split('; ')[-1]}" if hint else "")) from None
 
     units = {"length": "m", "d_root": "m", "d_tip": "m", "E": "Pa", "rho": "kg/m^3", "nu": "",
-             "wall": "m"}
+             "wall": "m", "d_inner_root": "m", "d_inner_tip": "m"}
     for k in set(b) & set(units):
-        _num(path, "beam", k, b[k], unit=units[k], low=None if k == "nu" else 0.0)
+        # a bore may close to a solid core (Di = 0); every other length is > 0
+        _num(path, "beam", k, b[k], unit=units[k], low=None if k == "nu" else 0.0,
+             low_open=not k.startswith("d_inner"))
     if "profile" in b:
         prof = b.pop("profile")
-        if not isinstance(prof, dict) or set(prof) != {"s", "d"}:
-            raise CaseError(f"{path}: [beam] profile must be a table with arrays s and d [m]")
+        if not isinstance(prof, dict) or set(prof) - {"d_inner"} != {"s", "d"}:
+            raise CaseError(f"{path}: [beam] profile must be a table with arrays s and d [m] "
+                            "(and optionally d_inner [m], the inner diameter of a tube)")
+        cols = (prof["s"], prof["d"]) + ((prof["d_inner"],) if "d_inner" in prof else ())
         for k in ("d_root", "d_tip"):
             b.pop(k, None)
         missing = {"length", "E", "rho"} - set(b)
         if missing:
             raise CaseError(f"{path}: [beam] missing field(s) {sorted(missing)}")
-        beam = build("beam", lambda: TaperedBeam.from_profile(b["length"], (prof["s"], prof["d"]),
-                                                            b["E"], b["rho"], b.get("nu", 0.3),
-                                                            wall=b.get("wall")))
+        beam = build("beam", lambda: TaperedBeam.from_profile(
+            b["length"], cols, b["E"], b["rho"], b.get("nu", 0.3), wall=b.get("wall"),
+            d_inner_root=b.get("d_inner_root"), d_inner_tip=b.get("d_inner_tip")))
     else:
         missing = {"length", "d_root", "d_tip", "E", "rho"} - set(b)
         if missing:
@@ -480,7 +485,8 @@ def _negative_values(argv) -> list:
 
 
 def _sweep(args) -> int:
-    from .sensitivity import SENSITIVITY_PARAMETERS, parameter_study
+    from .elastica._results import check_tube_parameter
+    from .sensitivity import SENSITIVITY_PARAMETERS, TUBE_SENSITIVITY_PARAMETERS, parameter_study
 
     if args.tension is not None and args.vary is not None:
         raise CaseError("give either --tension or --vary NAME=VALUES, not both")
@@ -488,9 +494,10 @@ def _sweep(args) -> int:
         name, spec = "tension", args.tension
     elif args.vary is not None:
         name, _, spec = args.vary.partition("=")
-        if name not in SENSITIVITY_PARAMETERS or not spec:
+        if name not in SENSITIVITY_PARAMETERS + TUBE_SENSITIVITY_PARAMETERS or not spec:
             raise CaseError(f"--vary must be NAME=VALUES with NAME one of "
-                            f"{', '.join(SENSITIVITY_PARAMETERS)}, got {args.vary!r}")
+                            f"{', '.join(SENSITIVITY_PARAMETERS)} (tubes also "
+                            f"{', '.join(TUBE_SENSITIVITY_PARAMETERS)}), got {args.vary!r}")
     else:
         raise CaseError("say what to sweep: --tension START:STOP:N or --vary NAME=START:STOP:N")
     values = _parse_values(spec, f"--{'tension' if name == 'tension' else 'vary'}")
@@ -503,6 +510,10 @@ def _sweep(args) -> int:
     case = load_case(args.case)
     if name in ("tension", "anchor_x", "anchor_y", "cable_stiffness") and case.cable is None:
         raise CaseError(f"{case.path}: sweeping {name} needs a [cable] section")
+    try:    # a bore parameter the case's beam does not have (a solid rod, another bore)
+        check_tube_parameter(name, case.beam, "sweeping")
+    except ValueError as exc:
+        raise CaseError(f"{case.path}: [beam] {exc}") from None
     n_el = case.mesh.get("n_elements", 10)
     study = parameter_study(case.beam, name, values, cable=case.cable, **case.loads,
                             n_elements=n_el, n_modes=case.mesh.get("n_modes", 10),
@@ -697,7 +708,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="cable tensions [N], e.g. 0:5:51 (51 points from 0 to 5 N); "
                         "negative ends as --tension -5:5:11 or --tension=-5:5:11")
     s.add_argument("--vary", metavar="NAME=VALUES",
-                   help="another parameter, e.g. tip_mass=0:0.03:7 [kg] or E=30e9,35e9,40e9 [Pa]")
+                   help="another parameter, e.g. tip_mass=0:0.03:7 [kg], E=30e9,35e9,40e9 [Pa] "
+                        "or, for a tube, wall=0.5e-3:1.5e-3:5 [m]")
     s.add_argument("--out", metavar="FILE.csv", help="write the study as CSV")
     s.add_argument("--plot", metavar="FILE.png", help="write a frequency plot")
     s.add_argument("--force", action="store_true", help="overwrite existing output files")

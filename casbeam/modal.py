@@ -29,6 +29,7 @@ from ._display import SummaryMixin
 from .errors import ConvergenceError, InaccurateSolutionWarning
 from .fem import FEModel
 from .fem import _elements as _fe_elements
+from .fem import _physics as _fe_physics
 from .fem._model import _refined as _refined_fe_model
 
 __all__ = ["DENSE_MAX_DOF", "ILL_CONDITIONED", "ModalResult", "ModeTracks", "mac", "modal_analysis",
@@ -132,12 +133,27 @@ class ModalResult(SummaryMixin):
 
 
 def _plane_masks(model: FEModel):
-    return _dof_sets(model.n_nodes, bool(model._clamp))[:2]
+    ins, outs, _ = _with_extra_dofs(model)
+    return ins, outs
 
 
 def _translations(model: FEModel) -> np.ndarray:
     """(n_dof, 3): free-DOF vectors of unit rigid translations along X, Y, Z."""
-    return _dof_sets(model.n_nodes, bool(model._clamp))[2]
+    return _with_extra_dofs(model)[2]
+
+
+def _with_extra_dofs(model: FEModel):
+    """The standard layout's sets, grown by the DOFs a physics option appends after it (the
+    hanging weight: :func:`casbeam.fem._physics.extra_dofs` gives their plane and translation)."""
+    ins, outs, R = _dof_sets(model.n_nodes, bool(model._clamp))
+    if model.n_dof == ins.size:
+        return ins, outs, R
+    x_in, x_R = _fe_physics.extra_dofs(model)
+    if ins.size + x_in.size != model.n_dof:
+        raise ValueError(f"model has {model.n_dof} DOFs, the standard layout {ins.size} and "
+                         f"its physics options {x_in.size} extra")
+    return (np.concatenate([ins, x_in]), np.concatenate([outs, ~x_in]),
+            np.vstack([R, x_R]))
 
 
 @functools.lru_cache(maxsize=32)

@@ -199,7 +199,7 @@ def _table2_figure(tab: dict):
         im = ax.imshow(err, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
         for (i, j), e in np.ndenumerate(err):
             ax.text(j, i, "n/a" if not np.isfinite(e) else f"{round(e, 1) + 0.0:+.1f}", ha="center",
-                    va="center", fontsize=7.5,
+                    va="center", fontsize=7.5, in_layout=False,   # inside its cell: no margin
                     color="white" if np.isfinite(e) and abs(e) > 0.6 * lim else "black")
         ax.set_xticks(range(err.shape[1]), [f"cfg {c}" for c in range(1, err.shape[1] + 1)])
         ax.set_yticks(range(err.shape[0]), [f"mode {i + 1}" for i in range(err.shape[0])])
@@ -241,15 +241,24 @@ def _table2(rep: _Report) -> None:
 
 def _calibration(rep: _Report) -> None:
     """Calibration against the measurements (Table 3), held-out prediction."""
-    from .sensitivity.crossval import (CHOSEN, PLAUSIBLE, RESOLUTION_HZ, chosen_options,
-                                       prediction_intervals, split_study)
+    from .sensitivity._noise import tie_resolution
+    from .sensitivity.crossval import (CHOSEN, CHOSEN_MATCHING, PLAUSIBLE, RESOLUTION_HZ,
+                                       chosen_options, held_out_with, prediction_intervals,
+                                       split_intervals)
     res, md = rep.res, rep.md
     tab = res["table2"]
     base = calibrate_paper()
-    # issue 24: the compliant clamp chosen by cross-validation (docs/sensitivity.md, notebook 06)
+    # issue 24: the model and mode pairing chosen by cross-validation (docs/sensitivity.md)
     cal = calibrate_paper(**chosen_options())
     pint = prediction_intervals(cal, resolution_hz=RESOLUTION_HZ)
-    split = split_study(initial=cal.result.parameters, ftol=1e-4)   # 20 splits, warm: ~3-4 CPU-s
+    # 20 splits, warm: held-out RMS and the pooled coverage of their 95 % intervals
+    splits = split_intervals(initial=cal.result.parameters, ftol=1e-4)
+    split = splits["rms"]
+    ties = tie_resolution(paper.TABLE3)      # the peak-picking grid from Table 3's repeats
+    half = float(np.median([100 * r["half_width_hz"] / r["model_hz"] for r in pint.rows]))
+    # the same parameters with the plane-rank pairing on the held-out entries: how much of
+    # the held-out gain is the pairing's freedom rather than the calibration
+    ranked = held_out_with(cal, "rank")
     plaus = {k: bool(PLAUSIBLE[k][0] <= v <= PLAUSIBLE[k][1]) for k, v in cal.result.parameters.items()}
     # every measured entry of all six configurations with the calibrated parameters
     all_err = np.concatenate([cal.result.fit.errors, cal.held_out.errors]) * 100.0
@@ -264,9 +273,16 @@ def _calibration(rep: _Report) -> None:
                           "tensions_N": {str(k): v for k, v in cal.tensions.items()},
                           "singular_values": np.asarray(cal.result.singular_values).tolist(),
                           "model": CHOSEN, "physics": list(chosen_options()["parameters"][3:]),
+                          "matching": CHOSEN_MATCHING,
+                          "held_out_rank_pairing_rms_percent": ranked,
                           "split_median_rms_percent": float(np.median(split)),
                           "split_max_rms_percent": float(np.max(split)),
                           "split_rms_percent": split.tolist(), "coverage_95": pint.coverage_95,
+                          "coverage_95_splits": splits["coverage_pooled"],
+                          "coverage_95_per_split": splits["coverage"].tolist(),
+                          "interval_half_width_percent": half,
+                          "resolution_hz": RESOLUTION_HZ,
+                          "resolution_interval_hz": list(ties["interval_95"]),
                           "noise_sigma_relative": pint.sigma_rel,
                           "intervals_95": {k: list(v) for k, v in pint.interval.items()},
                           "plausible": plaus, "plausible_ranges": PLAUSIBLE,
@@ -282,7 +298,8 @@ def _calibration(rep: _Report) -> None:
            f"of {cal.test_configs}.", "",
            _md_table(["quantity", "value"],
                      [("model (chosen by cross-validation)", f"`{CHOSEN}`: default + "
-                       "clamp springs (rotation about and translation along the lateral axes)"),
+                       f"{', '.join(chosen_options()['parameters'][3:])}; peaks paired with "
+                       f"modes by `{CHOSEN_MATCHING}` (minimum-cost, both planes)"),
                       ("fitted parameters (95 % interval)", ", ".join(
                           f"{k} = {v:.4g} ({pint.interval[k][0]:.3g}..{pint.interval[k][1]:.3g})"
                           for k, v in cal.result.parameters.items())),

@@ -244,19 +244,29 @@ def test_physics_jacobian_is_exact_in_calibration():
 
 def test_compliant_clamp_calibration_and_its_error_bars():
     from casbeam.sensitivity import crossval as cv
+    # the chosen model: clamp lateral compliance, peaks paired by minimum-cost assignment
+    assert cv.CHOSEN == "clamp_translation" and cv.CHOSEN_MATCHING == "assign_any"
     pc = cb.calibrate_paper(**cv.chosen_options())
     assert pc.result.success
     p = pc.result.parameters
-    # measured: held-out 5.85 % (baseline 6.90 %), clamp 183 N m/rad and 1.98e4 N/m
-    assert pc.held_out.rms_percent == pytest.approx(5.85, abs=0.05)
+    # measured: held-out 5.40 % (target 5.0 not met; baseline 6.90 %, clamp_both with the
+    # plane-rank pairing 5.85 %); 0.05 % margin = the optimiser's ftol-level scatter.
+    # Parameters: 8.5 g, E 34.9 GPa (Table 1: 35), cable 938 N/m (stated 1000), 1.96e4 N/m
+    assert pc.held_out.rms_percent == pytest.approx(5.40, abs=0.05)
+    assert abs(p["E"] / paper.TABLE1_BEAM.E - 1) < 0.05
     for k, v in p.items():
         lo, hi = cv.PLAUSIBLE[k]
         assert lo < v < hi, (k, v)                     # physically plausible, off the bounds
+    # the pairing's share of the gain: the same parameters paired by plane and rank on the
+    # held-out entries give 6.68 %
+    assert cv.held_out_with(pc, "rank") == pytest.approx(6.68, abs=0.05)
     pi = cv.prediction_intervals(pc, resolution_hz=cv.RESOLUTION_HZ)
     assert pi.coverage_95 >= 0.9 and len(pi.rows) == 22
-    # the noise level is the fit's relative RMS corrected for the degrees of freedom
+    # the noise level solves the weighted moment equation with the fit's residuals
     e = pc.result.fit.errors
-    assert pi.sigma_rel == pytest.approx(np.sqrt(e @ e / (e.size - 5)), rel=1e-12)
+    f = np.array([r["measured_hz"] for r in pc.result.fit.table])
+    c2 = cv.RESOLUTION_HZ**2 / (12 * f**2)
+    assert np.sum(e**2 / (pi.sigma_rel**2 + c2)) == pytest.approx(e.size - len(p), rel=1e-9)
     for k, (lo, hi) in pi.interval.items():
         assert 0 < lo < p[k] < hi                      # log-space intervals stay positive
     # independent check of one half-width: g^T C g + (s f)^2 with a finite-difference g
@@ -287,13 +297,19 @@ def test_report_calibration_step_records_the_targets(tmp_path):
         "as_reproduced": {"vs_table3_rms_percent": 19.75}}})
     report._calibration(rep)
     c = rep.res["calibration"]
-    assert c["model"] == "clamp_both" and c["success"]
-    # measured: held-out 5.85 % (target 5.0 not met), split median 8.09 % (target 7.5 not
-    # met), coverage 1.00 (target 0.90 met); no parameter at a bound, all plausible
-    assert c["held_out_rms_percent"] == pytest.approx(5.85, abs=0.05)
+    assert c["model"] == "clamp_translation" and c["matching"] == "assign_any" and c["success"]
+    # measured: held-out 5.40 % (target 5.0 NOT met), split median 7.57 % (target 7.5 NOT
+    # met, by 0.07 %), coverage 1.00 (target 0.90 met); no parameter at a bound, all
+    # plausible.  Margins: 0.05 / 0.1 % = the warm-started splits' ftol=1e-4 scatter.
+    assert c["held_out_rms_percent"] == pytest.approx(5.40, abs=0.05)
     assert c["held_out_rms_percent"] < c["baseline"]["held_out_rms_percent"] - 0.5
     assert len(c["split_rms_percent"]) == 20
-    assert c["split_median_rms_percent"] == pytest.approx(8.09, abs=0.1)
+    assert c["split_median_rms_percent"] == pytest.approx(7.57, abs=0.1)
     assert c["coverage_95"] >= 0.9
+    # pooled over the 20 splits' held-out entries (470): 0.90 measured, one entry = 0.002
+    assert c["coverage_95_splits"] == pytest.approx(0.90, abs=0.02)
+    assert len(c["coverage_95_per_split"]) == 20
+    # the intervals stay wide (median +-17 %): the model error, not the 0.045 Hz grid
+    assert 10 < c["interval_half_width_percent"] < 25
     assert all(c["plausible"].values())
     assert any("Calibration against the experiments" in line for line in rep.md)

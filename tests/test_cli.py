@@ -302,3 +302,48 @@ def test_negative_tension_range_reaches_the_physics_check():
     for form in (["--tension", "-5:5:11"], ["--tension=-5:5:11"]):
         err = _one_line_error(_cli("sweep", case, *form, "--quiet"), "--tension", ">= 0 N")
         assert "expected one argument" not in err and "'-5:5:11'" in err
+
+
+def test_sweep_over_the_wall_of_a_tube_case(tmp_path):
+    # issue 20: --vary wall (and the bore's diameters) for tube cases, the library's numbers
+    import csv
+
+    import casbeam as cb
+
+    case = tmp_path / "tube.toml"
+    text = cli.resources.files("casbeam").joinpath("cases", "tapered_tube.toml").read_text()
+    case.write_text(text.replace("n_elements = 20", "n_elements = 8")
+                    .replace("n_modes = 8", "n_modes = 3"))
+    out = tmp_path / "wall.csv"
+    proc = _cli("sweep", case, "--vary", "wall=0.0006:0.001:3", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader(out.open()))
+    c = cli.load_case(case)
+    ref = cb.parameter_study(c.beam, "wall", [0.0006, 0.0008, 0.001], cable=c.cable, **c.loads,
+                             n_elements=8, n_modes=3, **c.fe_options())
+    f = [[float(r["frequency_hz"]) for r in rows if int(r["branch"]) == b] for b in range(3)]
+    # the same computation written with repr(): equal to solver rounding
+    np.testing.assert_allclose(f, ref.frequencies_hz.T, rtol=1e-9)
+    dfd = [[float(r["dfd_wall"]) for r in rows if int(r["branch"]) == b] for b in range(3)]
+    np.testing.assert_allclose(dfd, ref.dfdp["wall"].T, rtol=1e-9)
+    # a solid rod has no wall; a constant-wall tube has no inner-diameter parameters
+    solid = cli.resources.files("casbeam").joinpath("cases", "stepped_rod.toml")
+    _one_line_error(_cli("sweep", solid, "--vary", "wall=0.001:0.002:2", "--quiet"),
+                    "[beam]", "'wall' needs a hollow tube", "this beam is solid")
+    _one_line_error(_cli("sweep", case, "--vary", "d_inner_root=0.001:0.002:2", "--quiet"),
+                    "'d_inner_root' needs a hollow tube", "constant wall")
+    _one_line_error(_cli("sweep", case, "--vary", "walls=1:2:2", "--quiet"),
+                    "--vary", "tubes also wall, d_inner_root, d_inner_tip")
+    # a linearly tapered bore: its inner tip diameter [m] is a sweep parameter
+    bore = tmp_path / "bore.toml"
+    bore.write_text(case.read_text().replace("wall = 0.0008",
+                                             "d_inner_root = 0.0104\nd_inner_tip = 0.0036"))
+    out = tmp_path / "bore.csv"
+    proc = _cli("sweep", bore, "--vary", "d_inner_tip=0.003,0.0036", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    b = cli.load_case(bore)
+    ref = cb.parameter_study(b.beam, "d_inner_tip", [0.003, 0.0036], cable=b.cable, **b.loads,
+                             n_elements=8, n_modes=3, **b.fe_options())
+    rows = list(csv.DictReader(out.open()))
+    f = [[float(r["frequency_hz"]) for r in rows if int(r["branch"]) == k] for k in range(3)]
+    np.testing.assert_allclose(f, ref.frequencies_hz.T, rtol=1e-9)

@@ -485,3 +485,141 @@ def test_compiled_warm_function_equals_the_vm_and_survives_a_corrupt_library(mon
         prob.__dict__.pop("_warm_fns", None)
         for c in _store._children:
             c.wait(timeout=240)
+
+
+def test_warm_result_sets_the_attributes_of_init():
+    # the one-call warm solve builds its CollocationImpl without __init__ (issue 21): it
+    # must set exactly the attributes __init__ sets, so a field added to __init__ later
+    # cannot be missing from warm results
+    from casbeam.elastica._impl import CollocationImpl
+    sol = _solve(2.0)
+    impl = sol._impl
+    ref = CollocationImpl(impl.prob, impl.w, impl.p)
+    fast = CollocationImpl._warm_result(impl.prob, impl.w, impl.p, impl.scale, impl.Xp, None,
+                                        None, None, None, None)
+    assert set(fast.__dict__) == set(ref.__dict__)
+    np.testing.assert_array_equal(fast.scale, ref.scale)
+
+
+def test_dataclass_constructor_equals_the_generated_init():
+    # _warm._constructor fills a frozen dataclass's dict at once; it must give the object the
+    # generated __init__ gives, call the default factories anew for every object, and hand
+    # any other call (a wrong number of values) to the generated __init__, which raises
+    import dataclasses
+    from casbeam.elastica import _warm
+    from casbeam.elastica._results import ElasticaSolution
+
+    @dataclasses.dataclass(frozen=True)
+    class Box:
+        a: float
+        b: np.ndarray
+        c: dict = dataclasses.field(default_factory=dict)
+
+    make = _warm._constructor(Box)
+    x, y = make(1.0, np.ones(2)), Box(1.0, np.ones(2))
+    assert x.__dict__.keys() == y.__dict__.keys() and x.a == y.a and x.c == {}
+    assert make(1.0, None).c is not make(1.0, None).c
+    with pytest.raises(TypeError):
+        make(1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        x.a = 2.0
+
+    @dataclasses.dataclass(frozen=True)
+    class Checked:
+        a: float
+
+        def __post_init__(self):
+            raise ValueError("checked")
+
+    assert _warm._constructor(Checked) is Checked       # a __post_init__ must run
+    base = _solve(paper.cable(2).tension)
+    warm = _solve(paper.cable(2).tension + 0.01, initial=base)
+    names = [f.name for f in dataclasses.fields(ElasticaSolution)]
+    again = _warm._new_solution(*[getattr(warm, n) for n in names[:-1]])
+    assert list(again.__dict__) == names and again._cache == {}
+
+
+def _stable_cases(rng, nc=12):
+    """Random (H0 parts, H parts, bending) straddling the Weyl certificate's threshold."""
+    A = rng.standard_normal((nc, nc))
+    B = A @ A.T / nc + 0.5 * np.eye(nc)
+    v0, d0, k0 = rng.standard_normal(nc), rng.standard_normal(nc) * 0.1, abs(rng.normal())
+    H0 = B + k0 * np.outer(v0, v0) + np.diag(d0)
+    scale = rng.choice([1e-3, 1e-2, 0.1, 0.3, 1.0]) * np.linalg.eigvalsh(H0)[0]
+    v = v0 + scale * rng.standard_normal(nc) / np.sqrt(nc)
+    d = d0 + scale * rng.standard_normal(nc)
+    k = abs(k0 + scale * rng.normal())
+    return B, (v0, d0, k0, H0), (v, d, k)
+
+
+def test_weyl_certificate_is_rigorous_and_tight():
+    # _stable_near may answer True only where the Hessian is positive definite (a wrong
+    # sign or norm in the rank-two bound certifies indefinite matrices among these draws,
+    # half of which are indefinite or near it), and its bound of |H - H0|_2 must be the
+    # exact norm of the rank-two part up to its stated rounding allowance (1e-6 of k v.v
+    # + k0 v0.v0) plus the diagonal's max: a loose bound would still be rigorous but would
+    # leave every solve to the Cholesky test
+    from casbeam.elastica import _warm
+    rng = np.random.default_rng(21)
+    certified = indefinite = 0
+    for _ in range(400):
+        B, (v0, d0, k0, H0), (v, d, k) = _stable_cases(rng)
+        H = B + k * np.outer(v, v) + np.diag(d)
+        lam0, lam = np.linalg.eigvalsh(H0)[0], np.linalg.eigvalsh(H)[0]
+        weyl = [v @ v, v0 @ v0, v @ v0, np.abs(d - d0).max()]
+        ok = _warm._stable_near((lam0, k0, None), k, weyl)
+        certified += ok
+        indefinite += lam <= 0
+        if ok:
+            assert lam > 0
+        R = k * np.outer(v, v) - k0 * np.outer(v0, v0)
+        exact = np.abs(np.linalg.eigvalsh(R)).max()
+        allowance = 1e-6 * (k * (v @ v) + k0 * (v0 @ v0))
+        # the certificate is lam0 - bound > 0, with bound = rank2 + max|d - d0|: probe it
+        # at lam0 = exact + diag (+-): tight means just above it passes, below fails
+        diag = weyl[3]
+        above = exact + diag + 2 * allowance + 1e-12
+        below = exact + diag - 1e-9 * (1 + exact)
+        assert _warm._stable_near((above, k0, None), k, weyl)
+        assert not _warm._stable_near((below, k0, None), k, weyl)
+    assert certified >= 50 and indefinite >= 20, (certified, indefinite)
+
+
+def test_reused_initial_is_certified_stable_without_cholesky():
+    # the second warm solve from one initial knows the initial's lowest eigenvalue: the
+    # one call's parts certify stability (no Hessian formed, no Cholesky test), and the
+    # solution equals the general path's bit for bit (the Hessian, formed later from the
+    # same parts, and its lowest eigenvalue too)
+    t0 = paper.cable(2).tension
+    base = _solve(t0)
+    first = _solve(t0 + 0.01, initial=base)
+    assert first.stats["iterations"] <= 3           # the one call answered
+    assert first._impl._hess is not None           # first use: the Cholesky test ran
+    second = _solve(t0 - 0.01, initial=base)
+    assert base._impl._weyl[0] > 0 and second._impl._hess is None
+    assert second._impl._stable is True
+    slow = _general_path(lambda: _solve(t0 - 0.01, initial=base))
+    for f in _FIELDS:
+        np.testing.assert_array_equal(getattr(second, f), getattr(slow, f), err_msg=f)
+    np.testing.assert_array_equal(second._impl.reduced_hessian(), slow._impl.reduced_hessian())
+    assert second.stable and second.stability_margin == slow.stability_margin
+
+
+def test_mesh_and_option_caches_follow_the_inputs():
+    # validation once per object (issue 21): the last mesh is reused by identity of the rod
+    # and of the validated options; other options or another rod must get their own mesh
+    t0 = paper.cable(2).tension
+    base = _solve(t0)
+    coarse = solve_elastica(BEAM, cable=paper.cable(2, tension=t0 + 0.01),
+                            tip_mass=paper.TIP_MASS, initial=base, n_intervals=4,
+                            adaptive=False, tol_position=1e-3)
+    assert coarse._impl.prob.N == 4
+    again = _solve(t0 + 0.02, initial=base)
+    assert again._impl.prob is base._impl.prob and again._impl.prob.N == 8
+    from casbeam import TaperedBeam
+    other = TaperedBeam(BEAM.length, BEAM.d_root, BEAM.d_tip, BEAM.E, BEAM.rho)
+    sol = solve_elastica(other, cable=paper.cable(2, tension=t0 + 0.02),
+                         tip_mass=paper.TIP_MASS, initial=base)
+    np.testing.assert_array_equal(sol.tip, again.tip)
+    with pytest.raises(ValueError, match="degree"):
+        solve_elastica(BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS, degree=40)

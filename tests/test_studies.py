@@ -190,3 +190,45 @@ def test_study_mesh_is_validated_up_front():
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), progress="yes")
     with pytest.raises(TypeError, match="with_sensitivity"):
         cb.tension_sweep(paper.TABLE1_BEAM, [1.0], cable=paper.cable(2), with_sensitivity="no")
+
+
+# ---------------------------------------------------------------------------------- issue 20
+TUBE = cb.TaperedBeam(1.2, 0.016, 0.006, 70e9, 2700.0, wall=0.001)
+BORE = cb.TaperedBeam(1.2, 0.016, 0.006, 70e9, 2700.0, d_inner_root=0.012, d_inner_tip=0.003)
+TUBE_LOADS = dict(cable=cb.Cable((0.1, -0.4), 3.0), tip_mass=0.01)
+
+
+@pytest.mark.parametrize("rod, name, values", [
+    (TUBE, "wall", [0.0008, 0.0009, 0.0010, 0.0011, 0.0012]),
+    (BORE, "d_inner_root", [0.011, 0.0115, 0.012, 0.0125, 0.013]),
+    (BORE, "d_inner_tip", [0.002, 0.0025, 0.003, 0.0035, 0.004]),
+])
+def test_study_over_the_wall_and_the_bore(rod, name, values):
+    st = cb.parameter_study(rod, name, values, **TUBE_LOADS, n_elements=10, n_modes=4)
+    # the middle point recomputed independently: cold solve, fresh FE model and modes
+    sol = cb.solve_elastica(rod.replace(**{name: values[2]}), **TUBE_LOADS)
+    f = cb.modal_analysis(cb.build_fe_model(sol, n_elements=10), 4).frequencies_hz
+    # same equilibrium to the static tolerance (1e-10): 1e-8 relative on frequencies
+    np.testing.assert_allclose(np.sort(st.frequencies_hz[2]), f, rtol=1e-8)
+    # the exact d f / d p along the branches integrates (trapezoid, step h) to the change:
+    # error O(h^2 f''') measured ~1e-3 of the change; 2 % is a safe bound
+    dfd = st.dfdp[name]
+    integral = np.sum(0.5 * (dfd[1:] + dfd[:-1]) * np.diff(values)[:, None], axis=0)
+    change = st.frequencies_hz[-1] - st.frequencies_hz[0]
+    np.testing.assert_allclose(integral, change, atol=0.02 * np.abs(change).max())
+    assert np.abs(change).max() > 1e-3 * np.abs(st.frequencies_hz[0]).max()   # not a no-op
+
+
+def test_map_over_the_wall_and_bad_tube_parameters():
+    mp = cb.parameter_map(TUBE, ("wall", "tension"), ([0.0008, 0.0012], [1.0, 3.0]),
+                          **TUBE_LOADS, n_elements=8, n_modes=3)
+    assert mp.frequencies_hz.shape == (2, 2, 3)
+    # with the tip mass a thicker wall adds more stiffness (I ~ t) than vibrating mass
+    # (the rod's A ~ t is a part of it only): the first frequency rises
+    assert np.all(mp.frequencies_hz[1, :, 0] > mp.frequencies_hz[0, :, 0])
+    with pytest.raises(ValueError, match="'wall' needs a hollow tube.*this beam is solid"):
+        cb.parameter_study(paper.TABLE1_BEAM, "wall", [1e-3], cable=paper.cable(2))
+    with pytest.raises(ValueError, match="'d_inner_root' needs a hollow tube.*constant wall"):
+        cb.parameter_map(TUBE, ("d_inner_root", "tension"), ([0.001], [1.0]), **TUBE_LOADS)
+    with pytest.raises(ValueError, match=r"parameter must be one of .*tubes also"):
+        cb.parameter_study(TUBE, "inner", [1e-3], **TUBE_LOADS)

@@ -128,7 +128,7 @@ class Collocation:
                  max_iter):
         self.linear = beam.is_linear_taper
         # hollow tube: the wall thickness is a parameter (p[wall]) of the residual
-        self.tube = beam.is_tube
+        self.tube = beam.is_tube and beam._hollow     # False, "wall", "inner", "inner-table"
         self.has_cable = has_cable
         self.degree, self.scheme, self.solver, self.tol = degree, scheme, solver, tol
         self.bounds = mesh(beam, n_intervals, grading)
@@ -431,11 +431,11 @@ class Collocation:
         E I / E I_root and the span integral A_int(L) - A_int(u) [m^3] at the quadrature
         and collocation points, and the bending part of the reduced energy Hessian."""
         key = (float(p[_LEN]), float(p[_IDX["d_root"]]), float(p[_IDX["d_tip"]]),
-               float(p[_IDX["wall"]]))
+               *(float(v) for v in p[_IDX["wall"]:_LAM]))      # wall, d_inner_root/tip
         cached = self._geo          # one (key, arrays) tuple: read once (threads share meshes)
         if cached is not None and cached[0] == key:
             return cached[1]
-        L, d0, d1, t = key
+        L, d0, d1 = key[:3]
         out = {}
         for which, u in (("q", self.uq), ("c", self.u_coll)):
             if self.tube:
@@ -477,7 +477,7 @@ class Collocation:
             if self.tube:
                 span = _tube.span(self, beam, s, geo["key"])
             elif self.linear:
-                L, d0, d1, _ = geo["key"]
+                L, d0, d1 = geo["key"][:3]
                 u, dd = s / L, d1 - d0
                 span = np.pi / 4 * L * (d0**2 * (1 - u) + d0 * dd * (1 - u**2)
                                         + dd**2 * (1 - u**3) / 3)
@@ -765,7 +765,7 @@ _PROBLEMS: dict = {}
 
 def _profile_key(beam):
     if beam.is_tube:      # a tube has its own residual (the wall is a parameter of it)
-        return ("tube", _solid_profile_key(beam))
+        return (_tube.kind_key(beam), _solid_profile_key(beam))
     return _solid_profile_key(beam)
 
 
@@ -799,7 +799,5 @@ def _rebuild(key, beam):
         return prob
     _, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter = key
     if beam is None:
-        from ..beam import TaperedBeam
-        beam = TaperedBeam(1.0, 0.01, 0.01, 1e9, 1000.0,     # placeholder: L, E, d are parameters
-                           wall=1e-3 if key[0] == ("tube", None) else None)
+        beam = _tube.placeholder(key[0])   # L, E, d and the bore are parameters
     return problem(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol, max_iter)

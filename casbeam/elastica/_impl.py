@@ -9,7 +9,7 @@ from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dsyevr as _syevr
 
 from ._model import area_integral_and_gradient, state, tip_force_jacobian
-from ._results import _IDX, _LAM, _LEN, ElasticaSensitivity, ElasticaState
+from ._results import _IDX, _LAM, _LEN, TUBE_PARAMETERS, ElasticaSensitivity, ElasticaState
 
 
 class CollocationImpl:
@@ -27,6 +27,20 @@ class CollocationImpl:
         self.iterations = None      # Newton iterations of the warm step that found it, if one
         self._tipf = self._tipj = None
         self._dw = {}
+
+    @classmethod
+    def _warm_result(cls, prob, w, p, scale, Xp, post, adjoint, phi, iterations, tipf):
+        """The solution of a one-call warm solve (:mod:`._warm`), with what that call
+        computed: ``scale`` (the initial's: the warm path keeps L, E and d_root), ``Xp``,
+        the estimate's ``post``, the initial's (reused) adjoint and its point values, the
+        Newton count and the tip force.  The attributes of ``__init__`` set at once (a
+        warm solve costs about 0.2 ms; ``__init__`` and the assignments after it cost 5 us)."""
+        self = cls.__new__(cls)
+        self.__dict__.update(prob=prob, w=w, p=p, scale=scale, Xp=Xp, _post=post,
+                             _adjoint=adjoint, _adjoint_fresh=False, _phi=phi, _hess=None,
+                             _stable=None, _hess_parts=None, iterations=iterations,
+                             _tipf=tipf, _tipj=None, _dw={})
+        return self
 
     def __getstate__(self):
         return {"prob": self.prob, "w": self.w, "p": self.p, "post": self._post,
@@ -96,7 +110,7 @@ class CollocationImpl:
             dfy = dfy0 - lam * g * span
         elif parameter == "gravity":
             dfy = dfy0 - lam * rho * span
-        elif parameter in ("d_root", "d_tip") and prob.linear or parameter == "wall":
+        elif parameter in ("d_root", "d_tip") and prob.linear or parameter in TUBE_PARAMETERS:
             lin = prob.linear
             _, daint = area_integral_and_gradient(sol.beam, p, s, lin)
             _, daint_L = area_integral_and_gradient(sol.beam, p, np.array([sol.beam.length]), lin)

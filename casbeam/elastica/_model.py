@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ..errors import ConvergenceError
+from . import _tube
 from ._results import _IDX, _LAM, _NP, ElasticaSolution, ElasticaState
 
 
@@ -66,21 +67,10 @@ def tip_force_jacobian(rL, p, has_cable):
 
 def area_integral_and_gradient(beam, p, s, linear):
     """``int_0^s A`` [m^3] and its gradient by (d_root, d_tip) (linear taper only) and, for a
-    tube, by the wall thickness (any profile)."""
+    tube, by the bore's parameters (any profile; see ``_tube``)."""
     grad = {}
     if beam.is_tube:
-        # tube: int_0^s pi t (D - t) = pi t (int_0^s D - t s)
-        t, L = p[_IDX["wall"]], beam.length
-        if linear:
-            u = s / L
-            d0, d1 = p[_IDX["d_root"]], p[_IDX["d_tip"]]
-            dint = L * (d0 * u + (d1 - d0) * u**2 / 2)
-            grad[_IDX["d_root"]] = np.pi * t * L * (u - u**2 / 2)
-            grad[_IDX["d_tip"]] = np.pi * t * L * u**2 / 2
-        else:
-            dint = np.asarray(beam._diameter_integral(s), float).reshape(s.shape)
-        grad[_IDX["wall"]] = np.pi * (dint - 2 * t * s)
-        return np.pi * t * (dint - t * s), grad
+        return _tube.area_integral_and_gradient(beam, p, s, linear)
     if not linear:
         return np.asarray(beam.area_integral(s), float).reshape(s.shape), grad
     L = beam.length

@@ -15,9 +15,10 @@ PARAMETERS = (
     "tension", "tip_mass", "tip_force_x", "tip_force_y", "tip_moment", "E", "rho",
     "gravity", "anchor_x", "anchor_y", "d_root", "d_tip",
 )
-#: Parameters defined for hollow tubes only (``TaperedBeam(wall=...)``): the wall thickness
-#: [m].  Kept out of :data:`PARAMETERS`, which every rod (solid ones too) is differentiable in.
-TUBE_PARAMETERS = ("wall",)
+#: Parameters defined for hollow tubes only: the wall thickness [m] (``TaperedBeam(wall=...)``)
+#: and the inner diameters at the clamp and the tip [m] (``d_inner_root``/``d_inner_tip``).
+#: Kept out of :data:`PARAMETERS`, which every rod (solid ones too) is differentiable in.
+TUBE_PARAMETERS = ("wall", "d_inner_root", "d_inner_tip")
 _IDX = {name: i for i, name in enumerate(PARAMETERS + TUBE_PARAMETERS)}
 _LAM = len(PARAMETERS) + len(TUBE_PARAMETERS)   # index of the internal load-homotopy factor
 _LEN = _LAM + 1             # rod length: a parameter so one mesh serves every length
@@ -310,11 +311,11 @@ class ElasticaSolution(SummaryMixin):
     @property
     def parameters(self) -> dict:
         """Values of the differentiable parameters (see :data:`PARAMETERS`; tubes also
-        ``"wall"``)."""
-        names = PARAMETERS + (TUBE_PARAMETERS if self.beam.is_tube else ())
-        return dict(zip(names, parameter_vector(self.beam, self.cable, self.tip_mass,
-                                                 self.tip_force, self.tip_moment,
-                                                 self.gravity)[:_LAM]))
+        those of :func:`tube_parameters`: ``"wall"`` or ``"d_inner_root", "d_inner_tip"``)."""
+        p = parameter_vector(self.beam, self.cable, self.tip_mass, self.tip_force,
+                             self.tip_moment, self.gravity)
+        names = PARAMETERS + tube_parameters(self.beam)
+        return {k: float(p[_IDX[k]]) for k in names}
 
     # -- derivatives -----------------------------------------------------------------------
     def sensitivity(self, parameter: str) -> ElasticaSensitivity:
@@ -392,9 +393,7 @@ class ElasticaSolution(SummaryMixin):
         if self.method != "collocation":
             raise ValueError("derivatives need method='collocation' (exact AD); this "
                              f"solution was computed with method={self.method!r}")
-        if parameter == "wall" and not self.beam.is_tube:
-            raise ValueError("sensitivity to 'wall' needs a hollow tube (TaperedBeam(wall=...)); "
-                             "this beam is solid")
+        check_tube_parameter(parameter, self.beam, "sensitivity to")
         if parameter in ("d_root", "d_tip") and not self.beam.is_linear_taper:
             raise ValueError(f"sensitivity to {parameter!r} is defined for the linear taper only; "
                              "this beam has a general diameter profile")
@@ -474,6 +473,49 @@ class ElasticaSweep(SummaryMixin):
         return self.solutions[i]
 
 
+def tube_parameters(beam) -> tuple:
+    """The tube parameters ``beam`` is differentiable in: ``("wall",)`` for a constant wall,
+    ``("d_inner_root", "d_inner_tip")`` for a linear inner taper, ``()`` otherwise (solid
+    rods, tabulated inner diameters).
+
+    Examples
+    --------
+    >>> from casbeam import TaperedBeam
+    >>> from casbeam.elastica._results import tube_parameters
+    >>> tube_parameters(TaperedBeam(1.0, 0.02, 0.01, 70e9, 2700.0, wall=1e-3))
+    ('wall',)
+    """
+    kind = beam._hollow
+    return {"wall": ("wall",), "inner": ("d_inner_root", "d_inner_tip")}.get(kind, ())
+
+
+def check_tube_parameter(parameter: str, beam, what: str) -> None:
+    """Raise a ValueError when the tube parameter ``parameter`` is not defined for ``beam``
+    (``what`` starts the message, e.g. "sensitivity to"); other names pass.
+
+    Examples
+    --------
+    >>> from casbeam import TaperedBeam
+    >>> from casbeam.elastica._results import check_tube_parameter
+    >>> solid = TaperedBeam(1.0, 0.02, 0.01, 70e9, 2700.0)
+    >>> check_tube_parameter("wall", solid, "parameter")   # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: parameter 'wall' needs a hollow tube with a constant wall ...; this beam is solid
+    """
+    if parameter not in TUBE_PARAMETERS or parameter in tube_parameters(beam):
+        return
+    have = {"solid": "this beam is solid",
+            "wall": "this tube has a constant wall (parameter 'wall')",
+            "inner": "this tube has a linear inner taper (parameters 'd_inner_root', "
+                     "'d_inner_tip')",
+            "inner-table": "this tube's inner diameter is a profile table (no parameter)"}
+    need = ("a hollow tube with a constant wall (TaperedBeam(wall=...))" if parameter == "wall"
+            else "a hollow tube with a linearly tapered bore (TaperedBeam(d_inner_root=..., "
+            "d_inner_tip=...))")
+    raise ValueError(f"{what} {parameter!r} needs {need}; {have[beam._hollow]}")
+
+
 def parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity, lam=1.0):
     """Numeric parameter vector of the collocation residual (SI, plus the load factor)."""
     p = np.zeros(_NP)
@@ -489,6 +531,8 @@ def parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity, lam=
     p[_IDX["d_root"]] = beam.d_root
     p[_IDX["d_tip"]] = beam.d_tip
     p[_IDX["wall"]] = 0.0 if beam.wall is None else beam.wall
+    if beam.d_inner_root is not None:
+        p[_IDX["d_inner_root"]], p[_IDX["d_inner_tip"]] = beam.d_inner_root, beam.d_inner_tip
     p[_LAM] = lam
     p[_LEN] = beam.length
     return p

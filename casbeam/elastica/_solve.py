@@ -6,7 +6,6 @@ import inspect
 import math
 import time
 import warnings
-from numbers import Integral
 from typing import Sequence
 
 import numpy as np
@@ -19,24 +18,15 @@ from ..errors import (AccuracyWarning, CasbeamWarning, ConvergenceError, NoEquil
 from . import _warm
 from ._collocation import problem
 from ._continuation import continuation
-from ._path import BRANCH_OPTIONS, describe, follow_path, symmetric_warning
+from ._options import _DEFAULTS, _options, collocation_options
+from ._path import describe, follow_path, symmetric_warning
 from ._impl import CollocationImpl
 from ._model import assemble_solution
 from ._results import _IDX, _LAM, _LEN, ElasticaSolution, ElasticaSweep, parameter_vector
 
-_DEFAULTS = dict(n_intervals=8, degree=5, scheme="legendre", grading=1.6, solver="newton",
-                 tol=1e-10, max_iter=30, continuation="auto", max_jump=0.5, adaptive=True,
-                 tol_position=None, max_intervals=128, check_stability=True, branch="auto")
 #: largest nondimensional warm step whose solution reuses the initial's adjoint (the estimate
 #: then moves by about this fraction; it is recomputed whenever it nears the tolerance)
 _ADJOINT_REUSE = 0.05
-#: largest mesh (measured at the maximum, 256 x 5 on the paper's rod: about 6 s and 0.5 GB,
-#: tip within 1e-15 m of a degree-8 reference); the energy Hessian of the stability check is
-#: dense in the N d collocation angles, so N d is capped too (1024 intervals needed 6 GiB)
-_MAX_INTERVALS = 256
-_MAX_ANGLES = 1280
-
-
 def _scalar(name, v, low, high):
     # a float in range passes without the general check (NaN and inf fail the comparison
     # and get the general check's message): warm solves validate on every call
@@ -67,82 +57,6 @@ def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
             raise ValueError(f"cable anchor {cable.anchor} coincides with the undeformed tip "
                              f"({beam.length}, 0.0): the cable direction is undefined")
     return tip_mass, (float(tf[0]), float(tf[1])), tip_moment, gravity
-
-
-def _int_option(o, name, low, high):
-    v = o[name]
-    if isinstance(v, bool) or not isinstance(v, Integral):
-        raise TypeError(f"{name} must be an integer in [{low}, {high}], got "
-                        f"{type(v).__name__} {v!r}")
-    if not low <= v <= high:
-        raise ValueError(f"{name} = {v!r} is out of range (allowed: integers in [{low}, {high}])")
-    return int(v)
-
-
-def _bool_option(o, name):
-    if not isinstance(o[name], (bool, np.bool_)):
-        raise TypeError(f"{name} must be True or False, got {type(o[name]).__name__} "
-                        f"{o[name]!r}")
-    return bool(o[name])
-
-
-_VALIDATED: dict = {}
-
-
-def collocation_options(options, length):
-    # the warm-start hot path (sweeps, studies): each option set is validated once
-    try:
-        key = (length, tuple(sorted(options.items())))
-        hash(key)
-    except TypeError:
-        return _collocation_options(options, length)
-    o = _VALIDATED.get(key)
-    if o is None:
-        o = _collocation_options(options, length)
-        if len(_VALIDATED) > 256:
-            _VALIDATED.clear()
-        _VALIDATED[key] = o
-    return dict(o)
-
-
-def _collocation_options(options, length):
-    unknown = sorted(set(options) - set(_DEFAULTS))
-    if unknown:
-        raise TypeError(f"solve_elastica() got an unexpected keyword argument {unknown[0]!r} "
-                        f"(keywords: beam, cable, tip_mass, tip_force, tip_moment, gravity, "
-                        f"method, initial; collocation options: {sorted(_DEFAULTS)})")
-    o = {**_DEFAULTS, **options}
-    o["n_intervals"] = _int_option(o, "n_intervals", 1, _MAX_INTERVALS)
-    o["degree"] = _int_option(o, "degree", 1, 12)
-    o["max_iter"] = _int_option(o, "max_iter", 1, 1000)
-    o["max_intervals"] = _int_option(o, "max_intervals", 1, _MAX_INTERVALS)
-    if o["n_intervals"] * o["degree"] > _MAX_ANGLES:
-        raise ValueError(f"n_intervals * degree = {o['n_intervals']} * {o['degree']} = "
-                         f"{o['n_intervals'] * o['degree']} is out of range (allowed: at most "
-                         f"{_MAX_ANGLES}: the stability check's energy Hessian is dense in "
-                         "these collocation angles); lower n_intervals or degree")
-    # the adaptive budget stays within the same cap
-    o["max_intervals"] = min(o["max_intervals"], max(o["n_intervals"], _MAX_ANGLES // o["degree"]))
-    if o["scheme"] not in ("legendre", "radau"):
-        raise ValueError(f"scheme must be 'legendre' or 'radau', got {o['scheme']!r}")
-    if o["solver"] not in ("newton", "fast_newton", "kinsol"):
-        raise ValueError(f"solver must be 'newton', 'fast_newton' or 'kinsol', got {o['solver']!r}")
-    if o["continuation"] not in ("auto", "always", "never"):
-        raise ValueError(f"continuation must be 'auto', 'always' or 'never', got {o['continuation']!r}")
-    o["grading"] = _v.real_scalar("grading", o["grading"], low=1.0, high=4.0)
-    # the residual is nondimensional: 1e-4 is already a loose solve, 0 is unreachable
-    o["tol"] = _v.real_scalar("tol", o["tol"], low=0.0, low_open=True, high=1e-4)
-    o["max_jump"] = _v.real_scalar("max_jump", o["max_jump"], low=0.0, low_open=True, high=10.0)
-    if o["branch"] not in BRANCH_OPTIONS:
-        raise ValueError(f"branch must be one of {BRANCH_OPTIONS}, got {o['branch']!r}")
-    o["adaptive"] = _bool_option(o, "adaptive")
-    o["check_stability"] = _bool_option(o, "check_stability")
-    if o["tol_position"] is None:
-        o["tol_position"] = 1e-8 * length
-    o["tol_position"] = _v.real_scalar("tol_position", o["tol_position"], low=0.0,
-                                       low_open=True, high=1e-2 * length,
-                                       allowed=f"(0, {1e-2 * length:g}] m (1e-2 L)")
-    return o
 
 
 @_threads.limited
@@ -307,6 +221,12 @@ def solve_elastica_chained(inputs: dict, history: list, values: tuple,
 
 
 
+#: the last mesh chosen, ``(beam, options, n_intervals, has_cable, prob)``: a warm re-solve
+#: of the same (frozen) rod with the same validated options takes it without rebuilding
+#: the mesh key (one entry, compared by identity; replaced as a whole, so thread-safe)
+_LAST_MESH: list = [None]
+
+
 def _prob(beam, cable, o, n_intervals):
     return problem(beam, cable is not None, n_intervals, o["degree"], o["scheme"], o["grading"],
                    o["solver"], o["tol"], o["max_iter"])
@@ -354,14 +274,21 @@ def _cold_path(beam, cable, p, o, stats, n0):
 
 def _solve_collocation(beam, cable, tip_mass, tip_force, tip_moment, gravity, *, initial=None,
                        predictor=None, **options):
-    o = collocation_options(options, beam.length)
+    o = _options(options, beam.length)
     t0 = time.perf_counter()
     # a warm start from a finer adaptive mesh starts on that mesh
     n0 = o["n_intervals"]
     if o["adaptive"] and initial is not None and isinstance(initial._impl, CollocationImpl) \
             and "n_intervals" not in options:
         n0 = max(n0, min(initial._impl.prob.N, o["max_intervals"]))
-    prob = _prob(beam, cable, o, n0)
+    has_cable = cable is not None
+    last = _LAST_MESH[0]
+    if last is not None and last[0] is beam and last[1] is o and last[2] == n0 and \
+            last[3] == has_cable:
+        prob = last[4]
+    else:
+        prob = _prob(beam, cable, o, n0)
+        _LAST_MESH[0] = (beam, o, n0, has_cable, prob)
     p = parameter_vector(beam, cable, tip_mass, tip_force, tip_moment, gravity)
     if initial is not None and o["continuation"] != "always":
         # the common warm step in one CasADi call (None: the general path below decides)

@@ -27,6 +27,16 @@ rod).  The cold path (and with it the first solve of a mesh in a new process) st
 the SX problem: the Newton root finder cannot be generated ("Code generation not supported
 for Newton"), so a cached cold path needs a generated Newton step in a loop that reproduces
 the root finder's iteration.
+
+CasADi's own serialization does not close that gap either (issue 21, measured by
+``benchmarks/bench_study.py``, CPU time in fresh processes on the paper's mesh): the nine
+functions a mesh builds eagerly (residual, expansion, condensed residual and Jacobian, the
+short root finder, tangent, adjoint, Hessian parts) serialize to 3.3 MB
+(``casadi.FileSerializer``, binary, the root finder included) and load in 40 ms, against
+53-76 ms to build them; about 1 us per SX instruction, 3x slower than re-creating the same
+function from one already in memory.  A first solve from such a cache would still cost
+about 45 ms (load, the NumPy precomputation, the BLAS thread-pool scan of the first
+casbeam call, the solve), so no serialized cache is kept.
 """
 
 from __future__ import annotations

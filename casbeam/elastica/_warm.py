@@ -8,14 +8,19 @@ one CasADi function evaluates, from the start vector:
 
 * up to ``k`` root-finder iterations (:meth:`Collocation.newton_graph`, the same MX graph as
   :meth:`Collocation.newton_steps`, so the same iterates bit for bit), the expansion, the full
-  and the condensed residual and the distance to the initial solution;
-* the state-dependent parts of the energy Hessian (the same function as ``newton_steps``);
+  and the condensed residual, the distance to the initial solution, the physical states
+  (``CollocationImpl.Xp``) and a finiteness flag (the sum of the vector);
+* the state-dependent parts of the energy Hessian (the same function as ``newton_steps``)
+  and three dot products and a maximum against the initial solution's parts, from which
+  :func:`_stable_near` certifies stability by Weyl's inequality when the initial's lowest
+  eigenvalue is known (the Hessian and its Cholesky test are then never formed);
 * the adjoint-weighted defect estimate with the initial solution's adjoint at the quadrature
   points (the formula of :meth:`Collocation.estimate`, as SX);
 * the tip force and the force fields on the grid (the formulas of ``CollocationImpl._fields``).
 
-All of it is returned in one buffer.  The Python side only checks the flags, factors the
-Hessian (LAPACK Cholesky) and builds the result objects.  Whenever anything is unusual (Newton
+All of it is returned in one buffer.  The Python side only checks the flags, runs the
+Cholesky test where the certificate does not decide, and builds the result objects (with
+the dataclasses' fields set at once, :func:`_constructor`).  Whenever anything is unusual (Newton
 needs more iterations, a jump, a larger step whose adjoint is not reused, an estimate near
 the tolerance, an unstable equilibrium) :func:`solve` returns no solution and the general
 path (:func:`casbeam.elastica._solve._solve_collocation`) finishes the solve with its
@@ -24,6 +29,8 @@ warnings, from the Newton result already computed.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import threading
 import time
 
@@ -33,12 +40,12 @@ import scipy.sparse as sp
 
 from . import _store
 from ._impl import CollocationImpl
-from ._model import assemble_solution
 from ._numeric import _Numeric
-from ._results import _IDX, _LAM, _LEN, _NP, ElasticaState, ErrorEstimate
+from ._results import _IDX, _LAM, _LEN, _NP, ElasticaSolution, ErrorEstimate
 
 #: largest nondimensional step whose solution reuses the initial's adjoint (as _solve's)
 ADJOINT_REUSE = 0.05
+_E, _D0 = _IDX["E"], _IDX["d_root"]
 _LOCK = threading.Lock()
 
 
@@ -132,30 +139,53 @@ def _fields_sym(prob, w, p, span_grid):
 
 
 class _WarmFunction:
-    """The one-call warm solve of a mesh and the layout of its output buffer."""
+    """The one-call warm solve of a mesh and the layout of its output buffer.
+
+    Inputs: the start vector, the initial solution's vector, the parameters, the state
+    scale (one nondimensional unit per component, the initial's: the warm path keeps L, E
+    and d_root) and one constant vector per initial solution and rod geometry (see
+    :func:`_constants`), so that a call sets six buffers instead of eight, and the
+    initial's Hessian parts (:func:`_stable_near`).
+    """
 
     def __init__(self, prob, k):
         n, npts, N = prob.n, prob.n_points, prob.N
         nq = N * len(prob.xq)
-        wm, wref, pm = ca.MX.sym("w0", n), ca.MX.sym("w_initial", n), ca.MX.sym("p", _NP)
-        phi, q_inv = ca.MX.sym("phi", 8 * nq), ca.MX.sym("q_inv", nq)
-        span_q, span_g = ca.MX.sym("span_q", nq), ca.MX.sym("span_grid", npts)
         nc = N * prob.degree
-        bending = ca.MX.sym("bending", nc, nc)
+        wm, wref, pm = ca.MX.sym("w0", n), ca.MX.sym("w_initial", n), ca.MX.sym("p", _NP)
+        scale, ref = ca.MX.sym("scale", 4), ca.MX.sym("parts_initial", 2 * nc + 1)
+        sizes = (8 * nq, nq, nq, npts)                # phi, q_inv, span_q, span_grid
+        const = ca.MX.sym("const", sum(sizes))
+        parts, o = [], 0
+        for m in sizes:
+            parts.append(const[o:o + m])
+            o += m
+        phi, q_inv, span_q, span_g = parts
         ws, ps, sgs = ca.SX.sym("w", n), ca.SX.sym("p", _NP), ca.SX.sym("span_grid", npts)
         fields = ca.Function("warm_fields", [ws, ps, sgs], [_fields_sym(prob, ws, ps, sgs)])
         w, res, rz, its = prob.newton_graph(k, wm, pm, f"warm{k}_qr")
-        parts = prob._hess_parts_fn(w, pm)
-        # the reduced energy Hessian, as hessian_from_parts: k v v^T + bending + diag
-        v = parts[:nc]
-        H = parts[2 * nc] * ca.mtimes(v, v.T) + bending + ca.diag(parts[nc:2 * nc])
-        out = ca.vertcat(w, res, rz, its, ca.norm_inf(w - wref), ca.vec(ca.densify(H)),
+        # the state-dependent parts of the energy Hessian (Collocation.hessian_from_parts:
+        # H = k v v^T + bending + diag), 2 N d + 1 numbers: the stability test needs the
+        # matrix only when the initial's lowest eigenvalue does not decide it (_stable_near)
+        hp = prob._hess_parts_fn(w, pm)
+        # what _stable_near needs of H - H0 (H0: the initial's, from its parts ``ref``):
+        # v.v, v0.v0, v.v0 and max |d - d0|
+        v, v0 = hp[:nc], ref[:nc]
+        weyl = ca.vertcat(ca.dot(v, v), ca.dot(v0, v0), ca.dot(v, v0),
+                          ca.norm_inf(hp[nc:2 * nc] - ref[nc:2 * nc]))
+        # the physical states (CollocationImpl.Xp: the same products), and the sum of w:
+        # finite exactly when every entry is (or, harmlessly, an overflow sends the solve
+        # to the general path), one number for Python to test instead of a NumPy pass
+        Xp = ca.vec(ca.reshape(w, 4, npts) * ca.repmat(scale, 1, npts))
+        out = ca.vertcat(w, Xp, res, rz, its, ca.norm_inf(w - wref), ca.sum1(w), hp, weyl,
                          _estimate_mx(prob, w, pm, phi, q_inv, span_q), fields(w, pm, span_g))
-        self.num = _Numeric(ca.Function(f"warm{k}", [wm, wref, pm, phi, q_inv, span_q, span_g,
-                                                     bending], [out]))
-        self.n, self.N, self.npts, self.nc = n, N, npts, nc
-        self.o_hess = n + 4
-        self.o_est = self.o_hess + nc * nc
+        self.num = _Numeric(ca.Function(f"warm{k}", [wm, wref, pm, scale, const, ref], [out]))
+        self.n, self.N, self.npts, self.nc, self.sizes = n, N, npts, nc, sizes
+        self.o_parts = 2 * n + 5
+        self.o_weyl = self.o_parts + 2 * nc + 1
+        self.o_est = self.o_weyl + 4
+        self.no_ref = np.zeros(2 * nc + 1)         # the parts input where no test uses it
+        self._parts_num = None       # the parts at an initial solution (_stable_near)
         self.o_fields = self.o_est + 4 + 3 * N + 1
         self.compiled = False
         self._prob, self._name, self._next_check = prob, f"warm{k}", None
@@ -189,6 +219,122 @@ def warm_function(prob, k):
     return fn
 
 
+def _constructor(cls):
+    """``cls(*values)`` for a frozen dataclass without its generated ``__init__``, which
+    sets every field through ``object.__setattr__`` (about 0.25 us a field, 7 us for an
+    :class:`ElasticaSolution`): the fields go into the instance dict at once, the default
+    factories of the trailing fields are called.  The generated ``__init__`` is used when
+    the class has a ``__post_init__``, when its defaulted fields are not the trailing
+    ones, or when the number of values is not the number of fields without a default
+    (so a field added to the class later cannot be skipped silently)."""
+    fs = dataclasses.fields(cls)
+    names = tuple(f.name for f in fs)
+    n_req = sum(1 for f in fs if f.default is dataclasses.MISSING
+                and f.default_factory is dataclasses.MISSING)
+    tail = fs[n_req:]
+    if hasattr(cls, "__post_init__") or any(
+            f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+            for f in tail) or any(f.default is not dataclasses.MISSING for f in tail):
+        return cls
+    factories = tuple((f.name, f.default_factory) for f in tail)
+    new = object.__new__
+
+    def make(*values):
+        if len(values) != n_req:
+            return cls(*values)
+        obj = new(cls)
+        d = obj.__dict__
+        d.update(zip(names, values))
+        for name, factory in factories:
+            d[name] = factory()
+        return obj
+
+    return make
+
+
+_new_estimate = _constructor(ErrorEstimate)
+_new_solution = _constructor(ElasticaSolution)
+
+
+def _constants(fn, src, prob, p):
+    """``(const, s, same)``: the warm function's constant input for the initial solution
+    ``src`` at the rod geometry of ``p`` (the initial's adjoint at the quadrature points,
+    E I_root / E I and the span integral there, the span on the grid), the grid's arc
+    lengths [m], and whether the geometry is the initial's.  Cached on ``src`` while the
+    geometry and the adjoint are its own (the usual re-solve changes loads, not the rod)."""
+    ps = src.p
+    same = p[_D1] == ps[_D1] and p[_BORE].tobytes() == ps[_BORE].tobytes()
+    cached = src.__dict__.get("_warm_const") if same else None
+    if cached is not None and cached[0] is fn and cached[1] is src._phi:
+        return cached[2], cached[3], True
+    geo = prob._geometry(p)
+    s, span = geo.get("grid") or prob.grid_span(p)
+    phi = src.adjoint_points()
+    const = np.concatenate((phi.reshape(-1), geo["q_inv"], geo["q"][1], span))
+    if same:
+        src._warm_const = (fn, phi, const, s)
+    return const, s, same
+
+
+_D1 = _IDX["d_tip"]
+#: the bore's parameters (wall, inner diameters): every entry from the wall to the load factor
+_BORE = slice(_IDX["wall"], _LAM)
+
+
+_EPS = float(np.finfo(float).eps)
+
+
+def _reference(fn, src, prob):
+    """``(lambda_min(H0) - rounding margin, k0, parts0)`` of the initial solution ``src``
+    for :func:`_stable_near`, computed on its second use as a warm start (so that a chain
+    in which every solution is used once pays nothing) and cached on it; None before."""
+    ref = src.__dict__.get("_weyl")
+    if ref is None:
+        uses = src.__dict__.get("_weyl_uses", 0)
+        src._weyl_uses = uses + 1
+        if uses == 0:
+            return None
+        parts0 = src._hess_parts
+        if parts0 is None:
+            if fn._parts_num is None:
+                fn._parts_num = _Numeric(prob._hess_parts_fn)
+            parts0 = fn._parts_num(src.w, src.p)[0]
+        lam0 = src.branch_check()[0]
+        margin = 1e3 * fn.nc * _EPS * float(np.linalg.norm(src.reduced_hessian()))
+        ref = src._weyl = (lam0 - margin, float(parts0[-1]), np.ascontiguousarray(parts0))
+    return ref
+
+
+def _stable_near(ref, k, weyl):
+    """True if the energy Hessian ``H = k v v^T + bending + diag(d)`` is certainly positive
+    definite (so that the Cholesky test would pass), by Weyl's inequality from the initial
+    solution's ``H0`` on the same rod; False where that does not decide (the caller runs
+    the Cholesky test).  ``ref``: :func:`_reference`; ``weyl``: v.v, v0.v0, v.v0 and
+    max |d - d0| (computed in the warm call).
+
+    Both Hessians share the bending part, so ``H - H0 = k v v^T - k0 v0 v0^T +
+    diag(d - d0)``: a rank-two matrix, whose 2-norm follows from the three dot products,
+    and a diagonal.  ``lambda_min(H) >= lambda_min(H0) - |H - H0|_2``; certified when that
+    is above a rounding margin of ``1e3 N d eps |H0|_F`` (the rounding of forming both
+    matrices and of the eigenvalue, a few ``eps |H|`` each, and the Cholesky test's own
+    positive-definiteness threshold of order ``N d eps |H|``, with room).
+    """
+    floor, k0 = ref[0], ref[1]
+    if not floor > 0.0:
+        return False
+    vv, v0v0, vv0, dd = weyl
+    if k >= 0.0 and k0 >= 0.0:
+        # |a a^T - b b^T|_2 with a = sqrt(k) v, b = sqrt(k0) v0: (|al - be| + sqrt((al +
+        # be)^2 - 4 ga^2)) / 2.  The square root cancels: the rounding of the dot products
+        # (N d eps relative) becomes sqrt(N d eps) ~ 1e-7 of al + be there; 1e-6 is added
+        al, be = k * vv, k0 * v0v0
+        disc = max((al + be) ** 2 - 4.0 * k * k0 * vv0 * vv0, 0.0)
+        rank2 = 0.5 * (abs(al - be) + math.sqrt(disc)) + 1e-6 * (al + be)
+    else:
+        rank2 = abs(k) * vv + abs(k0) * v0v0
+    return rank2 + dd < floor
+
+
 def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initial, predictor,
           o, t0, perf_counter):
     """The warm solve of ``initial`` at parameters ``p`` on its own mesh ``prob`` in one
@@ -205,8 +351,8 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
     # changed parameters, and a Newton count of the initial step that makes the fixed
     # iterations worth it
     if initial.beam.length != beam.length or (initial.cable is None) != (cable is None) or \
-            ps[_LEN] != p[_LEN] or ps[_IDX["E"]] != p[_IDX["E"]] or \
-            ps[_IDX["d_root"]] != p[_IDX["d_root"]] or p.tobytes() == ps.tobytes():
+            ps[_LEN] != p[_LEN] or ps[_E] != p[_E] or ps[_D0] != p[_D0] or \
+            p.tobytes() == ps.tobytes():
         return None, None
     k, start = 2, src.w
     if predictor is not None and predictor[0] is prob:
@@ -216,47 +362,65 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
     fn = warm_function(prob, k)
     if fn._next_check is not None:
         fn.try_compiled()
-    geo = prob._geometry(p)
-    s, span = geo.get("grid") or prob.grid_span(p)
-    phi = src.adjoint_points()
-    out = fn.num(start, src.w, p, phi.reshape(-1), geo["q_inv"], geo["q"][1], span,
-                 geo["bending"])[0]
-    n, N = fn.n, fn.N
+    const, s, same_rod = _constants(fn, src, prob, p)
+    ref = _reference(fn, src, prob) if same_rod and o["check_stability"] else None
+    out = fn.num(start, src.w, p, src.scale, const, fn.no_ref if ref is None else ref[2])[0]
+    n = fn.n
     w = out[:n]
-    res, rz, its, step = out[n:n + 4].tolist()
+    res, rz, its, step, total = out[2 * n:2 * n + 5].tolist()
     its = int(its)
-    finite = bool(np.isfinite(w).all())
+    finite = math.isfinite(total)
     if not (finite and rz <= prob.tol * 1e-2 and res <= prob.tol):
         # Newton needs more iterations: the root finder continues from the k-th iterate,
         # as newton_steps does, and the general path takes it from there
-        w2, ok, its2, res = prob.newton(w if finite and res < np.inf else start, p)
+        w2, ok, its2, res = prob.newton(w if finite and res < math.inf else start, p)
         return None, (w2, ok, k + max(its2, 0), res, None)
-    pre = (w.copy(), True, its, res, None)   # a converged Newton, for the general path
     if not (step <= ADJOINT_REUSE and step <= o["max_jump"]):
-        return None, pre
+        return None, (w, True, its, res, None)
     e = fn.o_est
     vx, vy, tip, emax = out[e:e + 4].tolist()
-    if tip > 0.1 * o["tol_position"]:
-        return None, pre     # near the tolerance: the general path computes a fresh adjoint
-    impl = CollocationImpl(prob, w, p)
-    nc = fn.nc
-    impl._hess = out[fn.o_hess:e].reshape(nc, nc)      # symmetric: the order is immaterial
-    if o["check_stability"] and not impl.is_stable():
-        return None, pre     # the general path warns
-    impl.iterations = its
-    impl._adjoint, impl._phi, impl._adjoint_fresh = src.adjoint(), phi, False
-    impl._post = (out[e + 4 + N:e + 4 + 3 * N].reshape(2, N).T, float(out[e + 4 + 3 * N]))
+    tol_position = o["tol_position"]
+    if tip > 0.1 * tol_position:
+        # near the tolerance: the general path computes a fresh adjoint
+        return None, (w, True, its, res, None)
+    N = fn.N
+    Xp = out[n:2 * n].reshape(-1, 4)
     f = fn.o_fields
-    npts = fn.npts
     fx, fyL = out[f:f + 2].tolist()
-    impl._tipf = (fx, fyL)
-    est = ErrorEstimate(tip, np.array((vx, vy)), emax, float(o["tol_position"]), N, 0,
+    post = (out[e + 4 + N:e + 4 + 3 * N].reshape(2, N).T, float(out[e + 4 + 3 * N]))
+    impl = CollocationImpl._warm_result(prob, w, p, src.scale, Xp, post, src.adjoint(),
+                                        src.adjoint_points(), its, (fx, fyL))
+    impl._hess_parts = out[fn.o_parts:fn.o_weyl]
+    if o["check_stability"]:
+        if ref is not None and _stable_near(ref, out[fn.o_weyl - 1].item(),
+                                            out[fn.o_weyl:e].tolist()):
+            impl._stable = True                    # certified: no Hessian, no Cholesky
+        elif not impl.is_stable():
+            return None, (w, True, its, res, None)     # the general path warns
+    # the solution object, as assemble_solution builds it (test_elastica_speedpath compares
+    # every field with the general path's)
+    tx, ty = Xp[-1, 0].item(), Xp[-1, 1].item()
+    if cable is not None:
+        ax, ay = cable.anchor
+        vcx, vcy = ax - tx, ay - ty
+        length = math.hypot(vcx, vcy)
+        if length < 1e-9 * beam.length:
+            return None, (w, True, its, res, None)     # the general path raises
+        ex, ey = vcx / length, vcy / length
+        direction, beta = np.array((ex, ey)), math.atan2(ey, ex)
+    else:
+        direction = length = beta = None
+    npts = fn.npts
+    fy = out[f + 2:f + 2 + npts]
+    est = _new_estimate(tip, np.array((vx, vy)), emax, float(tol_position), N, 0,
                         out[e + 4:e + 4 + N])
-    X = impl.Xp.T
-    st = ElasticaState(s, X[0], X[1], X[2], X[3], np.full(npts, fx), out[f + 2:f + 2 + npts],
-                       out[f + 2 + npts:f + 2 + 2 * npts], out[f + 2 + 2 * npts:f + 2 + 3 * npts])
     stats = {"continuation_steps": 0, "iterations": its, "residual": res,
-             "time": perf_counter() - t0, "n_unknowns": prob.n, "solver": o["solver"],
+             "time": perf_counter() - t0, "n_unknowns": n, "solver": o["solver"],
              "n_intervals": N, "degree": prob.degree, "scheme": prob.scheme, "refinements": 0}
-    return assemble_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity,
-                             "collocation", st, stats, impl, est, initial.branch), None
+    return _new_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity, s, Xp[:, 0],
+                         Xp[:, 1], Xp[:, 2], Xp[:, 3], np.full(npts, fx), fy,
+                         out[f + 2 + npts:f + 2 + 2 * npts],
+                         out[f + 2 + 2 * npts:f + 2 + 3 * npts], np.array((tx, ty)),
+                         Xp[-1, 2].item(), beta, direction, length,
+                         np.array((-fx, -fy[0].item())), -Xp[0, 3].item(), "collocation", True,
+                         stats, est, initial.branch, impl), None

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ..beam import tube_d4
+from ..beam import annulus_d2, annulus_d4, tube_d4
 
 #: Up to this many free DOFs the assembly also returns dense matrices (the modal stage's
 #: dense ``eigh`` path and the sensitivities use them directly).
@@ -206,6 +206,34 @@ class Params:
     ground: np.ndarray | None   # (3,)
     forces_g: np.ndarray | None  # (ne, ng, 6) global n (3) and m (3)
     wall: Any = None            # tube wall thickness [m] (None: solid)
+    Di_g: Any = None            # (ne, ng) inner diameters at Gauss points (bore profiles)
+
+
+def inner_gauss(beam, sg, d_inner_root=0.0, d_inner_tip=0.0, j=0.0):
+    """Inner diameters [m] at the Gauss points ``sg`` of a beam whose bore is an inner
+    diameter profile, with the complex-step direction ``j (d_inner_root (1 - u) +
+    d_inner_tip u)`` of its linear taper; None for solid rods and constant walls.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from casbeam import TaperedBeam
+    >>> tube = TaperedBeam(1.0, 0.02, 0.01, 70e9, 2700.0, d_inner_root=0.01, d_inner_tip=0.0)
+    >>> inner_gauss(tube, np.array([[0.5]])).tolist()
+    [[0.005]]
+    """
+    if d_inner_root or d_inner_tip:
+        if beam._hollow != "inner":
+            raise ValueError("d_inner_root/d_inner_tip derivatives need a hollow tube with a "
+                             "linearly tapered bore (TaperedBeam(d_inner_root=..., "
+                             "d_inner_tip=...))")
+    if beam._hollow not in ("inner", "inner-table"):
+        return None
+    Di = np.asarray(beam.inner_diameter(sg), dtype=float).reshape(np.shape(sg))
+    if d_inner_root or d_inner_tip:
+        u = sg / beam.length
+        Di = Di + j * (d_inner_root * (1 - u) + d_inner_tip * u)
+    return Di
 
 
 def element_values(p: Params, orientation, n_gauss: int, prestress: bool, fr=None):
@@ -217,7 +245,10 @@ def element_values(p: Params, orientation, n_gauss: int, prestress: bool, fr=Non
     (PK, exK), (PM, exM) = _tables(n_gauss)
     _, w = gauss(n_gauss)
     ne = L.shape[0]
-    if p.wall is None:
+    if p.Di_g is not None:    # annulus of a bore profile; J = 2 I as for the solid
+        A = (np.pi / 4.0) * annulus_d2(p.D_g, p.Di_g) * w
+        I2 = (np.pi / 64.0) * annulus_d4(p.D_g, p.Di_g) * w
+    elif p.wall is None:
         D2 = p.D_g * p.D_g
         A = (np.pi / 4.0) * D2 * w
         I2 = (np.pi / 64.0) * D2 * D2 * w

@@ -393,7 +393,7 @@ def build_fe_model_from_geometry(
         dof_map = dof_map - 6
         dof_map[0] = -1
     p = _el.Params(X, D_g, beam.E, beam.rho, beam.nu, tip_mass, rot, k_cable, tension, anc,
-                   ground, forces_g, beam.wall)
+                   ground, forces_g, beam.wall, _el.inner_gauss(beam, sg))
     pat = _el.pattern(n_nodes, clamp)
     kv, mv = _el.values(p, orient, int(n_gauss), prestress, fr)
     dense = pat.n <= _el.DENSE_MAX_DOF
@@ -516,10 +516,10 @@ def build_fe_model(
     n_modes_checked : int
         How many of the lowest frequencies ``"auto"`` checks (1..100).
     physics : mapping, optional
-        Compliant clamp, extended tip body, shear and the sensor cable: keys
+        Clamp, tip body, Timoshenko shear, sensor cable, hanging weight (an appended DOF):
         ``root_rotational_stiffness`` [N m/rad], ``root_translational_stiffness`` [N/m],
-        ``tip_body_drop`` [m], ``tip_body_inertia`` [kg m^2], ``rod_shear_coefficient`` [-]
-        (Timoshenko), ``sensor_cable_stiffness`` [N/m] (:data:`casbeam.fem.PHYSICS_OPTIONS`,
+        ``tip_body_drop`` [m], ``tip_body_inertia`` [kg m^2], ``rod_shear_coefficient`` [-],
+        ``sensor_cable_stiffness`` [N/m], ``hanging_weight_ratio`` [-] (``PHYSICS_OPTIONS``,
         docs/sensitivity.md).
 
     Returns
@@ -668,7 +668,7 @@ def _build_on_static(static, s, options):
 
 # ---------------------------------------------------------------------------------- derivatives
 _SCALAR_KEYS = ("E", "rho", "nu", "d_root", "d_tip", "tip_mass", "cable_stiffness",
-                "cable_tension", "anchor_x", "anchor_y", "wall")
+                "cable_tension", "anchor_x", "anchor_y", "wall", "d_inner_root", "d_inner_tip")
 
 
 @_threads.limited
@@ -683,9 +683,9 @@ def fe_matrix_derivatives(model: FEModel, d_node_coords=None, d_params: Mapping 
         Derivative of the node coordinates [m per unit parameter] (e.g. from the
         elastica sensitivity ``(dx, dy, 0)`` at ``model.s_nodes``).
     d_params : mapping, optional
-        Derivatives of scalar inputs, keys among ``"E", "rho", "nu", "d_root",
-        "d_tip"`` (linear taper only), ``"wall"`` (tubes), ``"tip_mass", "cable_stiffness",
-        "cable_tension", "anchor_x", "anchor_y"``, ``"tip_rotary_inertia"`` (3,),
+        Derivatives of scalar inputs, keys among ``"E", "rho", "nu", "d_root", "d_tip"``
+        (linear taper only), ``"wall", "d_inner_root", "d_inner_tip"`` (tubes), ``"tip_mass",
+        "cable_stiffness", "cable_tension", "anchor_x", "anchor_y"``, ``"tip_rotary_inertia"`` (3,),
         and for prestressed models ``"internal_forces"``: the derivative of the
         internal forces, either a callable ``s -> (dn (k, 3), dm (k, 3))`` or an
         object with ``evaluate(s)`` returning ``force_x, force_y, moment``
@@ -759,6 +759,7 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
     if sc["wall"] and not beam.is_tube:
         raise ValueError("a 'wall' derivative needs a hollow tube (TaperedBeam(wall=...))")
     wall = None if beam.wall is None else cs_wall(beam.wall, sc["wall"], j)
+    Di_g = _el.inner_gauss(beam, sg, sc["d_inner_root"], sc["d_inner_tip"], j)
     d_anchor = np.array([sc["anchor_x"], sc["anchor_y"], 0.0])
     moved = bool(np.any(d_anchor))
     anchor = None if model.anchor is None else (model.anchor + j * d_anchor if moved
@@ -789,7 +790,7 @@ def _derivative_values(model: FEModel, d_node_coords, d_params):
                    cs(beam.nu, sc["nu"]), cs(model.tip_mass, sc["tip_mass"]),
                    cs(model.tip_rotary_inertia, drot),
                    cs(model.cable_stiffness, sc["cable_stiffness"]),
-                   cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces, wall)
+                   cs(model.cable_tension, sc["cable_tension"]), anchor, ground, forces, wall, Di_g)
     kv, mv = _el.values(p, model.orientation, model.n_gauss, model.prestress)
     return np.imag(kv) / h, np.imag(mv) / h
 

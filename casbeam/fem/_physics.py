@@ -26,6 +26,15 @@
   element-mean section (the taper's effect on this ~1e-4 correction is of second order).  The
   derivatives of E, rho and the diameters (computed by the assembly) omit the correction's
   own dependence on them (a relative 1e-4 of those Jacobian columns).
+* ``hanging_weight_ratio`` [-]: the hanging weight that makes the cable tension, over its
+  pulley, as a dynamic boundary condition: one extra DOF ``q`` (the weight's displacement
+  along the cable spring's axis ``n``, appended after the rod's DOFs) of mass
+  ``m = ratio T / g`` (``T`` the static tension; ``ratio = 1`` is the weight alone, a pulley
+  of rotary inertia ``J`` and radius ``r`` adds ``J / r^2``: plausible 1..1.5).  The cable
+  spring ``k`` then connects the tip to the weight instead of the ground: energy
+  ``k (n . u_tip - q)^2 / 2``; the weight's gravity is a constant force (no stiffness).  The
+  grounded spring of the standard model is the limit ``m -> inf``.  The extra DOF is
+  in-plane (the cable line lies in the plane of the rod), see :func:`extra_dofs`.
 
 Every term is constant in the other parameters except the body's mass coupling (linear in
 the dynamic tip mass); :func:`derivative` gives the exact (dK, dM) of each physics
@@ -40,17 +49,20 @@ from collections.abc import Mapping
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["PHYSICS_OPTIONS", "RIGID_FACTOR", "apply", "check", "circular_shear_coefficient",
-           "derivative", "needs_free_root"]
+__all__ = ["PHYSICS_OPTIONS", "RIGID_FACTOR", "STANDARD_GRAVITY", "apply", "check",
+           "circular_shear_coefficient", "derivative", "extra_dofs", "hanging_mass",
+           "needs_free_root", "weight_coupling_derivative"]
 
 #: Names accepted in ``build_fe_model(physics=...)``.
 PHYSICS_OPTIONS = ("root_rotational_stiffness", "root_translational_stiffness",
                    "tip_body_drop", "tip_body_inertia", "sensor_cable_stiffness",
-                   "rod_shear_coefficient")
+                   "rod_shear_coefficient", "hanging_weight_ratio")
 #: Penalty of a rigid root direction, relative to the root node's diagonal stiffness of the
 #: unclamped assembly (frequencies within ~1e-6 of the clamped model, tests/test_physics.py).
 RIGID_FACTOR = 1e6
 _ROOT = ("root_translational_stiffness", "root_rotational_stiffness")
+#: Gravity [m/s^2] for the hanging weight's mass ``T / g`` on a model without a static solution.
+STANDARD_GRAVITY = 9.80665
 
 
 def _vec3(name, value):
@@ -84,6 +96,12 @@ def check(physics) -> dict:
             if not np.all(np.isfinite(j)):
                 raise ValueError(f"physics[{k!r}] must be finite, got {v!r}")
             out[k] = j
+        elif k == "hanging_weight_ratio":
+            r = float(v)
+            if not np.isfinite(r) or r <= 0:
+                raise ValueError(f"physics['hanging_weight_ratio'] must be finite and > 0 (the "
+                                 f"hanging mass over T / g; plausible 1..1.5), got {v!r}")
+            out[k] = r
         elif k == "rod_shear_coefficient":
             kap = float(np.inf if v is None else v)
             if np.isnan(kap) or kap <= 0:
@@ -187,13 +205,12 @@ def _timoshenko(model, kappa):
     s = model.s_nodes
     sg = s[:-1, None] + xi[None, :] * np.diff(s)[:, None]
     D = np.asarray(beam.diameter(sg), dtype=float).reshape(sg.shape)
-    if beam.wall is None:
+    if not beam.is_tube:
         A = np.pi / 4.0 * D**2 @ w
         Iy = np.pi / 64.0 * D**4 @ w
     else:   # hollow tube: annulus area and second moment (rotary inertia rho I)
-        from ..beam import tube_d4
-        A = np.pi * beam.wall * (D - beam.wall) @ w
-        Iy = np.pi / 64.0 * tube_d4(D, beam.wall) @ w
+        A = np.asarray(beam.area(sg)) @ w      # constant wall or bore profile: exact annulus
+        Iy = np.asarray(beam.inertia(sg)) @ w
     G = beam.E / (2.0 * (1.0 + beam.nu))
     rA, rI, EI = beam.rho * A, beam.rho * Iy, beam.E * Iy
     kGA = kappa * G * A if np.isfinite(np.real(kappa)) else np.full_like(A, np.inf)
@@ -257,15 +274,174 @@ def apply(model, physics: Mapping, static=None):
     if needs_free_root(phys) and model._clamp:
         raise ValueError("a compliant clamp needs the model assembled with clamp=False")
     Kx, Mx = _extras(model, phys, static)
+    if _has_weight(model, phys):
+        Kx, Mx = _with_weight(model, phys, static, Kx, Mx)
+    n = model.n_dof
+    # the options travel with the model: extra_dofs / derivative read them back
+    model = dataclasses.replace(model, _options={**(model._options or {}), "physics": phys})
     if model._dense is not None:
-        Kd = model._dense[0] + Kx
-        Md = model._dense[1] + Mx
+        Kd, Md = Kx, Mx
+        Kd[:n, :n] += model._dense[0]
+        Md[:n, :n] += model._dense[1]
         Kd.setflags(write=False)
         Md.setflags(write=False)
         return dataclasses.replace(model, K=sp.csr_matrix(Kd), M=sp.csr_matrix(Md),
                                    _dense=(Kd, Md))
-    return dataclasses.replace(model, K=(model.K + sp.csr_matrix(Kx)).tocsr(),
-                               M=(model.M + sp.csr_matrix(Mx)).tocsr())
+    pad = Kx.shape[0] - n
+    K0, M0 = (sp.block_diag((model.K, sp.csr_matrix((pad, pad)))) if pad else model.K,
+              sp.block_diag((model.M, sp.csr_matrix((pad, pad)))) if pad else model.M)
+    return dataclasses.replace(model, K=(K0 + sp.csr_matrix(Kx)).tocsr(),
+                               M=(M0 + sp.csr_matrix(Mx)).tocsr())
+
+
+# ------------------------------------------------------------------ hanging weight (extra DOF)
+def hanging_mass(model, ratio: float = 1.0, static=None) -> float:
+    """Mass [kg] of the hanging weight (and pulley) behind the cable: ``ratio T / g``.
+
+    Parameters
+    ----------
+    model : FEModel
+        Its static cable tension ``T`` [N] (``model.cable_tension``) is the weight's.
+    ratio : float
+        Dynamic mass over ``T / g`` [-] (1: the weight alone; plausible 1..1.5 with a pulley).
+    static : ElasticaSolution, optional
+        Gives ``g`` [m/s^2] (default ``model.static``, else :data:`STANDARD_GRAVITY`).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> round(hanging_mass(casbeam.build_fe_model(sol)), 4)       # 0.98 N / 9.81 m/s^2 [kg]
+    0.0999
+    """
+    st = static if static is not None else model.static
+    g = float(st.gravity) if st is not None else STANDARD_GRAVITY
+    if not (model.cable_tension > 0 and g > 0):
+        raise ValueError(f"a hanging weight needs a cable tension > 0 and gravity > 0, got "
+                         f"T = {model.cable_tension} N, g = {g} m/s^2")
+    return float(ratio) * float(model.cable_tension) / g
+
+
+def _has_weight(model, phys) -> bool:
+    """Whether the model carries the weight's DOF: the option is set and a cable pulls (a
+    configuration without a cable, the paper's config 1, has no weight: the option is void)."""
+    return "hanging_weight_ratio" in phys and model.cable_tension > 0
+
+
+def _weight_indices(model):
+    if model.spring_direction is None or not model.cable_stiffness > 0:
+        raise ValueError("physics['hanging_weight_ratio'] needs a cable spring (cable_ground "
+                         "not None and cable_stiffness > 0): the weight hangs on it")
+    tip = model.dof_map[model.tip_node][:3]
+    n = np.asarray(model.spring_direction, float)
+    ok = tip >= 0
+    return tip[ok], n[ok]
+
+
+def _with_weight(model, phys, static, Kx, Mx):
+    """Extra-term matrices grown by the weight's DOF (index ``model.n_dof``)."""
+    tip, n = _weight_indices(model)
+    k = float(model.cable_stiffness)
+    m = hanging_mass(model, phys["hanging_weight_ratio"], static)
+    N = model.n_dof
+    K = np.zeros((N + 1, N + 1), dtype=Kx.dtype)
+    M = np.zeros((N + 1, N + 1), dtype=Mx.dtype)
+    K[:N, :N], M[:N, :N] = Kx, Mx
+    # k (n.u - q)^2 / 2: the grounded k n n^T on the tip is already assembled; add the rest
+    K[tip, N] -= k * n
+    K[N, tip] -= k * n
+    K[N, N] += k
+    M[N, N] += m
+    return K, M
+
+
+def extra_dofs(model) -> tuple[np.ndarray, np.ndarray]:
+    """Plane and rigid translation of the DOFs appended after the rod's standard layout.
+
+    Returns
+    -------
+    in_plane : ndarray of bool (n_extra,)
+        True for a DOF moving in the rod's plane (the hanging weight: its cable lies there).
+    translation : ndarray (n_extra, 3)
+        The DOF's value for a unit rigid translation along global X, Y, Z (the weight moves
+        along the spring axis ``n``: ``n``).
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> m = casbeam.build_fe_model(sol, cable_ground=(0.0, 0.0),
+    ...                            physics={"hanging_weight_ratio": 1.0})
+    >>> extra_dofs(m)[0].tolist()
+    [True]
+    """
+    phys = check((model._options or {}).get("physics"))
+    if not _has_weight(model, phys):
+        return np.zeros(0, bool), np.zeros((0, 3))
+    return np.ones(1, bool), np.asarray(model.spring_direction, float).reshape(1, 3)
+
+
+def weight_coupling_derivative(model, name: str, d_tip=None):
+    """Exact (dK, dM) (dense, full size) of the hanging weight's coupling terms.
+
+    The terms that the standard layout's derivatives (``fe_matrix_derivatives``) cannot
+    hold: ``-k n`` between tip and weight, ``k`` and ``m = ratio T / g`` on the weight.
+
+    Parameters
+    ----------
+    model : FEModel
+        Built with ``physics={"hanging_weight_ratio": ...}``.
+    name : str
+        ``"cable_stiffness"`` [N/m], ``"tension"`` [N] (the weight's mass ``ratio / g`` per N
+        and the axis change) or any static parameter (the axis ``n`` turns with the tip).
+    d_tip : array_like (3,), optional
+        Derivative of the static tip position [m per unit of ``name``] (turns ``n``).
+
+    Returns
+    -------
+    dK, dM : ndarray (n_dof, n_dof)
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> m = casbeam.build_fe_model(sol, cable_ground=(0.0, 0.0),
+    ...                            physics={"hanging_weight_ratio": 1.0})
+    >>> dK, dM = weight_coupling_derivative(m, "cable_stiffness")
+    >>> float(dK[-1, -1]), float(dM[-1, -1])
+    (1.0, 0.0)
+    """
+    phys = check((model._options or {}).get("physics"))
+    N = model.n_dof
+    dK, dM = np.zeros((N, N)), np.zeros((N, N))
+    if not _has_weight(model, phys):
+        return dK, dM
+    q = N - 1
+    tip, n = _weight_indices(model)
+    k = float(model.cable_stiffness)
+    if name == "cable_stiffness":
+        dK[tip, q] -= n
+        dK[q, tip] -= n
+        dK[q, q] = 1.0
+    if name == "tension":
+        dM[q, q] = hanging_mass(model, phys["hanging_weight_ratio"]) / model.cable_tension
+    if d_tip is not None and model.cable_ground is not None:
+        # n = (g - x) / |g - x|: dn = -(I - n n^T) dx / |g - x| for a fixed grounding point
+        x = np.asarray(model.node_coords[model.tip_node], float)
+        full = np.asarray(model.spring_direction, float)
+        dist = float(np.linalg.norm(np.asarray(model.cable_ground, float) - x))
+        dn = -(np.eye(3) - np.outer(full, full)) @ np.asarray(d_tip, float) / dist
+        ok = model.dof_map[model.tip_node][:3] >= 0
+        dK[tip, q] -= k * dn[ok]
+        dK[q, tip] -= k * dn[ok]
+    return dK, dM
 
 
 def derivative(model, name: str):
@@ -305,6 +481,12 @@ def derivative(model, name: str):
         h = 1e-30 * kap        # complex step: the Timoshenko terms are analytic in kappa
         Kc, Mc = _timoshenko(model, kap + 1j * h)
         return np.imag(Kc) / h, np.imag(Mc) / h
+    if name == "hanging_weight_ratio":
+        if name not in phys:
+            raise ValueError(f"{name!r} is not an option of this model")
+        if _has_weight(model, phys):          # else void (no cable): a zero derivative
+            dM[n - 1, n - 1] = hanging_mass(model, 1.0)
+        return dK, dM
     if name == "tip_body_inertia":
         r = tip[3:][ok[3:]]
         dM[r, r] = 1.0

@@ -18,11 +18,12 @@ from .. import _validate as _v
 from .._display import SummaryMixin
 from ..beam import Cable, TaperedBeam
 from ..elastica import solve_elastica
-from ..errors import CasbeamError, ConvergenceError
+from ..errors import ConvergenceError
 from ..fem import build_fe_model, fe_matrix_derivatives
 from ..fem._physics import PHYSICS_OPTIONS as _PHYSICS
 from ..fem._physics import derivative as _physics_derivative
 from ..modal import modal_analysis
+from . import _matching
 from .core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
@@ -241,6 +242,8 @@ class CalibrationResult(SummaryMixin):
     message: str
     fixed: dict
     settings: dict = field(repr=False)
+    #: d f / d theta [Hz per SI unit] of the measured fitted entries at the optimum (m, n)
+    jacobian_hz: np.ndarray | None = field(default=None, repr=False)
 
     def _summary(self):
         return [("parameters", self.parameters), ("cost", self.cost),
@@ -282,8 +285,10 @@ def _case_inputs(case: CalibrationCase):
 class _Model:
     """Evaluates paired frequencies and their exact Jacobian for a set of cases."""
 
-    def __init__(self, cases, names, fixed, n_elements, n_modes, fe_options, static_options):
+    def __init__(self, cases, names, fixed, n_elements, n_modes, fe_options, static_options,
+                 matching="rank"):
         self.cases = list(cases)
+        self.matching = _matching._check(matching)
         self.names = tuple(names)
         self.parsed = [_parse(n, self.cases) for n in self.names]
         self.fixed = {k: float(v) for k, v in dict(fixed or {}).items()}
@@ -371,15 +376,20 @@ class _Model:
             self.warm[case.name] = st
             model = build_fe_model(st, n_elements=self.n_elements, **fo)
             modal = modal_analysis(model, n_modes=self.n_modes)
-            modes = _pair_modes(case, modal)
+            modes = _matching.pair_modes(case, modal, self.matching)
             out[case.name] = np.asarray(modal.frequencies_hz)[modes]
             if jacobian:
                 J = np.zeros((modes.size, len(self.names)))
                 needed = sorted({p for (p, c) in self.parsed if self.applies(case, p, c)
                                  and p not in _FE_ONLY})
                 fs = {k: v for k, v in fo.items() if k != "physics"}  # model is reused
-                sens = frequency_sensitivities(st, needed, modal=modal, **fs) if needed else {}
-                for p in {p for p, c in self.parsed if p in _FE_ONLY and self.applies(case, p, c)}:
+                fe_only = {p for p, c in self.parsed if p in _FE_ONLY and self.applies(case, p, c)}
+                if model.n_dof > model.dof_map.max() + 1:     # appended DOFs (hanging weight)
+                    sens = _matching.extended_sensitivities(st, model, modal, needed, fe_only, fs)
+                    fe_only = set()
+                else:
+                    sens = frequency_sensitivities(st, needed, modal=modal, **fs) if needed else {}
+                for p in fe_only:
                     # FE-only: the tip mass alone (point mass, plus the tip body's coupling),
                     # or a physics option (exact dK, dM of its terms)
                     if p == "dynamic_tip_mass" and "tip_body_drop" not in fo.get("physics", {}):
@@ -393,19 +403,6 @@ class _Model:
                         J[:, k] = np.asarray(sens[p])[modes]
                 jac[case.name] = J
         return out, jac
-
-
-def _pair_modes(case: CalibrationCase, modal) -> np.ndarray:
-    idx = []
-    planes = np.asarray(modal.planes)
-    for plane, rank in case.pairing():
-        cand = np.arange(modal.n_modes) if plane is None else np.flatnonzero(planes == plane)
-        if rank >= cand.size:
-            raise CasbeamError(f"case {case.name!r}: the model has only {cand.size} "
-                               f"{plane or ''} modes among its {modal.n_modes}, entry needs "
-                               f"#{rank + 1}. Increase n_modes")
-        idx.append(int(cand[rank]))
-    return np.array(idx)
 
 
 def _prediction(cases, model_hz) -> Prediction:
@@ -435,7 +432,7 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
               initial: Mapping | None = None, bounds: Mapping | None = None,
               fixed: Mapping | None = None, n_elements: int = 10, n_modes: int = 12,
               static_options: dict | None = None, max_nfev: int = 50, ftol: float = 1e-10,
-              loss: str = "linear", f_scale: float = 1.0,
+              loss: str = "linear", f_scale: float = 1.0, matching: str = "rank",
               **fe_options) -> CalibrationResult:
     """Least-squares model updating of parameters to measured frequencies (exact Jacobian).
 
@@ -468,6 +465,10 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     max_nfev, ftol, loss, f_scale
         Passed to least_squares (``loss="soft_l1"``, ``f_scale=0.05``: a robust fit that
         down-weights relative residuals beyond 5 %; the covariance stays Gauss-Newton).
+    matching : {"rank", "assign", "assign_any"}
+        Pairing of entries with model modes: by plane and rank, or by the minimum-cost
+        assignment within each plane (order-preserving; skips model modes the data lack,
+        e.g. the hanging weight's bounce) or over both planes (``_matching.py``).
     **fe_options
         Options of :func:`casbeam.build_fe_model` (e.g. ``prestress=True``).
 
@@ -501,7 +502,8 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     names = tuple(parameters)
     if not names or len(set(names)) != len(names):
         raise ValueError(f"parameters must be a non-empty list of distinct names, got {names}")
-    model = _Model(cases, names, fixed, n_elements, n_modes, fe_options, static_options)
+    model = _Model(cases, names, fixed, n_elements, n_modes, fe_options, static_options,
+                   matching)
     theta0 = model.initial()
     for k, n in enumerate(names):
         if initial and n in initial:
@@ -571,7 +573,8 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
         success=bool(sol.success) and grad_ok, message=str(sol.message),
         fixed=dict(model.fixed),
         settings={"n_elements": n_elements, "n_modes": n_modes, "fe_options": dict(fe_options),
-                      "static_options": dict(static_options or {})})
+                      "static_options": dict(static_options or {}), "matching": matching},
+        jacobian_hz=Jn / scale[None, :] * sig[ok, None])
 
 
 @_threads.limited
@@ -621,7 +624,8 @@ def predict(cases: Sequence[CalibrationCase], parameters: Mapping | CalibrationR
     names = {c.name for c in cases}
     keep = {k: v for k, v in params.items() if "@" not in k or k.split("@", 1)[1] in names}
     model = _Model(cases, (), keep, n_elements or settings["n_elements"],
-                   n_modes or settings["n_modes"], fe, settings["static_options"])
+                   n_modes or settings["n_modes"], fe, settings["static_options"],
+                   settings.get("matching", "rank"))
     f, _ = model.evaluate(np.zeros(0), jacobian=False)
     return _prediction(cases, f)
 
@@ -674,16 +678,20 @@ class PaperCalibration(SummaryMixin):
                 ("paper_rms_percent", self.paper_rms_percent)]
 
 
-def _paper_cases(configs, target, tensions, tip_mass, beam=None):
+def _paper_cases(configs, target, tensions, tip_mass, beam=None, noise=None):
     from .. import paper
     data = paper.TABLE3 if target == "table3" else paper.TABLE2
     out = []
     for c in configs:
+        # per-entry 1-sigma [Hz]: relative model error and the peak-picking resolution
+        sig = None if noise is None else np.sqrt((float(noise["rel"]) * data[:, c - 1]) ** 2
+                                                  + float(noise["resolution_hz"]) ** 2 / 12.0)
         # 0 N (config 1): no cable at all, as in reproduction.paper_case - the degenerate XY/XZ
         # pairs of Table 2 and the unresolved pairs of Table 3 show no spring acted
         cab = None if tensions[c] == 0.0 else paper.cable(c, tension=tensions[c])
         out.append(CalibrationCase(str(c), beam or paper.TABLE1_BEAM, data[:, c - 1],
-                                   paper.TABLE2_PLANES[:, c - 1], cable=cab, tip_mass=tip_mass))
+                                   paper.TABLE2_PLANES[:, c - 1], cable=cab, tip_mass=tip_mass,
+                                   sigma_hz=None if sig is None else np.nan_to_num(sig, nan=1.0)))
     return out
 
 
@@ -692,7 +700,8 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
                     parameters: Sequence[str] = ("dynamic_tip_mass", "E", "cable_stiffness"),
                     tensions: Mapping | None = None, prestress: bool = True,
                     cable_ground="base", n_elements: int = 10, n_modes: int = 12,
-                    initial: Mapping | None = None, **fe_options) -> PaperCalibration:
+                    initial: Mapping | None = None, noise: Mapping | None = None,
+                    **fe_options) -> PaperCalibration:
     """Calibrate on some of the paper's configurations and predict the held-out ones.
 
     Default model (chosen by a systematic comparison, docs/sensitivity.md): the stated
@@ -728,9 +737,14 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
     n_elements, n_modes, **fe_options
         FE settings (see :func:`casbeam.build_fe_model`), e.g. ``tip_rotary_inertia`` or
         ``physics=`` (clamp springs, tip body; their names are calibratable parameters);
-        also ``loss``, ``f_scale``, ``ftol``, ``max_nfev`` of :func:`calibrate`.
+        also ``loss``, ``f_scale``, ``ftol``, ``max_nfev``, ``matching`` of :func:`calibrate`
+        (an assignment starts from the plane-rank optimum).
     initial : mapping, optional
         Starting values by parameter name (see :func:`calibrate`).
+    noise : mapping, optional
+        ``{"rel": s, "resolution_hz": D}``: weigh each fitted entry by its 1-sigma
+        ``sqrt((s f)^2 + D^2 / 12)`` [Hz] (relative model error ``s``, peak-picking grid ``D``,
+        ``crossval.noise_weighted``); default: relative residuals, equal weights.
 
     Returns
     -------
@@ -761,7 +775,12 @@ def calibrate_paper(*, target: str = "table3", fit_configs: Sequence[int] = (2, 
               "paper's model), others stated")
     if given:
         source = f"given for configs {sorted(given)}; " + source
-    cases_fit = _paper_cases(fit, target, T, paper.TIP_MASS)
+    cases_fit = _paper_cases(fit, target, T, paper.TIP_MASS, noise=noise)
+    if fe.get("matching", "rank") != "rank":
+        # the assignment is piecewise constant in the parameters: start it from the rank
+        # pairing's optimum (a cold start stalls on its jumps, 13 % instead of 5.4 %)
+        initial = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes,
+                            initial=initial, **{**fe, "matching": "rank"}).parameters
     res = calibrate(cases_fit, parameters, n_elements=n_elements, n_modes=n_modes,
                     initial=initial, **fe)
     held = predict(_paper_cases(test, target, T, paper.TIP_MASS), res) if test else \

@@ -17,6 +17,8 @@ from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..elastica import PARAMETERS as _STATIC_PARAMETERS
+from ..elastica import TUBE_PARAMETERS as _TUBE_PARAMETERS
+from ..elastica._results import check_tube_parameter
 from ..errors import CasbeamError
 from ..fem import FEModel, build_fe_model
 from ..fem._model import _dense_derivatives
@@ -34,8 +36,10 @@ __all__ = [
 #: Parameters accepted by :func:`frequency_sensitivity` (SI units): those of the elastica
 #: plus the FE-only ``"cable_stiffness"`` [N/m] and ``"nu"`` [-].
 SENSITIVITY_PARAMETERS = tuple(_STATIC_PARAMETERS) + ("cable_stiffness", "nu")
-#: Further parameters accepted for hollow tubes only: the wall thickness ``"wall"`` [m].
-TUBE_SENSITIVITY_PARAMETERS = ("wall",)
+#: Further parameters accepted for hollow tubes only: the wall thickness ``"wall"`` [m] of a
+#: constant-wall tube, the inner diameters ``"d_inner_root", "d_inner_tip"`` [m] of a
+#: linearly tapered bore.
+TUBE_SENSITIVITY_PARAMETERS = tuple(_TUBE_PARAMETERS)
 _ALL = SENSITIVITY_PARAMETERS + TUBE_SENSITIVITY_PARAMETERS
 
 #: Default relative eigenvalue gap below which modes are treated as one degenerate cluster.
@@ -168,9 +172,7 @@ def _check_parameter(parameter, static, fe_options):
     if not isinstance(parameter, str) or parameter not in _ALL:
         raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS} (tubes also "
                          f"{TUBE_SENSITIVITY_PARAMETERS}), got {parameter!r}")
-    if parameter == "wall" and not static.beam.is_tube:
-        raise ValueError("parameter 'wall' needs a hollow tube (TaperedBeam(wall=...)); this "
-                         "beam is solid")
+    check_tube_parameter(parameter, static.beam, "parameter")
     if parameter in ("tension", "anchor_x", "anchor_y", "cable_stiffness") and static.cable is None:
         raise ValueError(f"parameter {parameter!r} needs a static solution with a cable")
     if parameter in ("d_root", "d_tip") and not static.beam.is_linear_taper:
@@ -221,7 +223,7 @@ def _fe_directions(static, model: FEModel, parameter: str, fe_options: Mapping, 
     """
     d_params: dict = {}
     dX = None
-    if parameter in _STATIC_PARAMETERS or parameter == "wall":
+    if parameter in _STATIC_PARAMETERS or parameter in _TUBE_PARAMETERS:
         # one parameter, at the nodes only: a back-substitution with the cached LU
         ev = static.derivative_at(parameter, model.s_nodes)
         dX = np.zeros((model.n_nodes, 3))
@@ -229,7 +231,7 @@ def _fe_directions(static, model: FEModel, parameter: str, fe_options: Mapping, 
         if model.prestress:
             d_params["internal_forces"] = _DerivativeField(static, parameter)
     direct = {"E": "E", "rho": "rho", "d_root": "d_root", "d_tip": "d_tip", "nu": "nu",
-              "wall": "wall",
+              "wall": "wall", "d_inner_root": "d_inner_root", "d_inner_tip": "d_inner_tip",
               "tension": "cable_tension", "anchor_x": "anchor_x", "anchor_y": "anchor_y",
               "cable_stiffness": "cable_stiffness"}
     if parameter in direct:
@@ -523,8 +525,11 @@ def _static_options(static) -> dict:
 
 def _get_parameter(inputs: Mapping, fe_options: Mapping, parameter: str) -> float:
     beam, cable = inputs["beam"], inputs["cable"]
-    if parameter in ("E", "rho", "d_root", "d_tip", "nu", "wall"):
-        return float(getattr(beam, parameter))
+    if parameter in ("E", "rho", "d_root", "d_tip", "nu") + _TUBE_PARAMETERS:
+        value = getattr(beam, parameter)
+        if value is None:   # a bore parameter this beam does not have
+            check_tube_parameter(parameter, beam, "parameter")
+        return float(value)
     if parameter == "tension":
         return float(cable.tension)
     if parameter in ("anchor_x", "anchor_y"):
@@ -544,7 +549,8 @@ def _set_parameter(inputs: Mapping, fe_options: Mapping, parameter: str, value: 
     inputs, fe_options = dict(inputs), dict(fe_options)
     beam, cable = inputs["beam"], inputs["cable"]
     value = float(value)
-    if parameter in ("E", "rho", "d_root", "d_tip", "nu", "wall"):
+    if parameter in ("E", "rho", "d_root", "d_tip", "nu") + _TUBE_PARAMETERS:
+        check_tube_parameter(parameter, beam, "parameter")
         inputs["beam"] = beam.replace(**{parameter: value})
     elif parameter in ("tension", "anchor_x", "anchor_y", "cable_stiffness"):
         if cable is None:

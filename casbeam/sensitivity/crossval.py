@@ -20,10 +20,11 @@ import numpy as np
 from .._display import SummaryMixin
 from .calibration import PaperCalibration, _Model, _paper_cases, calibrate_paper
 
-__all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "PLAUSIBLE", "RESOLUTION_HZ",
+__all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "CHOSEN_MATCHING", "PLAUSIBLE", "RESOLUTION_HZ",
            "CrossValidation", "PredictionIntervals", "all_splits", "chosen_options",
-           "cross_validate", "prediction_intervals", "profile_likelihood", "relative_noise",
-           "residual_patterns", "split_study"]
+           "cross_validate", "held_out_with", "noise_level", "noise_weighted", "prediction_intervals",
+           "profile_likelihood", "relative_noise", "residual_patterns", "split_intervals",
+           "split_study"]
 
 #: The default calibration's parameters (dynamic tip mass, E, cable spring stiffness).
 BASE_PARAMETERS = ("dynamic_tip_mass", "E", "cable_stiffness")
@@ -51,6 +52,14 @@ CANDIDATES: dict = {
     "clamp_both+sensor_cable": (_R + ("sensor_cable_stiffness",),
                                 {_R[0]: (np.inf, 200.0, 200.0), _R[1]: (np.inf, 2e4, 2e4),
                                  "sensor_cable_stiffness": 2.0}),
+    # the hanging weight (mass T / g, an extra DOF on the cable spring); with its mass ratio
+    # free (a pulley's inertia J / r^2 on top of the weight) from 10 x, the grounded side
+    "hanging_weight": ((), {"hanging_weight_ratio": 1.0}),
+    "clamp_both+hanging_weight": (_R, {_R[0]: (np.inf, 200.0, 200.0), _R[1]: (np.inf, 2e4, 2e4),
+                                       "hanging_weight_ratio": 1.0}),
+    "clamp_both+hanging_weight_ratio": (_R + ("hanging_weight_ratio",),
+                                        {_R[0]: (np.inf, 200.0, 200.0),
+                                         _R[1]: (np.inf, 2e4, 2e4), "hanging_weight_ratio": 10.0}),
 }
 
 
@@ -58,36 +67,188 @@ CANDIDATES: dict = {
 #: fixed before looking at the ranking, keeps a candidate that (a) beats the baseline's
 #: held-out RMS on more than half of the 20 splits, (b) does not raise the split median,
 #: (c) has no physics parameter at a bound on most splits; the lowest BIC among those wins.
-#: Measured (docs/sensitivity.md): clamp_rotation 16/20, median 8.20 %, BIC -222.8;
-#: clamp_both 16/20, 8.10 %, BIC -225.0; clamp_translation 14/20 but 8.46 % (> 8.42 %).
-#: Second pass: timoshenko 20/20 by 0.006 %, 8.41 %, BIC -224.8; clamp_both+timoshenko 16/20,
-#: 8.10 %, BIC -224.97 (> clamp_both's); sensor_cable at its bound (0) on 19/20 splits.
-CHOSEN = "clamp_both"
+#: With the plane-rank pairing (docs/sensitivity.md): clamp_both 16/20, median 8.10 %,
+#: BIC -225.0; clamp_translation 14/20 but 8.46 % (> the baseline's 8.42 %).  With the
+#: cross-plane assignment (:data:`CHOSEN_MATCHING`, the rule applied again, baseline 7.89 %):
+#: clamp_translation 14/20, 7.57 %, BIC -232.8; clamp_both 15/20, 7.56 %, BIC -229.2;
+#: clamp_rotation 8.00 %, BIC -227.1; hanging_weight 11.43 %, BIC -200.8.
+CHOSEN = "clamp_translation"
+#: Pairing of the chosen model's modes with Table 3 (``calibrate(matching=)``): the
+#: minimum-cost assignment over both planes, started from the plane-rank optimum.  Against
+#: the plane-rank pairing of the same model (clamp_both, ``ftol=1e-6``): better on 18/20
+#: splits, split median 8.10 -> 7.56 %, BIC -225.0 -> -229.2.  On the default split it
+#: re-labels row 7 of configs 2, 4, 5, 6 (Table 2's "in-plane") as the out-of-plane mode
+#: near 77 Hz, and the degenerate in-/out-of-plane pairs of config 1 (no cable).
+CHOSEN_MATCHING = "assign_any"
 #: Physically plausible ranges [SI] of the calibrated parameters (docs/sensitivity.md).
 PLAUSIBLE = {"dynamic_tip_mass": (0.003, 0.015), "E": (25e9, 45e9),
              "cable_stiffness": (300.0, 3000.0), "root_rotational_stiffness": (20.0, 2e4),
              "root_translational_stiffness": (2e3, 1e6), "tip_body_inertia": (0.0, 1e-6),
-             "tip_body_drop": (0.0, 0.03), "sensor_cable_stiffness": (0.0, 20.0)}
-#: Spectral line spacing assumed for the measured frequencies [Hz]: 2.81, 3.28 and 4.06 Hz
-#: (repeated entries of Table 3) are 18, 21 and 26 lines of 0.15625 Hz (800 Hz / 5120).
+             "tip_body_drop": (0.0, 0.03), "sensor_cable_stiffness": (0.0, 20.0),
+             "hanging_weight_ratio": (1.0, 1.5)}
+#: Peak-picking resolution of Table 3 [Hz]: 2.81, 3.28 and 4.06 Hz (repeated entries) are 18,
+#: 21 and 26 lines of 0.15625 Hz (800 Hz / 5120).  Independently, the maximum likelihood of
+#: the step from the exact repeats (2.81, 3.28 twice each in row 1, 41.38 in row 5, 61.34 in
+#: row 6: 4 ties in 106 same-row pairs), ``_noise.tie_resolution(paper.TABLE3)``, is 0.163 Hz
+#: with a 95 % profile interval 0.052 .. 0.36 Hz, which holds the line spacing.
 RESOLUTION_HZ = 0.15625
 
 
-def chosen_options(name: str = CHOSEN) -> dict:
-    """Keyword arguments of :func:`calibrate_paper` for a candidate (parameters, physics)."""
+def chosen_options(name: str = CHOSEN, matching: str = CHOSEN_MATCHING) -> dict:
+    """Keyword arguments of :func:`calibrate_paper` for a candidate (parameters, physics,
+    mode matching).
+
+    Examples
+    --------
+    >>> from casbeam.sensitivity.crossval import chosen_options
+    >>> sorted(chosen_options())
+    ['matching', 'parameters', 'physics']
+    """
     extra, phys = CANDIDATES[name]
-    return {"parameters": BASE_PARAMETERS + tuple(extra), "physics": dict(phys)}
+    return {"parameters": BASE_PARAMETERS + tuple(extra), "physics": dict(phys),
+            "matching": matching}
 
 
 def split_study(name: str = CHOSEN, *, splits=None, initial=None, ftol: float = 1e-6,
                 **options) -> np.ndarray:
-    """Held-out RMS [%] of one candidate on each split (light: warm start, ``ftol``)."""
-    kw = chosen_options(name)
+    """Held-out RMS [%] of one candidate on each split (light: warm start, ``ftol``).
+
+    ``matching=`` overrides :data:`CHOSEN_MATCHING`; other options go to :func:`calibrate_paper`.
+
+    Examples
+    --------
+    >>> from casbeam.sensitivity.crossval import split_study
+    >>> split_study("clamp_both", splits=[(2, 3, 6)], matching="rank").round(2)   # [%]
+    array([5.85])
+    """
+    kw = chosen_options(name, options.pop("matching", CHOSEN_MATCHING))
     out = []
     for sp_ in splits or all_splits():
         pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
         out.append(pc.held_out.rms_percent)
     return np.array(out)
+
+
+def split_intervals(name: str = CHOSEN, *, splits=None, initial=None, ftol: float = 1e-6,
+                    resolution_hz: float = RESOLUTION_HZ, **options) -> dict:
+    """Held-out RMS [%] and 95 % prediction-interval coverage of one candidate on each split.
+
+    The coverage of one split (a few held-out configurations) depends on whether they are the
+    ones the model fits worst; the pooled coverage over all splits is the honest check of
+    the interval width.  Returns ``rms`` (n_splits,), ``coverage`` (n_splits,),
+    ``coverage_pooled``, ``half_width_percent`` (median relative half-width [%]).
+
+    Examples
+    --------
+    >>> from casbeam.sensitivity.crossval import split_intervals
+    >>> out = split_intervals(splits=[(2, 3, 6)])
+    >>> round(float(out["rms"][0]), 2), float(out["coverage"][0])        # [%], [-]
+    (5.4, 1.0)
+    """
+    kw = chosen_options(name, options.pop("matching", CHOSEN_MATCHING))
+    rms, cov, inside, hw = [], [], [], []
+    for sp_ in splits or all_splits():
+        pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
+        pi = prediction_intervals(pc, resolution_hz=resolution_hz)
+        rms.append(pc.held_out.rms_percent)
+        cov.append(pi.coverage_95)
+        inside += [r["inside"] for r in pi.rows]
+        hw += [100.0 * r["half_width_hz"] / r["model_hz"] for r in pi.rows]
+    return {"rms": np.array(rms), "coverage": np.array(cov),
+            "coverage_pooled": float(np.mean(inside)), "half_width_percent": float(np.median(hw))}
+
+
+def noise_level(errors, measured_hz, n_parameters: int, resolution_hz: float = 0.0) -> float:
+    """Relative model error ``s`` [-] of the noise model ``sigma_i^2 = (s f_i)^2 + D^2 / 12``.
+
+    The moment equation ``sum e_i^2 / (s^2 + D^2 / (12 f_i^2)) = m - n`` (weighted residuals
+    with unit variance per degree of freedom); ``D = 0`` gives ``sqrt(sum e^2 / (m - n))``.
+    0 when the resolution alone explains the residuals.
+
+    Parameters
+    ----------
+    errors : array_like (m,)
+        Relative residuals ``f_model / f_meas - 1`` of the fit.
+    measured_hz : array_like (m,)
+        Their measured frequencies [Hz].
+    n_parameters : int
+        Calibrated parameters (n < m).
+    resolution_hz : float
+        Peak-picking grid ``D`` [Hz].
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from casbeam.sensitivity.crossval import noise_level
+    >>> round(noise_level([0.1, -0.1, 0.1], [10.0, 20.0, 30.0], 1), 4)    # sqrt(0.03 / 2)
+    0.1225
+    """
+    e, f = np.asarray(errors, float), np.asarray(measured_hz, float)
+    dof = e.size - int(n_parameters)
+    if dof <= 0:
+        raise ValueError(f"noise_level needs more entries ({e.size}) than parameters "
+                         f"({n_parameters})")
+    c2 = float(resolution_hz) ** 2 / (12.0 * f**2)
+
+    def excess(s):
+        return float(np.sum(e**2 / (s**2 + c2))) - dof
+    if resolution_hz == 0.0:
+        return float(np.sqrt(e @ e / dof))
+    if excess(0.0) <= 0:
+        return 0.0
+    from scipy.optimize import brentq   # lazy: scipy.optimize is slow to import
+    return float(brentq(excess, 0.0, 10.0 * np.sqrt(e @ e / dof) + 1e-12, xtol=1e-14))
+
+
+def noise_weighted(name: str = CHOSEN, *, fit_configs=(2, 3, 6),
+                   resolution_hz: float = RESOLUTION_HZ, **options) -> PaperCalibration:
+    """Calibration weighting each entry by its noise ``sqrt((s f)^2 + D^2 / 12)`` [Hz].
+
+    One reweighting: an unweighted fit gives ``s`` (:func:`noise_level`), the weighted fit
+    starts from its parameters.
+
+    Examples
+    --------
+    >>> from casbeam.sensitivity.crossval import noise_weighted
+    >>> pc = noise_weighted()
+    >>> round(pc.held_out.rms_percent, 2)                  # [%]; unweighted: 5.40
+    5.41
+    """
+    kw = chosen_options(name, options.pop("matching", CHOSEN_MATCHING))
+    pc0 = calibrate_paper(fit_configs=fit_configs, **kw, **options)
+    fit = pc0.result.fit
+    s = noise_level(fit.errors, [r["measured_hz"] for r in fit.table], len(pc0.result.names),
+                    resolution_hz)
+    opts = {k: v for k, v in options.items() if k != "initial"}
+    return calibrate_paper(fit_configs=fit_configs, initial=pc0.result.parameters,
+                           noise={"rel": s, "resolution_hz": resolution_hz}, **kw, **opts)
+
+
+def held_out_with(pc: PaperCalibration, matching: str = "rank") -> float:
+    """Held-out RMS [%] of ``pc``'s calibrated parameters with another mode pairing.
+
+    Separates what a calibration gains from its parameters from what a flexible pairing
+    gains on the held-out entries themselves (the assignment sees the measured values).
+
+    Examples
+    --------
+    >>> from casbeam import calibrate_paper
+    >>> from casbeam.sensitivity.crossval import chosen_options, held_out_with
+    >>> pc = calibrate_paper(**chosen_options())
+    >>> round(held_out_with(pc, "rank"), 2), round(pc.held_out.rms_percent, 2)     # [%]
+    (6.68, 5.4)
+    """
+    from .calibration import _prediction
+    res = pc.result
+    cases = _paper_cases(pc.test_configs, pc.target, pc.tensions, _tip_mass())
+    model = _Model(cases, (), {**res.fixed, **res.parameters}, res.settings["n_elements"],
+                   res.settings["n_modes"], dict(res.settings["fe_options"]),
+                   res.settings["static_options"], matching)
+    f, _ = model.evaluate(np.zeros(0), jacobian=False)
+    return _prediction(cases, f).rms_percent
 
 
 def all_splits(k: int = 3) -> list[tuple[int, ...]]:
@@ -283,10 +444,12 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
                          level: float = 0.95) -> PredictionIntervals:
     """Covariance at the calibrated point and prediction intervals on the held-out entries.
 
-    The noise is ``sigma_i = sqrt((s f_i)^2 + resolution^2 / 12)`` with ``s`` the relative
-    RMS of the fit residuals corrected for the degrees of freedom; the parameter covariance
-    is ``s^2 (J^T J)^-1`` (the calibration's, exact Jacobian) and the prediction variance of
-    a held-out frequency ``g^T C g + sigma_i^2`` with ``g`` its exact gradient.  Quantiles
+    The noise is ``sigma_i = sqrt((s f_i)^2 + resolution^2 / 12)`` [Hz] with ``s`` from
+    :func:`noise_level` (the relative RMS of the fit residuals corrected for the degrees of
+    freedom when ``resolution_hz = 0``); the parameter covariance is ``(J^T W J)^-1`` with the
+    exact Jacobian of the fitted entries and ``W = diag(sigma_i^-2)`` (``s^2 (J_rel^T J_rel)^-1``
+    without resolution, whatever weights the calibration used), and the prediction variance
+    of a held-out frequency ``g^T C g + sigma_i^2`` with ``g`` its exact gradient.  Quantiles
     from Student's t with ``m - n`` degrees of freedom.
 
     Examples
@@ -303,22 +466,28 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
     names = res.names
     m, n = len(res.fit.table), len(names)
     e = res.fit.errors
-    s = float(np.sqrt(e @ e / (m - n)))
-    C = np.asarray(res.covariance)
+    f_meas = np.array([r["measured_hz"] for r in res.fit.table])
+    s = noise_level(e, f_meas, n, resolution_hz)
+    fe = dict(res.settings["fe_options"])
+    theta = np.array([res.parameters[k] for k in names])
+    Jfit = res.jacobian_hz
+    if Jfit is None:        # a result without its Jacobian: evaluate it on the fitted entries
+        fit_cases = _paper_cases(pc.fit_configs, pc.target, pc.tensions, _tip_mass())
+        _, Jf = _Model(fit_cases, names, res.fixed, res.settings["n_elements"],
+                       res.settings["n_modes"], fe, res.settings["static_options"],
+                       res.settings.get("matching", "rank")).evaluate(theta)
+        Jfit = np.vstack([Jf[c.name][np.isfinite(c.measured_hz)] for c in fit_cases])
+    sig = np.sqrt((s * f_meas) ** 2 + resolution_hz**2 / 12.0)
+    C = _inverse_normal(Jfit / sig[:, None])
     q = float(student.ppf(0.5 + level / 2, m - n))
     std = {k: float(np.sqrt(C[i, i])) for i, k in enumerate(names)}
     # positive parameters: the interval in ln p (a stiffness cannot change sign; a Wald
     # interval in p reaches below 0 once sigma > value / q)
-    interval = {k: ((res.parameters[k] * np.exp(-q * std[k] / res.parameters[k]),
-                     res.parameters[k] * np.exp(q * std[k] / res.parameters[k]))
-                    if res.parameters[k] > 0 else
-                    (res.parameters[k] - q * std[k], res.parameters[k] + q * std[k]))
-                for k in names}
-    fe = dict(res.settings["fe_options"])
+    with np.errstate(over="ignore"):     # an undetermined stiffness: the upper end is inf
+        interval = {k: _interval(res.parameters[k], std[k], q) for k in names}
     cases = _paper_cases(pc.test_configs, pc.target, pc.tensions, _tip_mass())
     model = _Model(cases, names, res.fixed, res.settings["n_elements"], res.settings["n_modes"],
-                   fe, res.settings["static_options"])
-    theta = np.array([res.parameters[k] for k in names])
+                   fe, res.settings["static_options"], res.settings.get("matching", "rank"))
     f, J = model.evaluate(theta)
     rows, inside = [], []
     for case in cases:
@@ -334,6 +503,21 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
                          "measured_hz": float(fm), "model_hz": float(fi),
                          "half_width_hz": float(hw), "inside": ok})
     return PredictionIntervals(s, std, interval, tuple(rows), float(np.mean(inside)))
+
+
+def _interval(v, sd, q):
+    """95 % Wald interval, in ln p for a positive parameter."""
+    if v > 0:
+        return (v * np.exp(-q * sd / v), v * np.exp(q * sd / v))
+    return (v - q * sd, v + q * sd)
+
+
+def _inverse_normal(Jw):
+    """``(Jw^T Jw)^-1`` through the SVD (inf where a direction is not determined)."""
+    _u, sv, Vt = np.linalg.svd(Jw, full_matrices=False)
+    if not (sv.size and sv[-1] > 1e-14 * sv[0]):
+        return np.full((Jw.shape[1],) * 2, np.inf)
+    return (Vt.T / sv**2) @ Vt
 
 
 def profile_likelihood(pc: PaperCalibration, name: str, *, n_points: int = 7, span: float = 3.0,
@@ -375,7 +559,8 @@ def _recalibrate(pc, names, fixed, initial, physics, fe, **options):
     cases = _paper_cases(pc.fit_configs, pc.target, pc.tensions, _tip_mass())
     return calibrate(cases, names, fixed=fixed, initial=initial, physics=physics,
                      n_elements=pc.result.settings["n_elements"],
-                     n_modes=pc.result.settings["n_modes"], **fe, **options)
+                     n_modes=pc.result.settings["n_modes"],
+                     matching=pc.result.settings.get("matching", "rank"), **fe, **options)
 
 
 def _tip_mass():

@@ -25,6 +25,7 @@ from ..fem._model import _check_n_elements
 from ..modal import modal_analysis, track_modes
 from .core import (
     SENSITIVITY_PARAMETERS,
+    TUBE_SENSITIVITY_PARAMETERS,
     _check_fe_options,
     _get_parameter,
     _set_parameter,
@@ -336,9 +337,11 @@ def _chunk_size(chunk_size, n, executor) -> int:
 
 def _validate_names(names, inputs, fe_options):
     for nm in names:
-        if nm not in SENSITIVITY_PARAMETERS:
-            raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS}, got {nm!r}")
-        _get_parameter(inputs, fe_options, nm)  # raises for cable parameters without a cable
+        if nm not in SENSITIVITY_PARAMETERS + TUBE_SENSITIVITY_PARAMETERS:
+            raise ValueError(f"parameter must be one of {SENSITIVITY_PARAMETERS} (tubes also "
+                             f"{TUBE_SENSITIVITY_PARAMETERS}), got {nm!r}")
+        # raises for cable parameters without a cable, bore parameters of another bore
+        _get_parameter(inputs, fe_options, nm)
 
 
 def _run_path(inputs, fe_options, static_options, names, points, *, n_elements, n_modes,
@@ -420,7 +423,9 @@ def parameter_study(beam: TaperedBeam, parameter: str, values, *, cable: Cable |
     beam : TaperedBeam
     parameter : str
         One of :data:`casbeam.SENSITIVITY_PARAMETERS` (e.g. "tension" [N], "tip_mass" [kg],
-        "E" [Pa], "anchor_y" [m], "cable_stiffness" [N/m]).
+        "E" [Pa], "anchor_y" [m], "cable_stiffness" [N/m]) or, for a tube, of
+        ``TUBE_SENSITIVITY_PARAMETERS`` ("wall" [m] of a constant wall, "d_inner_root",
+        "d_inner_tip" [m] of a linearly tapered bore).
     values : array_like (n,)
         Values of the parameter in path order [SI].
     cable, tip_mass, tip_force, tip_moment, gravity
