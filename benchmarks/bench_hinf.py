@@ -1,14 +1,16 @@
 """Benchmark: H-infinity synthesis on flexible-structure plants (lightly damped modal chains).
 
-Methods: our Riccati (two-Riccati + bisection), our LMI with Clarabel and with SCS, and
-python-control's ``hinfsyn`` (SLICOT SB10AD).  For every design the closed-loop H-infinity norm
+Methods: our Riccati (two-Riccati + bisection), our LMI with Clarabel called directly on the
+assembled cone program (``lmi-clarabel``: casbeam.hinf._sdp, with the decoupled-bound
+certificate), the same LMI path through CVXPY (``lmi-cvxpy``: the previous pipeline, coupled
+SDP on every plant), the LMI with SCS, and python-control's ``hinfsyn`` (SLICOT SB10AD).  For every design the closed-loop H-infinity norm
 is recomputed independently (``casbeam.hinfnorm`` on ``F_l(P, K)``), so a method's own gamma is
-never trusted.  Prints a table with ratios to the Riccati design and writes
-``benchmarks/results/bench_hinf.json``.
+never trusted.  Prints a table with CPU-s ratios to the Riccati design (the floor) and of direct to CVXPY,
+and writes ``benchmarks/results/bench_hinf.json``.
 
 Usage::
 
-    python benchmarks/bench_hinf.py            # orders 4, 8, 20, 40
+    python benchmarks/bench_hinf.py            # orders 10, 20, 30, 40
     python benchmarks/bench_hinf.py --quick    # orders 4, 8 (used by the benchmark notebook)
 
 From a notebook: ``from bench_hinf import run; records = run((4, 8), METHODS, seed=0)``.
@@ -29,7 +31,8 @@ import numpy as np
 from casbeam.hinf import disturbance_rejection_plant, hinfnorm, hinfsyn, makeweight
 from casbeam.lti import LTISystem, is_stable, lft
 
-METHODS = ("riccati", "lmi-clarabel", "lmi-scs", "python-control")
+METHODS = ("riccati", "lmi-clarabel", "lmi-cvxpy", "lmi-scs", "python-control")
+ORDERS = (10, 20, 30, 40)
 RESULTS = Path(__file__).resolve().parent / "results" / "bench_hinf.json"
 
 
@@ -96,7 +99,7 @@ def _python_control(P: LTISystem, nmeas: int = 1, ncon: int = 1):
     return LTISystem(K.A, K.B, K.C, K.D), float(gam), time.perf_counter() - t
 
 
-def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = True,
+def run(orders=ORDERS, methods=METHODS, seed: int = 0, verbose: bool = True,
         scs_max_order: int = 8, families=("flexible",)) -> list[dict]:
     """Run the benchmark and return one record (dict) per (family, order, method).
 
@@ -133,13 +136,12 @@ def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = T
                         t = time.perf_counter() - min(walls)
                         cpu = min(cpus)
                     else:
-                        with warnings.catch_warnings():
-                            warnings.simplefilter("ignore")
-                            r = hinfsyn(P, nm, nc, method="lmi", solver=m.split("-")[1].upper())
+                        r = _lmi(P, nm, nc, m)
                         cpu = time.process_time() - c0
                     wall = time.perf_counter() - t
                     rec["cpu_time"] = cpu
                     rec["sdp_iterations"] = r.diagnostics.get("sdp_iterations")
+                    rec["reconstruction"] = r.diagnostics.get("reconstruction")
                     K = r.controller
                     rec.update(gamma=r.gamma, wall_time=wall, synthesis_time=r.solve_time,
                                compile_time=r.diagnostics.get("compile_time"),
@@ -157,6 +159,21 @@ def run(orders=(4, 8, 20, 40), methods=METHODS, seed: int = 0, verbose: bool = T
                 print(_row(rec), flush=True)
     _ratios(records)
     return records
+
+
+def _lmi(P, nm: int, nc: int, m: str):
+    """One LMI design: ``lmi-clarabel`` (Clarabel on the directly assembled program: the
+    default path), ``lmi-cvxpy`` (the same path through CVXPY, no decoupled-bound
+    certificate), ``lmi-scs`` (CVXPY + SCS)."""
+    from casbeam.hinf import lmi
+    old = lmi._DIRECT_CLARABEL
+    lmi._DIRECT_CLARABEL = m != "lmi-cvxpy"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return hinfsyn(P, nm, nc, method="lmi", solver="SCS" if m == "lmi-scs" else "CLARABEL")
+    finally:
+        lmi._DIRECT_CLARABEL = old
 
 
 def beam_design_records() -> list[dict]:
@@ -215,23 +232,30 @@ def print_table(records: list[dict]) -> None:
           f"{'compile':>9} {'solver':>9}  status")
     for r in records:
         print(_row(r))
-    print("\nside by side against the floor (Riccati): CPU s, closed-loop norm / Riccati's")
+    print("\nside by side against the floor (Riccati): CPU s (x Riccati's CPU), closed-loop "
+          "norm / Riccati's; last column: LMI direct (lmi-clarabel) CPU / LMI via CVXPY CPU")
     keys = sorted({(r.get("family", "flexible"), r["order"]) for r in records},
                   key=lambda k: (k[0], k[1]))
     meths = [m for m in METHODS if any(r["method"] == m for r in records)]
-    print(f"{'family':>9} {'order':>5} " + " ".join(f"{m + ' CPU s':>22}" for m in meths))
+    print(f"{'family':>9} {'order':>5} " + " ".join(f"{m + ' CPU s':>32}" for m in meths)
+          + f" {'direct/cvxpy':>13}")
     for fam, order in keys:
         cells = []
         for m in meths:
             r = next((x for x in records if x.get("family", "flexible") == fam
                       and x["order"] == order and x["method"] == m), None)
             if r is None or r.get("cpu_time") is None:
-                cells.append(f"{'-':>22}")
+                cells.append(f"{'-':>32}")
                 continue
-            ratio = r.get("norm_ratio_vs_riccati")
-            cells.append(f"{r['cpu_time']:>9.3f} (norm x{ratio:.6f})" if ratio is not None
-                         else f"{r['cpu_time']:>22.3f}")
-        print(f"{fam:>9} {order:>5} " + " ".join(cells))
+            ratio, cr = r.get("norm_ratio_vs_riccati"), r.get("cpu_ratio_vs_riccati")
+            cells.append(f"{r['cpu_time']:>8.3f} (x{cr:<7.3g}) norm x{ratio:.6f}"
+                         if ratio is not None and cr is not None else f"{r['cpu_time']:>32.3f}")
+        dc = {m: next((x.get("cpu_time") for x in records if x.get("family", "flexible") == fam
+                       and x["order"] == order and x["method"] == m), None)
+              for m in ("lmi-clarabel", "lmi-cvxpy")}
+        dcr = (f"{dc['lmi-clarabel'] / dc['lmi-cvxpy']:>13.3f}"
+               if dc["lmi-clarabel"] and dc["lmi-cvxpy"] else f"{'-':>13}")
+        print(f"{fam:>9} {order:>5} " + " ".join(cells) + " " + dcr)
 
 
 def main(argv=None) -> list[dict]:
@@ -247,7 +271,7 @@ def main(argv=None) -> list[dict]:
                     "regular plants (2 controls, 2 measurements)")
     ap.add_argument("--orders", nargs="*", type=int, default=None)
     a = ap.parse_args(argv)
-    orders = tuple(a.orders) if a.orders else ((4, 8) if a.quick else (4, 8, 20, 40))
+    orders = tuple(a.orders) if a.orders else ((4, 8) if a.quick else ORDERS)
     recs = run(orders, tuple(a.methods), a.seed, verbose=True, scs_max_order=a.scs_max_order,
                families=tuple(a.families))
     print()

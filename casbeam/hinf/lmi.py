@@ -1,4 +1,4 @@
-"""LMI H-infinity output-feedback synthesis in CVXPY: Gahinet-Apkarian projected LMIs.
+"""LMI H-infinity output-feedback synthesis: Gahinet-Apkarian projected LMIs.
 
 Output feedback (Gahinet & Apkarian 1994, Thm 4.3; Iwasaki & Skelton 1994): with ``N_R`` a basis
 of the null space of ``[B2', D12']`` and ``N_S`` one of ``[C2, D21]``, a controller of order n with
@@ -29,6 +29,20 @@ closed-form matrix minimiser of :func:`_explicit_controller`.  Every controller 
 the original plant by :func:`hinfnorm`; the best verified loop is returned with ``gamma`` equal
 to its verified closed-loop norm.  State feedback and multi-model designs are in
 :mod:`casbeam.hinf.lmi_multimodel`.
+
+Solver.  With Clarabel the cone program is assembled directly (:mod:`casbeam.hinf._sdp`: no
+CVXPY canonicalisation, settings chosen there); SCS goes through CVXPY.  On a regular plant of
+order >= 10 the two-Riccati design is tried first and certified by the *decoupled* bound (the
+projected LMIs with ``R, S >= 0`` instead of the coupling, a relaxation: a lower bound on the
+optimum): within 1e-4 of it, that loop is the result, with no 2n x 2n cone - whose dense KKT
+block dominated the coupled SDP - and one verification.  The Riccati margins say which side
+binds, so usually one n-sized SDP is solved; where the coupling binds, the coupled SDP runs as
+above and the Riccati loop competes with its reconstructions.  CPU-s on the flexible benchmark
+plants (benchmarks/bench_hinf.py, one loaded 2-core machine), n = 10 / 20 / 30 / 40: before
+0.94 / 1.30 / 15.6 / 29.9; now 0.19 / 0.25 / 1.21 / 4.72 (through CVXPY, coupled SDP:
+0.43 / 1.34 / 9.47 / 27.6).  Random regular plants: 0.14 / 0.96 / 7.07 / 46.6 (CVXPY 0.17 /
+2.26 / 13.1 / 41.3); at n = 40 the coupling binds there and the coupled SDP (18 iterations of
+~2.4 CPU-s, the 2n x 2n cone's dense KKT block) is what remains.
 """
 
 from __future__ import annotations
@@ -43,8 +57,11 @@ from .. import _threads
 from .._validate import real_scalar
 from ..errors import InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem
+from . import _sdp
 from ._common import (HinfResult, Plant, as_partitioned, balanced, pbh_check,
                       precisely_verified, restore_d22, result, verify)
+from ._sdp import SolverFailed as _SolverFailed
+from ._sdp import null as _null
 from .riccati import hinfsyn_riccati
 
 __all__ = ["hinfsyn_lmi"]
@@ -65,15 +82,18 @@ _CAP = 1e8
 _REG_EPS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-2)
 #: state-term regularisations, only when every plain one has an imaginary-axis zero
 _REG_EPS_X = (1e-2, 1e-4, 1e-6)
+#: Clarabel is called on the cone program assembled by casbeam.hinf._sdp (no CVXPY
+#: canonicalisation); False routes it through CVXPY as before (the tests compare the two)
+_DIRECT_CLARABEL = True
+#: from this order on, a regular plant is first tried with the decoupled SDP bound and one
+#: Riccati design (see _bound_certificate); below it the coupled SDP costs < 0.1 CPU-s and
+#: its closed-form reconstruction is kept as the design
+_FAST_MIN_ORDER = 10
 
 
 def _level(gamma_opt: float, bo: float) -> float:
     """LMI level for a relative back-off (a 1e-12 floor only where gamma_opt rounds to 0)."""
     return max(gamma_opt, 1e-12) * (1.0 + bo)
-
-
-class _SolverFailed(SynthesisError):
-    """Internal: an SDP solve failed (the caller retries or explains)."""
 
 
 def _cvxpy():
@@ -119,15 +139,7 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
     cp = _cvxpy()
     opts = dict(options)
     if solver == "CLARABEL":
-        # the LMIs are dense (every entry depends on every R, S entry), so chordal
-        # decomposition only adds overlap variables; off, it was as fast (n = 40: 29.6 s) and
-        # more accurate on the beam design plant (gamma_opt 3.6e-5 vs 8.7e-4 off Riccati)
-        opts.setdefault("chordal_decomposition_enable", False)
-        # faer's supernodal LDL^T on the dense cone blocks: 3.6x fewer CPU-s per iteration
-        # than the default QDLDL (n = 20 flexible plant: 7.6 -> 2.1 s, same iterates); one
-        # thread, as casbeam's other linear algebra (see casbeam._threads)
-        opts.setdefault("direct_solve_method", _direct_method())
-        opts.setdefault("max_threads", _threads.get_threads() or 0)
+        opts = _sdp.settings(opts, _direct_method())     # the settings' reasons are there
     if solver == "SCS":
         opts.setdefault("eps_abs", 1e-7)
         opts.setdefault("eps_rel", 1e-7)
@@ -151,10 +163,6 @@ def _solve(prob, solver: str, what: str, timing: dict, options: dict) -> str:
     elif status != cp.OPTIMAL:
         raise _SolverFailed(f"LMI {what}: solver {solver} returned status '{status}'")
     return status
-
-
-def _null(M: np.ndarray) -> np.ndarray:
-    return sla.null_space(M, rcond=1e-10) if M.size else np.eye(M.shape[1])
 
 
 def _of_lmis(cp, pl: Plant, R, S, g):
@@ -265,6 +273,9 @@ def _caps(cp, R, S, cap: float) -> list:
 
 def _projected_interior(cp, pls, gb, cap, solver, timing, opts):
     """Maximal-margin (R, S) of the projected LMIs of every plant at level gb (bounded)."""
+    if solver == "CLARABEL" and _DIRECT_CLARABEL:
+        return _sdp.projected_interior(pls, gb, cap, timing, _sdp.settings(opts, _direct_method()))
+    cp = cp or _cvxpy()
     n = pls[0].dims[0]
     R, S, s = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
     cons = []
@@ -282,6 +293,10 @@ def _fixed_lyapunov_controller(cp, pls, X, eps, solver, timing, opts):
     """Common controller [[AK, BK], [CK, DK]] minimising gamma with the closed-loop Lyapunov
     matrix X fixed (the bounded-real LMI is then affine in the controller), D22 = 0."""
     n, m1, m2, p1, p2 = pls[0].dims
+    if solver == "CLARABEL" and _DIRECT_CLARABEL:
+        O, g = _sdp.fixed_lyapunov(pls, X, eps, timing, _sdp.settings(opts, _direct_method()))
+        return LTISystem(O[:n, :n], O[:n, n:], O[n:, :n], O[n:, n:]), float(g)
+    cp = cp or _cvxpy()
     Om, g2 = cp.Variable((n + m2, n + p2)), cp.Variable()
     cons = []
     for pl in pls:
@@ -344,6 +359,9 @@ def _scaled(pl: Plant, cz: float, wnorm: bool = False
 
 def _min_gamma(cp, pl: Plant, solver: str, timing: dict, opts: dict, cap: float):
     """Stage 1: minimal gamma over the projected LMIs with R, S bounded; (g, R, S, status)."""
+    if solver == "CLARABEL" and _DIRECT_CLARABEL:
+        return _sdp.min_gamma(pl, cap, timing, _sdp.settings(opts, _direct_method()))
+    cp = cp or _cvxpy()
     n = pl.dims[0]
     R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
     exprs, cpl = _of_lmis(cp, pl, R, S, g)
@@ -390,6 +408,66 @@ def _controller_of(pl: Plant, X: np.ndarray, g: float, su, sy, D22) -> LTISystem
                                  su[:, None] * Dk * sy[None, :]), D22)
 
 
+def _is_regular(pl: Plant) -> bool:
+    """D12 of full column rank and D21 of full row rank (sigma_min > 1e-6 of the unit-norm
+    channels): the plain two-Riccati formulas apply."""
+    _n, _m1, m2, p1, p2 = pl.dims
+    d12 = np.linalg.svd(pl.D12, compute_uv=False) if m2 else np.ones(1)
+    d21 = np.linalg.svd(pl.D21, compute_uv=False) if p2 else np.ones(1)
+    return (p1 >= m2 and pl.D21.shape[1] >= p2 and d12.size == m2 and d21.size == p2
+            and d12.min() > 1e-6 and d21.min() > 1e-6)
+
+
+def _bound_certificate(Porig, pl_nod: Plant, nmeas: int, ncon: int, timing: dict, opts: dict,
+                       t0: float) -> tuple[HinfResult | None, tuple | None]:
+    """One Riccati design certified by the decoupled SDP bound: ``(result, None)``; else
+    ``(None, (norm, K, closed loop))`` with the verified Riccati loop, or ``(None, None)``.
+
+    The two projected LMIs with ``R, S >= 0`` in place of the coupling are a relaxation of
+    stage 1, so their optimum ``lb`` bounds gamma_opt from below; the two-Riccati design of a
+    regular plant is a verified loop, an upper bound.  When the loop is within _GOOD (1e-4) of
+    ``lb``, it is within 1e-4 of the LMI optimum and is returned, with one verification and
+    without the 2n x 2n coupling cone, whose dense KKT block costs most of the coupled SDP
+    (n = 30 flexible plant: 13.1 CPU-s coupled, 2.5 s the two decoupled SDPs; measured).
+    Skipped for singular plants and small optima (< 1e-2 after scaling: the coupled path
+    rescales those); any failure falls through to the coupled SDP.
+    """
+    pl, _su, _sy, c_g = _scaled(pl_nod, 1.0)
+    if not _is_regular(pl):
+        return None, None
+    try:
+        r = hinfsyn_riccati(Porig, nmeas, ncon, gamma_tol=1e-7)
+    except (SynthesisError, ValueError, np.linalg.LinAlgError):
+        return None, None
+    nrm, cl = r.closed_loop_norm, r.closed_loop      # verified by the Riccati path itself
+    if not precisely_verified(cl):
+        nrm = max(nrm, _gain_floor(cl))
+    seed = (nrm, r.controller, cl)
+    # the Riccati condition closest to failing at the design says which LMI binds: X (its
+    # Hamiltonian) <-> the R-LMI (projection on ker [B2' D12']), Y <-> the S-LMI, rho(XY) <->
+    # the coupling, when no decoupled bound can certify (measured on the flexible n = 10..40
+    # and random regular n = 10..30 plants: the argmin named the binding side every time).
+    # The order only saves SDPs; the certificate below is checked whatever it is.
+    d = r.diagnostics
+    mx, my, mr = (d.get(k, 0.0) for k in ("x_hamiltonian_margin", "y_hamiltonian_margin",
+                                          "rho_margin"))
+    if mr < min(mx, my):
+        return None, seed
+    try:
+        lb = _sdp.decoupled_bound(pl, _CAP, timing, _sdp.settings(opts, _direct_method()),
+                                  sides="RS" if mx <= my else "SR",
+                                  stop=nrm / (c_g * (1.0 + _GOOD)))
+    except (SynthesisError, ValueError, np.linalg.LinAlgError):
+        return None, seed
+    if not (lb >= 1e-2 and nrm <= lb * c_g * (1.0 + _GOOD)):
+        return None, seed
+    diag = {"gamma_opt": lb * c_g, "gamma_upper": nrm, "backoff": nrm / (lb * c_g) - 1.0,
+            "lmi_level": nrm, "reconstruction": "Riccati, certified by the decoupled SDP bound",
+            "performance_scaling": c_g, "solver": "CLARABEL", "sdp_retries": [], **timing}
+    return result(nrm, r.controller, cl, nrm, "lmi", time.perf_counter() - t0, "optimal",
+                  diag), None
+
+
 @_threads.limited
 def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: float | None = None,
                 solver_options: dict | None = None) -> HinfResult:
@@ -405,7 +483,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     nmeas, ncon : int
         Numbers of measurements (last outputs) and controls (last inputs).
     solver : {"CLARABEL", "SCS"}
-        CVXPY SDP solver.
+        SDP solver: Clarabel on the directly assembled cone program, or SCS through CVXPY.
     backoff : float, optional
         One relative gamma back-off (dimensionless, in [0, 1]) instead of the default search
         (the free reconstruction at 1e-6 ... 1e-2, then SDP reconstructions at 1e-5 ... 1, in
@@ -419,8 +497,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         ``gamma`` is the independently computed norm of the returned (stable) closed loop.
         ``diagnostics``: ``gamma_opt`` (SDP optimum, original units: a lower bound up to the
         solver accuracy), ``backoff``, ``lmi_level``, ``reconstruction`` (``"explicit"`` from the
-        stage-1 point, ``"regularised Riccati (eps = ...)"``, ``"interior point"`` or ``"fixed Lyapunov matrix"``), ``performance_scaling``, the
-        solver name and its compile/solve times.
+        stage-1 point, ``"regularised Riccati (eps = ...)"``, ``"interior point"``,
+        ``"fixed Lyapunov matrix"``, ``"Riccati, certified by the decoupled SDP bound"`` - then
+        ``gamma_opt`` is that bound and ``gamma_upper`` the loop - or ``"Riccati (regular
+        plant)"``), ``performance_scaling``, the solver name, its setup/solve times (s) and
+        iterations.
 
     Raises
     ------
@@ -438,10 +519,12 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     >>> bool(abs(r.gamma - np.sqrt(2)) < 1e-4)
     True
     """
-    cp = _cvxpy()
+    cp = None                      # CVXPY is imported only where it is used (SCS, tests)
     t0 = time.perf_counter()
     solver0 = solver = _check_solver(solver)
     opts = dict(solver_options or {})
+    if solver == "CLARABEL":
+        _sdp.settings(opts, "qdldl")          # a misspelt option is the user's error, not a retry
     opts0 = dict(opts)
     bos = None if backoff is None else (real_scalar("backoff", backoff, low=0.0, high=1.0),)
     Porig, pl0 = as_partitioned(P, nmeas, ncon)
@@ -450,6 +533,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     pl_nod = Plant(pl0.A, pl0.B1, pl0.B2, pl0.C1, pl0.C2, pl0.D11, pl0.D12, pl0.D21,
                    np.zeros_like(D22))
     timing: dict = {}
+    if (solver == "CLARABEL" and _DIRECT_CLARABEL and bos is None
+            and pl_nod.dims[0] >= _FAST_MIN_ORDER):
+        fast, seed = _bound_certificate(Porig, pl_nod, nmeas, ncon, timing, opts, t0)
+        if fast is not None:
+            return fast
+    else:
+        seed = None
     # fallbacks when the SDP solver fails, in turn: normalise the disturbance channel too
     # (AC18: |B1| ~ 360), tighten the bound on R, S (divergence), then SCS (first order)
     ladder = [(False, _CAP, solver), (True, _CAP, solver), (True, 1e4, solver),
@@ -491,6 +581,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         break
     gamma_opt = g1 * c_g
     best, last = None, "no candidate"
+    if seed is not None:
+        # the uncertified Riccati loop of _bound_certificate competes with the SDP's own
+        # (f10: the coupled optimum is 2e-4 above the Riccati one, its loops are too)
+        best = (seed[0], seed[1], seed[2], seed[0] / gamma_opt - 1.0 if gamma_opt > 0 else np.inf,
+                seed[0], "Riccati (regular plant)")
 
     def consider(K, bo, gb, how):
         nonlocal best, last
@@ -512,6 +607,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     # 1) free: the stage-1 point scaled by c = 1 + bo satisfies the projected LMIs at
     # c * g1 and the coupling strictly (S - R^-1 >= (c - 1/c) R^-1)
     for bo in (_EXPLICIT_BACKOFFS if bos is None else bos):
+        if done(0.0):
+            break          # the Riccati seed is already within _GOOD: nothing more to verify
         gb, c = _level(g1, bo), 1.0 + max(bo, 1e-9)
         try:
             consider(_controller_of(pl, _xcl_from_rs(c * R1, c * S1), gb, su, sy, D22), bo, gb,
@@ -532,8 +629,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     ones = (np.ones(pl.dims[2]), np.ones(pl.dims[4]))
     plain = False
     for eps, eps_x in (() if bos is not None or done(_EXPLICIT_BACKOFFS[0]) else regs):
-        if eps_x and plain:
-            break                  # the state term is only for imaginary-axis zeros
+        if (eps_x and plain) or (best is not None
+                                 and abs(best[0] - gamma_opt) <= _GOOD * gamma_opt):
+            # the state term is only for imaginary-axis zeros; and a verified loop within
+            # _GOOD of gamma_opt ends the search (was: all 10 plain designs verified).  Not a
+            # loop far below it: gamma_opt is then an inaccurate SDP optimum, not a bound
+            # (NN3: gamma_opt 8.42, loops 8.097 at eps = 1e-4 and 8.042 at a smaller eps)
+            break
         for base, (bu, by), c_b, tag in ((pl, (su, sy), c_g, ""),
                                          (pl_nod, ones, 1.0, ", user units")):
             try:

@@ -21,10 +21,13 @@ from ..errors import SynthesisError
 from ._common import HinfResult
 from ..lti import LTISystem, as_lti, balance, is_stable, static_gain
 from ._common import NORM_RTOL, Plant, as_partitioned, result, verify
+from . import _sdp
+from . import lmi as _lmi
 from .lmi import (
     _BACKOFFS,
     _check_solver,
     _cvxpy,
+    _direct_method,
     _fixed_lyapunov_controller,
     _level,
     _of_lmis,
@@ -296,7 +299,6 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
     >>> bool(r.gamma >= max(r.closed_loop_norms) >= 2**0.5 - 1e-6)
     True
     """
-    cp = _cvxpy()
     t0 = time.perf_counter()
     solver = _check_solver(solver)
     bo = real_scalar("backoff", backoff, low=0.0, high=1.0)
@@ -315,17 +317,26 @@ def hinfsyn_multimodel_output(plants: Sequence, nmeas: int, ncon: int, *,
            for _, pl in parts]
     n, _m1, _m2, _p1, _p2 = pls[0].dims
     timing: dict = {}
-    R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
     eps = 1e-9 * max(1.0, max(np.linalg.norm(pl.A, 2) for pl in pls))
-    cons = []
-    for pl in pls:
-        exprs, cpl = _of_lmis(cp, pl, R, S, g)
-        cons += [E << -eps * np.eye(E.shape[0]) for E in exprs]
-    cons.append(cpl >> 0)
-    status = _solve(cp.Problem(cp.Minimize(g), cons), solver, "multi-model gamma", timing, opts)
-    g1 = float(g.value)
+    if solver == "CLARABEL" and _lmi._DIRECT_CLARABEL:
+        # Clarabel on the assembled cone program (casbeam.hinf._sdp), as hinfsyn_lmi
+        g1, Rv, Sv, status = _sdp.min_gamma_common(pls, eps, timing,
+                                                   _sdp.settings(opts, _direct_method()))
+    else:
+        cp = _cvxpy()
+        R, S, g = (cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True),
+                   cp.Variable())
+        cons = []
+        for pl in pls:
+            exprs, cpl = _of_lmis(cp, pl, R, S, g)
+            cons += [E << -eps * np.eye(E.shape[0]) for E in exprs]
+        cons.append(cpl >> 0)
+        status = _solve(cp.Problem(cp.Minimize(g), cons), solver, "multi-model gamma", timing,
+                        opts)
+        g1, Rv, Sv = float(g.value), R.value, S.value
     gb = _level(g1, bo)
-    cap = 1e3 * max(1.0, np.linalg.norm(R.value, 2), np.linalg.norm(S.value, 2))
+    cap = 1e3 * max(1.0, np.linalg.norm(Rv, 2), np.linalg.norm(Sv, 2))
+    cp = None
     Rb, Sb = _projected_interior(cp, pls, gb, cap, solver, timing, opts)
     try:
         Ks, g2 = _fixed_lyapunov_controller(cp, pls, _xcl_from_rs(Rb, Sb), eps, solver, timing,
