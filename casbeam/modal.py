@@ -144,7 +144,8 @@ def _translations(model: FEModel) -> np.ndarray:
 
 def _with_extra_dofs(model: FEModel):
     """The standard layout's sets, grown by the DOFs a physics option appends after it (the
-    hanging weight: :func:`casbeam.fem._physics.extra_dofs` gives their plane and translation)."""
+    hanging weight, the cable string: :func:`casbeam.fem._physics.extra_dofs` gives their plane
+    and translation)."""
     ins, outs, R = _dof_sets(model.n_nodes, bool(model._clamp))
     if model.n_dof == ins.size:
         return ins, outs, R

@@ -519,7 +519,8 @@ def build_fe_model(
         Clamp, tip body, Timoshenko shear, sensor cable, hanging weight (an appended DOF):
         ``root_rotational_stiffness`` [N m/rad], ``root_translational_stiffness`` [N/m],
         ``tip_body_drop`` [m], ``tip_body_inertia`` [kg m^2], ``rod_shear_coefficient`` [-],
-        ``sensor_cable_stiffness`` [N/m], ``hanging_weight_ratio`` [-] (``PHYSICS_OPTIONS``,
+        ``sensor_cable_stiffness`` [N/m], ``hanging_weight_ratio`` [-], ``cable_mass_per_length``
+        [kg/m] (string modes; ``PHYSICS_OPTIONS``,
         docs/sensitivity.md).
 
     Returns

@@ -35,6 +35,12 @@
   ``k (n . u_tip - q)^2 / 2``; the weight's gravity is a constant force (no stiffness).  The
   grounded spring of the standard model is the limit ``m -> inf``.  The extra DOF is
   in-plane (the cable line lies in the plane of the rod), see :func:`extra_dofs`.
+* ``cable_mass_per_length`` [kg/m]: the cable's own mass and transverse dynamics, a taut
+  string of :data:`casbeam.fem._string.STRING_SEGMENTS` segments between tip and anchor
+  (two transverse DOFs per interior node, appended after the rod's), replacing the massless
+  cable's lateral ``T / L_c``, plus the cable's axial mass ``mu L_c / 3`` on the tip
+  (:mod:`casbeam.fem._string`; plausible for the paper's nylon cable 1e-4 .. 1e-3 kg/m).
+  Needs ``prestress=True``; void without a cable; not combined with the hanging weight.
 
 Every term is constant in the other parameters except the body's mass coupling (linear in
 the dynamic tip mass); :func:`derivative` gives the exact (dK, dM) of each physics
@@ -49,14 +55,17 @@ from collections.abc import Mapping
 import numpy as np
 import scipy.sparse as sp
 
+from . import _string
+
 __all__ = ["PHYSICS_OPTIONS", "RIGID_FACTOR", "STANDARD_GRAVITY", "apply", "check",
-           "circular_shear_coefficient", "derivative", "extra_dofs", "hanging_mass",
+           "circular_shear_coefficient", "coupling_derivative", "derivative", "extra_dofs",
+           "hanging_mass",
            "needs_free_root", "weight_coupling_derivative"]
 
 #: Names accepted in ``build_fe_model(physics=...)``.
 PHYSICS_OPTIONS = ("root_rotational_stiffness", "root_translational_stiffness",
                    "tip_body_drop", "tip_body_inertia", "sensor_cable_stiffness",
-                   "rod_shear_coefficient", "hanging_weight_ratio")
+                   "rod_shear_coefficient", "hanging_weight_ratio", _string.OPTION)
 #: Penalty of a rigid root direction, relative to the root node's diagonal stiffness of the
 #: unclamped assembly (frequencies within ~1e-6 of the clamped model, tests/test_physics.py).
 RIGID_FACTOR = 1e6
@@ -102,6 +111,13 @@ def check(physics) -> dict:
                 raise ValueError(f"physics['hanging_weight_ratio'] must be finite and > 0 (the "
                                  f"hanging mass over T / g; plausible 1..1.5), got {v!r}")
             out[k] = r
+        elif k == _string.OPTION:
+            mu = float(v)
+            if not np.isfinite(mu) or mu <= 0:
+                raise ValueError(f"physics[{k!r}] must be finite and > 0 [kg/m] (the paper's "
+                                 f"nylon cable: {_string.PLAUSIBLE_MU[0]:g} .. "
+                                 f"{_string.PLAUSIBLE_MU[1]:g}), got {v!r}")
+            out[k] = mu
         elif k == "rod_shear_coefficient":
             kap = float(np.inf if v is None else v)
             if np.isnan(kap) or kap <= 0:
@@ -276,6 +292,10 @@ def apply(model, physics: Mapping, static=None):
     Kx, Mx = _extras(model, phys, static)
     if _has_weight(model, phys):
         Kx, Mx = _with_weight(model, phys, static, Kx, Mx)
+    if _string.OPTION in phys:
+        _string.check(model, phys)
+    if _string.active(model, phys):
+        Kx, Mx = _string.grow(model, phys, Kx, Mx)
     n = model.n_dof
     # the options travel with the model: extra_dofs / derivative read them back
     model = dataclasses.replace(model, _options={**(model._options or {}), "physics": phys})
@@ -382,9 +402,44 @@ def extra_dofs(model) -> tuple[np.ndarray, np.ndarray]:
     [True]
     """
     phys = check((model._options or {}).get("physics"))
+    if _string.active(model, phys):
+        return _string.extra_dofs(model)
     if not _has_weight(model, phys):
         return np.zeros(0, bool), np.zeros((0, 3))
     return np.ones(1, bool), np.asarray(model.spring_direction, float).reshape(1, 3)
+
+
+def coupling_derivative(model, name: str, d_tip=None):
+    """Exact (dK, dM) (dense, full size) of the appended DOFs' terms that the standard
+    layout's derivatives cannot hold: the hanging weight's (:func:`weight_coupling_derivative`)
+    or the cable string's (:func:`casbeam.fem._string.coupling_derivative`).
+
+    Parameters
+    ----------
+    model : FEModel
+    name : str
+        Parameter name (``"tension"``, ``"cable_stiffness"``, ``"anchor_x"``, ...).
+    d_tip : array_like (3,), optional
+        Derivative of the static tip position [m per unit of ``name``].
+
+    Returns
+    -------
+    dK, dM : ndarray (n_dof, n_dof)
+
+    Examples
+    --------
+    >>> import casbeam
+    >>> sol = casbeam.solve_elastica(casbeam.paper.TABLE1_BEAM, cable=casbeam.paper.cable(2),
+    ...                              tip_mass=0.015)
+    >>> m = casbeam.build_fe_model(sol, prestress=True, physics={"cable_mass_per_length": 4e-4})
+    >>> dK, dM = coupling_derivative(m, "tension")
+    >>> dK.shape == (m.n_dof, m.n_dof), float(abs(dM).max())
+    (True, 0.0)
+    """
+    phys = check((model._options or {}).get("physics"))
+    if _string.active(model, phys):
+        return _string.coupling_derivative(model, phys, name, d_tip)
+    return weight_coupling_derivative(model, name, d_tip)
 
 
 def weight_coupling_derivative(model, name: str, d_tip=None):
@@ -487,6 +542,10 @@ def derivative(model, name: str):
         if _has_weight(model, phys):          # else void (no cable): a zero derivative
             dM[n - 1, n - 1] = hanging_mass(model, 1.0)
         return dK, dM
+    if name == _string.OPTION:
+        if name not in phys:
+            raise ValueError(f"{name!r} is not an option of this model")
+        return _string.mass_derivative(model, phys)
     if name == "tip_body_inertia":
         r = tip[3:][ok[3:]]
         dM[r, r] = 1.0

@@ -18,9 +18,9 @@ rank slot among the modes left over (they only appear in ``Prediction.model_hz``
 the paper's model, Table 2, and near-degenerate in-/out-of-plane pairs may be swapped).
 
 *Extra DOFs.*  :func:`casbeam.fem._physics.apply` appends the hanging weight's DOF after the
-rod's standard layout; the standard derivatives (``fe_matrix_derivatives``, the sensitivity
+rod's standard layout (or the cable string's DOFs); the standard derivatives (``fe_matrix_derivatives``, the sensitivity
 core) have the standard size.  :func:`extended_sensitivities` pads them with zeros and adds
-the weight's coupling terms (:func:`casbeam.fem._physics.weight_coupling_derivative`),
+the coupling terms of the appended DOFs (:func:`casbeam.fem._physics.coupling_derivative`),
 so the Jacobian stays exact.
 """
 
@@ -31,8 +31,8 @@ import numpy as np
 from ..errors import CasbeamError
 from ..fem import fe_matrix_derivatives
 from ..fem._physics import derivative as _physics_derivative
-from ..fem._physics import extra_dofs, weight_coupling_derivative
-from .core import _STATIC_PARAMETERS, GAP_RTOL, _df_from_dlambda, _eigen_derivatives, _fe_directions
+from ..fem._physics import coupling_derivative, extra_dofs
+from .core import _STATIC_PARAMETERS, GAP_RTOL, TUBE_SENSITIVITY_PARAMETERS, _df_from_dlambda, _eigen_derivatives, _fe_directions
 
 __all__ = ["MATCHING", "extended_sensitivities", "pair_modes"]
 
@@ -49,16 +49,18 @@ def _check(matching):
 def appended_share(modal) -> np.ndarray:
     """Kinetic-energy share of the appended DOFs (the hanging weight) in every mode [-].
 
-    The weight's mass is diagonal and uncoupled in M, so with mass-normalised modes the share
-    is ``sum_q M_qq phi_q^2``; 0 for a model without appended DOFs.
+    With mass-normalised modes the share is ``phi_x^T M_xx phi_x`` over the appended block
+    (the weight: one diagonal entry; the cable string: its consistent mass); 0 for a model
+    without appended DOFs.
     """
     model = modal.model
     n_x = extra_dofs(model)[0].size if model is not None else 0
     if n_x == 0:
         return np.zeros(modal.n_modes)
     phi = np.asarray(modal.mode_shapes)[-n_x:]
-    mq = model.M.diagonal()[-n_x:]
-    return np.einsum("q,qj->j", mq, phi**2)
+    Mx = model.M[-n_x:, -n_x:]
+    Mx = Mx.toarray() if hasattr(Mx, "toarray") else np.asarray(Mx)
+    return np.einsum("qj,qj->j", phi, Mx @ phi)
 
 
 def pair_modes(case, modal, matching: str = "rank") -> np.ndarray:
@@ -164,10 +166,10 @@ def extended_sensitivities(static, model, modal, parameters, fe_only, fe_options
     for p in parameters:
         dK, dM = _fe_directions(static, model, p, fe_options, dense=True)
         d_tip = None
-        if p in _STATIC_PARAMETERS or p == "wall":      # as core._fe_directions: statics move
+        if p in _STATIC_PARAMETERS or p in TUBE_SENSITIVITY_PARAMETERS:   # as core
             ev = static.derivative_at(p, model.s_nodes[-1:])
             d_tip = np.array([float(np.ravel(ev.x)[-1]), float(np.ravel(ev.y)[-1]), 0.0])
-        wK, wM = weight_coupling_derivative(model, p, d_tip)
+        wK, wM = coupling_derivative(model, p, d_tip)
         finish(p, _pad(dK, n) + wK, _pad(dM, n) + wM)
     for p in fe_only:
         if p == "dynamic_tip_mass" and "tip_body_drop" not in (

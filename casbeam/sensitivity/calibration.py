@@ -18,15 +18,17 @@ from .. import _validate as _v
 from .._display import SummaryMixin
 from ..beam import Cable, TaperedBeam
 from ..elastica import solve_elastica
+from ..elastica._results import check_tube_parameter
 from ..errors import ConvergenceError
 from ..fem import build_fe_model, fe_matrix_derivatives
 from ..fem._physics import PHYSICS_OPTIONS as _PHYSICS
 from ..fem._physics import derivative as _physics_derivative
 from ..modal import modal_analysis
-from . import _matching
+from . import _matching, _optimality
 from .core import (
     GAP_RTOL,
     SENSITIVITY_PARAMETERS,
+    TUBE_SENSITIVITY_PARAMETERS,
     _check_fe_options,
     _df_from_dlambda,
     _eigen_derivatives,
@@ -55,7 +57,10 @@ _FE_ONLY = ("dynamic_tip_mass",) + _PHYSICS
 _NONNEG = {"tension", "tip_mass", "cable_stiffness", "gravity", "dynamic_tip_mass", *_PHYSICS}
 #: Parameters that only exist with a cable; shared ones skip the cases without a cable.
 _CABLE_PARAMETERS = {"tension", "anchor_x", "anchor_y", "cable_stiffness"}
-_POSITIVE = {"E", "rho", "d_root", "d_tip"}
+_POSITIVE = {"E", "rho", "d_root", "d_tip", *TUBE_SENSITIVITY_PARAMETERS}
+#: Every calibratable name: the sensitivities' parameters, the tube's (hollow beams only:
+#: wall [m], bore diameters [m]) and the FE-only ones.
+_NAMES = SENSITIVITY_PARAMETERS + TUBE_SENSITIVITY_PARAMETERS + _FE_ONLY
 
 
 @dataclass(frozen=True, repr=False)
@@ -206,8 +211,8 @@ class CalibrationResult(SummaryMixin):
         Residuals per entry on the fitted cases.
     names : tuple of str
     cost, nfev, success, message
-        From :func:`scipy.optimize.least_squares` (success is re-checked through the
-        gradient norm, not trusted alone).
+        From :func:`scipy.optimize.least_squares` (success is re-checked by a
+        scale-invariant first-order test, ``sensitivity/_optimality.py``).
     fixed : dict
         Parameters that were held at given values (``fixed=``).
     settings : dict
@@ -267,13 +272,17 @@ class CalibrationResult(SummaryMixin):
 # ---------------------------------------------------------------------------------- model
 def _parse(name: str, cases):
     m = re.fullmatch(r"([A-Za-z_]+)(?:@(.+))?", name) if isinstance(name, str) else None
-    if m is None or m.group(1) not in SENSITIVITY_PARAMETERS + _FE_ONLY:
+    if m is None or m.group(1) not in _NAMES:
         raise ValueError(f"parameter names must be '<p>' or '<p>@<case name>' with p in "
-                         f"{SENSITIVITY_PARAMETERS + _FE_ONLY}, got {name!r}")
+                         f"{_NAMES}, got {name!r}")
     p, case = m.group(1), m.group(2)
     if case is not None and case not in {c.name for c in cases}:
         raise ValueError(f"parameter {name!r} names an unknown case; cases: "
                          f"{[c.name for c in cases]}")
+    for c in cases:     # a tube parameter needs a tube of that kind in every case it acts on
+        if case is None or c.name == case:
+            check_tube_parameter(p, c.beam, f"calibration parameter {name!r} of case "
+                                 f"{c.name!r}:")
     return p, case
 
 
@@ -375,7 +384,9 @@ class _Model:
             st = self._static(case, inp)
             self.warm[case.name] = st
             model = build_fe_model(st, n_elements=self.n_elements, **fo)
-            modal = modal_analysis(model, n_modes=self.n_modes)
+            # n_modes counts rod modes: appended DOFs (weight, cable string) add their own
+            modal = modal_analysis(model, n_modes=min(model.n_dof, self.n_modes + model.n_dof
+                                                      - int(model.dof_map.max()) - 1))
             modes = _matching.pair_modes(case, modal, self.matching)
             out[case.name] = np.asarray(modal.frequencies_hz)[modes]
             if jacobian:
@@ -451,8 +462,11 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
         ``"<p>"`` shared by all cases (e.g. "E", "tip_mass", "cable_stiffness") or
         ``"<p>@<case>"`` for one case only (e.g. "tension@4" for an unknown tension).
         ``p`` is one of :data:`casbeam.SENSITIVITY_PARAMETERS` or ``"dynamic_tip_mass"``
-        (the FE tip mass alone [kg]; the case's ``tip_mass`` keeps loading the statics).
-        Shared cable parameters (tension, anchor, cable_stiffness) skip cases without a cable.
+        (the FE tip mass alone [kg]; the case's ``tip_mass`` keeps loading the statics),
+        a physics option, or for hollow tubes one of
+        :data:`casbeam.sensitivity.TUBE_SENSITIVITY_PARAMETERS` (``"wall"`` [m] of a
+        constant-wall tube, ``"d_inner_root"``, ``"d_inner_tip"`` [m] of a tapered bore; a
+        ValueError for a beam without that parameter).  Shared cable parameters (tension, anchor, cable_stiffness) skip cases without a cable.
     initial : mapping, optional
         Starting values (default: the cases' own values).
     bounds : mapping name -> (low, high), optional
@@ -563,9 +577,9 @@ def calibrate(cases: Sequence[CalibrationCase], parameters: Sequence[str], *,
     svl = np.linalg.svd(Jlog, compute_uv=False)
     cond = float(svl[0] / svl[-1]) if svl[-1] > 0 else np.inf
     # stationarity check (not only the solver's flag): projected gradient small
-    g = Jn.T @ r if loss == "linear" else np.asarray(sol.grad)
-    active = (np.isclose(sol.x, lo / scale) & (g > 0)) | (np.isclose(sol.x, hi / scale) & (g < 0))
-    grad_ok = bool(np.all(np.abs(g[~active]) <= 1e-6 * max(1.0, float(np.abs(Jn).max()))))
+    # (scale-invariant: the cosine of each free column with the residual, _optimality.py)
+    grad_ok = _optimality.first_order_optimal(Jn, r, sol.x, lo / scale, hi / scale, ftol=ftol,
+                                              g=None if loss == "linear" else sol.grad)
     return CalibrationResult(
         parameters=dict(zip(names, map(float, theta))), std=dict(zip(names, map(float, sd))),
         covariance=cov, correlation=corr, singular_values=svl, condition_number=cond,

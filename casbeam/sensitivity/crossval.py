@@ -18,6 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._display import SummaryMixin
+from ..fem._string import NYLON_MU as _NYLON_MU
+from ..fem._string import OPTION as _MU
+from ..fem._string import PLAUSIBLE_MU as _PLAUSIBLE_MU
 from .calibration import PaperCalibration, _Model, _paper_cases, calibrate_paper
 
 __all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "CHOSEN_MATCHING", "PLAUSIBLE", "RESOLUTION_HZ",
@@ -60,6 +63,13 @@ CANDIDATES: dict = {
     "clamp_both+hanging_weight_ratio": (_R + ("hanging_weight_ratio",),
                                         {_R[0]: (np.inf, 200.0, 200.0),
                                          _R[1]: (np.inf, 2e4, 2e4), "hanging_weight_ratio": 10.0}),
+    # the cable's mass and string modes (fem/_string.py): mu from the cable's data (nylon,
+    # 0.65 mm: 3.8e-4 kg/m), or calibrated (measured with bounds={_MU: PLAUSIBLE[_MU]})
+    "cable_string": ((), {_MU: _NYLON_MU}),
+    "clamp_translation+cable_string": ((_R[1],), {_R[1]: (np.inf, 2e4, 2e4),
+                                                  _MU: _NYLON_MU}),
+    "clamp_translation+cable_mass": ((_R[1], _MU), {_R[1]: (np.inf, 2e4, 2e4),
+                                                    _MU: _NYLON_MU}),
 }
 
 
@@ -71,7 +81,10 @@ CANDIDATES: dict = {
 #: BIC -225.0; clamp_translation 14/20 but 8.46 % (> the baseline's 8.42 %).  With the
 #: cross-plane assignment (:data:`CHOSEN_MATCHING`, the rule applied again, baseline 7.89 %):
 #: clamp_translation 14/20, 7.57 %, BIC -232.8; clamp_both 15/20, 7.56 %, BIC -229.2;
-#: clamp_rotation 8.00 %, BIC -227.1; hanging_weight 11.43 %, BIC -200.8.
+#: clamp_rotation 8.00 %, BIC -227.1; hanging_weight 11.43 %, BIC -200.8.  The cable's mass
+#: and string modes (fourth pass): clamp_translation+cable_string 13/20 against the chosen
+#: model but 5.43 % / 7.58 % (raises both), same BIC; with mu calibrated it sits at the lower
+#: end of its plausible range on 9/20 splits: not kept.
 CHOSEN = "clamp_translation"
 #: Pairing of the chosen model's modes with Table 3 (``calibrate(matching=)``): the
 #: minimum-cost assignment over both planes, started from the plane-rank optimum.  Against
@@ -85,7 +98,7 @@ PLAUSIBLE = {"dynamic_tip_mass": (0.003, 0.015), "E": (25e9, 45e9),
              "cable_stiffness": (300.0, 3000.0), "root_rotational_stiffness": (20.0, 2e4),
              "root_translational_stiffness": (2e3, 1e6), "tip_body_inertia": (0.0, 1e-6),
              "tip_body_drop": (0.0, 0.03), "sensor_cable_stiffness": (0.0, 20.0),
-             "hanging_weight_ratio": (1.0, 1.5)}
+             "hanging_weight_ratio": (1.0, 1.5), _MU: _PLAUSIBLE_MU}
 #: Peak-picking resolution of Table 3 [Hz]: 2.81, 3.28 and 4.06 Hz (repeated entries) are 18,
 #: 21 and 26 lines of 0.15625 Hz (800 Hz / 5120).  Independently, the maximum likelihood of
 #: the step from the exact repeats (2.81, 3.28 twice each in row 1, 41.38 in row 5, 61.34 in
