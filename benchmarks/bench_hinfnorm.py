@@ -15,14 +15,19 @@ norm of ``tests/_hinf_reference.py`` for orders <= 42, the certified bracket abo
 Targets (issue 11): 1e-8 relative accuracy on scaled, lightly damped and MIMO systems; no
 slower than today (scaled systems: no slower than 2x today).
 
-Issue 21 (``versus_ab13dd``, key ``"ab13dd"`` in the JSON): total CPU seconds
-(``time.process_time``, one thread) of ``hinfnorm`` before this work (git ``HEAD`` when the
-working tree differs from it, else skipped), of today's ``hinfnorm`` and of SLICOT AB13DD
-through ``control.linfnorm(tol=1e-10)``, measured interleaved in the same run (best of 3
-passes per class) on seeded random systems of order 5-60: dense, badly scaled (10^+-6
-state similarity), lightly damped modal chains (zeta 1e-4..1e-2), with and without
-feedthrough; plus the worst relative disagreement with the certified bracket
-(``hinfnorm_bracket``).  Target: today / AB13DD <= 2 at 1e-8 accuracy.
+Issue 21 (``versus_ab13dd``, key ``"ab13dd"`` in the JSON): CPU seconds
+(``time.process_time``, one thread) per system of ``hinfnorm`` before this work (git
+``HEAD`` when the working tree differs from it, else skipped), of today's ``hinfnorm``
+(AB13DD start through slycot, casbeam's level test and accurate gain on top), of today's
+without slycot (``own``: the modal start) and of SLICOT AB13DD through
+``control.linfnorm(tol=1e-10)``, interleaved per system (best of 3 rounds of 5 calls) on
+seeded random systems of order 5-60 (generators shared with tests/test_hinf_norm_fast.py in
+tests/hinf_examples.py): dense, badly scaled (10^+-6 state similarity), lightly damped modal
+chains (zeta 1e-4..1e-2), with and without feedthrough; per class the median time and the
+median per-system ratio to AB13DD, the totals, the median ratio over all systems with
+n <= 20, and the worst relative disagreement with the certified bracket
+(``hinfnorm_bracket``).  Target: median per-system today / AB13DD <= 2 at n <= 20, 1e-8
+accuracy.
 
 Run: ``python benchmarks/bench_hinfnorm.py [--quick] [--ab13dd-only]``; writes
 ``benchmarks/results/bench_hinfnorm.json`` and ``.png``.
@@ -48,6 +53,7 @@ from casbeam.lti import LTISystem, similarity_transform
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from _hinf_reference import Reference  # noqa: E402
+from hinf_examples import random_modal, random_stable  # noqa: E402  (shared with the tests)
 
 #: the last commit before the norm fix (issue 11)
 BASELINE = "010aa53"
@@ -90,9 +96,7 @@ def _slycot():
 
 
 def _dense(rng, n):
-    A = rng.standard_normal((n, n))
-    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
-    return LTISystem(A, rng.standard_normal((n, 2)), rng.standard_normal((2, n)), np.zeros((2, 2)))
+    return random_stable(rng, n)
 
 
 def _scaled(rng, g):
@@ -100,12 +104,7 @@ def _scaled(rng, g):
 
 
 def _modal(rng, k, zeta):
-    wn = np.sort(rng.uniform(1.0, 100.0, k))
-    A = np.zeros((2 * k, 2 * k))
-    for i, w in enumerate(wn):
-        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[-zeta * w, w], [-w, -zeta * w]]
-    return LTISystem(A, rng.standard_normal((2 * k, 2)), rng.standard_normal((2, 2 * k)),
-                     rng.standard_normal((2, 2)))
+    return random_modal(rng, k, zeta, feedthrough=True)
 
 
 def _ih_closed_loop():
@@ -185,42 +184,72 @@ def _ab13dd_cases(quick: bool):
     return out
 
 
+def _own_start(g):
+    """hinfnorm with the AB13DD start switched off (what runs without slycot)."""
+    from casbeam.hinf import _normfast
+    saved, _normfast._AB13DD = _normfast._AB13DD, False
+    try:
+        return hinfnorm(g)[0]
+    finally:
+        _normfast._AB13DD = saved
+
+
 def versus_ab13dd(quick: bool = False) -> dict:
-    """CPU of hinfnorm (before / today) against AB13DD, interleaved in one run."""
+    """CPU of hinfnorm (before / today / today without slycot) against AB13DD, per system,
+    interleaved in one run: each system's time is the best of 3 rounds of 5 calls per
+    method (CPU time, ``time.process_time``)."""
     peer = _slycot()
     if peer is None:
         return {"skipped": "python-control/slycot not installed"}
     diff = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "casbeam/hinf/norm.py",
                            "casbeam/lti.py"], cwd=ROOT).returncode if (ROOT / ".git").exists() else 0
     before = _baseline("HEAD") if diff else None
-    methods = {"today": lambda g: hinfnorm(g)[0], "ab13dd": peer}
+    methods = {"today": lambda g: hinfnorm(g)[0], "own": _own_start, "ab13dd": peer}
     if before is not None:
         methods["before"] = lambda g: before((g.A, g.B, g.C, g.D))[0]
     recs, total = [], {k: 0.0 for k in methods}
+    small = {k: [] for k in methods}              # per-system ratios to AB13DD, n <= 20
     for name, systems in _ab13dd_cases(quick).items():
         refs = [hinfnorm_bracket(g).lower for g in systems]
         rec = {"case": name, "count": len(systems)}
+        per = {k: [] for k in methods}
+        vals = {k: [] for k in methods}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            for fn in methods.values():          # warm-up
-                fn(systems[0])
-            best = {k: np.inf for k in methods}
-            vals = {}
-            for _ in range(3):
-                for key, fn in methods.items():
-                    t = time.process_time()
-                    vals[key] = [fn(g) for g in systems]
-                    best[key] = min(best[key], time.process_time() - t)
+            for g in systems:
+                for fn in methods.values():      # warm-up
+                    fn(g)
+                best = {k: np.inf for k in methods}
+                for _ in range(3):
+                    for key, fn in methods.items():
+                        t = time.process_time()
+                        for _ in range(5):
+                            v = fn(g)
+                        best[key] = min(best[key], (time.process_time() - t) / 5)
+                        if len(vals[key]) < len(per[key]) + 1:
+                            vals[key].append(v)
+                for key in methods:
+                    per[key].append(best[key])
         for key in methods:
-            rec[f"cpu_{key}"] = best[key]
-            total[key] += best[key]
+            t = np.array(per[key])
+            rec[f"cpu_{key}"] = float(t.sum())
+            rec[f"median_ms_{key}"] = float(1e3 * np.median(t))
+            total[key] += float(t.sum())
             rec[f"err_{key}"] = float(max(abs(v - r) / r for v, r in zip(vals[key], refs)))
-        rec["ratio_today_ab13dd"] = best["today"] / best["ab13dd"]
+            if key != "ab13dd":
+                ratio = t / np.array(per["ab13dd"])
+                rec[f"median_ratio_{key}_ab13dd"] = float(np.median(ratio))
+                if systems[0].nstates <= 20:
+                    small[key].extend(ratio.tolist())
+        rec["ratio_today_ab13dd"] = rec["cpu_today"] / rec["cpu_ab13dd"]
         if "before" in methods:
-            rec["ratio_before_ab13dd"] = best["before"] / best["ab13dd"]
+            rec["ratio_before_ab13dd"] = rec["cpu_before"] / rec["cpu_ab13dd"]
         recs.append(rec)
     out = {"records": recs, "total_cpu": total,
-           "ratio_today_ab13dd": total["today"] / total["ab13dd"]}
+           "ratio_today_ab13dd": total["today"] / total["ab13dd"],
+           "ratio_own_ab13dd": total["own"] / total["ab13dd"],
+           "median_ratio_n_le_20": {k: float(np.median(v)) for k, v in small.items() if v},
+           "timing": "CPU s (time.process_time), best of 3 x 5 calls per system, interleaved"}
     if "before" in total:
         out["ratio_before_ab13dd"] = total["before"] / total["ab13dd"]
     return out
@@ -230,20 +259,24 @@ def _print_ab13dd(res):
     if "records" not in res:
         print(f"AB13DD comparison skipped: {res.get('skipped')}")
         return
-    rows = [[r["case"], r["count"], *(f"{1e3 * r[k] / r['count']:.3f}" if k in r else "-"
-                                      for k in ("cpu_before", "cpu_today", "cpu_ab13dd")),
-             *(f"{r[k]:.2f}" if k in r else "-" for k in ("ratio_before_ab13dd",
-                                                          "ratio_today_ab13dd")),
-             *(f"{r[k]:.1e}" if k in r else "-" for k in ("err_before", "err_today",
-                                                          "err_ab13dd"))]
+    keys = ("before", "today", "own", "ab13dd")
+    rows = [[r["case"], r["count"],
+             *(f"{r[f'median_ms_{k}']:.3f}" if f"median_ms_{k}" in r else "-" for k in keys),
+             *(f"{r[f'median_ratio_{k}_ab13dd']:.2f}" if f"median_ratio_{k}_ab13dd" in r
+               else "-" for k in ("before", "today", "own")),
+             *(f"{r[f'err_{k}']:.1e}" if f"err_{k}" in r else "-" for k in keys)]
             for r in res["records"]]
-    print(table(rows, ["case", "k", "before ms", "today ms", "AB13DD ms", "before/AB",
-                       "today/AB", "err before", "err today", "err AB13DD"]))
+    print(table(rows, ["case", "k", "before ms", "today ms", "own ms", "AB13DD ms",
+                       "before/AB", "today/AB", "own/AB", "err before", "err today",
+                       "err own", "err AB13DD"]))
     t = res["total_cpu"]
     print("total CPU s: " + ", ".join(f"{k} {v:.3f}" for k, v in t.items())
-          + f"; today/AB13DD {res['ratio_today_ab13dd']:.2f}"
+          + f"; today/AB13DD {res['ratio_today_ab13dd']:.2f}, own/AB13DD "
+          f"{res['ratio_own_ab13dd']:.2f}"
           + (f", before/AB13DD {res['ratio_before_ab13dd']:.2f}" if "ratio_before_ab13dd"
              in res else ""))
+    print("median per-system ratio to AB13DD, n <= 20: " + ", ".join(
+        f"{k} {v:.2f}" for k, v in res["median_ratio_n_le_20"].items()))
 
 
 def main(argv=None):

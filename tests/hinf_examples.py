@@ -114,3 +114,32 @@ def modal_chain_plant(nmodes: int = 3, seed: int = 0) -> LTISystem:
     G = LTISystem(A, B, C, np.zeros((2, 2)))
     return disturbance_rejection_plant(G, 1, 1, Wn=1e-2, Wp=makeweight(10.0, 3.0, 0.01),
                                        Wu=makeweight(0.05, 100.0, 10.0))
+
+
+# ------------------------------------------------ random stable systems for hinfnorm
+# Shared by tests/test_hinf_norm_fast.py and benchmarks/bench_hinfnorm.py (which puts tests/
+# on sys.path, as its other reference imports do), so both measure the same families.
+
+
+def random_stable(rng: np.random.Generator, n: int, feedthrough: bool = False) -> LTISystem:
+    """Dense stable 2 x 2 system of order ``n``: a Gaussian A shifted left until its
+    abscissa is -U(0.05, 1); ``feedthrough`` draws a Gaussian D (else D = 0).  The draws are
+    A, the shift, D (if any), B, C, in that order."""
+    A = rng.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
+    D = rng.standard_normal((2, 2)) if feedthrough else np.zeros((2, 2))
+    return LTISystem(A, rng.standard_normal((n, 2)), rng.standard_normal((2, n)), D)
+
+
+def random_modal(rng: np.random.Generator, k: int, zeta: float,
+                 feedthrough: bool = False) -> LTISystem:
+    """Lightly damped modal chain, ``k`` modes at U(1, 100) rad/s with damping ratio ``zeta``
+    (blocks ``[[-zeta w, w], [-w, -zeta w]]``), 2 x 2, Gaussian B and C; ``feedthrough``
+    draws a Gaussian D after C (else D = 0)."""
+    wn = np.sort(rng.uniform(1.0, 100.0, k))
+    A = np.zeros((2 * k, 2 * k))
+    for i, w in enumerate(wn):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[-zeta * w, w], [-w, -zeta * w]]
+    B, C = rng.standard_normal((2 * k, 2)), rng.standard_normal((2, 2 * k))
+    D = rng.standard_normal((2, 2)) if feedthrough else np.zeros((2, 2))
+    return LTISystem(A, B, C, D)

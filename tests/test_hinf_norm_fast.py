@@ -1,10 +1,12 @@
-"""hinfnorm's fast path (issue 21): modal search + one Hamiltonian level, SLICOT MB03XD where
-slycot is installed, the dgeev path where it is not; both against the certified bracket
-(the classic path) on badly scaled, lightly damped, near-imaginary-pole and peak-at-infinity
-systems of order 5-60."""
+"""hinfnorm's fast path (issue 21): a start (SLICOT AB13DD's peak through slycot for n <= 15,
+else a modal search) + casbeam's Hamiltonian level test and accurate gain, with SLICOT MB03XD
+(opt-in) or dgeev for the Hamiltonian; all against the certified bracket (the classic path)
+on badly scaled, lightly damped, near-imaginary-pole and peak-at-infinity systems of order
+3-60, and a wrong start that the level test must correct."""
 
 import numpy as np
 import pytest
+from hinf_examples import random_modal, random_stable
 
 from casbeam.hinf import _hameig
 from casbeam.hinf.norm import _fast_bracket, hinfnorm, hinfnorm_bracket
@@ -12,19 +14,11 @@ from casbeam.lti import LTISystem, similarity_transform
 
 
 def _dense(rng, n, d=True):
-    A = rng.standard_normal((n, n))
-    A -= (np.max(np.linalg.eigvals(A).real) + rng.uniform(0.05, 1.0)) * np.eye(n)
-    D = rng.standard_normal((2, 2)) if d else np.zeros((2, 2))
-    return LTISystem(A, rng.standard_normal((n, 2)), rng.standard_normal((2, n)), D)
+    return random_stable(rng, n, feedthrough=d)
 
 
 def _modal(rng, k, zeta):
-    wn = np.sort(rng.uniform(1.0, 100.0, k))
-    A = np.zeros((2 * k, 2 * k))
-    for i, w in enumerate(wn):
-        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[-zeta * w, w], [-w, -zeta * w]]
-    return LTISystem(A, rng.standard_normal((2 * k, 2)), rng.standard_normal((2, 2 * k)),
-                     np.zeros((2, 2)))
+    return random_modal(rng, k, zeta)
 
 
 def _systems():
@@ -92,3 +86,39 @@ def test_fast_path_hands_over_when_it_cannot_decide():
     assert hinfnorm(g)[0] == pytest.approx(hinfnorm_bracket(g).lower, rel=1e-9)
     # unstable: classic path (it reports the poles)
     assert _fast_bracket(LTISystem([[1.0]], [[1.0]], [[1.0]], [[0.0]]), 1e-10) is None
+
+
+@pytest.mark.parametrize("ab13dd", [True, False])
+def test_both_starts_match_the_certified_bracket(ab13dd, monkeypatch):
+    """The AB13DD start (slycot) and casbeam's own modal start (no slycot, or
+    CASBEAM_AB13DD=0) give the same norm: the start only seeds casbeam's level test, whose
+    accurate gain is returned (1e-9: the test above's tolerance, 2 tol = 2e-10 plus the
+    bracket's own rounding)."""
+    from casbeam.hinf import _normfast
+    monkeypatch.setattr(_normfast, "_AB13DD", None if ab13dd else False)
+    if ab13dd and not _normfast._ab13dd():
+        pytest.skip("slycot not installed")
+    rng = np.random.default_rng(2122)
+    for g in [_dense(rng, n, d=bool(n % 2)) for n in (3, 8, 15)] + [_modal(rng, 5, 1e-4)]:
+        ref = hinfnorm_bracket(g)
+        nrm, _w = hinfnorm(g)
+        assert nrm == pytest.approx(ref.lower, rel=1e-9)
+        assert nrm <= ref.upper * (1 + 1e-12)
+
+
+def test_wrong_ab13dd_start_costs_levels_not_accuracy(monkeypatch):
+    """A start at the wrong frequency (a stand-in for a wrong AB13DD answer) is corrected by
+    the level test: the peak of this two-mode chain is at the sharper resonance, the start is
+    put at the other one."""
+    from casbeam.hinf import _normfast
+    g = LTISystem([[-0.01, 1.0, 0, 0], [-1.0, -0.01, 0, 0], [0, 0, -0.001, 10.0],
+                   [0, 0, -10.0, -0.001]], [[0.0], [1.0], [0.0], [1.0]],
+                  [[1.0, 0.0, 1.0, 0.0]], [[0.0]])
+    monkeypatch.setattr(_normfast, "_AB13DD", lambda *a: (1.0, 1.0))   # gain, frequency
+    monkeypatch.setattr(_normfast, "_slicot_start",
+                        lambda gb, tol: (float(_normfast._accurate(gb, np.array([1.0]))[0]), 1.0))
+    r = _normfast.fast_norm(g, 1e-10)
+    ref = hinfnorm_bracket(g)
+    assert r is not None and r[3] >= 2                  # it had to move the level
+    assert r[0] == pytest.approx(ref.lower, rel=1e-9)
+    assert abs(r[2] - 10.0) < 0.01                      # the sharper resonance, ~10 rad/s

@@ -465,3 +465,51 @@ def test_pbh_no_false_positive_on_compleib(name):
     r = hinfsyn(P, ny, nu, method="riccati", regularize="auto")
     A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
     assert np.max(np.linalg.eigvals(A).real) < 0.0   # a stabilising controller exists
+
+
+# regularize="auto" against the LMI on singular COMPleib plants (issue 21).  The LMI values are
+# the independently verified norms of hinfsyn_lmi's loops stored in
+# tests/data/compleib_reference.json ("methods": "lmi"; own LFT and grid + Hamiltonian norm
+# in tests/_compleib.py), so the test does not depend on the LMI code of the day.  Measured
+# 2026-12-23 (auto / LMI - 1): BDT1 +3.0e-7, HF2D_IS7 +4.5e-8, NN8 +6.0e-8, WEC2 +2.9e-8,
+# and lower than the LMI: NN3 -1.0e-2, ROC9 -1.4e-3.  Known gaps (not tested): AC18 +1.95e-3
+# (its Riccati tests are unreliable below eps ~ 2e-3: the bisection ends below the singular
+# optimum and every central controller needs a large back-off) and AC1, whose infimum is 0
+# (3.3e-7 vs the LMI's 2.6e-10, both ~0 against the plant's unit scale).
+_AUTO_VS_LMI = {
+    "BDT1": "nw < ny and nz < nu (dimensions)",
+    "HF2D_IS7": "D21 = 0",
+    "NN3": "rank-deficient D12; loop verified in long double",
+    "NN8": "D21 = 0; loop verified in long double",
+    "ROC9": "dimensions",
+    "WEC2": "D21 = 0",
+}
+#: designs of regularize="auto": at most the 12 decades and the golden-section search's 6
+#: (its two interior points, then one per further step)
+_AUTO_MAX_DESIGNS = 12 + 6
+
+
+@pytest.mark.parametrize("name", sorted(_AUTO_VS_LMI))
+def test_regularize_auto_reaches_the_lmi_loop(name):
+    from _compleib import reference
+    from _hinf_reference import Reference
+
+    from casbeam.hinf import hinfsyn_riccati
+    P, ny, nu = _compleib(name)
+    lmi = reference()[name]["methods"]["lmi"]
+    r = hinfsyn_riccati(P, ny, nu, regularize="auto")
+    A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
+    assert np.max(np.linalg.eigvals(A).real) < 0.0, _AUTO_VS_LMI[name]
+    ref, _ = Reference(A, B, C, D).norm()
+    # the result's gamma is its loop's verified norm, not the regularised design's level
+    # (which bounds it up to the verification's evaluation tolerance NORM_RTOL)
+    from casbeam.hinf._common import NORM_RTOL
+    assert r.gamma == r.closed_loop_norm
+    assert r.gamma <= r.diagnostics["gamma_regularized"] * (1.0 + NORM_RTOL)
+    # ... and agrees with the independent double-precision norm: the issue's 1e-6 on claims
+    # (measured <= 3.6e-7, NN3, where the reference itself is the less accurate one: its
+    # loop has |K| ~ 1e6 and casbeam evaluates it in long double)
+    assert r.gamma == pytest.approx(ref, rel=1e-6), _AUTO_VS_LMI[name]
+    # the issue's target: within 1e-3 of the LMI's verified loop where that one is lower
+    assert ref <= lmi * (1.0 + 1e-3), _AUTO_VS_LMI[name]
+    assert len(r.diagnostics["regularize_ladder"]) <= _AUTO_MAX_DESIGNS

@@ -22,6 +22,7 @@ Numerical safeguards, each against a failure seen on real plants:
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ from .._display import SummaryMixin
 from .._validate import real_scalar
 from ..errors import InaccurateSolutionWarning, UnstableSystemWarning
 from ..lti import LTISystem, _Response, as_lti, balance
+from ._normfast import _pairing_defect, _trial_frequencies, fast_norm
 
 __all__ = ["NormBracket", "hinfnorm", "hinfnorm_bracket"]
 
@@ -154,17 +156,6 @@ def _local_max(resp, lo: float, hi: float, w0: float) -> tuple[float, float]:
     return float(v[k]), float(w[k])
 
 
-def _pairing_defect(lam: np.ndarray) -> np.ndarray:
-    """Distance of each eigenvalue to the nearest mirror image ``-conj(lam_j)``.
-
-    The spectrum of a Hamiltonian matrix is symmetric about the imaginary axis; the
-    unstructured eigensolver breaks the symmetry only by its rounding errors, so the defect
-    estimates the error of each computed eigenvalue (about 1e-12 relative on healthy
-    problems, 1e-3 on the closed loops of near-singular designs, whose Hamiltonian has
-    ||H|| ~ 1e8 and ill-conditioned eigenvalues)."""
-    return np.min(np.abs(lam[:, None] + lam.conj()[None, :]), axis=1)
-
-
 def _sweep(resp, poles: np.ndarray, gl: float, wpk: float) -> tuple[float, float]:
     """Largest gain found by a frequency sweep, a guard for when the Hamiltonian is unreliable.
 
@@ -199,16 +190,6 @@ def _sweep(resp, poles: np.ndarray, gl: float, wpk: float) -> tuple[float, float
         if val > best:
             best, wbest = val, wv
     return best, wbest
-
-
-def _trial_frequencies(w: np.ndarray) -> np.ndarray:
-    """The crossings ``w`` and the (geometric) midpoints of consecutive ones."""
-    w = np.unique(w)
-    if w.size == 1:
-        return w
-    lo, hi = w[:-1], w[1:]
-    mids = np.where(lo > 0, np.sqrt(lo * hi), 0.5 * (lo + hi))
-    return np.concatenate([mids, w])
 
 
 def _bracket(sys, tol: float, certify: bool) -> NormBracket:
@@ -340,215 +321,14 @@ def _bracket(sys, tol: float, certify: bool) -> NormBracket:
     return NormBracket(gl, upper, wpk, certified, iters)
 
 
-# ------------------------------------------------------------------------------ fast path
-# hinfnorm's own path (hinfnorm_bracket keeps the certified one above).  Per system: one
-# eigendecomposition A = V diag(p) V^-1 of the balanced A, reused for every search-grade
-# frequency response (G(jw) = (C V) diag(1/(jw - p)) (V^-1 B) + D: O(n m p) per frequency, all
-# frequencies in one stacked product), a dense grid over the poles' range and across every
-# resonance band, zoom refinement of the best local maxima on that evaluator, then the
-# accurate (pivoted, mixed-precision refined) gain at the few refined points only; so the
-# first Hamiltonian level is usually the last.  The Hamiltonian eigenvalues come from SLICOT's
-# structure-preserving MB03XD when slycot is installed (see ``_hameig``), from dgeev
-# otherwise.  Whenever the modal evaluator disagrees with the accurate one (a nearly defective
-# A) or the unstructured eigenvalues are unreliable, the classic path above takes over.
+def _fast_bracket(sys, tol: float, ab13dd: bool = False):
+    """``NormBracket`` of :func:`hinfnorm`'s fast path (:mod:`._normfast`; ``certified``
+    False), or None: use the classic path.  Default: the modal start (what runs without
+    slycot, and what hands a nearly defective A over); ``ab13dd=True`` is hinfnorm's own
+    call, with SLICOT AB13DD's start where slycot is installed."""
+    r = fast_norm(sys, tol, ab13dd)
+    return None if r is None else NormBracket(r[0], r[1], r[2], False, r[3])
 
-#: points across a zoom bracket, zoom rounds, local maxima refined
-_ZOOM_PTS, _ZOOM_ROUNDS, _N_CAND = 17, 7, 4
-_ZOOM_FRAC = np.linspace(0.0, 1.0, _ZOOM_PTS)
-#: the modal evaluator must agree with the accurate one to this (else: classic path)
-_MODAL_RTOL = 1e-7
-_BAND = np.array([-2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0])
-
-
-class _Modal:
-    """Search-grade ``sigma_max(G(j w))`` through one eigendecomposition of A."""
-
-    __slots__ = ("p", "W", "D", "k")
-
-    def __init__(self, p, V, B, C, D):
-        self.p = p
-        CV, VB = C @ V, np.linalg.solve(V, B)
-        if D.shape[0] < D.shape[1]:            # Gram matrix of the smaller side
-            CV, VB, D = VB.T, CV.T, D.T
-        # G(jw)[i, j] = sum_k CV[i, k] VB[k, j] / (jw - p_k): one (nw x n) @ (n x p m) product
-        self.W = (CV.T[:, :, None] * VB[:, None, :]).reshape(p.size, -1)
-        self.D = D
-        self.k = min(D.shape)
-
-    def __call__(self, w: np.ndarray) -> np.ndarray:
-        # Re p < 0 for every pole here, so j w - p never vanishes
-        G = (1.0 / (1j * w[:, None] - self.p[None, :])) @ self.W + self.D.reshape(1, -1)
-        if self.k == 1:
-            return np.sqrt(np.add.reduce(G.real ** 2 + G.imag ** 2, axis=1))
-        G = G.reshape((w.size,) + self.D.shape)
-        if self.k == 2:
-            # largest eigenvalue of the 2 x 2 Gram matrix G^H G, in closed form
-            ad = np.add.reduce(G.real ** 2 + G.imag ** 2, axis=1)
-            b = np.add.reduce(G[:, :, 0].conj() * G[:, :, 1], axis=1)
-            h = 0.5 * (ad[:, 0] - ad[:, 1])
-            return np.sqrt(0.5 * (ad[:, 0] + ad[:, 1]) + np.sqrt(h * h + b.real ** 2
-                                                                  + b.imag ** 2))
-        return np.linalg.svd(G, compute_uv=False)[:, 0]
-
-
-def _zoom(modal: _Modal, lo: np.ndarray, hi: np.ndarray, tol: float) -> np.ndarray:
-    """Maxima of the modal gain on the intervals [lo_i, hi_i] by vectorised zooming (each
-    round shrinks the bracket 8-fold, three rounds and a parabola; stops at ``tol`` times the initial width: the gain
-    error is quadratic in the frequency error, ~tol^2 relative)."""
-    k = lo.size
-    best_w = 0.5 * (lo + hi)
-    stop = tol * (hi - lo)
-    rows = np.arange(k)
-    for it in range(_ZOOM_ROUNDS):
-        W = lo[:, None] + (hi - lo)[:, None] * _ZOOM_FRAC[None, :]
-        v = modal(W.ravel()).reshape(k, _ZOOM_PTS)
-        j = np.argmax(v, axis=1)
-        best_w = W[rows, j]
-        jl, jh = np.maximum(j - 1, 0), np.minimum(j + 1, _ZOOM_PTS - 1)
-        lo, hi = W[rows, jl], W[rows, jh]
-        if it >= 2 or np.all(hi - lo <= stop):
-            # parabola through the best point and its neighbours (gain squared): on a
-            # smooth peak its vertex is far more accurate than the bracket
-            v2 = v * v
-            f0, fl, fh = v2[rows, j], v2[rows, jl], v2[rows, jh]
-            h = (hi - lo) * 0.5
-            den = fl - 2.0 * f0 + fh
-            inner = (jl < j) & (j < jh) & (den < 0.0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = np.where(inner, 0.5 * h * (fl - fh) / den, 0.0)
-            best_w = np.where(np.abs(step) < h, best_w + step, best_w)
-            break
-    return best_w
-
-
-def _ham_parts(g, gam: float):
-    """(F, G, Q) of the Hamiltonian ``[[F, G], [Q, -F']]`` of :func:`_hamiltonian`."""
-    A, B, C, D = g.A, g.B, g.C, g.D
-    m, p = D.shape[1], D.shape[0]
-    if not D.any():
-        return A, (-1.0 / gam) * (B @ B.T), (1.0 / gam) * (C.T @ C)
-    R = D.T @ D - gam**2 * np.eye(m)
-    S = D @ D.T - gam**2 * np.eye(p)
-    RiDtC = np.linalg.solve(R, D.T @ C)
-    RiBt = np.linalg.solve(R, B.T)
-    Gm = -gam * B @ RiBt
-    Qm = gam * C.T @ np.linalg.solve(S, C)
-    return A - B @ RiDtC, 0.5 * (Gm + Gm.T), 0.5 * (Qm + Qm.T)
-
-
-class _Bal:
-    """The balanced matrices (what :class:`casbeam.lti._Response` reads), without building
-    and validating another :class:`LTISystem`."""
-
-    __slots__ = ("A", "B", "C", "D", "nstates")
-
-    def __init__(self, A, B, C, D):
-        self.A, self.B, self.C, self.D, self.nstates = A, B, C, D, A.shape[0]
-
-
-def _balanced(g) -> _Bal:
-    """:func:`casbeam.lti.balance` (the same exact power-of-two diagonal similarity)."""
-    n = g.nstates
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = g.A
-    M[:n, n] = np.sqrt(np.einsum("ij,ij->i", g.B, g.B))
-    M[n, :n] = np.sqrt(np.einsum("ij,ij->j", g.C, g.C))
-    s = sla.lapack.dgebal(M, scale=1, permute=0, overwrite_a=1)[3]   # matrix_balance's call
-    t = s[:n] / s[n]
-    ti = 1.0 / t
-    return _Bal(g.A * ti[:, None] * t[None, :], g.B * ti[:, None], g.C * t[None, :], g.D)
-
-
-def _fast_bracket(sys, tol: float):
-    """``NormBracket`` of :func:`hinfnorm` (``certified`` False), or None: use the classic
-    path."""
-    from ._hameig import hamiltonian_eigvals
-
-    g = as_lti(sys)
-    if g.nstates == 0 or g.ninputs == 0 or g.noutputs == 0:
-        return None
-    dnorm = float(np.linalg.norm(g.D, 2)) if g.D.any() else 0.0
-    g = _balanced(g)
-    A = g.A
-    p, V = np.linalg.eig(A)
-    onaxis_tol = 1e-12 * np.maximum(np.abs(p), 1e-300)
-    if np.any(p.real >= -onaxis_tol) or not np.all(np.isfinite(V)):
-        return None                           # unstable / marginal: the classic path says so
-    modal = _Modal(p, V, g.B, g.C, g.D)
-    # grid: 0, a log sweep one decade beyond the poles' range, and every pole's band
-    mag = np.abs(p)
-    lo, hi = float(mag.min()) * 0.1, float(mag.max()) * 10.0
-    up = p[p.imag > 0.0]
-    band = (up.imag[:, None] + np.abs(up.real)[:, None] * _BAND[None, :]).ravel()
-    w = np.concatenate([[0.0], np.exp(np.linspace(np.log(lo), np.log(hi), 60)), mag,
-                        band[band > 0.0]])
-    w.sort()
-    v = modal(w)
-    if not np.all(np.isfinite(v)):
-        return None
-    vp = np.concatenate([[-np.inf], v, [-np.inf]])
-    peaks = np.flatnonzero((vp[1:-1] >= vp[:-2]) & (vp[1:-1] >= vp[2:]))
-    top = peaks[np.argsort(v[peaks])[::-1][:_N_CAND]]
-    top = top[v[top] >= 0.9 * v[top[0]]]
-    zl = w[np.maximum(top - 1, 0)]
-    zh = w[np.minimum(top + 1, w.size - 1)]
-    wz = _zoom(modal, zl, zh, 1e-6)
-    mz = modal(wz)
-    # the accurate (pivoted, refined) gain only where the modal one is within 1e-6 of the top
-    cand = wz[mz >= (1.0 - 1e-6) * mz.max()][:2]
-    resp = _Response(g, balanced=True)
-    acc = resp.sigma_max(cand)
-    mod = mz[mz >= (1.0 - 1e-6) * mz.max()][:2]
-    if not np.all(np.abs(mod - acc) <= _MODAL_RTOL * np.maximum(acc, 1e-300) + 1e-300):
-        return None                           # nearly defective A: modal gains unreliable
-    k = int(np.argmax(acc))
-    gl, wpk = float(acc[k]), float(cand[k])
-    if dnorm >= gl:
-        gl, wpk = dnorm, float("inf")
-    if gl == 0.0:
-        return NormBracket(0.0, 0.0, 0.0, False, 0)
-
-    rel = 2.0 * tol
-    iters = 0
-    while iters < _MAX_ITER:
-        gam = (1.0 + rel) * gl
-        iters += 1
-        F, Gm, Qm = _ham_parts(g, gam)
-        lam = hamiltonian_eigvals(F, Gm, Qm)
-        if lam is None:
-            lam = np.linalg.eigvals(np.block([[F, Gm], [Qm, -F.T]]))
-            scale = 1e-8 * max(float(np.max(np.abs(lam))), 1e-300)
-            defect = _pairing_defect(lam)
-            if np.any(defect > 1e-7 * np.maximum(np.abs(lam), scale)):
-                return None                   # unreliable eigenvalues: classic path (sweep)
-            tolre = np.maximum(_IMAG_RTOL * np.maximum(np.abs(lam), scale), 10.0 * defect)
-        else:
-            scale = 1e-8 * max(float(np.max(np.abs(lam))), 1e-300)
-            tolre = _IMAG_RTOL * np.maximum(np.abs(lam), scale)
-        on_axis = np.abs(lam.real) <= tolre
-        if not np.any(on_axis):
-            break
-        ws = np.unique(np.abs(lam[on_axis].imag))
-        wt = _trial_frequencies(ws)
-        vals = modal(wt)
-        if ws.size > 1:
-            # refine inside every crossing interval whose midpoint is above the level
-            mids = wt[:ws.size - 1]
-            sel = np.flatnonzero(vals[:ws.size - 1] > gl)
-            if sel.size:
-                sel = sel[np.argsort(vals[sel])[::-1][:_N_CAND]]
-                wz = _zoom(modal, ws[sel], ws[sel + 1], 1e-6)
-                wt = np.concatenate([wz, mids[sel]])
-            else:
-                wt = wt[np.argsort(vals)[::-1][:_N_CAND]]
-        acc = resp.sigma_max(wt)
-        k = int(np.argmax(acc))
-        if not acc[k] > gl:
-            break                             # crossings only by rounding: the level stands
-        gl, wpk = float(acc[k]), float(wt[k])
-    else:
-        return NormBracket(gl, float("inf"), wpk, False, iters)
-    return NormBracket(gl, (1.0 + rel) * gl, wpk, False, iters)
 
 _UNSTABLE = ("warn", "ignore", "raise")
 
@@ -565,7 +345,7 @@ def _unstable_poles(sys) -> np.ndarray:
 
 def _report_unstable(sys, b: NormBracket, unstable: str, who: str) -> None:
     """Say that the norm is infinite because of the poles (warn or raise, by ``unstable``)."""
-    if unstable == "ignore" or np.isfinite(b.lower):
+    if unstable == "ignore" or math.isfinite(b.lower):
         return
     bad = _unstable_poles(sys)
     if not bad.size:
@@ -647,6 +427,10 @@ def hinfnorm(sys, tol: float = 1e-10, *, unstable: str = "warn") -> tuple[float,
     frequency sweep guards against a missed peak (see the module docstring).  On exit no
     crossing is found at ``(1 + 2 tol) gl``; ``gl`` (an actually evaluated gain) is
     returned.  :func:`hinfnorm_bracket` also proves the upper bound (about 1.5x the time).
+    The first lower bound comes from a modal frequency search, or (n <= 15, when slycot is
+    installed; ``CASBEAM_AB13DD=0`` switches it off) from SLICOT AB13DD's peak frequency;
+    either only seeds the level test above, which decides the value (see
+    :mod:`casbeam.hinf._normfast`).
 
     Parameters
     ----------
@@ -704,11 +488,11 @@ def hinfnorm(sys, tol: float = 1e-10, *, unstable: str = "warn") -> tuple[float,
     """
     tol = real_scalar("tol", tol, low=0.0, high=1e-2, low_open=True)
     unstable = _unstable_option(unstable)
-    b = _fast_bracket(sys, tol)
+    b = _fast_bracket(sys, tol, ab13dd=True)
     if b is None:
         b = _bracket(sys, tol, certify=False)
     _report_unstable(sys, b, unstable, "hinfnorm")
-    if not np.isfinite(b.upper) and np.isfinite(b.lower):
+    if not math.isfinite(b.upper) and math.isfinite(b.lower):
         warnings.warn(
             f"hinfnorm: the level-set iteration did not converge in {_MAX_ITER} steps; "
             f"{b.lower:.10g} is an attained gain (a lower bound of unknown accuracy). Hint: "

@@ -444,8 +444,8 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         ``eps = 10^-k s`` (``s`` the norm of the plant's ``[C1, D12]`` and ``[B1; D21]``
         blocks) for the smallest *verified* norm: the decades k = 1..12 (until the norm has
         stayed 1e-3 above the best for three decades past it, or two designs fail in a
-        row), then a
-        golden-section search on log10(eps) around the best decade.  ``diagnostics``
+        row), then a golden-section search on log10(eps) around the best decade: at most 18
+        designs.  ``diagnostics``
         records ``regularize`` and the augmented design's ``gamma_regularized``.
 
     Returns
@@ -533,7 +533,9 @@ def _auto_search(design, scale: float):
     decade 10^-1 ... 10^-12 is tried until the norm has been more than 1e-3 above the
     best for ``_AUTO_PAST`` decades past it (a plateau within 1e-3 goes on), or two designs in a row fail after a success; then the
     best decade is refined by a golden-section search on log10(eps) over its two neighbouring
-    decades (five designs).  Returns ``(best, tried, last_failure)``.
+    decades (five steps: its two interior points, then one new design per step, six designs).
+    So at most 12 + 6 = 18 Riccati designs, each verified on the original plant.  Returns
+    ``(best, tried, last_failure)``.
     """
     tried, cache, last = [], {}, ""
 
