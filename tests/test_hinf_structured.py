@@ -13,7 +13,7 @@ import scipy.linalg as sla
 
 from casbeam import SynthesisError
 from casbeam.hinf import balanced_truncation, hinfnorm, hinfstruct, hinfsyn
-from casbeam.hinf._fastnorm import _Norms
+from casbeam.hinf._structnorm import _Norms
 from casbeam.hinf.structured import _Loop, _fast_norm
 from casbeam.lti import LTISystem, lft
 

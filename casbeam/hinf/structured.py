@@ -37,7 +37,7 @@ with a fast, weakly coupled controller state), and seeded random low-gain contro
 keep the open-loop-stable plants stable).  Every start gets a short screening run
 (``_SCREEN_ITER`` iterations) and the best ``n_finish`` are continued to ``max_iter``.
 
-The norm that steers the search is the batched, sampled one of :mod:`._fastnorm` (one
+The norm that steers the search is the batched, sampled one of :mod:`._structnorm` (one
 eigendecomposition per closed loop and step, all frequencies and plants in a few stacked
 products); each run's optimum is re-measured on a dense sweep (a missed peak is fed back and
 the run resumed), and the returned controller is verified by :func:`casbeam.hinfnorm`.
@@ -57,7 +57,7 @@ from .. import _threads
 from .._display import SummaryMixin
 from ..errors import AssumptionError, InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem, as_lti, is_stable, lft, partition, static_gain
-from ._fastnorm import _NORM_TOL, _fast_norm, _Loop, _Norms  # noqa: F401  (tests use them)
+from ._structnorm import _NORM_TOL, _fast_norm, _Loop, _Norms  # noqa: F401  (tests use them)
 from .norm import hinfnorm
 
 __all__ = ["StructuredResult", "balanced_truncation", "hinfstruct"]
@@ -350,7 +350,7 @@ class _Problem:
     ``x`` is ``Om = [[Ak, Bk], [Ck, Dk]]`` raveled (entries fixed at 0 by ``mask``, e.g.
     ``Dk`` when strictly proper).  :meth:`run` optimises from one start: spectral abscissa
     first if the start destabilises a plant, then the worst norm by :func:`_bfgs` on the
-    batched norm of :class:`._fastnorm._Norms`; its optimum is re-measured by the
+    batched norm of :class:`._structnorm._Norms`; its optimum is re-measured by the
     dense sweep, and a peak the batched grid missed is fed back and the search resumed (at
     most twice).
     """
