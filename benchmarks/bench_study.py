@@ -227,31 +227,42 @@ def compiled_warm() -> dict:
         return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def startup(runs: int = 5) -> dict:
+def startup(runs: int = 5, old_tree: Path | None = None) -> dict:
     """New-process costs: the first solve of the paper's mesh (its build included) against a
     cold solve on a mesh already built, and ``import casbeam`` against numpy + scipy.linalg /
-    sparse + casadi (CPU seconds, medians of ``runs`` fresh interpreters; bytecode cached)."""
+    sparse + casadi (CPU seconds, medians of ``runs`` fresh interpreters; bytecode cached).
+    With ``old_tree`` the first solve of that checkout is measured too, its processes
+    alternating with this one's (``first_solve_new_process_old``)."""
     import tempfile
 
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env.update(PYTHONPATH=str(HERE.parent), OPENBLAS_NUM_THREADS="1")
 
-    def run(code):
-        res = subprocess.run([sys.executable, "-c", code], env=env, cwd=str(HERE.parent),
-                             check=True, capture_output=True, text=True)
+    def run(code, tree=HERE.parent):
+        res = subprocess.run([sys.executable, "-c", code], env={**env, "PYTHONPATH": str(tree)},
+                             cwd=str(tree), check=True, capture_output=True, text=True)
         return json.loads(res.stdout.strip().splitlines()[-1])
 
     with tempfile.TemporaryDirectory() as tmp:
         env["PYTHONPYCACHEPREFIX"] = tmp
         run(_IMPORT.format(mod="casbeam"))
-        first = [run(_FIRST_SOLVE) for _ in range(runs)]
+        if old_tree is not None:
+            run(_IMPORT.format(mod="casbeam"), old_tree)
+        first, first_old = [], []
+        for _ in range(runs):
+            first.append(run(_FIRST_SOLVE))
+            if old_tree is not None:
+                first_old.append(run(_FIRST_SOLVE, old_tree))
         imp = [run(_IMPORT.format(mod="casbeam"))["cpu"] for _ in range(runs)]
         base = [run(_IMPORT.format(mod="numpy, scipy.linalg, scipy.sparse, casadi"))["cpu"]
                 for _ in range(runs)]
-    return {"first_solve_new_process": float(np.median([f["first"] for f in first])),
-            "cold_solve_built_mesh": float(np.median([f["built"] for f in first])),
-            "import_casbeam": float(np.median(imp)),
-            "import_floor": float(np.median(base))}
+    out = {"first_solve_new_process": float(np.median([f["first"] for f in first])),
+           "cold_solve_built_mesh": float(np.median([f["built"] for f in first])),
+           "import_casbeam": float(np.median(imp)),
+           "import_floor": float(np.median(base))}
+    if first_old:
+        out["first_solve_new_process_old"] = float(np.median([f["first"] for f in first_old]))
+    return out
 
 
 _COLD_PARTS = r"""
@@ -269,10 +280,10 @@ t3 = time.process_time()
 print(json.dumps({"blas_scan": t1 - t, "build_mesh": t2 - t1, "solve_on_built_mesh": t3 - t2}))
 """
 
-#: the functions a cold solve evaluates (root finder, expansion, residual, tangent, adjoint),
-#: the warm path's, and the energy Hessian's parts: what a persistent cache would hold
-_SERIALIZED = ("g", "res_norm", "gz", "expand", "_jac_gz", "rf_short", "tangent_fn",
-               "adjoint_fn", "_hess_parts_fn")
+#: the functions a cold solve evaluates (root finder, expansion, residual, tangent, adjoint):
+#: what a persistent cache would hold.  The warm path's (``gz``, ``_jac_gz``,
+#: ``_hess_parts_fn``) are built on first use since issue 21, outside the timed build
+_SERIALIZED = ("g", "res_norm", "expand", "rf_short", "tangent_fn", "adjoint_fn")
 
 _SERIALIZE = r"""
 import json, sys, time
@@ -614,7 +625,7 @@ def main(quick: bool, old: str | None, runs: int = 2):
     print(f"_threads.limited overhead per call: {1e6 * new['limited_overhead']:.1f} us")
     cw = compiled_warm()
     new["compiled_warm"] = cw
-    su = startup(3 if quick else 5)
+    su = startup(3 if quick else 5, told if old else None)
     # issue 21's statics rows next to their floors (warm: alternating batches, CPU ms)
     nan = float("nan")
     rows = [("warm re-solve (default: CasADi VM)", 1e3 * new.get("warm_static_interleaved", nan),
@@ -636,6 +647,10 @@ def main(quick: bool, old: str | None, runs: int = 2):
         print(f"(compiled cache: compiled in the background in {cw['compile_wait_s']:.0f} s)")
     print("(floors: the bare CasADi root finder from the same start (warm rows); a cold solve "
           "on a mesh already built; numpy + scipy.linalg/sparse + casadi)")
+    if "first_solve_new_process_old" in su:
+        print(f"first solve in a new process, alternating processes: old "
+              f"{1e3 * su['first_solve_new_process_old']:.1f} ms, new "
+              f"{1e3 * su['first_solve_new_process']:.1f} ms")
     new["startup"] = su
     cs = cold_start(3)
     new["cold_start"] = cs

@@ -9,8 +9,9 @@ points therefore run under a BLAS thread limit, by default one thread, set with
 only while casbeam code runs; the caller's own NumPy work keeps its settings.
 
 Only the outermost casbeam call sets the limit (nested calls cost a counter increment), and
-the BLAS libraries are found once (a threadpoolctl scan, about 3 ms) and their thread counts
-are then set directly (a few microseconds per call).
+the BLAS libraries are found once (numpy's and scipy's OpenBLAS from the process's memory
+map, about 1 ms; anything else by a threadpoolctl scan, 20-25 ms with its import) and their
+thread counts are then set directly (a few microseconds per call).
 """
 
 from __future__ import annotations
@@ -92,19 +93,107 @@ def set_threads(n: int | None) -> int | None:
 
 _scanned_modules = -1
 
+#: OpenBLAS's exported-symbol decorations (numpy's and scipy's wheels rename theirs
+#: ``scipy_openblas_..64_``), the same list threadpoolctl tries
+_OPENBLAS_AFFIXES = [(pre, suf) for pre in ("", "scipy_") for suf in ("", "64_", "_64")]
+#: file names of other BLAS implementations (or of a generic ``libblas`` that may be any
+#: of them): where one is loaded, threadpoolctl's full scan handles it
+_OTHER_BLAS = ("mkl", "blis", "flexiblas", "libblas", "libcblas", "accelerate", "armpl",
+               "nvpl", "libgoto")
+
+
+class _OpenBLAS:
+    """Thread count of one loaded OpenBLAS with a pthreads (or no) threading layer, through
+    its own ``openblas_get/set_num_threads`` (the calls threadpoolctl makes for it)."""
+
+    def __init__(self, filepath, get, set_):
+        self.filepath, self._get, self._set = filepath, get, set_
+
+    def get_num_threads(self) -> int:
+        return int(self._get())
+
+    def set_num_threads(self, n: int) -> None:
+        self._set(int(n))
+
+
+def _mapped_libraries():
+    """Paths of the shared libraries mapped into this process (Linux ``/proc/self/maps``),
+    or None where that is not available."""
+    try:
+        with open("/proc/self/maps", "rb") as fh:     # about 1 ms: the kernel writes it
+            text = fh.read()
+    except OSError:
+        return None
+    # the path is the rest of the line; a shared object's name has ".so" in it (no regular
+    # expression: compiling one costs more than this scan in a new process)
+    paths = set()
+    for line in text.split(b"\n"):
+        if b".so" in line:
+            cut = line.find(b"/")
+            if cut >= 0 and b".so" in line[line.rfind(b"/"):]:
+                paths.add(line[cut:].decode("utf-8", "surrogateescape"))
+    return sorted(paths)
+
+
+def _openblas_only():
+    """The loaded BLAS libraries as :class:`_OpenBLAS` handles when every one is an OpenBLAS
+    with a pthreads or sequential threading layer (numpy's and scipy's wheels), else None.
+
+    About 1 ms: reading the memory map and one ``dlopen(RTLD_NOLOAD)`` per library, where
+    threadpoolctl's import and scan take 20-25 ms (most of it building its module), the
+    largest part of a new process's first casbeam call.  OpenMP-threaded OpenBLAS (its
+    limit is per thread, through ``omp_set_num_threads``), MKL, BLIS, FlexiBLAS and others
+    return None: threadpoolctl knows them."""
+    paths = _mapped_libraries()
+    if paths is None:
+        return None
+    import ctypes
+
+    libs = []
+    for path in paths:
+        name = os.path.basename(path).lower()
+        if "openblas" not in name:
+            if any(key in name for key in _OTHER_BLAS):
+                return None
+            continue
+        try:
+            dll = ctypes.CDLL(path, mode=getattr(os, "RTLD_NOLOAD", 0))
+        except OSError:
+            return None
+        for pre, suf in _OPENBLAS_AFFIXES:
+            get = getattr(dll, f"{pre}openblas_get_num_threads{suf}", None)
+            if get is not None:
+                break
+        else:
+            return None
+        set_ = getattr(dll, f"{pre}openblas_set_num_threads{suf}", None)
+        parallel = getattr(dll, f"{pre}openblas_get_parallel{suf}", None)
+        if set_ is None or parallel is None or parallel() not in (0, 1):
+            return None          # the OpenMP layer (2) or an unknown build
+        get.restype, get.argtypes = ctypes.c_int, []
+        set_.restype, set_.argtypes = None, [ctypes.c_int]
+        libs.append(_OpenBLAS(path, get, set_))
+    return libs
+
 
 def _blas_libs():
-    """BLAS libraries loaded in the process (a threadpoolctl scan, about 3 ms).
+    """BLAS libraries loaded in the process.
 
-    The scan is repeated when modules were imported since the last one (a new extension may
-    have brought its own BLAS); otherwise the cached handles are used.
+    OpenBLAS builds as numpy and scipy ship them are found from the memory map (about 1 ms,
+    :func:`_openblas_only`); anything else by a threadpoolctl scan (20-25 ms with its
+    import in a new process).  The scan is repeated when modules were imported since the
+    last one (a new extension may have brought its own BLAS); otherwise the cached handles
+    are used.
     """
     global _libs, _scanned_modules
     if _libs is None or len(sys.modules) != _scanned_modules:
-        from threadpoolctl import ThreadpoolController
+        libs = _openblas_only()
+        if libs is None:
+            from threadpoolctl import ThreadpoolController
 
-        _libs = [lib for lib in ThreadpoolController().lib_controllers
-                 if lib.user_api == "blas"]
+            libs = [lib for lib in ThreadpoolController().lib_controllers
+                    if lib.user_api == "blas"]
+        _libs = libs
         _scanned_modules = len(sys.modules)
     return _libs
 

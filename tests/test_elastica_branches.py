@@ -13,8 +13,8 @@ import warnings
 import numpy as np
 import pytest
 
-from casbeam import Cable, CasbeamWarning, NoEquilibriumError, TaperedBeam, solve_elastica, \
-    solve_elastica_sweep
+from casbeam import Cable, CasbeamWarning, ConvergenceError, NoEquilibriumError, TaperedBeam, \
+    solve_elastica, solve_elastica_sweep
 from casbeam.elastica import _solve as solve_mod
 
 UNIFORM = TaperedBeam(1.0, 0.01, 0.01, 70e9, 2700.0)
@@ -163,3 +163,119 @@ def test_anchor_end_is_reported_as_the_anchor():
 def test_continuation_never_is_labelled_as_not_following_the_path():
     sol, _ = _quiet(solve_elastica, UNIFORM, tip_force=(0.0, -1.0), continuation="never")
     assert "not followed" in sol.branch
+
+
+# -- dead tip loads: the cold solve follows the load from zero (issue 20) ---------------------
+def _dead_critical(beam):
+    """Buckling load of the perfect problem under an axial dead tip load: bisection of the
+    stability margin of the exactly straight state (continuation='never' keeps it), 40
+    halvings of a bracket of 10 E I_root / L^2, so to ~1e-10 of the load: far below the knee
+    of the smallest imperfection's path (|eps|^(2/3) ~ 1e-6 of the load).  Within ~1e-11 of
+    the critical load the Jacobian is singular to round-off (the solve says so): there the
+    midpoint is the critical load."""
+    lo, hi = 0.0, 10.0 * float(beam.EI(0.0)) / beam.length**2
+
+    def margin(P):
+        sol, _ = _quiet(solve_elastica, beam, tip_force=(-P, 0.0), gravity=0.0,
+                        continuation="never", adaptive=False, check_stability=False)
+        return sol.stability_margin
+
+    assert margin(hi) < 0 < margin(lo)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        try:
+            lo, hi = (mid, hi) if margin(mid) > 0 else (lo, mid)
+        except ConvergenceError as err:
+            assert "singular collocation Jacobian" in str(err)
+            return mid
+    return 0.5 * (lo + hi)
+
+
+def _dead_reference(beam, eps, P, Pc):
+    """The loading path from zero, followed in this test's own loop of warm starts (not the
+    path code): load factors graded toward the critical fraction tc = Pc / P with the
+    scale of an imperfect pitchfork's knee, |eps|^(2/3) of the load (the stable branch
+    bends there; steps of 0.2 knees resolve it, and steps 30 % of the distance to tc
+    elsewhere).  Every state on the way must be stable: the loop did not step onto the
+    unstable near-straight branch or the mirror image."""
+    tc, knee = Pc / P, abs(eps) ** (2.0 / 3.0)
+    k = np.arange(int(math.log(1.0 / knee) / math.log(1.3)) + 2)
+    offsets = np.concatenate([-knee * 1.3 ** k[::-1], knee * np.linspace(-1.0, 3.0, 21),
+                              3.0 * knee * 1.3 ** k])
+    ts = tc * (1.0 + offsets)
+    ts = np.unique(np.concatenate([ts[(ts > 0) & (ts < 1)], [1.0]]))
+    prev = None
+    for t in ts:
+        prev, _ = _quiet(solve_elastica, beam, tip_force=(-t * P, t * eps * P), gravity=0.0,
+                         initial=prev)
+        assert prev.stable, (t, tc, eps)
+    return prev
+
+
+def _branch_warned(caught):
+    return any(issubclass(w.category, CasbeamWarning) and "bifurcation" in str(w.message)
+               for w in caught)
+
+
+def test_issue_dead_load_example_follows_the_load_from_zero():
+    # 1.62x the buckling load, tip force y = +4.944e-4 of the axial load: y is up, so the
+    # imperfection deflects the rod up before the critical load and the path stays up.
+    # The cold solve went down (0.4604, -0.6640), stable and unwarned: past the margin's
+    # dip, a long step's predictor converged to the stable mirror image
+    beam = TaperedBeam(1, 0.01, 0.005314439786251011, 70e9, 2700)
+    P, eps = 62.1747, 4.944e-4
+    sol, caught = _quiet(solve_elastica, beam, tip_force=(-P, eps * P), gravity=0.0)
+    ref = _dead_reference(beam, eps, P, _dead_critical(beam))
+    assert ref.tip[1] > 0.6
+    assert sol.stable and not _branch_warned(caught)
+    assert np.max(np.abs(sol.tip - ref.tip)) < 1e-7 * beam.length, sol.branch
+
+
+def _dead_campaign(n, seed):
+    """Dead axial tip loads with a transverse imperfection: taper 0.3-1, imperfection
+    +-1e-9..1e-2 (of the axial load, log-uniform, random sign), 1-20x the buckling load."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        beam = TaperedBeam(1.0, 0.01, 0.01 * rng.uniform(0.3, 1.0), 70e9, 2700.0)
+        eps = float(np.exp(rng.uniform(np.log(1e-9), np.log(1e-2))) * rng.choice([-1, 1]))
+        out.append((beam, eps, float(np.exp(rng.uniform(0.0, np.log(20.0))))))
+    return out
+
+
+@pytest.mark.parametrize("case", range(12))
+def test_dead_load_campaign_cold_equals_the_load_followed_from_zero(case):
+    beam, eps, factor = _dead_campaign(12, 7)[case]
+    Pc = _dead_critical(beam)
+    P = factor * Pc
+    sol, caught = _quiet(solve_elastica, beam, tip_force=(-P, eps * P), gravity=0.0)
+    if _branch_warned(caught):
+        return                      # a flagged branch choice is allowed (none expected)
+    ref = _dead_reference(beam, eps, P, Pc)
+    # the side of the imperfection: y is up, a transverse force eps P deflects to sign(eps)
+    assert np.sign(ref.tip[1]) == np.sign(eps)
+    assert sol.stable, sol.branch
+    assert np.max(np.abs(sol.tip - ref.tip)) < 1e-7 * beam.length, (eps, factor, sol.branch)
+
+
+# -- a state exactly at a critical load (issue 20) ---------------------------------------------
+def test_equilibrium_exactly_at_a_bifurcation_raises_a_casbeam_error():
+    # the straight rod at (to round-off) its buckling tension: J is singular (cond 1e15),
+    # CasADi's QR refused the estimate's adjoint solve and a bare RuntimeError escaped
+    beam = TaperedBeam(1, 0.01, 0.009592446353939115, 70e9, 2700)
+    cable = Cable((-0.32811786100718454, 0), 195.14903721522)
+    for kw in (dict(continuation="never", adaptive=False, check_stability=False), {}):
+        with pytest.raises(ConvergenceError, match="singular collocation Jacobian") as err:
+            _quiet(solve_elastica, beam, cable=cable, gravity=0.0, **kw)
+        assert "move them slightly off it" in err.value.hint
+    # 1e-6 below it the straight rod is a regular, stable equilibrium (margin ~ 2.5e-6)
+    sol, _ = _quiet(solve_elastica, beam, cable=cable.replace(tension=cable.tension
+                                                              * (1 - 1e-6)), gravity=0.0)
+    assert sol.stable and abs(sol.tip[1]) < 1e-12 and sol.stability_margin > 0
+    # a warm start from there onto the critical tension: the one-call Newton's QR (taken
+    # even when no step is needed) refused the singular J with a bare RuntimeError; the root
+    # finder continues instead, and the straight rod, an exact equilibrium, is returned
+    for kw in ({}, dict(continuation="never")):
+        warm, _ = _quiet(solve_elastica, beam, cable=cable, gravity=0.0, initial=sol, **kw)
+        assert warm.tip[0] == pytest.approx(1.0, abs=1e-12) and abs(warm.tip[1]) < 1e-12
+        assert abs(warm.stability_margin) < 1e-6       # neutral: at the critical load

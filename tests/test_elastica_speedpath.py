@@ -623,3 +623,53 @@ def test_mesh_and_option_caches_follow_the_inputs():
     np.testing.assert_array_equal(sol.tip, again.tip)
     with pytest.raises(ValueError, match="degree"):
         solve_elastica(BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS, degree=40)
+
+
+# -- the first solve of a mesh (issue 21) ------------------------------------------------------
+def test_root_finders_given_the_condensed_jacobian_iterate_bit_for_bit_as_self_built():
+    # the mesh hands its SX Jacobian of gz to the root finders ("jacobian_function", 5-6 ms
+    # of the build each) instead of letting them differentiate gz again: the same
+    # expression, so the same iterates, residual and iteration count from any start
+    from casbeam.elastica._numeric import _Numeric
+
+    sol = _solve(3.0)
+    prob, w, p = sol._impl.prob, sol._impl.w, sol._impl.p
+    solver, gz_aux, opts = prob._rf_args
+    assert "jacobian_function" in opts
+    plain = {k: v for k, v in opts.items() if k != "jacobian_function"}
+    own = {"short": (prob._rf_short_num, _Numeric(ca.rootfinder("a", solver, gz_aux,
+                                                                 {**plain, "max_iter": 8}))),
+           "full": (prob._rf_num, _Numeric(ca.rootfinder("b", solver, gz_aux, plain)))}
+    rng = np.random.default_rng(21)
+    for k in range(24):
+        w0 = w + rng.normal(0.0, 10.0 ** rng.uniform(-8, -0.5), w.size)
+        q = p.copy()
+        q[-2] = rng.uniform(0.2, 1.0)             # the load factor: other equilibria too
+        for given, built in own.values():
+            za, ra = given(w0[prob.z_idx], q)
+            zb, rb = built(w0[prob.z_idx], q)
+            np.testing.assert_array_equal(za, zb)
+            np.testing.assert_array_equal(ra, rb)
+            assert given.stats()["iter_count"] == built.stats()["iter_count"]
+
+
+def test_a_plain_cold_solve_builds_none_of_the_lazy_functions():
+    # what a cold solve does not evaluate is built on first use (about 15 ms of a new mesh's
+    # build); a cold solve on a fresh mesh must not trigger it, and building it afterwards
+    # changes no number of a later solve
+    from casbeam.elastica import _collocation
+
+    beam = BEAM
+    kw = dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS, n_intervals=7)   # a fresh mesh
+    _collocation._PROBLEMS.clear()
+    a = solve_elastica(beam, **kw)
+    prob = a._impl.prob
+    assert prob.N == 7
+    built = [name for name in _collocation.Collocation._LAZY if name in prob.__dict__]
+    assert built == [], built
+    for name in _collocation.Collocation._LAZY:
+        getattr(prob, name)
+    b = solve_elastica(beam, **kw)
+    np.testing.assert_array_equal(a._impl.w, b._impl.w)
+    assert a.stability_margin == b.stability_margin
+    assert a.error_estimate.tip == b.error_estimate.tip

@@ -91,3 +91,40 @@ def test_results_do_not_depend_on_the_thread_setting():
         np.testing.assert_allclose(solve(), one, rtol=1e-12)
     finally:
         casbeam.set_threads(old)
+
+
+def test_memory_map_scan_finds_the_libraries_threadpoolctl_finds():
+    # the cheap scan (issue 21: threadpoolctl's import and scan were 20-25 ms of a new
+    # process's first solve) must see every BLAS threadpoolctl sees, or hand over to it
+    from threadpoolctl import ThreadpoolController
+
+    import os
+
+    full = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
+    fast = _threads._openblas_only()
+    if fast is None:        # another BLAS or an OpenMP layer: threadpoolctl is used
+        assert any(lib.internal_api != "openblas" or lib.threading_layer == "openmp"
+                   for lib in full)
+        return
+    assert sorted(os.path.realpath(lib.filepath) for lib in fast) == \
+        sorted(os.path.realpath(lib.filepath) for lib in full)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        by_path = {os.path.realpath(k): v for k, v in before.items()}
+        assert all(lib.get_num_threads() == by_path[os.path.realpath(lib.filepath)]
+                   for lib in fast)
+        for lib in fast:
+            lib.set_num_threads(1)
+        assert set(_blas_threads().values()) == {1}     # threadpoolctl reads the change
+        for lib in fast:
+            lib.set_num_threads(by_path[os.path.realpath(lib.filepath)])
+        assert _blas_threads() == before
+
+
+def test_threadpoolctl_scan_is_the_fallback(monkeypatch):
+    monkeypatch.setattr(_threads, "_openblas_only", lambda: None)
+    monkeypatch.setattr(_threads, "_scanned_modules", -5)
+    probe = _threads.limited(_blas_threads)
+    with threadpool_limits(limits=2, user_api="blas"):
+        assert set(probe().values()) == {1}
+    monkeypatch.setattr(_threads, "_scanned_modules", -5)   # the next call rescans

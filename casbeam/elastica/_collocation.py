@@ -16,78 +16,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import _condensed
-from ._numeric import _Numeric, to_csc
+from ._basis import (_integration_matrix, _lagrange_derivative_at, collocation_points,
+                     derivative_matrix, lagrange_matrix)
+from ._numeric import _Numeric, singular_error, to_csc
 from . import _tube
 from ._results import _IDX, _LAM, _LEN, _NP
 
 #: quadrature points per interval of the error estimate (exact beyond the defect's degree)
 _EXTRA_QUAD = 3
-
-
-def collocation_points(degree: int, scheme: str) -> np.ndarray:
-    if scheme == "legendre":
-        return np.sort(0.5 * (np.polynomial.legendre.leggauss(degree)[0] + 1.0))
-    # Radau IIA: roots of P_d - P_{d-1} on [-1, 1] (one of them +1) mapped to [0, 1], so the
-    # last point is the interval end (mapping by (1 - r) / 2 put one on the start instead,
-    # a duplicate node of the interval's start value: singular matrices)
-    c = np.zeros(degree + 1)
-    c[degree], c[degree - 1] = 1.0, -1.0
-    r = np.polynomial.legendre.legroots(c)
-    return np.sort(0.5 * (1.0 + r))
-
-
-def _barycentric_weights(nodes):
-    diff = nodes[:, None] - nodes[None, :]
-    np.fill_diagonal(diff, 1.0)
-    return 1.0 / diff.prod(axis=1)
-
-
-def lagrange_matrix(nodes, x):
-    """Values of the Lagrange basis on ``nodes`` at points ``x`` (barycentric formula)."""
-    w = _barycentric_weights(nodes)
-    x = np.atleast_1d(x)
-    diff = x[:, None] - nodes[None, :]
-    exact = np.isclose(diff, 0.0, atol=1e-15, rtol=0)
-    diff[exact] = 1.0
-    t = w / diff
-    out = t / t.sum(axis=1, keepdims=True)
-    rows = exact.any(axis=1)
-    out[rows] = exact[rows].astype(float)
-    return out
-
-
-def derivative_matrix(nodes):
-    """Differentiation matrix ``D[i, j] = l_j'(nodes_i)`` (barycentric)."""
-    w = _barycentric_weights(nodes)
-    n = len(nodes)
-    D = np.zeros((n, n))
-    for i in range(n):
-        for j in range(n):
-            if i != j:
-                D[i, j] = (w[j] / w[i]) / (nodes[i] - nodes[j])
-        D[i, i] = -D[i].sum()
-    return D
-
-
-def _legendre_coefficients(nodes):
-    """Legendre coefficients (in xi = 2 x - 1) of the Lagrange basis on ``nodes`` in [0, 1],
-    column j for l_j.  The Legendre Vandermonde matrix of Gauss-type nodes is well
-    conditioned (the monomial one is not: at degree 12 its inverse lost 8 digits, which
-    made the error estimate 1e7 times too large)."""
-    V = np.polynomial.legendre.legvander(2.0 * np.asarray(nodes) - 1.0, len(nodes) - 1)
-    return np.linalg.solve(V, np.eye(len(nodes)))
-
-
-def _lagrange_derivative_at(nodes, x):
-    """Derivatives of the Lagrange basis on ``nodes`` at points ``x``."""
-    dcoef = 2.0 * np.polynomial.legendre.legder(_legendre_coefficients(nodes), axis=0)
-    return np.polynomial.legendre.legvander(2.0 * np.asarray(x) - 1.0, len(nodes) - 2) @ dcoef
-
-
-def _integration_matrix(nodes):
-    """Q[i, j] = int_0^{nodes_i} l_j (Lagrange basis on ``nodes``)."""
-    icoef = 0.5 * np.polynomial.legendre.legint(_legendre_coefficients(nodes), lbnd=-1.0, axis=0)
-    return np.polynomial.legendre.legvander(2.0 * np.asarray(nodes) - 1.0, len(nodes)) @ icoef
 
 
 def mesh(beam, n_intervals, grading):
@@ -126,6 +62,7 @@ class Collocation:
 
     def __init__(self, beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
                  max_iter):
+        self._fixed_lock = threading.RLock()    # guards the functions built on first use
         self.linear = beam.is_linear_taper
         # hollow tube: the wall thickness is a parameter (p[wall]) of the residual
         self.tube = beam.is_tube and beam._hollow     # False, "wall", "inner", "inner-table"
@@ -139,9 +76,8 @@ class Collocation:
         self.tau = tau
         self.C = derivative_matrix(tau)[1:]                        # (d, d+1)
         self.Dend = lagrange_matrix(tau, np.array([1.0]))[0]       # (d+1,)
-        self.b = np.array([np.polynomial.legendre.leggauss(d + 2)[1] @ row / 2 for row in
-                           lagrange_matrix(tau[1:], 0.5 * (np.polynomial.legendre.leggauss(d + 2)[0]
-                                                           + 1)).T])
+        xg, wg = np.polynomial.legendre.leggauss(d + 2)     # once (it was once per row)
+        self.b = np.array([wg @ row / 2 for row in lagrange_matrix(tau[1:], 0.5 * (xg + 1)).T])
         self.h = np.diff(self.bounds)
         self.u_grid = np.concatenate(
             [self.bounds[k] + self.h[k] * tau for k in range(N)] + [np.array([1.0])])
@@ -174,14 +110,19 @@ class Collocation:
         self.nz = len(self.z_idx)
         z = ca.SX.sym("z", self.nz)
         gz, wz = self._condensed(z, p)
-        self.gz = ca.Function("gz", [z, p], [gz])
+        self._gz_sym = (z, p, gz)             # self.gz (the warm path's) on first use
         self.expand = ca.Function("expand", [z, p], [wz, ca.norm_inf(self.g(wz, p))])
         self._expand_num = _Numeric(self.expand)
         Jz = ca.jacobian(gz, z)
-        self._jac_gz = ca.Function("elastica_jac_gz", [z, p], [Jz, gz])
+        self._jac_gz_sym = (z, p, Jz, gz)     # self._jac_gz (the warm path's) on first use
         # the root finder's auxiliary output is the residual norm at the solution it returns
         gz_aux = ca.Function("gz_aux", [z, p], [gz, ca.norm_inf(gz)])
-        opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False}
+        # the root finders take this Jacobian instead of differentiating gz again (5-6 ms
+        # of a new mesh's build each); the same SX Jacobian, so the iterates are bit for
+        # bit those of the self-built one (tests/test_elastica_speedpath.py)
+        jac_f_z = ca.Function("jac_f_z", [z, p], [Jz, gz, ca.norm_inf(gz)])
+        opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False,
+                "jacobian_function": jac_f_z}
         if solver == "kinsol":
             opts["linear_solver_type"] = "dense"
         else:
@@ -218,31 +159,37 @@ class Collocation:
         self._tangent_num, self._adjoint_num = _Numeric(self.tangent_fn), _Numeric(self.adjoint_fn)
         self._interp = {}
         self.max_iter = max_iter
+        # the energy Hessian's state-dependent parts (warm path) are built on first use
+        self._hess_sym = (w, p)
         # plain Newton steps in one call (built on first use): the warm-start fast path
-        self._hess_parts_fn = ca.Function("hess_parts", [w, p], [self._hessian_parts_sym(w, p)])
         self._fixed = {}
-        self._fixed_lock = threading.RLock()
+
+    #: attribute -> (what it is built from, builder): made on first use, because a plain
+    #: cold solve needs none of them (about 15 ms of a new mesh's build): the full-length
+    #: root finder (warm steps beyond the fixed iterations, refinement), the full Jacobians
+    #: with dg/dp (arclength continuation), the condensed Jacobian function and the energy
+    #: Hessian's parts of the warm path
+    _LAZY = {
+        "rf": ("_rf_args", lambda self, a: ca.rootfinder("rf", *a)),
+        "_rf_num": ("_rf_args", lambda self, a: _Numeric(self.rf)),
+        "jac": ("_jac_sym", lambda self, a: ca.Function("elastica_jac", a[:2],
+                                                         [a[2], ca.jacobian(a[3], a[1])])),
+        "_jac_gz": ("_jac_gz_sym", lambda self, a: ca.Function("elastica_jac_gz", a[:2],
+                                                                list(a[2:]))),
+        "gz": ("_gz_sym", lambda self, a: ca.Function("gz", a[:2], [a[2]])),
+        "_hess_parts_fn": ("_hess_sym", lambda self, a: ca.Function(
+            "hess_parts", list(a), [self._hessian_parts_sym(*a)])),
+    }
 
     def __getattr__(self, name):
-        # built on first use, because a cold solve needs neither (about 10 ms of the mesh's
-        # build): the full-length root finder (warm steps beyond the fixed iterations,
-        # refinement) and the full Jacobians with dg/dp (arclength continuation)
         d = self.__dict__
-        if name in ("rf", "_rf_num") and "_rf_args" in d:
-            with d["_fixed_lock"]:
-                if "rf" not in d:
-                    solver, gz_aux, opts = d["_rf_args"]
-                    rf = ca.rootfinder("rf", solver, gz_aux, opts)
-                    d["_rf_num"] = _Numeric(rf)
-                    d["rf"] = rf
-            return d[name]
-        if name == "jac" and "_jac_sym" in d:
-            with d["_fixed_lock"]:
-                if "jac" not in d:
-                    w, p, Jw, g = d["_jac_sym"]
-                    d["jac"] = ca.Function("elastica_jac", [w, p], [Jw, ca.jacobian(g, p)])
-            return d["jac"]
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        lazy = Collocation._LAZY.get(name)
+        if lazy is None or lazy[0] not in d:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        with d["_fixed_lock"]:
+            if name not in d:
+                d[name] = lazy[1](self, d[lazy[0]])
+        return d[name]
 
     def _precompute(self, beam):
         """Constant matrices of the estimate and of the energy Hessian (NumPy)."""
@@ -278,28 +225,30 @@ class Collocation:
         self._rows_cont = row0[:, None] + 4 * d + np.arange(4)[None, :]   # (N, 4)
         # linear map from the discrete adjoint (one column of lam) to phi at the quadrature
         # points, flattened (k, q, component)
-        g_rows, g_cols, g_vals = [], [], []
-        q_off = np.arange(m) * 4
-        for kk in range(N):
-            for c in range(4):
-                for i in range(len(phi_nodes)):
-                    if i == 0:
-                        if kk == 0:
-                            if c == 3:
-                                continue        # phi_m(0) = 0: the clamp moment is free
-                            row, scale = c, 1.0
-                        else:
-                            row, scale = self._rows_cont[kk - 1, c], 1.0
-                    elif i <= d:
-                        row, scale = self._rows_coll[kk, i - 1, c], 1.0 / self.b[i - 1]
-                    else:
-                        row, scale = self._rows_cont[kk, c], 1.0
-                    g_rows.append(kk * m * 4 + q_off + c)
-                    g_cols.append(np.full(m, row))
-                    g_vals.append(self.Pq[:, i] * scale)
-        G = sp.csr_matrix((np.concatenate(g_vals), (np.concatenate(g_rows),
-                                                    np.concatenate(g_cols))),
-                          shape=(N * m * 4, self.n))      # duplicates are summed
+        # (kk, component c, phi node i) -> residual row and multiplier scale: the interval
+        # start is the previous continuity row (the clamp rows for kk = 0), a collocation
+        # point's multiplier is b_j phi, the end (not with Radau) its continuity row.
+        # Vectorised (the loop over N * 4 * (d + 2) was 1-2 ms of a new mesh's build); no
+        # (row, column) pair repeats, so the matrix is the loop's exactly
+        nphi = len(phi_nodes)
+        col = np.empty((N, 4, nphi), dtype=np.intp)
+        scale = np.ones((N, 4, nphi))
+        col[0, :, 0] = np.arange(4)
+        col[1:, :, 0] = self._rows_cont[:-1]
+        col[:, :, 1:d + 1] = self._rows_coll.transpose(0, 2, 1)
+        scale[:, :, 1:d + 1] = 1.0 / self.b
+        if nphi > d + 1:
+            col[:, :, d + 1] = self._rows_cont
+        keep = np.ones((N, 4, nphi), dtype=bool)
+        keep[0, 3, 0] = False                   # phi_m(0) = 0: the clamp moment is free
+        g_rows = (np.arange(N)[:, None, None, None] * (m * 4) + np.arange(m) * 4
+                  + np.arange(4)[None, :, None, None])
+        shape4 = (N, 4, nphi, m)
+        g_rows = np.broadcast_to(g_rows, shape4)[keep]
+        g_cols = np.broadcast_to(col[..., None], shape4)[keep]
+        g_vals = (self.Pq.T[None, None, :, :] * scale[..., None])[keep]
+        G = sp.csr_matrix((g_vals.ravel(), (g_rows.ravel(), g_cols.ravel())),
+                          shape=(N * m * 4, self.n))
         self.G_adj = G.toarray() if G.shape[0] * G.shape[1] <= 400_000 else G
         self.w_defect = (self.h[:, None, None] * self.wq[None, :, None]
                          * np.ones((1, 1, 4))).ravel()
@@ -353,7 +302,16 @@ class Collocation:
 
     def _interval_data(self, p):
         """(E I / E I_root, weight beyond / F0) at the collocation points, d x N each, and the
-        scales (M0, F0) (CasADi expressions of the parameters)."""
+        scales (M0, F0) (CasADi expressions of the parameters).  The full and the condensed
+        residual share them (built once per parameter symbol: 1-3 ms of a mesh's build)."""
+        cached = self.__dict__.get("_interval_sym")
+        if cached is not None and cached[0] is p:
+            return cached[1]
+        out = self._interval_data_sym(p)
+        self._interval_sym = (p, out)
+        return out
+
+    def _interval_data_sym(self, p):
         d, N = self.degree, self.N
         _, _, M0, F0 = self._scales(p)
         u_c = self.u_coll
@@ -393,8 +351,10 @@ class Collocation:
         cell = ca.Function("interval", [Xk, Xn, h, ratio, wspan, fxh, fyh], [ca.vertcat(*rows)])
         mapped = cell.map(N)
         idx = np.arange(N)[:, None] * (d + 1) + np.arange(d + 1)[None, :]
-        Xk_all = ca.horzcat(*[Xall[:, int(i)] for i in idx.ravel()])         # 4 x N(d+1)
-        Xn_all = ca.horzcat(*[Xall[:, int((k + 1) * (d + 1))] for k in range(N)])
+        # one slice each (the same SX elements as column by column, without N (d + 2)
+        # slicing calls)
+        Xk_all = Xall[:, idx.ravel().tolist()]                                  # 4 x N(d+1)
+        Xn_all = Xall[:, [(k + 1) * (d + 1) for k in range(N)]]
         out = mapped(Xk_all, Xn_all, ca.DM(self.h).T, ratio_all, wspan_all, fx / F0, fyL / F0)
         return ca.vertcat(Xall[0:3, 0], ca.vec(out),
                           Xall[3, -1] - p[_LAM] * p[_IDX["tip_moment"]] / M0)
@@ -503,7 +463,13 @@ class Collocation:
 
     def adjoint(self, w, p):
         """Discrete adjoint of the tip position (x/L, y/L): J^-T e_tip, shape (n, 2)."""
-        return np.ascontiguousarray(self._adjoint_num(w, p)[0].reshape(2, self.n).T)
+        try:
+            lam = self._adjoint_num(w, p)[0]
+        except RuntimeError:      # CasADi's QR refuses an exactly singular J
+            lam = None
+        if lam is None or not np.isfinite(lam).all():
+            raise singular_error("the tip adjoint of the error estimate (J^-T e_tip)")
+        return np.ascontiguousarray(lam.reshape(2, self.n).T)
 
     def estimate(self, w, p, phi_w):
         """Adjoint-weighted defect per interval (N, 2) and the largest in-interval defect.
@@ -706,7 +672,10 @@ class Collocation:
         """
         if self.solver != "newton" or self.max_iter < k + 1:
             return self.newton(w0, p) + (None,)
-        w, r, rz, its, parts = self._fixed_steps(k)(w0, p)
+        try:
+            w, r, rz, its, parts = self._fixed_steps(k)(w0, p)
+        except RuntimeError:  # the QR of an exactly singular J: the root finder reports it
+            return self.newton(w0, p) + (None,)
         res, its = float(r[0]), int(its[0])
         finite = bool(np.isfinite(w).all())
         if finite and rz[0] <= self.tol * 1e-2 and res <= self.tol:
@@ -715,7 +684,10 @@ class Collocation:
         return w2, ok, k + max(its2, 0), res, None
 
     def tangent(self, w, p, dp):
-        return self._tangent_num(w, p, dp)[0]
+        try:
+            return self._tangent_num(w, p, dp)[0]
+        except RuntimeError:      # a singular condensed Jacobian (QR)
+            raise singular_error("the tangent of the solution path (dw/dp)") from None
 
     def parameter_tangent(self, w, p, j):
         """dw/dp_j (nondimensional w), one QR solve; the unit direction is cached."""
@@ -724,7 +696,10 @@ class Collocation:
             e = np.zeros(_NP)
             e[j] = 1.0
             self._unit[j] = e
-        return self._tangent_num(w, p, e)[0]
+        try:
+            return self._tangent_num(w, p, e)[0]
+        except RuntimeError:
+            raise singular_error(f"the derivative dw/dp[{j}] of the solution") from None
 
     def interpolation(self, u):
         """Sparse matrix E (len(u), n_points) such that X(u) = E @ X_points."""

@@ -8,6 +8,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import ConvergenceError
+
 _F64 = np.dtype(float)
 # FunctionBuffer's argument and result setters without their Python wrapper methods (about
 # 0.5 us each, seven per warm solve); the wrappers where the module does not have them
@@ -80,3 +82,20 @@ def to_csc(M):
     M = ca.DM(M) if not isinstance(M, ca.DM) else M
     colind, row = M.sparsity().get_ccs()
     return sp.csc_matrix((np.asarray(M.nonzeros(), float), row, colind), shape=M.shape)
+
+
+def singular_error(what: str) -> ConvergenceError:
+    """The error for a linear solve with the collocation Jacobian that failed (CasADi's QR
+    stops on an exactly singular matrix) or gave non-finite values: the converged state
+    sits on a critical point of the load path, where J has a null vector (the buckling
+    mode at a bifurcation, the path's tangent at a limit point)."""
+    return ConvergenceError(
+        f"singular collocation Jacobian at the equilibrium found: {what} could not be "
+        "computed.  The state is at a critical point of the load path (a bifurcation or a "
+        "limit point; e.g. a straight rod exactly at its buckling load)",
+        hint="the requested loads are (to round-off) a critical load of this equilibrium, "
+             "where the tip's sensitivity to imperfections is unbounded: move them slightly "
+             "off it (a relative change of 1e-6 is enough) or break the symmetry with a "
+             "small imperfection (anchor y, tip_force y or tip_moment); with "
+             "continuation='never', 'auto' (the default) follows the loading path instead")
+

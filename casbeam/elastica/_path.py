@@ -15,6 +15,9 @@ shrink with the distance to it (down to ``_SWITCH_STEP`` of the load).
   the other side (``a = eps / (1 - lambda)`` changes sign), so the side is never read there.
   A perfectly symmetric problem has no preferred side: ``branch`` ("up": the tip deflects
   to +y at first, the default; "down": the mirror image) chooses, with a warning.
+* Near a critical point a step between two stable states must keep the side of the last
+  state's critical mode (:func:`_side_kept`), else it is halved: past a sharp
+  near-bifurcation a long step could land on the stable mirror image.
 * Where the natural steps stall (a limit point), pseudo-arclength continuation follows the
   path through the fold (:func:`._continuation.continuation`); when the path comes back to
   the requested load, its equilibrium there is returned.
@@ -42,6 +45,9 @@ _AMPLITUDES = (0.02, 0.1, 0.3, 0.8, 1.5)
 _NO_SIDE = 1e-14
 #: a path whose margin dipped below this fraction of its start and recovered is reported
 _NEAR = 0.02
+#: below this fraction of the starting margin, a step between two stable states must keep
+#: the side of the critical mode (see :func:`_side_kept`)
+_SIDE_CHECK = 0.5
 BRANCH_OPTIONS = ("auto", "up", "down")
 
 
@@ -91,6 +97,29 @@ def switch_branch(impl, mode, side, stats=None):
     return None
 
 
+def _side_kept(prob, w, w1, p_w, cache):
+    """Whether the step from the stable state ``w`` (loads ``p_w``) to the stable ``w1``
+    stays on the same side of ``w``'s critical mode.
+
+    Close to a near-bifurcation, three equilibria lie close together: the stable branch the
+    path is on, the unstable near-straight one and the stable mirror-image branch.  A step
+    whose tangent predictor overshoots the sharp turn can converge to the mirror image,
+    which is stable too, so neither the margin nor the jump bound notices (issue 20: a dead
+    load at 1.62x the buckling load with a 5e-4 imperfection ended on the wrong side).  On
+    the stable path of an imperfect problem the projection on the critical mode keeps its
+    sign (``a = eps / (1 - lambda)`` below the critical load, the buckled amplitude beyond
+    it), so a change of sign means a jump.  ``cache`` holds ``w``'s mode (one ``eigh`` per
+    accepted state).
+    """
+    if cache.get("w") is not w:
+        cache["w"], cache["mode"] = w, critical_mode(CollocationImpl(prob, w, p_w))[1]
+    mode = cache["mode"]
+    before = projection(prob, w[prob.coll_psi], mode)
+    if abs(before) <= _NO_SIDE:
+        return True              # no side yet (an exactly straight, symmetric state)
+    return projection(prob, w1[prob.coll_psi], mode) * before > 0
+
+
 def side_name(side):
     return "up" if side > 0 else "down"
 
@@ -123,7 +152,7 @@ def follow_path(prob, p, max_jump, stats, branch="auto", start=None):
     symmetric = is_symmetric(p, prob.has_cable)
     t = 0.0
     mu = mu_start = CollocationImpl(prob, w, p0).branch_check()[0]
-    dt, events, low = 1.0, [], (math.inf, 0.0)
+    dt, events, low, mode_cache = 1.0, [], (math.inf, 0.0), {}
     while t < 1.0:
         dt = min(dt, 1.0 - t)
         if dt < _MIN_NATURAL:
@@ -158,6 +187,10 @@ def follow_path(prob, p, max_jump, stats, branch="auto", start=None):
             events.append(PathEvent("unstable", t1))
         elif mu > 0 and mu1 < _MARGIN_DROP * mu and dt > _SWITCH_STEP:
             dt *= 0.5                 # approach a critical point in shrinking steps
+            continue
+        elif mu > 0 and mu1 > 0 and min(mu, mu1) < _SIDE_CHECK * mu_start and \
+                not _side_kept(prob, w, w1, p0 + t * dp, mode_cache):
+            dt *= 0.5                 # jumped to the mirror-image branch: a shorter step
             continue
         w, t, mu = w1, t1, mu1
         if 0 < mu < low[0]:

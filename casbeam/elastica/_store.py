@@ -60,7 +60,8 @@ ENV_DIR = "CASBEAM_CACHE_DIR"
 CFLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
 #: a compile lock older than this is stale (a killed compile)
 _LOCK_AGE = 600.0
-_SOURCES = ("_collocation.py", "_condensed.py", "_warm.py", "_results.py", "_store.py")
+_SOURCES = ("_collocation.py", "_basis.py", "_condensed.py", "_warm.py", "_results.py",
+            "_store.py")
 _source_hash = None
 _children: list = []        # background compiles (polled, so that none is left a zombie)
 

@@ -364,7 +364,10 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
         fn.try_compiled()
     const, s, same_rod = _constants(fn, src, prob, p)
     ref = _reference(fn, src, prob) if same_rod and o["check_stability"] else None
-    out = fn.num(start, src.w, p, src.scale, const, fn.no_ref if ref is None else ref[2])[0]
+    try:
+        out = fn.num(start, src.w, p, src.scale, const, fn.no_ref if ref is None else ref[2])[0]
+    except RuntimeError:      # a QR of an exactly singular Jacobian (a critical load)
+        return None, None     # the general path: its root finder reports the failure
     n = fn.n
     w = out[:n]
     res, rz, its, step, total = out[2 * n:2 * n + 5].tolist()
