@@ -20,21 +20,14 @@ from ..beam import Cable, TaperedBeam
 from ..elastica import solve_elastica
 from ..elastica._results import check_tube_parameter
 from ..errors import ConvergenceError
-from ..fem import build_fe_model, fe_matrix_derivatives
 from ..fem._physics import PHYSICS_OPTIONS as _PHYSICS
-from ..fem._physics import derivative as _physics_derivative
-from ..modal import modal_analysis
-from . import _matching, _optimality
+from . import _matching, _optimality, _reuse
 from .core import (
-    GAP_RTOL,
     SENSITIVITY_PARAMETERS,
     TUBE_SENSITIVITY_PARAMETERS,
     _check_fe_options,
-    _df_from_dlambda,
-    _eigen_derivatives,
     _get_parameter,
     _set_parameter,
-    frequency_sensitivities,
 )
 
 __all__ = [
@@ -377,43 +370,11 @@ class _Model:
             return solve_elastica(**inp, **cold)
 
     def evaluate(self, theta, jacobian=True):
-        """Paired model frequencies (per case, all entries) and d f / d theta (entries x n)."""
-        out, jac = {}, {}
-        for case in self.cases:
-            inp, fo = self.setup(case, theta)
-            st = self._static(case, inp)
-            self.warm[case.name] = st
-            model = build_fe_model(st, n_elements=self.n_elements, **fo)
-            # n_modes counts rod modes: appended DOFs (weight, cable string) add their own
-            modal = modal_analysis(model, n_modes=min(model.n_dof, self.n_modes + model.n_dof
-                                                      - int(model.dof_map.max()) - 1))
-            modes = _matching.pair_modes(case, modal, self.matching)
-            out[case.name] = np.asarray(modal.frequencies_hz)[modes]
-            if jacobian:
-                J = np.zeros((modes.size, len(self.names)))
-                needed = sorted({p for (p, c) in self.parsed if self.applies(case, p, c)
-                                 and p not in _FE_ONLY})
-                fs = {k: v for k, v in fo.items() if k != "physics"}  # model is reused
-                fe_only = {p for p, c in self.parsed if p in _FE_ONLY and self.applies(case, p, c)}
-                if model.n_dof > model.dof_map.max() + 1:     # appended DOFs (hanging weight)
-                    sens = _matching.extended_sensitivities(st, model, modal, needed, fe_only, fs)
-                    fe_only = set()
-                else:
-                    sens = frequency_sensitivities(st, needed, modal=modal, **fs) if needed else {}
-                for p in fe_only:
-                    # FE-only: the tip mass alone (point mass, plus the tip body's coupling),
-                    # or a physics option (exact dK, dM of its terms)
-                    if p == "dynamic_tip_mass" and "tip_body_drop" not in fo.get("physics", {}):
-                        dK, dM = fe_matrix_derivatives(model, None, {"tip_mass": 1.0})
-                    else:
-                        dK, dM = _physics_derivative(model, p)
-                    dlam, _ = _eigen_derivatives(modal, dK, dM, GAP_RTOL)
-                    sens[p] = _df_from_dlambda(np.asarray(modal.frequencies_hz, float), dlam)
-                for k, (p, c) in enumerate(self.parsed):
-                    if self.applies(case, p, c):
-                        J[:, k] = np.asarray(sens[p])[modes]
-                jac[case.name] = J
-        return out, jac
+        """Paired model frequencies (per case, all entries) and d f / d theta (entries x n).
+
+        The body is ``_reuse.evaluate`` (shared between calibrations inside
+        ``_reuse.shared()``)."""
+        return _reuse.evaluate(self, theta, jacobian)
 
 
 def _prediction(cases, model_hz) -> Prediction:

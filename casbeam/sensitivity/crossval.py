@@ -21,6 +21,7 @@ from .._display import SummaryMixin
 from ..fem._string import NYLON_MU as _NYLON_MU
 from ..fem._string import OPTION as _MU
 from ..fem._string import PLAUSIBLE_MU as _PLAUSIBLE_MU
+from . import _reuse
 from .calibration import PaperCalibration, _Model, _paper_cases, calibrate_paper
 
 __all__ = ["BASE_PARAMETERS", "CANDIDATES", "CHOSEN", "CHOSEN_MATCHING", "PLAUSIBLE", "RESOLUTION_HZ",
@@ -136,9 +137,10 @@ def split_study(name: str = CHOSEN, *, splits=None, initial=None, ftol: float = 
     """
     kw = chosen_options(name, options.pop("matching", CHOSEN_MATCHING))
     out = []
-    for sp_ in splits or all_splits():
-        pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
-        out.append(pc.held_out.rms_percent)
+    with _reuse.shared():      # the configurations' evaluations at shared points, once
+        for sp_ in splits or all_splits():
+            pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
+            out.append(pc.held_out.rms_percent)
     return np.array(out)
 
 
@@ -149,7 +151,8 @@ def split_intervals(name: str = CHOSEN, *, splits=None, initial=None, ftol: floa
     The coverage of one split (a few held-out configurations) depends on whether they are the
     ones the model fits worst; the pooled coverage over all splits is the honest check of
     the interval width.  Returns ``rms`` (n_splits,), ``coverage`` (n_splits,),
-    ``coverage_pooled``, ``half_width_percent`` (median relative half-width [%]).
+    ``coverage_pooled``, ``half_width_percent`` (median relative half-width [%]).  The
+    configurations' evaluations are shared between the splits (``_reuse.shared``).
 
     Examples
     --------
@@ -160,13 +163,14 @@ def split_intervals(name: str = CHOSEN, *, splits=None, initial=None, ftol: floa
     """
     kw = chosen_options(name, options.pop("matching", CHOSEN_MATCHING))
     rms, cov, inside, hw = [], [], [], []
-    for sp_ in splits or all_splits():
-        pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
-        pi = prediction_intervals(pc, resolution_hz=resolution_hz)
-        rms.append(pc.held_out.rms_percent)
-        cov.append(pi.coverage_95)
-        inside += [r["inside"] for r in pi.rows]
-        hw += [100.0 * r["half_width_hz"] / r["model_hz"] for r in pi.rows]
+    with _reuse.shared():      # the start point, each fit's optimum and held-out entries once
+        for sp_ in splits or all_splits():
+            pc = calibrate_paper(fit_configs=sp_, initial=initial, ftol=ftol, **kw, **options)
+            pi = prediction_intervals(pc, resolution_hz=resolution_hz)
+            rms.append(pc.held_out.rms_percent)
+            cov.append(pi.coverage_95)
+            inside += [r["inside"] for r in pi.rows]
+            hw += [100.0 * r["half_width_hz"] / r["model_hz"] for r in pi.rows]
     return {"rms": np.array(rms), "coverage": np.array(cov),
             "coverage_pooled": float(np.mean(inside)), "half_width_percent": float(np.median(hw))}
 
@@ -473,7 +477,9 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
     >>> r["case"], r["measured_hz"], bool(r["half_width_hz"] > 0), r["inside"]   # [Hz]
     ('1', 3.3, True, True)
     """
-    from scipy.stats import t as student
+    # Student's t quantile: scipy.special.stdtrit is what scipy.stats.t.ppf evaluates, without
+    # importing scipy.stats (0.5 CPU-s, the only user in casbeam)
+    from scipy.special import stdtrit
 
     res = pc.result
     names = res.names
@@ -492,7 +498,7 @@ def prediction_intervals(pc: PaperCalibration, *, resolution_hz: float = 0.0,
         Jfit = np.vstack([Jf[c.name][np.isfinite(c.measured_hz)] for c in fit_cases])
     sig = np.sqrt((s * f_meas) ** 2 + resolution_hz**2 / 12.0)
     C = _inverse_normal(Jfit / sig[:, None])
-    q = float(student.ppf(0.5 + level / 2, m - n))
+    q = float(stdtrit(m - n, 0.5 + level / 2))
     std = {k: float(np.sqrt(C[i, i])) for i, k in enumerate(names)}
     # positive parameters: the interval in ln p (a stiffness cannot change sign; a Wald
     # interval in p reaches below 0 once sigma > value / q)
