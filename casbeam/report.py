@@ -22,7 +22,7 @@ from . import _version, paper, reproduction
 from .control.components import Actuator, RayleighDamping
 from .control.design import design_controller, evaluate_design
 from .control.export import save_controller
-from .control.paper_case import paper_design_case
+from .control.paper_case import _sharing_plants, paper_design_case
 from .control.plots import (
     plot_impulse,
     plot_random,
@@ -51,8 +51,21 @@ class _Progress:
                   flush=True)
 
 
-def _fig(path, fig):
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+def _fig(path, fig, dpi: int = 110):
+    """Save ``fig`` cropped to its tight box (+ savefig.pad_inches), close it; the file name.
+
+    Without a layout engine the tight box is measured here at the output dpi and passed to
+    ``savefig``, which then draws the figure once instead of twice (``bbox_inches="tight"``
+    lays it out in a first, discarded draw); the pixels are the same.
+    """
+    import matplotlib
+
+    if fig.get_layout_engine() is None:
+        fig.set_dpi(dpi)
+        box = fig.get_tightbbox(fig.canvas.get_renderer())
+        fig.savefig(path, dpi=dpi, bbox_inches=box.padded(matplotlib.rcParams["savefig.pad_inches"]))
+    else:  # the engine lays the figure out in that first draw anyway
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -245,20 +258,22 @@ def _calibration(rep: _Report) -> None:
     from .sensitivity.crossval import (CHOSEN, CHOSEN_MATCHING, PLAUSIBLE, RESOLUTION_HZ,
                                        chosen_options, held_out_with, prediction_intervals,
                                        split_intervals)
+    from .sensitivity._reuse import shared
     res, md = rep.res, rep.md
     tab = res["table2"]
-    base = calibrate_paper()
-    # issue 24: the model and mode pairing chosen by cross-validation (docs/sensitivity.md)
-    cal = calibrate_paper(**chosen_options())
-    pint = prediction_intervals(cal, resolution_hz=RESOLUTION_HZ)
-    # 20 splits, warm: held-out RMS and the pooled coverage of their 95 % intervals
-    splits = split_intervals(initial=cal.result.parameters, ftol=1e-4)
+    with shared():   # each configuration's statics, FE, modes, sensitivities once per point
+        base = calibrate_paper()
+        # issue 24: the model and mode pairing chosen by cross-validation (docs/sensitivity.md)
+        cal = calibrate_paper(**chosen_options())
+        pint = prediction_intervals(cal, resolution_hz=RESOLUTION_HZ)
+        # 20 splits, warm: held-out RMS and the pooled coverage of their 95 % intervals
+        splits = split_intervals(initial=cal.result.parameters, ftol=1e-4)
+        # the same parameters with the plane-rank pairing on the held-out entries: how much
+        # of the held-out gain is the pairing's freedom rather than the calibration
+        ranked = held_out_with(cal, "rank")
     split = splits["rms"]
     ties = tie_resolution(paper.TABLE3)      # the peak-picking grid from Table 3's repeats
     half = float(np.median([100 * r["half_width_hz"] / r["model_hz"] for r in pint.rows]))
-    # the same parameters with the plane-rank pairing on the held-out entries: how much of
-    # the held-out gain is the pairing's freedom rather than the calibration
-    ranked = held_out_with(cal, "rank")
     plaus = {k: bool(PLAUSIBLE[k][0] <= v <= PLAUSIBLE[k][1]) for k, v in cal.result.parameters.items()}
     # every measured entry of all six configurations with the calibrated parameters
     all_err = np.concatenate([cal.result.fit.errors, cal.held_out.errors]) * 100.0
@@ -307,13 +322,21 @@ def _calibration(rep: _Report) -> None:
                        or "none"),
                       ("fit RMS [%]", f"{cal.result.fit.rms_percent:.2f}"),
                       ("held-out RMS [%] (target 5.0)", f"{cal.held_out.rms_percent:.2f}"),
-                      ("without the clamp springs: held-out RMS [%]",
+                      ("the same parameters, held-out entries paired by plane and rank [%]",
+                       f"{ranked:.2f}"),
+                      ("baseline (no clamp compliance, plane-rank pairing): held-out RMS [%]",
                        f"{base.held_out.rms_percent:.2f}"),
                       ("held-out RMS over the 20 three-config splits [%]: median / max "
                        "(target median 7.5)", f"{np.median(split):.2f} / {np.max(split):.2f}"),
-                      ("95 % prediction intervals: coverage of held-out entries",
-                       f"{pint.coverage_95:.2f} (noise {100 * pint.sigma_rel:.1f} % from the "
-                       "fit residuals)"),
+                      ("95 % prediction intervals: coverage of held-out entries (target 0.90)",
+                       f"{pint.coverage_95:.2f}, median half-width +-{half:.1f} % (noise: "
+                       f"{100 * pint.sigma_rel:.1f} % model error from the fit residuals and "
+                       f"a {RESOLUTION_HZ:.3f} Hz peak-picking grid; from Table 3's "
+                       f"{ties['ties']} repeated values alone {ties['resolution_hz']:.2f} Hz, "
+                       f"{ties['interval_95'][0]:.2f}..{ties['interval_95'][1]:.2f})"),
+                      ("the same over all 20 splits (pooled held-out entries)",
+                       f"{splits['coverage_pooled']:.2f} (per split "
+                       f"{np.min(splits['coverage']):.2f}..{np.max(splits['coverage']):.2f})"),
                       ("paper's Table 2 on the held-out entries [%]", f"{cal.paper_rms_percent:.2f}"),
                       (f"all {all_err.size} measured entries [%]", f"{overall:.2f}"),
                       ("best casbeam model vs Table 3 [%] (`table3_rms_percent`)", f"{best:.2f}")]),
@@ -404,12 +427,13 @@ def _control(rep: _Report) -> None:
     """H-infinity design of config 2 by LMI and Riccati, full-order simulations."""
     res, md, out = rep.res, rep.md, rep.out
     control, designs = {}, {}
-    for method in ("lmi", "riccati"):
-        r = paper_design_case("as_reproduced", method, clipped=True)
-        designs[method] = r
-        control[method] = r.as_dict()
-    stated = {m: paper_design_case("as_stated", m) for m in ("lmi", "riccati")}
-    rod2 = paper_design_case("as_reproduced", "riccati", rod="control")
+    with _sharing_plants():         # the LMI and Riccati cases of a variant share its plant
+        for method in ("lmi", "riccati"):
+            r = paper_design_case("as_reproduced", method, clipped=True)
+            designs[method] = r
+            control[method] = r.as_dict()
+        stated = {m: paper_design_case("as_stated", m) for m in ("lmi", "riccati")}
+        rod2 = paper_design_case("as_reproduced", "riccati", rod="control")
     res["control"] = control
     res["control_as_stated"] = {m: r.as_dict() for m, r in stated.items()}
     res["control_rod_1185"] = {"riccati": rod2.as_dict()}

@@ -68,7 +68,7 @@ def test_quick_start_makes_a_venv_and_ci_runs_its_test_command():
     # PEP 668: a stock Debian/Ubuntu pip refuses to install outside a virtual environment
     assert first.startswith("python3 -m venv .venv && . .venv/bin/activate && pip install .")
     assert "casbeam reproduce" in first
-    assert second.startswith(". .venv/bin/activate && ") and second.endswith("pytest")
+    assert second.startswith(". .venv/bin/activate && ") and re.search(r"&& pytest( |$)", second)
     assert 'pip install -e ".[test]"' in second
     ci = (ROOT / ".ci" / "run").read_text()
     assert "python3 -m venv .venv" in ci and 'eval "$cmd"' in ci

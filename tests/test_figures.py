@@ -362,3 +362,30 @@ def test_robustness_markers_apart_tensions_in_newton(figures):
         if not stable:
             assert row[2] == "**no**" and row[3] == row[4] == "-"
     assert not rob.stable[0]  # config 1 (no tension): the GM 13.1 dB row
+
+
+def test_report_saves_the_same_pixels_as_a_tight_savefig(tmp_path):
+    # report._fig measures the tight box itself (one draw instead of two): the PNG must be
+    # the one savefig(bbox_inches="tight") writes, pixel for pixel (size and content), with
+    # and without a layout engine
+    from PIL import Image
+
+    def weights():
+        ax = casbeam.plot_weights(casbeam.paper_weights())
+        ax.set_title("weights\nsecond title line", fontsize="medium")
+        return ax.figure
+
+    def constrained():
+        fig, ax = plt.subplots(figsize=(4, 3), layout="constrained")
+        ax.plot([0, 1], [0, 2], label="a line")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))   # outside the axes
+        fig.colorbar(ax.imshow([[0, 1], [1, 0]]), ax=ax, label="colour [-]")
+        return fig
+
+    for make in (weights, constrained):
+        ref = make()
+        ref.savefig(tmp_path / "ref.png", dpi=DPI, bbox_inches="tight")
+        plt.close(ref)
+        assert report._fig(tmp_path / "fast.png", make()) == "fast.png"
+        a, b = (np.asarray(Image.open(tmp_path / f)) for f in ("ref.png", "fast.png"))
+        assert a.shape == b.shape and np.array_equal(a, b), make.__name__

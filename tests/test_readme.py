@@ -53,3 +53,48 @@ def test_readme_lists_the_public_namespace():
               and not isinstance(getattr(casbeam, n), types.ModuleType)}
     assert public - listed == set(), "names missing from the README table"
     assert listed - public == set(), "README table lists names casbeam does not export"
+
+
+def test_readme_test_command_runs_in_parallel_with_a_plugin_of_the_test_extra():
+    # .ci/run executes the quick start's test command as printed on a 2-core machine with a
+    # 15-minute budget: it must distribute the tests (pytest-xdist), the test extra must
+    # install that plugin, and the options must parse (a typo would fail CI after install)
+    import shlex
+    import subprocess
+    import sys
+    import tomllib
+
+    if not README.is_file():
+        pytest.skip("README.md not found")
+    section = README.read_text().split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```bash\n(.*?)```", section, re.S).group(1).strip().splitlines()
+    cmd = re.sub(r"\s+#.*$", "", block[1]).strip()
+    args = shlex.split(cmd.rsplit("&& pytest", 1)[1])
+    assert "-n" in args, f"the README's test command does not run in parallel: {cmd!r}"
+    extras = tomllib.loads((README.parent / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"]
+    assert any(re.match(r"pytest-xdist\b", r) for r in extras["test"])
+    pytest.importorskip("xdist")
+    # the same options, one process (-n 0), collecting one test: they parse
+    serial = [a if args[i - 1] != "-n" else "0" for i, a in enumerate(args)] if args else []
+    proc = subprocess.run([sys.executable, "-m", "pytest", *serial, "--co", "-q",
+                           "-p", "no:cacheprovider", f"{__file__}::test_readme_commands_exist"],
+                          cwd=README.parent, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "1 test collected" in proc.stdout
+
+
+def test_readme_reproduce_time_is_the_benchmarks_measurement():
+    # the README quotes the CPU time of `casbeam reproduce`: it must be the number that
+    # benchmarks/bench_reproduce.py measured and stored (not a guess that drifts)
+    import json
+
+    bench = README.parent / "benchmarks" / "results" / "bench_reproduce.json"
+    if not (README.is_file() and bench.is_file()):
+        pytest.skip("README.md or the benchmark results not found")
+    m = re.search(r"`casbeam reproduce` takes about (\d+) CPU-s on 2 cores \((\d+\.\d) s on",
+                  README.read_text())
+    assert m, "the README no longer states the CPU time of `casbeam reproduce`"
+    best = json.loads(bench.read_text())["best_cpu_s"]
+    assert float(m.group(2)) == round(best, 1)
+    assert abs(int(m.group(1)) - best) <= 1.0

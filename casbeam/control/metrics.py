@@ -6,6 +6,7 @@ Every metric is measured on the **full-order** plant (impulse and random tests);
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -226,31 +227,59 @@ def response_metrics(plant: BeamPlant, controller, *, impulse_direction: str = "
                   random_bandwidth=random_bandwidth)[0]
 
 
+#: open-loop responses and norms per plant and test protocol: they do not depend on the
+#: controller, so the designs tested on one plant object (LMI and Riccati) share them
+_OPEN = weakref.WeakKeyDictionary()
+
+
+def _open_loop(plant, key, compute):
+    """``compute()`` once per plant object and ``key`` (``key`` None: not kept)."""
+    if key is None:
+        return compute()
+    per = _OPEN.setdefault(plant, {})
+    if key not in per:
+        per[key] = compute()
+    return per[key]
+
+
 def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impulse=1e-3,
            random=None, random_duration=10.0, random_dt=1e-3, random_seed=0,
-           random_bandwidth=50.0):
+           random_bandwidth=50.0, norms=True):
+    # norms=False: the H-infinity and H2 norms are NaN (callers that read only the responses
+    # skip the H-infinity norm of the lightly damped open loop, ~0.2 CPU-s per call)
+    _hinf_, h2_ = (_hinf, h2_norm) if norms else ((lambda s: float("nan")),) * 2
+
+    def dc_(s):
+        return float(np.linalg.norm(_dc(s), 2))
+
     cl_open = closed_loop(plant, None)
     cl = closed_loop(plant, controller)
     stable = cl.is_stable()
     ti = np.arange(round(t_impulse / dt_impulse) + 1) * dt_impulse
     imp = impulse_disturbance(impulse_direction)
+    key = None      # kept: the default random test with a seed (a given one is not)
     if random is None:
+        if isinstance(random_seed, (int, np.integer)):
+            key = (impulse_direction, ti.size, float(dt_impulse), float(random_duration),
+                   float(random_dt), random_seed, float(random_bandwidth))
         dirs = [n[2:] for n in plant.input_names[:plant.n_disturbances]]
         random = random_disturbance(random_duration, random_dt, rms=1.0, directions=dirs,
                                     bandwidth=random_bandwidth, seed=random_seed)
-    ro = simulate_closed_loop(plant, None, t=ti, disturbance=imp)
-    qo = simulate_closed_loop(plant, None, t=random.t, disturbance=random)
+    ro, qo = _open_loop(plant, key, lambda: (
+        simulate_closed_loop(plant, None, t=ti, disturbance=imp),
+        simulate_closed_loop(plant, None, t=random.t, disturbance=random)))
     resp = {"impulse_open": ro, "random_open": qo}
     dist = list(cl.input_names[:plant.n_disturbances])
     tips = [o for o in _TIP if o in cl.output_names]
     so = cl_open.subsystem(dist, tips)
+    hinf_o, h2_o = _open_loop(plant, key and key + ("norms",), lambda: (_hinf(so), h2_norm(so))) \
+        if norms else (float("nan"), float("nan"))
     rms_o = float(np.sqrt(np.mean(qo.tip_norm**2)))
     ts_o = settling_time(ti, ro.tip_norm)
     if not stable:
         inf, nan = float("inf"), float("nan")
         m = ResponseMetrics(ts_o, inf, float(ro.tip_norm.max()), inf, rms_o, inf, inf, inf, inf,
-                            inf, nan, inf, inf, _hinf(so), h2_norm(so),
-                            float(np.linalg.norm(_dc(so), 2)), nan, False)
+                            inf, nan, inf, inf, hinf_o, h2_o, dc_(so), nan, False)
         return m, resp
     rc = simulate_closed_loop(plant, controller, t=ti, disturbance=imp)
     qc = simulate_closed_loop(plant, controller, t=random.t, disturbance=random)
@@ -262,8 +291,7 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
         ts_o, settling_time(ti, rc.tip_norm), float(ro.tip_norm.max()), float(rc.tip_norm.max()),
         rms_o, rms_c, rms_c / rms_o, float(np.max(np.abs(qc.force))),
         float(np.sqrt(np.mean(qc.force**2))), float(max(0.0, -qc.force.min())), slack,
-        _hinf(sc), h2_norm(sc), _hinf(so), h2_norm(so), float(np.linalg.norm(_dc(so), 2)),
-        float(np.linalg.norm(_dc(sc), 2)), True)
+        _hinf_(sc), h2_(sc), hinf_o, h2_o, dc_(so), dc_(sc), True)
     return m, resp
 
 

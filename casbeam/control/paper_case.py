@@ -6,6 +6,8 @@ One caller of the generic API (:func:`casbeam.design_controller`,
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -38,6 +40,35 @@ _VARIANTS = ("as_stated", "as_reproduced")
 
 
 _RODS = ("table1", "control")
+
+
+#: the paper plants kept inside :func:`_sharing_plants` ({(variant, rod, config, tension,
+#: n_elements): BeamPlant}); None outside: every call builds its own plant
+_SHARED_PLANTS: contextvars.ContextVar = contextvars.ContextVar("_SHARED_PLANTS", default=None)
+
+
+@contextlib.contextmanager
+def _sharing_plants():
+    """Within the block, the design cases of one paper plant run on one plant object.
+
+    The open-loop tests and the gate's open-loop numbers are kept per plant object
+    (``casbeam.control.metrics``), so the LMI and Riccati cases of one variant simulate
+    the open loop once (``casbeam reproduce``).  The plants are immutable; outside the
+    block nothing is kept.
+
+    Examples
+    --------
+    >>> from casbeam.control.paper_case import _PlantSource, _sharing_plants
+    >>> with _sharing_plants():
+    ...     a, b = (_PlantSource("table1").plant() for _ in range(2))
+    >>> a is b, _PlantSource("table1").plant() is a
+    (True, False)
+    """
+    token = _SHARED_PLANTS.set({})
+    try:
+        yield
+    finally:
+        _SHARED_PLANTS.reset(token)
 
 
 @_threads.limited
@@ -421,8 +452,16 @@ class _PlantSource:
 
     def plant(self, tension=None, config=None) -> BeamPlant:
         if self.kind == "paper":
-            return paper_plant(self.variant, config=2 if config is None else config, rod=self.rod,
-                               tension=tension, n_elements=self.n_elements)
+            config = 2 if config is None else config
+            shared = _SHARED_PLANTS.get()
+            key = (self.variant, self.rod, config, tension, self.n_elements)
+            if shared is not None and key in shared:
+                return shared[key]
+            G = paper_plant(self.variant, config=config, rod=self.rod, tension=tension,
+                            n_elements=self.n_elements)
+            if shared is not None:
+                shared[key] = G
+            return G
         if self.kind == "rod":
             return rod_plant(self.rod, self.cable, tip_mass=self.tip_mass, tension=tension,
                              n_elements=self.n_elements, **self.options)

@@ -125,6 +125,8 @@ def _arrange(ax, items, axes=None, headroom=(1.0, 1.3, 1.7, 2.2, 3.0)):
     fig = ax.figure
     renderer = _renderer(fig)
     lims = [a.get_ylim() for a in axes]
+    # the items' sizes (in axes fraction) do not depend on the data limits: measured once
+    sizes = [item[0](renderer) for item in items]
     for grow in headroom:
         for a, (lo, hi) in zip(axes, lims):
             if grow != 1.0:
@@ -134,8 +136,7 @@ def _arrange(ax, items, axes=None, headroom=(1.0, 1.3, 1.7, 2.2, 3.0)):
                     a.set_ylim(lo, lo + (hi - lo) * grow)
         occ = _occupancy(ax, axes)
         spots = []
-        for measure, _place, prefer, *_ in items:
-            left, bottom, w, h = measure(renderer)
+        for (_measure, _place, prefer, *_), (left, bottom, w, h) in zip(items, sizes):
             spot = _free_spot(occ, w + left, h + bottom, prefer)
             if spot is None:
                 break
@@ -151,11 +152,10 @@ def _arrange(ax, items, axes=None, headroom=(1.0, 1.3, 1.7, 2.2, 3.0)):
     for a, (lo, hi) in zip(axes, lims):
         a.set_ylim(lo, hi)
     occ = _occupancy(ax, axes)
-    for measure, place, prefer, *drop in items:
+    for (_measure, place, prefer, *drop), (left, bottom, w, h) in zip(items, sizes):
         if drop:  # an optional item (the zoom inset): left out rather than put on data
             drop[0]()
             continue
-        left, bottom, w, h = measure(renderer)
         x0, y0 = _free_spot(occ, w + left, h + bottom, prefer, least=True) or (0.0, 0.0)
         place(x0 + left, y0 + bottom)
     return False

@@ -199,7 +199,8 @@ def robustness_sweep(controller, *, variant: str = "as_reproduced", rod="table1"
     for _lab, c, p in points:
         G = src.plant(tension=p, config=c)
         m, _ = _tests(G, controller, t_impulse=t_impulse, dt_impulse=dt,
-                      random_duration=random_duration, random_dt=dt, random_seed=random_seed)
+                      random_duration=random_duration, random_dt=dt, random_seed=random_seed,
+                      norms=False)
         cl = closed_loop(G, controller)
         if m.stable:
             gm, pm, mm = loop_margins(G, controller)
@@ -374,7 +375,7 @@ def min_pretension_taut(variant: str = "as_reproduced", method: str = "riccati",
             except CasbeamError:
                 continue
             m, _ = _tests(G, syn.controller, t_impulse=1.0, random_duration=random_duration,
-                          random_dt=dt, random_seed=random_seed)
+                          random_dt=dt, random_seed=random_seed, norms=False)
             if m.stable and m.rms_ratio <= rms_target:
                 break
         if m is None:

@@ -44,7 +44,7 @@ from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import DesignWarning
 from ._linalg import _abcd, _dc, _hinf
-from .metrics import loop_margins
+from .metrics import _open_loop, loop_margins
 from .plant import BeamPlant
 from .simulation import _TIP, closed_loop
 
@@ -511,9 +511,11 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
     nw = P.n_disturbances
     tips = [o for o in _TIP if o in cl.output_names]
     dist = list(cl.input_names[:nw])
-    rms_o, _ = _random_rms(clo, filt, frms)
-    peak_o = _impulse_peak(clo, j_imp, t_imp, dt_imp)
-    comp_o = float(np.linalg.norm(_dc(clo.subsystem(dist, tips)), 2))
+    # the open loop does not depend on K: once per plant object and protocol (the gate of
+    # several designs on one plant)
+    rms_o, peak_o, comp_o = _open_loop(P, ("verify", bw, frms, j_imp, t_imp, dt_imp), lambda: (
+        _random_rms(clo, filt, frms)[0], _impulse_peak(clo, j_imp, t_imp, dt_imp),
+        float(np.linalg.norm(_dc(clo.subsystem(dist, tips)), 2))))
     pre = nan if P.pretension is None else float(P.pretension)
     if stable:
         rms_c, f_rms = _random_rms(cl, filt, frms)
