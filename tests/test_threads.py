@@ -95,29 +95,43 @@ def test_results_do_not_depend_on_the_thread_setting():
 
 def test_memory_map_scan_finds_the_libraries_threadpoolctl_finds():
     # the cheap scan (issue 21: threadpoolctl's import and scan were 20-25 ms of a new
-    # process's first solve) must see every BLAS threadpoolctl sees, or hand over to it
-    from threadpoolctl import ThreadpoolController
-
+    # process's first solve) must see every BLAS threadpoolctl sees, or hand over to it.
+    # It may see more: CasADi's own OpenBLAS (casadi/libcasadi-tp-openblas.so, loaded by its
+    # LAPACK linear-solver plugins) has a name threadpoolctl does not recognise; limiting it
+    # too is what casbeam wants.  Load it first, so the superset case is always exercised.
     import os
 
+    import casadi as ca
+    from threadpoolctl import ThreadpoolController
+
+    A = ca.DM([[2.0, 1.0], [1.0, 3.0]])
+    ca.Linsol("probe", "lapackqr", A.sparsity()).solve(A, ca.DM([1.0, 2.0]))
     full = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
     fast = _threads._openblas_only()
     if fast is None:        # another BLAS or an OpenMP layer: threadpoolctl is used
         assert any(lib.internal_api != "openblas" or lib.threading_layer == "openmp"
                    for lib in full)
         return
-    assert sorted(os.path.realpath(lib.filepath) for lib in fast) == \
-        sorted(os.path.realpath(lib.filepath) for lib in full)
+    fast_paths = {os.path.realpath(lib.filepath) for lib in fast}
+    full_paths = {os.path.realpath(lib.filepath) for lib in full}
+    assert full_paths <= fast_paths, sorted(full_paths - fast_paths)
+    assert all("openblas" in os.path.basename(p).lower() for p in fast_paths - full_paths)
     with threadpool_limits(limits=2, user_api="blas"):
         before = _blas_threads()
         by_path = {os.path.realpath(k): v for k, v in before.items()}
+        known = [lib for lib in fast if os.path.realpath(lib.filepath) in by_path]
+        assert len(known) == len(full)
         assert all(lib.get_num_threads() == by_path[os.path.realpath(lib.filepath)]
-                   for lib in fast)
+                   for lib in known)
+        extra = [(lib, lib.get_num_threads()) for lib in fast if lib not in known]
         for lib in fast:
             lib.set_num_threads(1)
         assert set(_blas_threads().values()) == {1}     # threadpoolctl reads the change
-        for lib in fast:
+        assert all(lib.get_num_threads() == 1 for lib in fast)   # and the extras took it
+        for lib in known:
             lib.set_num_threads(by_path[os.path.realpath(lib.filepath)])
+        for lib, n in extra:
+            lib.set_num_threads(n)
         assert _blas_threads() == before
 
 
