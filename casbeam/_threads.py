@@ -97,9 +97,16 @@ _scanned_modules = -1
 #: ``scipy_openblas_..64_``), the same list threadpoolctl tries
 _OPENBLAS_AFFIXES = [(pre, suf) for pre in ("", "scipy_") for suf in ("", "64_", "_64")]
 #: file names of other BLAS implementations (or of a generic ``libblas`` that may be any
-#: of them): where one is loaded, threadpoolctl's full scan handles it
+#: of them): where one with a thread-control API is loaded, threadpoolctl's full scan
+#: handles it
 _OTHER_BLAS = ("mkl", "blis", "flexiblas", "libblas", "libcblas", "accelerate", "armpl",
                "nvpl", "libgoto")
+#: the thread-control entry points that make a library one threadpoolctl controls.  A name
+#: match alone is not enough: CasADi ships ``libblasfeo.so`` (a small-matrix BLAS without
+#: threads), whose name contains "libblas"; it must not switch every call to the 20 ms scan
+_THREAD_API = ("openblas_get_num_threads", "scipy_openblas_get_num_threads64_",
+               "bli_thread_get_num_threads", "MKL_Get_Max_Threads", "mkl_get_max_threads",
+               "flexiblas_get_num_threads", "goto_get_num_threads", "armpl_get_num_threads")
 
 
 class _OpenBLAS:
@@ -135,6 +142,16 @@ def _mapped_libraries():
     return sorted(paths)
 
 
+def _has_thread_api(ctypes, path: str) -> bool:
+    """Whether the loaded library ``path`` exports a BLAS thread-control entry point (or
+    cannot be inspected: then threadpoolctl decides)."""
+    try:
+        dll = ctypes.CDLL(path, mode=getattr(os, "RTLD_NOLOAD", 0))
+    except OSError:
+        return True
+    return any(getattr(dll, sym, None) is not None for sym in _THREAD_API)
+
+
 def _openblas_only():
     """The loaded BLAS libraries as :class:`_OpenBLAS` handles when every one is an OpenBLAS
     with a pthreads or sequential threading layer (numpy's and scipy's wheels), else None.
@@ -153,7 +170,7 @@ def _openblas_only():
     for path in paths:
         name = os.path.basename(path).lower()
         if "openblas" not in name:
-            if any(key in name for key in _OTHER_BLAS):
+            if any(key in name for key in _OTHER_BLAS) and _has_thread_api(ctypes, path):
                 return None
             continue
         try:

@@ -106,6 +106,7 @@ def test_memory_map_scan_finds_the_libraries_threadpoolctl_finds():
 
     A = ca.DM([[2.0, 1.0], [1.0, 3.0]])
     ca.Linsol("probe", "lapackqr", A.sparsity()).solve(A, ca.DM([1.0, 2.0]))
+    _load_blasfeo()
     full = [lib for lib in ThreadpoolController().lib_controllers if lib.user_api == "blas"]
     fast = _threads._openblas_only()
     if fast is None:        # another BLAS or an OpenMP layer: threadpoolctl is used
@@ -133,6 +134,32 @@ def test_memory_map_scan_finds_the_libraries_threadpoolctl_finds():
         for lib, n in extra:
             lib.set_num_threads(n)
         assert _blas_threads() == before
+
+
+def _load_blasfeo():
+    """Load CasADi's libblasfeo (a BLAS without threads, loaded by some CasADi plugins; its
+    name contains "libblas") if this CasADi ships it."""
+    import ctypes
+    import glob
+    import os
+
+    import casadi as ca
+
+    for path in sorted(glob.glob(os.path.join(os.path.dirname(ca.__file__), "libblasfeo.so*"))):
+        ctypes.CDLL(path)
+        return path
+    return None
+
+
+def test_a_blas_without_threads_does_not_force_the_slow_scan():
+    # CI (fresh venv, xdist worker that had run a CasADi blasfeo user) fell back to the
+    # threadpoolctl scan on every call because "libblasfeo" matched "libblas" by name
+    before = _threads._openblas_only()
+    if before is None or _load_blasfeo() is None:
+        pytest.skip("another BLAS is loaded here, or this CasADi ships no libblasfeo")
+    after = _threads._openblas_only()
+    assert after is not None
+    assert sorted(lib.filepath for lib in after) == sorted(lib.filepath for lib in before)
 
 
 def test_threadpoolctl_scan_is_the_fallback(monkeypatch):
