@@ -148,6 +148,32 @@ def test_exact_switching_matches_radau_with_dead_zone_and_slack(lag):
     assert np.max(np.abs(ex.force - ra.force)) <= 1e-6 * np.max(np.abs(ra.force))
 
 
+
+@pytest.mark.parametrize("lag", [None, 0.01])
+def test_exact_switching_expm_fallback_matches_modal_path(lag, monkeypatch):
+    """The switching integrator's two ways of locating a crossing agree: closed-form modal
+    flows (the default) and matrix exponentials (used when the eigenvectors are
+    ill-conditioned, forced here).  Both integrate the same pieces exactly, so they differ by
+    round-off in the switching times only: 1e-10 of the peak (measured ~1e-13)."""
+    from casbeam.control import _nonlinear
+
+    G = _two_mass(actuator=Actuator(dead_zone=0.2, time_constant=lag), pretension=0.05)
+    K = _derivative_controller()
+    t = np.arange(0, 0.6, 1e-3)
+    dist = random_disturbance(t[-1], 1e-3, rms=1.0, directions=("y",), seed=1)
+    ex = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True)
+    init = _nonlinear._Region.__init__
+
+    def no_modal(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.ok_eig = False
+
+    monkeypatch.setattr(_nonlinear._Region, "__init__", no_modal)
+    fb = simulate_closed_loop(G, K, t=t, disturbance=dist, nonlinear=True)
+    assert fb.stats["n_switches"] == ex.stats["n_switches"] > 3
+    assert np.max(np.abs(fb.tip - ex.tip)) <= 1e-10 * np.max(np.abs(ex.tip))
+    assert np.max(np.abs(fb.force - ex.force)) <= 1e-10 * np.max(np.abs(ex.force))
+
 def test_dead_zone_and_slack_clip():
     dz = 0.2
     G = _two_mass(actuator=Actuator(dead_zone=dz), pretension=0.05)

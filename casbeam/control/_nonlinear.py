@@ -6,6 +6,8 @@ See :mod:`casbeam.control.simulation` for the method notes; the public entry poi
 
 from __future__ import annotations
 
+from bisect import bisect_left
+
 import numpy as np
 import scipy.linalg as sla
 
@@ -41,6 +43,30 @@ class _Region:
         self.Vinv = np.linalg.inv(V) if self.ok_eig else None
         self._times_key, self._times = None, None   # modal_many's factors, last times asked
         self._rows = {}                             # output_row's V^T c per element
+        self._sub = {}                              # sample_rows' matrices per element
+        self._dt = dt
+
+    def sample_rows(self, i, c, d, n_sub):
+        """Element ``i``'s input at the ``n_sub - 1`` interior sub-sample times of a full step.
+
+        Returns ``S`` with ``S @ [X; Ue]`` the input ``c . X(tau_j) + d . Ue`` at
+        ``tau_j = j dt / n_sub``, ``j = 1 .. n_sub - 1``: rows ``[c, d] expm(M dt/n_sub)^j``
+        of the augmented matrix ``M = [[A, B], [0, 0]]``, so a full step's check is one real
+        product instead of a modal transform of the state (once per region and element).
+        """
+        if i not in self._sub:
+            n, m = self.B.shape
+            big = np.zeros((n + m, n + m))
+            big[:n, :n] = self.A
+            big[:n, n:] = self.B
+            Phi = sla.expm(big * (self._dt / n_sub))
+            rows = np.empty((n_sub - 1, n + m))
+            r = np.concatenate([c, d])
+            for j in range(n_sub - 1):
+                r = r @ Phi
+                rows[j] = r
+            self._sub[i] = rows
+        return self._sub[i]
 
     def modal(self, X, Ue):
         """Modal coordinates of the state and of the (constant) forcing."""
@@ -102,9 +128,12 @@ def _simulate_switching(cl, t, U, x0, saturate):
     each piece the closed loop is an affine LTI system, integrated exactly by a
     matrix exponential over the zero-order-hold sample.  The switching
     function (distance of the element's input to its breakpoints) is sampled
-    at 16 points of each step in closed form (eigen-decomposition of the
-    piece's matrix); the first crossing is located by Brent's method, the
-    integration switches to the next piece there and continues.  Crossings
+    at 16 points of each step: over a full step by one product with rows
+    ``[c, d] expm(M dt/16)^j`` kept per piece, within a step cut by a switch in
+    closed form (eigen-decomposition of the piece's matrix); the first crossing
+    is located by Brent's method on the closed-form flow, the integration
+    switches to the next piece there and continues.  The states are kept per
+    sample and the outputs formed from them at the end.  Crossings
     that enter and leave a piece between two of the 16 points are missed (the
     time scale of such a visit is below dt/16).
     """
@@ -193,35 +222,27 @@ def _simulate_switching(cl, t, U, x0, saturate):
     def piece_of(val, bps):
         return int(np.searchsorted(bps, val, side="left"))
 
-    def key_of(X, Ue):
-        return tuple(piece_of(c @ X + d @ Ue, bp) for c, d, bp, _p, _b in elems)
+    # the elements' inputs E X + F Ue in one product (every step asks for all of them)
+    E = np.array([c for c, _d, _bp, _p, _b in elems])
+    F = np.array([d for _c, d, _bp, _p, _b in elems])
+    bpl = [bp for _c, _d, bp, _p, _b in elems]
+    bp_lists = [bp.tolist() for bp in bpl]
 
-    def outputs(X, Ue):
-        uc = cu @ X + du @ Ue
-        vals = [pcs[piece_of(c @ X + d @ Ue, bp)] for c, d, bp, pcs, _b in elems]
-        s_vals = [c @ X + d @ Ue for c, d, _bp, _pcs, _b in elems]
-        if lag is None:
-            a, off = vals[0]
-            force = a * s_vals[0] + off
-            requested = g * np.sign(uc) * max(abs(uc) - h, 0.0)
-        else:
-            a, off = vals[1]
-            force = a * s_vals[1] + off
-            requested = X[ns]
-        return uc, force, requested
+    def key_of(X, Ue):
+        # bisect_left on the float breakpoints is searchsorted(side="left") (piece_of)
+        s = (E @ X + F @ Ue).tolist()
+        return tuple(bisect_left(bp, v) for v, bp in zip(s, bp_lists))
 
     N = t.size
-    out = np.empty((N, cl.C.shape[0]))
-    requested = np.empty(N)
+    # [w; n; 1] per sample, and the state at each sample (outputs taken from them at the end)
+    UE = np.column_stack([U[:, :nw], U[:, nw], np.ones(N)])
+    Xs = np.empty((N, n))
     X = x0.astype(float).copy()
     taus = np.linspace(0.0, dt, 17)[1:]
     n_switch = 0
     for k in range(N):
-        Ue = np.concatenate([U[k, :nw], [U[k, nw]], [1.0]])
-        uc, force, req = outputs(X, Ue)
-        z = Cs[:-1] @ X[:ns] + Ds[:-1, :nw] @ U[k, :nw]
-        out[k] = np.concatenate([z, [Cs[-1] @ X[:ns] + Dyw @ U[k, :nw]], [uc], [force]])
-        requested[k] = req
+        Ue = UE[k]
+        Xs[k] = X
         if k == N - 1:
             break
         left = dt
@@ -236,8 +257,11 @@ def _simulate_switching(cl, t, U, x0, saturate):
                 X_end = R.flow(z0, gz, left)
             else:
                 X_end = R.flow_expm(X, Ue, left)
-            if key_of(X_end, Ue) == key and not _crosses_inside(R, X, Ue, elems, key, left,
-                                                                 taus * (left / dt)):
+            if left == dt:
+                inside = _crosses_inside_step(R, X, Ue, elems, key, taus.size)
+            else:
+                inside = _crosses_inside(R, X, Ue, elems, key, left, taus * (left / dt))
+            if key_of(X_end, Ue) == key and not inside:
                 X = X_end
                 break
             # locate the first crossing of a breakpoint inside [0, left]
@@ -246,25 +270,48 @@ def _simulate_switching(cl, t, U, x0, saturate):
             def state(tau, X=X, Ue=Ue, R=R, z0=z0, gz=gz):
                 return R.flow(z0, gz, tau) if R.ok_eig else R.flow_expm(X, Ue, tau)
 
-            grid = np.concatenate([taus * (left / dt)])
-            prev = 0.0
+            grid = taus * (left / dt)
             hit = None
-            for tau in grid:
-                if key_of(state(tau), Ue) != key:
-                    hit = (prev, tau)
-                    break
-                prev = tau
+            if R.ok_eig:
+                # the elements' inputs at every grid time at once, from the modal states
+                Z = R.modal_many(z0, gz, grid)
+                V = np.column_stack([(Z @ R.output_row(i, c)).real + d @ Ue
+                                     for i, (c, d, _bp, _p, _b) in enumerate(elems)])
+                P_ = np.column_stack([np.searchsorted(bp, V[:, i], side="left")
+                                      for i, bp in enumerate(bpl)])
+                off = np.flatnonzero(np.any(P_ != np.asarray(key), axis=1))
+                if off.size:
+                    j = int(off[0])
+                    hit = (grid[j - 1] if j else 0.0, grid[j])
+                    ei = int(np.flatnonzero(P_[j] != np.asarray(key))[0])
+            else:
+                prev = 0.0
+                for tau in grid:
+                    if key_of(state(tau), Ue) != key:
+                        hit = (prev, tau)
+                        break
+                    prev = tau
+                if hit is not None:
+                    Xh = state(hit[1])
+                    ei = next(i for i, (c, d, bp, _p, _b) in enumerate(elems)
+                              if piece_of(c @ Xh + d @ Ue, bp) != key[i])
             if hit is None:  # only the end point changed by round-off: accept it
                 X = X_end
                 break
-            # which element and breakpoint: the first that changed at hit[1]
-            Xh = state(hit[1])
-            for ei, (c, d, bp, _p, _b) in enumerate(elems):
-                k_old, k_new = key[ei], piece_of(c @ Xh + d @ Ue, bp)
-                if k_new != k_old:
-                    edge = bp[min(k_old, k_new)]
-                    fn = (lambda tau, c=c, d=d, edge=edge, Ue=Ue: c @ state(tau) + d @ Ue - edge)
-                    break
+            # the first element that changed at hit[1], and the breakpoint it crossed
+            c, d, bp, _p, _b = elems[ei]
+            k_old = key[ei]
+            k_new = piece_of((c @ state(hit[1])) + d @ Ue, bp) if not R.ok_eig else int(P_[j, ei])
+            edge = bp[min(k_old, k_new)]
+            if R.ok_eig:
+                w_row, c0 = R.output_row(ei, c), d @ Ue - edge
+
+                def fn(tau, w_row=w_row, c0=c0, z0=z0, gz=gz, R=R):
+                    e, phi = _exp_factors(R.lam, tau)
+                    return float((w_row @ (e * z0 + phi * gz)).real) + c0
+            else:
+                def fn(tau, c=c, d=d, edge=edge, Ue=Ue):
+                    return c @ state(tau) + d @ Ue - edge
             a_, b_ = hit
             try:
                 tau_s = brentq(fn, a_, b_, xtol=1e-14 * dt, rtol=1e-12)
@@ -281,9 +328,46 @@ def _simulate_switching(cl, t, U, x0, saturate):
                                    "one sample; reduce dt")
             if left <= 1e-15 * dt:
                 break
+    # outputs at the samples: [z; sensor (noise-free); command u; applied force]
+    Xp = Xs[:, :ns]
+    uc = Xs @ cu + UE @ du
+    S = Xs @ E.T + UE @ F.T
+    ef = 0 if lag is None else 1           # the element whose output is the cable force
+    pcs_f = np.array(elems[ef][3], dtype=float)
+    idx = np.searchsorted(bpl[ef], S[:, ef], side="left")
+    force = pcs_f[idx, 0] * S[:, ef] + pcs_f[idx, 1]
+    if lag is None:
+        requested = g * np.sign(uc) * np.maximum(np.abs(uc) - h, 0.0)
+    else:
+        requested = Xs[:, ns].copy()
+    out = np.column_stack([Xp @ Cs[:-1].T + U[:, :nw] @ Ds[:-1, :nw].T,
+                           Xp @ Cs[-1] + U[:, :nw] @ Dyw, uc, force])
     stats = {"method": "exact-switching", "n_switches": n_switch, "n_regions": len(regions),
              "requested": requested}
     return out, stats
+
+
+def _crosses_inside_step(R, X, Ue, elems, key, n_sub):
+    """:func:`_crosses_inside` over a full step (the fixed sub-sample grid), from
+    :meth:`_Region.sample_rows`: the same check without the state's modal transform.
+
+    Piece ``k`` of an element is ``bp[k-1] < s <= bp[k]`` (``searchsorted``, side left), so
+    the check is one product and two comparisons against the region's bounds (kept on it).
+    """
+    if not R.ok_eig:
+        return False
+    chk = getattr(R, "_step_check", None)
+    if chk is None:
+        rows, lo, hi = [], [], []
+        for i, ((c, d, bp, _p, _b), k) in enumerate(zip(elems, key)):
+            S = R.sample_rows(i, c, d, n_sub)
+            rows.append(S)
+            lo.append(np.full(S.shape[0], bp[k - 1] if k > 0 else -np.inf))
+            hi.append(np.full(S.shape[0], bp[k] if k < bp.size else np.inf))
+        chk = R._step_check = (np.vstack(rows), np.concatenate(lo), np.concatenate(hi))
+    S, lo, hi = chk
+    vals = S @ np.concatenate([X, Ue])
+    return not bool(np.all((vals > lo) & (vals <= hi)))
 
 
 def _crosses_inside(R, X, Ue, elems, key, left, taus):
