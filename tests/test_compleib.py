@@ -125,3 +125,31 @@ def test_seeded_random_plants_lmi_vs_regularised_riccati(kind):
         cl = closed_loop(P, q.controller.matrices(), nmeas, ncon)
         if spectral_abscissa(cl[0]) < 0:
             assert nrm <= hinf_bracket(cl)[0] * (1 + BEST_RTOL) + ATOL_ZERO, (kind, seed)
+
+
+@pytest.mark.filterwarnings("ignore::casbeam.errors.InaccurateSolutionWarning")
+@pytest.mark.parametrize("name", ["EB4", "HE7"])
+def test_lmi_matches_riccati_at_n20(name):
+    """n = 20 regular plants (2-4 CPU-s, benchmarks/bench_hinf_compleib.py): the LMI's
+    verified loop is within 1e-4 relative of the Riccati loop's, or below it (1e-4: the
+    LMI path's own certificate tolerance _GOOD; both norms independent, ~1e-6 brackets)."""
+    P, nmeas, ncon = load(name)
+    lm = _check(P, nmeas, ncon, hinfsyn(P, nmeas, ncon, method="lmi"))
+    rc = _check(P, nmeas, ncon, hinfsyn(P, nmeas, ncon, method="riccati"))
+    assert lm <= rc * (1 + 1e-4), (lm, rc)
+
+
+@pytest.mark.parametrize("name", ["AGS", "BDT1"])
+def test_singular_plant_certified_by_the_decoupled_bound(name):
+    """Singular plants (D21 rank deficient) of order >= 10: a regularised Riccati loop within
+    1e-4 of the regular side's decoupled SDP bound is returned without the coupled SDP; the
+    loop is the best known one (1e-4: that certificate's tolerance) and gamma_opt (the bound)
+    is below the independent norm up to the solver's accuracy (1e-6)."""
+    ref = reference()[name]
+    P, nmeas, ncon = load(name)
+    r = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert "certified by the decoupled SDP bound" in r.diagnostics["reconstruction"]
+    nrm = _check(P, nmeas, ncon, r)
+    assert nrm <= ref["gamma"] * (1 + 1e-4), (nrm, ref)
+    assert r.diagnostics["gamma_opt"] <= nrm * (1 + 1e-6)
+    assert nrm <= r.diagnostics["gamma_opt"] * (1 + 1e-4)

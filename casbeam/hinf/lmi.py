@@ -42,7 +42,11 @@ plants (benchmarks/bench_hinf.py, one loaded 2-core machine), n = 10 / 20 / 30 /
 0.94 / 1.30 / 15.6 / 29.9; now 0.19 / 0.25 / 1.21 / 4.72 (through CVXPY, coupled SDP:
 0.43 / 1.34 / 9.47 / 27.6).  Random regular plants: 0.14 / 0.96 / 7.07 / 46.6 (CVXPY 0.17 /
 2.26 / 13.1 / 41.3); at n = 40 the coupling binds there and the coupled SDP (18 iterations of
-~2.4 CPU-s, the 2n x 2n cone's dense KKT block) is what remains.
+~2.4 CPU-s, the 2n x 2n cone's dense KKT block) is what remains.  On a singular plant of
+order >= 10 the same certificate is tried with the bound of the side whose channel is regular
+and the regularised Riccati loops (:func:`_singular_certificate`; COMPleib DLR3, n = 40:
+113 -> 27 CPU-s, same loop).  Once a verified loop exists, the reconstruction SDPs stop at a
+CPU budget (_SDP_BUDGET, stated in diagnostics["stopped"]; IH, n = 21: 108 -> 57 CPU-s).
 """
 
 from __future__ import annotations
@@ -89,6 +93,13 @@ _DIRECT_CLARABEL = True
 #: Riccati design (see _bound_certificate); below it the coupled SDP costs < 0.1 CPU-s and
 #: its closed-form reconstruction is kept as the design
 _FAST_MIN_ORDER = 10
+#: CPU-s: once a verified loop exists, a reconstruction SDP (stage 3) is started only if the
+#: synthesis' CPU time so far plus one more SDP (costed as the last stage-1 solve) stays within
+#: this.  Each is one interior-point solve of stage 1's size (~10 CPU-s at n = 21 on IH, where
+#: seven of them, with their failing fixed-Lyapunov fallbacks, took 60 of 108 CPU-s and none
+#: improved the loop); skipping them is stated in diagnostics["stopped"] and by an
+#: InaccurateSolutionWarning when the returned loop is not within _GOOD of gamma_opt
+_SDP_BUDGET = 60.0
 
 
 def _level(gamma_opt: float, bo: float) -> float:
@@ -429,12 +440,13 @@ def _bound_certificate(Porig, pl_nod: Plant, nmeas: int, ncon: int, timing: dict
     ``lb``, it is within 1e-4 of the LMI optimum and is returned, with one verification and
     without the 2n x 2n coupling cone, whose dense KKT block costs most of the coupled SDP
     (n = 30 flexible plant: 13.1 CPU-s coupled, 2.5 s the two decoupled SDPs; measured).
-    Skipped for singular plants and small optima (< 1e-2 after scaling: the coupled path
-    rescales those); any failure falls through to the coupled SDP.
+    Singular plants go to :func:`_singular_certificate`; a bound below 1e-6 is not used (the
+    coupled path rescales those); any failure falls through to the coupled SDP.
     """
     pl, _su, _sy, c_g = _scaled(pl_nod, 1.0)
     if not _is_regular(pl):
-        return None, None
+        return _singular_certificate(Porig, pl, pl_nod, _su, _sy, c_g, nmeas, ncon, timing,
+                                     opts, t0)
     try:
         r = hinfsyn_riccati(Porig, nmeas, ncon, gamma_tol=1e-7)
     except (SynthesisError, ValueError, np.linalg.LinAlgError):
@@ -459,13 +471,74 @@ def _bound_certificate(Porig, pl_nod: Plant, nmeas: int, ncon: int, timing: dict
                                   stop=nrm / (c_g * (1.0 + _GOOD)))
     except (SynthesisError, ValueError, np.linalg.LinAlgError):
         return None, seed
-    if not (lb >= 1e-2 and nrm <= lb * c_g * (1.0 + _GOOD)):
+    # a bound down to 1e-6 is accepted (was 1e-2): the loop is the two-Riccati optimum (gamma_tol
+    # 1e-7), which on a regular plant is the LMI optimum, and the bound confirms it to the
+    # solver's absolute gap tolerance (1e-8).  LAH (n = 48, loop 5.37272e-5): R-side bound
+    # 5.37284e-5 in 10 CPU-s, where the coupled path (bound skipped, z magnified: the SDP fails
+    # with NumericalError at z x 1.6e4) ran over 200 CPU-s; magnifying z for the bound fails too
+    if not (lb >= 1e-6 and nrm <= lb * c_g * (1.0 + _GOOD)):
         return None, seed
     diag = {"gamma_opt": lb * c_g, "gamma_upper": nrm, "backoff": nrm / (lb * c_g) - 1.0,
             "lmi_level": nrm, "reconstruction": "Riccati, certified by the decoupled SDP bound",
             "performance_scaling": c_g, "solver": "CLARABEL", "sdp_retries": [], **timing}
     return result(nrm, r.controller, cl, nrm, "lmi", time.perf_counter() - t0, "optimal",
                   diag), None
+
+
+def _singular_certificate(Porig, pl: Plant, pl_nod: Plant, su, sy, c_g: float, nmeas: int,
+                          ncon: int, timing: dict, opts: dict, t0: float):
+    """The decoupled-bound certificate on a singular plant, with regularised Riccati loops.
+
+    Only the side whose channel is regular is bounded (the R-LMI if D12 has full column rank,
+    else the S-LMI if D21 has full row rank; neither: no certificate): the singular side's
+    relaxation goes to ~0 (DLR3, D21 = 0: S-side 0.0018 in 83 CPU-s, R-side 82.68197325 in
+    24 CPU-s against the coupled SDP's 82.68197325 in 112 CPU-s).  Then the regularised
+    reconstructions of the coupled path (``z += eps u, y += eps v``, scaled and user units)
+    are verified until one is within _GOOD of the bound.  ``(result, None)`` or
+    ``(None, None)`` (the coupled path redoes the cheap Riccati designs).
+    """
+    _n, _m1, m2, p1, p2 = pl.dims
+    d12 = np.linalg.svd(pl.D12, compute_uv=False) if m2 else np.ones(1)
+    d21 = np.linalg.svd(pl.D21, compute_uv=False) if p2 else np.ones(1)
+    side = ("R" if p1 >= m2 and d12.size == m2 and d12.min() > 1e-6 else
+            "S" if pl.D21.shape[1] >= p2 and d21.size == p2 and d21.min() > 1e-6 else None)
+    if side is None:
+        return None, None
+    try:
+        lb = _sdp.decoupled_bound(pl, _CAP, timing, _sdp.settings(opts, _direct_method()),
+                                  sides=side)
+    except (SynthesisError, ValueError, np.linalg.LinAlgError):
+        return None, None
+    if not lb >= 1e-2:
+        return None, None
+    D22 = np.asarray(Porig.D, float)[-nmeas:, -ncon:] if nmeas and ncon else np.zeros((p2, m2))
+    ones = (np.ones(m2), np.ones(p2))
+    for eps in _REG_EPS:
+        for base, (bu, by), c_b, tag in ((pl, (su, sy), c_g, ""),
+                                         (pl_nod, ones, 1.0, ", user units")):
+            try:
+                r = hinfsyn_riccati(_regularised(base, eps).to_lti(), base.dims[4],
+                                    base.dims[2], gamma_tol=1e-7)
+                Ak, Bk, Ck, Dk = r.controller.matrices()
+                K = restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
+                                          bu[:, None] * Dk * by[None, :]), D22)
+                ok, cl, nrm, _why = verify(Porig, K, nmeas, ncon, np.inf)
+            except (SynthesisError, ValueError, np.linalg.LinAlgError):
+                continue
+            if not ok:
+                continue
+            if not precisely_verified(cl):
+                nrm = max(nrm, _gain_floor(cl))
+            if nrm <= lb * c_g * (1.0 + _GOOD):
+                how = (f"regularised Riccati (eps = {eps:g}{tag}), certified by the decoupled "
+                       f"SDP bound ({side} side)")
+                diag = {"gamma_opt": lb * c_g, "gamma_upper": nrm,
+                        "backoff": nrm / (lb * c_g) - 1.0, "lmi_level": nrm,
+                        "reconstruction": how, "performance_scaling": c_g, "solver": "CLARABEL",
+                        "sdp_retries": [], **timing}
+                return result(nrm, K, cl, nrm, "lmi", time.perf_counter() - t0, "optimal",
+                              diag), None
+    return None, None
 
 
 @_threads.limited
@@ -520,7 +593,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     True
     """
     cp = None                      # CVXPY is imported only where it is used (SCS, tests)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     solver0 = solver = _check_solver(solver)
     opts = dict(solver_options or {})
     if solver == "CLARABEL":
@@ -556,8 +629,10 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
                           f"with a {budget:.0f} s limit", InaccurateSolutionWarning,
                           stacklevel=3)
         pl, su, sy, c_g = _scaled(pl_nod, cz, wnorm)
+        c_sdp = time.process_time()
         try:
             g1, R1, S1, status = _min_gamma(cp, pl, solver, timing, opts, cap)
+            c_sdp = time.process_time() - c_sdp        # the cost of one SDP of this size
         except _SolverFailed as exc:
             tried.append(str(exc))
             step += 1
@@ -654,8 +729,13 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     cap = 10.0 * max(1.0, np.trace(R1) / R1.shape[0], np.trace(S1) / S1.shape[0])
     # (skipped when stage 1 needed retries and a loop exists: its gamma_opt is then too
     # unreliable a target to spend SDPs on; the requested solver is used, not the fallback)
+    stopped = None
     for bo in (_SDP_BACKOFFS if bos is None else bos):
         if done(bo) or (tried and best is not None):
+            break
+        if best is not None and time.process_time() - c0 + c_sdp > _SDP_BUDGET:
+            stopped = (f"reconstruction SDPs from back-off {bo:g} on skipped: CPU budget "
+                       f"{_SDP_BUDGET:g} s (one SDP ~{c_sdp:.1f} s)")
             break
         gb = _level(g1, bo)
         try:
@@ -680,4 +760,10 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     t_syn = time.perf_counter() - t0
     diag = {"gamma_opt": gamma_opt, "backoff": bo, "lmi_level": gb, "reconstruction": how,
             "performance_scaling": c_g, "solver": solver, "sdp_retries": tried, **timing}
+    if stopped is not None:
+        diag["stopped"] = stopped
+        if gamma_opt > 0 and not nrm <= gamma_opt * (1.0 + _GOOD):
+            warnings.warn(f"LMI synthesis: the verified loop {nrm:.6g} is {nrm / gamma_opt - 1:.2g} "
+                          f"(relative) above the SDP optimum {gamma_opt:.6g}; {stopped}",
+                          InaccurateSolutionWarning, stacklevel=3)
     return result(nrm, K, cl, nrm, "lmi", t_syn, status, diag)
