@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from _calibration_fd import assert_jacobian_is_exact
+
 import casbeam as cb
 from casbeam import paper
 from casbeam.fem import _string
@@ -109,17 +111,7 @@ def test_calibration_jacobian_with_the_string_is_exact():
     fe = {**FE, "physics": {"cable_mass_per_length": MU}}
     model = _Model(cases, names, {}, 10, 12, fe, {}, "assign_any")   # 12 rod modes + string
     theta = np.array([0.009, 35e9, 1200.0, MU, 0.98])
-    f, J = model.evaluate(theta)
-    for k in range(theta.size):
-        # central differences at h = 1e-4 theta: truncation ~1e-8, rounding ~1e-12 f / h
-        h = 1e-4 * theta[k]
-        fp, _ = model.evaluate(theta + h * np.eye(theta.size)[k], jacobian=False)
-        fm, _ = model.evaluate(theta - h * np.eye(theta.size)[k], jacobian=False)
-        for c in ("2", "6"):
-            fd = (fp[c] - fm[c]) / (2 * h)
-            ok = np.isfinite(cases[0 if c == "2" else 1].measured_hz)
-            np.testing.assert_allclose(J[c][ok, k], fd[ok], rtol=1e-5,
-                                       atol=1e-5 * np.abs(fd).max() + 1e-9 * f[c].max() / theta[k])
+    assert_jacobian_is_exact(model, cases, theta, measured_only=True)
 
 
 def test_below_its_modes_the_string_is_tip_mass():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _calibration_fd import assert_jacobian_is_exact
 from test_physics import ROD, _bending, _det_root_spring, _roots
 
 import casbeam
@@ -113,17 +114,7 @@ def test_calibration_jacobian_with_the_weight_is_exact():
           "physics": {"hanging_weight_ratio": 1.0}}
     model = _Model(cases, names, {}, 10, 12, fe, {})
     theta = np.array([0.009, 35e9, 1200.0, 1.1, 0.98])
-    f, J = model.evaluate(theta)
-    for k in range(theta.size):
-        # central differences at h = 1e-4 theta: truncation ~1e-8, rounding ~1e-12 f / h;
-        # measured agreement 4e-7 of the column's largest entry or better
-        h = 1e-4 * theta[k]
-        fp, _ = model.evaluate(theta + h * np.eye(theta.size)[k], jacobian=False)
-        fm, _ = model.evaluate(theta - h * np.eye(theta.size)[k], jacobian=False)
-        for c in ("2", "6"):
-            fd = (fp[c] - fm[c]) / (2 * h)
-            np.testing.assert_allclose(J[c][:, k], fd, rtol=1e-5,
-                                       atol=1e-5 * np.abs(fd).max() + 1e-9 * f[c].max() / theta[k])
+    assert_jacobian_is_exact(model, cases, theta)
 
 
 def test_weight_modes_do_not_take_a_rank_and_assignment_skips_extra_modes():
