@@ -47,6 +47,8 @@ order >= 10 the same certificate is tried with the bound of the side whose chann
 and the regularised Riccati loops (:func:`_singular_certificate`; COMPleib DLR3, n = 40:
 113 -> 27 CPU-s, same loop).  Once a verified loop exists, the reconstruction SDPs stop at a
 CPU budget (_SDP_BUDGET, stated in diagnostics["stopped"]; IH, n = 21: 108 -> 57 CPU-s).
+A loop still far above gamma_opt continues the regularisation to eps 1e-7 ... 1e-12
+(IH: loop 1.7155e-4 -> 2.2362e-9, gamma_opt 1.06e-8; 57 -> 47 CPU-s, no stage-3 SDP).
 """
 
 from __future__ import annotations
@@ -84,6 +86,8 @@ _GOOD = 1e-4
 _CAP = 1e8
 #: relative regularisations of the regularised reconstruction (channels scaled to unit norm)
 _REG_EPS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-2)
+#: continued, smaller ones when the best loop is still far above gamma_opt (step 2b)
+_REG_EPS_FINE = (1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 #: state-term regularisations, only when every plain one has an imaginary-axis zero
 _REG_EPS_X = (1e-2, 1e-4, 1e-6)
 #: Clarabel is called on the cone program assembled by casbeam.hinf._sdp (no CVXPY
@@ -412,6 +416,18 @@ def _regularised(pl: Plant, eps: float, eps_x: float = 0.0) -> Plant:
                  np.hstack([pl.D21, Z((p2, k)), eps * I(p2)]), pl.D22)
 
 
+def _regularised_riccati(base: Plant, eps: float, scale, D22, eps_x: float = 0.0):
+    """The central Riccati controller of the regularised ``base`` (:func:`_regularised`),
+    in the original plant's channels (``scale = (su, sy)`` undone, D22 restored): (result,
+    controller)."""
+    bu, by = scale
+    r = hinfsyn_riccati(_regularised(base, eps, eps_x).to_lti(), base.dims[4], base.dims[2],
+                        gamma_tol=1e-7)
+    Ak, Bk, Ck, Dk = r.controller.matrices()
+    return r, restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
+                                    bu[:, None] * Dk * by[None, :]), D22)
+
+
 def _controller_of(pl: Plant, X: np.ndarray, g: float, su, sy, D22) -> LTISystem:
     Kp = _explicit_controller(pl, X, g)
     Ak, Bk, Ck, Dk = Kp.matrices()
@@ -514,14 +530,10 @@ def _singular_certificate(Porig, pl: Plant, pl_nod: Plant, su, sy, c_g: float, n
     D22 = np.asarray(Porig.D, float)[-nmeas:, -ncon:] if nmeas and ncon else np.zeros((p2, m2))
     ones = (np.ones(m2), np.ones(p2))
     for eps in _REG_EPS:
-        for base, (bu, by), c_b, tag in ((pl, (su, sy), c_g, ""),
-                                         (pl_nod, ones, 1.0, ", user units")):
+        for base, scale, c_b, tag in ((pl, (su, sy), c_g, ""),
+                                      (pl_nod, ones, 1.0, ", user units")):
             try:
-                r = hinfsyn_riccati(_regularised(base, eps).to_lti(), base.dims[4],
-                                    base.dims[2], gamma_tol=1e-7)
-                Ak, Bk, Ck, Dk = r.controller.matrices()
-                K = restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
-                                          bu[:, None] * Dk * by[None, :]), D22)
+                r, K = _regularised_riccati(base, eps, scale, D22)
                 ok, cl, nrm, _why = verify(Porig, K, nmeas, ncon, np.inf)
             except (SynthesisError, ValueError, np.linalg.LinAlgError):
                 continue
@@ -711,20 +723,38 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             # loop far below it: gamma_opt is then an inaccurate SDP optimum, not a bound
             # (NN3: gamma_opt 8.42, loops 8.097 at eps = 1e-4 and 8.042 at a smaller eps)
             break
-        for base, (bu, by), c_b, tag in ((pl, (su, sy), c_g, ""),
-                                         (pl_nod, ones, 1.0, ", user units")):
+        for base, scale, c_b, tag in ((pl, (su, sy), c_g, ""),
+                                      (pl_nod, ones, 1.0, ", user units")):
             try:
-                r = hinfsyn_riccati(_regularised(base, eps, eps_x).to_lti(), base.dims[4],
-                                    base.dims[2], gamma_tol=1e-7)
-                Ak, Bk, Ck, Dk = r.controller.matrices()
-                consider(restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
-                                               bu[:, None] * Dk * by[None, :]), D22),
-                         r.gamma * c_b / gamma_opt - 1.0 if gamma_opt > 0 else np.inf,
+                r, K = _regularised_riccati(base, eps, scale, D22, eps_x)
+                consider(K, r.gamma * c_b / gamma_opt - 1.0 if gamma_opt > 0 else np.inf,
                          r.gamma * c_b / c_g, f"regularised Riccati (eps = {eps:g}"
                          + (f", eps_x = {eps_x:g}" if eps_x else "") + tag + ")")
                 plain = plain or not eps_x
             except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
                 last = str(exc)
+    # 2b) a best loop still far above gamma_opt (> 10x, or > _GOOD off a tiny one): smaller
+    # eps, within the CPU budget, until within _GOOD or two decades in a row do not improve
+    # the verified norm (not monotone: IH, gamma_opt 1.06e-8, eps 1e-5 ... 1e-9: 1.7e-4,
+    # 2.7e-4, 1.0e-2, 3.4e-5, 2.2e-9; 1e-10 fails the rank test)
+    prev = best[0] if best is not None and bos is None and gamma_opt > 0 else None
+    stale = 0
+    for eps in _REG_EPS_FINE if prev is not None and (
+            prev > 10 * gamma_opt or (gamma_opt < 1e-6 and prev > gamma_opt * (1 + _GOOD))) else ():
+        if time.process_time() - c0 > _SDP_BUDGET:
+            break
+        for base, scale, c_b, tag in ((pl, (su, sy), c_g, ""),
+                                      (pl_nod, ones, 1.0, ", user units")):
+            try:
+                r, K = _regularised_riccati(base, eps, scale, D22)
+                consider(K, r.gamma * c_b / gamma_opt - 1.0, r.gamma * c_b / c_g,
+                         f"regularised Riccati (eps = {eps:g}{tag})")
+            except (SynthesisError, ValueError, np.linalg.LinAlgError) as exc:
+                last = str(exc)
+        stale = 0 if best[0] < prev else stale + 1
+        if stale >= 2 or done(0.0):
+            break
+        prev = best[0]
     # 3) a maximal-margin bounded interior point at each level (one SDP each)
     cap = 10.0 * max(1.0, np.trace(R1) / R1.shape[0], np.trace(S1) / S1.shape[0])
     # (skipped when stage 1 needed retries and a loop exists: its gamma_opt is then too
