@@ -4,6 +4,7 @@ The fast path must change no number: the same CasADi evaluation runs on NumPy bu
 instead of DM copies, so every comparison here is exact (tolerance 0), except where stated.
 """
 
+import contextlib
 import copy
 from concurrent.futures import ThreadPoolExecutor
 
@@ -282,6 +283,24 @@ def _general_path(fn):
         _warm.solve = real
 
 
+@contextlib.contextmanager
+def _one_call_answers():
+    """Record, per warm solve inside the block, whether the one-call path answered."""
+    from casbeam.elastica import _warm
+    real, answered = _warm.solve, []
+
+    def spy(*a):
+        out = real(*a)
+        answered.append(out[0] is not None)
+        return out
+
+    _warm.solve = spy
+    try:
+        yield answered
+    finally:
+        _warm.solve = real
+
+
 _FIELDS = ("s", "x", "y", "psi", "moment", "force_x", "force_y", "axial_force",
            "shear_force", "tip", "clamp_force")
 
@@ -296,7 +315,6 @@ def test_one_call_warm_solve_equals_the_general_path(case):
     # it agrees to the rounding of the defect relative to its size: measured 1e-5, 1e-3
     # allowed (the estimate is itself accurate to ~10 %)
     from casbeam import Cable, TaperedBeam
-    from casbeam.elastica import _warm
     from casbeam.elastica._solve import solve_elastica_chained
     beam, kw, kw2 = BEAM, dict(cable=paper.cable(2), tip_mass=paper.TIP_MASS), None
     if case == "no cable":
@@ -309,16 +327,7 @@ def test_one_call_warm_solve_equals_the_general_path(case):
         kw2 = dict(cable=Cable(anchor=(0.9, -0.6), tension=2.02), tip_mass=0.02)
     if kw2 is None:
         kw2 = dict(kw, cable=kw["cable"].replace(tension=kw["cable"].tension + 0.01))
-    calls = []
-    real = _warm.solve
-
-    def spy(*a):
-        out = real(*a)
-        calls.append(out[0] is not None)
-        return out
-
-    _warm.solve = spy
-    try:
+    with _one_call_answers() as calls:
         if case == "predictor":
             # a study's chain: once its points converge in two iterations, Newton starts
             # from the extrapolation of the line and the one call takes one iteration
@@ -338,8 +347,6 @@ def test_one_call_warm_solve_equals_the_general_path(case):
             base = solve_elastica(beam, **kw)
             fast = solve_elastica(beam, initial=base, **kw2)
             slow = _general_path(lambda: solve_elastica(beam, initial=base, **kw2))
-    finally:
-        _warm.solve = real
     assert calls and calls[-1], calls                 # the one-call path answered
     for f in _FIELDS:
         np.testing.assert_array_equal(getattr(fast, f), getattr(slow, f), err_msg=f)
@@ -369,25 +376,13 @@ def test_one_call_warm_solve_leaves_unusual_steps_to_the_general_path():
     # a 1 N step needs more Newton iterations than the one call takes, a step to an
     # unstable equilibrium must warn, and an estimate near the tolerance needs a fresh
     # adjoint: the one-call path declines (returns None) and the general path answers
-    from casbeam.elastica import _warm
     base = _solve(paper.cable(2).tension)
-    answered = []
-    real = _warm.solve
-
-    def spy(*a):
-        out = real(*a)
-        answered.append(out[0] is not None)
-        return out
-
-    _warm.solve = spy
-    try:
+    with _one_call_answers() as answered:
         big = _solve(3.0, initial=base)
         assert answered == [False] and big.stats["iterations"] > 3
         tight = solve_elastica(BEAM, cable=paper.cable(2, tension=paper.cable(2).tension + 0.01),
                                tip_mass=paper.TIP_MASS, initial=base, tol_position=2e-10)
         assert answered[-1] is False and tight._impl.adjoint_fresh
-    finally:
-        _warm.solve = real
     np.testing.assert_allclose(big.tip, _solve(3.0).tip, rtol=0, atol=5e-12)
 
 

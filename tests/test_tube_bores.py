@@ -15,6 +15,7 @@ import pickle
 import numpy as np
 import pytest
 from scipy.integrate import quad
+from test_tubes import LOADS, assert_frequency_derivative_matches_fd
 
 import casbeam as cb
 from casbeam import Cable, TaperedBeam, cli, solve_elastica
@@ -178,7 +179,6 @@ BORES = {
         1.0, ([0.0, 0.4, 0.4, 1.0], [0.02, 0.017, 0.015, 0.01]), E, RHO,
         d_inner_root=0.014, d_inner_tip=0.004),
 }
-LOADS = dict(cable=Cable((0.08, -0.5), 4.0), tip_mass=0.02, tip_force=(0.1, -1.0))
 FIELDS = ("x", "y", "psi", "moment", "force_x", "force_y", "axial_force", "shear_force")
 
 
@@ -223,19 +223,8 @@ def test_bore_parameters_are_refused_where_undefined():
 
 @pytest.mark.parametrize("param", ["d_inner_root", "d_inner_tip"])
 def test_bore_frequency_derivative_matches_finite_differences(param):
-    rod = BORES["linear"]()
-    fo = {"prestress": True}
-    sol = solve_elastica(rod, **LOADS)
-    d = cb.frequency_sensitivity(sol, param, **fo)
-    val = getattr(rod, param)
-    h = 1e-4 * val      # as for the wall (test_tubes): truncation ~1e-8, re-solve noise below
-
-    def freqs(v):
-        s = solve_elastica(rod.replace(**{param: v}), initial=sol, **LOADS)
-        return np.asarray(cb.frequency_sensitivity(s, "E", **fo).frequencies_hz)
-
-    fd = (freqs(val + h) - freqs(val - h)) / (2 * h)
-    np.testing.assert_allclose(np.asarray(d), fd, rtol=1e-6, atol=1e-9 * np.abs(fd).max())
+    # the wall's check (test_tubes) under the same loads: h = 1e-4 of the diameter
+    assert_frequency_derivative_matches_fd(BORES["linear"](), param, {"prestress": True})
 
 
 def test_fe_matrix_bore_derivative_complex_step_vs_fd():

@@ -191,8 +191,12 @@ def test_other_derivatives_of_a_tube(param):
 @pytest.mark.parametrize("prestress", [False, True])
 @pytest.mark.parametrize("param", ["wall", "d_root"])
 def test_frequency_derivative_matches_finite_differences(param, prestress):
-    rod = TUBES["linear"]()
-    fo = {"prestress": prestress}
+    assert_frequency_derivative_matches_fd(TUBES["linear"](), param, {"prestress": prestress})
+
+
+def assert_frequency_derivative_matches_fd(rod, param, fo):
+    """Exact d f / d param of ``rod`` under LOADS against central differences of re-solves
+    (shared with tests/test_tube_bores.py)."""
     sol = solve_elastica(rod, **LOADS)
     d = cb.frequency_sensitivity(sol, param, **fo)
     val = getattr(rod, param)

@@ -554,6 +554,34 @@ def projected_interior(pls, gb: float, cap: float, timing: dict, options: dict):
     return sol.value(R), sol.value(S)
 
 
+def augmented(pl):
+    """Closed loop with a full-order controller as an affine map of ``Om = [[AK, BK], [CK, DK]]``.
+
+    Returns ``(A0, B0, C0, Bb, Cb, D12b, D21b)`` with ``Acl = A0 + Bb Om Cb``,
+    ``Bcl = B0 + Bb Om D21b``, ``Ccl = C0 + D12b Om Cb``, ``Dcl = D11 + D12b Om D21b`` (D22 = 0).
+
+    Examples
+    --------
+    >>> from casbeam.hinf._common import Plant
+    >>> pl = Plant(np.zeros((1, 1)), np.array([[1.0, 0.0]]), np.array([[1.0]]),
+    ...            np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
+    ...            np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), np.zeros((1, 1)))
+    >>> A0, B0, C0, Bb, Cb, D12b, D21b = augmented(pl)
+    >>> A0.shape, Bb.shape, Cb.shape                  # 2 n states, [AK BK; CK DK] is 2 x 2
+    ((2, 2), (2, 2), (2, 2))
+    """
+    n, m1, m2, p1, p2 = pl.dims
+    Z = np.zeros
+    A0 = sla.block_diag(pl.A, Z((n, n)))
+    B0 = np.vstack([pl.B1, Z((n, m1))])
+    C0 = np.hstack([pl.C1, Z((p1, n))])
+    Bb = np.block([[Z((n, n)), pl.B2], [np.eye(n), Z((n, m2))]])
+    Cb = np.block([[Z((n, n)), np.eye(n)], [pl.C2, Z((p2, n))]])
+    D12b = np.hstack([Z((p1, n)), pl.D12])
+    D21b = np.vstack([Z((n, m1)), pl.D21])
+    return A0, B0, C0, Bb, Cb, D12b, D21b
+
+
 def fixed_lyapunov(pls, X: np.ndarray, eps: float, timing: dict, options: dict):
     """Common ``Om = [[AK, BK], [CK, DK]]`` minimising gamma with the closed-loop Lyapunov
     matrix X fixed: ``Psi(g) + He(U' Om V) <= -eps I`` per plant (D22 = 0); ``(Om, g)``.
@@ -575,13 +603,7 @@ def fixed_lyapunov(pls, X: np.ndarray, eps: float, timing: dict, options: dict):
     N = 2 * n + m1 + p1
     Mg = np.diag(np.r_[np.zeros(2 * n), -np.ones(m1 + p1)])
     for pl in pls:
-        A0 = sla.block_diag(pl.A, Z((n, n)))
-        B0 = np.vstack([pl.B1, Z((n, m1))])
-        C0 = np.hstack([pl.C1, Z((p1, n))])
-        Bb = np.block([[Z((n, n)), pl.B2], [np.eye(n), Z((n, m2))]])
-        Cb = np.block([[Z((n, n)), np.eye(n)], [pl.C2, Z((p2, n))]])
-        D12b = np.hstack([Z((p1, n)), pl.D12])
-        D21b = np.vstack([Z((n, m1)), pl.D21])
+        A0, B0, C0, Bb, Cb, D12b, D21b = augmented(pl)
         psi = np.block([[A0.T @ X + X @ A0, X @ B0, C0.T],
                         [B0.T @ X, Z((m1, m1)), pl.D11.T],
                         [C0, pl.D11, Z((p1, p1))]])

@@ -205,24 +205,6 @@ def _of_lmis(cp, pl: Plant, R, S, g):
     return exprs, _sym(cpl)
 
 
-def _augmented(pl: Plant):
-    """Closed loop with a full-order controller as an affine map of ``Om = [[AK, BK], [CK, DK]]``.
-
-    Returns ``(A0, B0, C0, Bb, Cb, D12b, D21b)`` with ``Acl = A0 + Bb Om Cb``,
-    ``Bcl = B0 + Bb Om D21b``, ``Ccl = C0 + D12b Om Cb``, ``Dcl = D11 + D12b Om D21b`` (D22 = 0).
-    """
-    n, m1, m2, p1, p2 = pl.dims
-    Z = np.zeros
-    A0 = sla.block_diag(pl.A, Z((n, n)))
-    B0 = np.vstack([pl.B1, Z((n, m1))])
-    C0 = np.hstack([pl.C1, Z((p1, n))])
-    Bb = np.block([[Z((n, n)), pl.B2], [np.eye(n), Z((n, m2))]])
-    Cb = np.block([[Z((n, n)), np.eye(n)], [pl.C2, Z((p2, n))]])
-    D12b = np.hstack([Z((p1, n)), pl.D12])
-    D21b = np.vstack([Z((n, m1)), pl.D21])
-    return A0, B0, C0, Bb, Cb, D12b, D21b
-
-
 def _explicit_controller(pl: Plant, X: np.ndarray, g: float) -> LTISystem:
     """Full-order controller for a fixed closed-loop Lyapunov matrix ``X`` in closed form.
 
@@ -234,7 +216,7 @@ def _explicit_controller(pl: Plant, X: np.ndarray, g: float) -> LTISystem:
     ``(R, S)`` are what make ``L(T) < 0`` attainable).  The result is verified by the caller.
     """
     n, m1, m2, p1, p2 = pl.dims
-    A0, B0, C0, Bb, Cb, D12b, D21b = _augmented(pl)
+    A0, B0, C0, Bb, Cb, D12b, D21b = _sdp.augmented(pl)
     psi = np.block([[A0.T @ X + X @ A0, X @ B0, C0.T],
                     [B0.T @ X, -g * np.eye(m1), pl.D11.T],
                     [C0, pl.D11, -g * np.eye(p1)]])
@@ -315,14 +297,10 @@ def _fixed_lyapunov_controller(cp, pls, X, eps, solver, timing, opts):
     Om, g2 = cp.Variable((n + m2, n + p2)), cp.Variable()
     cons = []
     for pl in pls:
-        A0 = sla.block_diag(pl.A, np.zeros((n, n)))
-        Bb = np.block([[np.zeros((n, n)), pl.B2], [np.eye(n), np.zeros((n, m2))]])
-        Cb = np.block([[np.zeros((n, n)), np.eye(n)], [pl.C2, np.zeros((p2, n))]])
-        D21b = np.vstack([np.zeros((n, m1)), pl.D21])
-        D12b = np.hstack([np.zeros((p1, n)), pl.D12])
+        A0, B0, C0, Bb, Cb, D12b, D21b = _sdp.augmented(pl)
         Acl = A0 + Bb @ Om @ Cb
-        Bcl = np.vstack([pl.B1, np.zeros((n, m1))]) + Bb @ Om @ D21b
-        Ccl = np.hstack([pl.C1, np.zeros((p1, n))]) + D12b @ Om @ Cb
+        Bcl = B0 + Bb @ Om @ D21b
+        Ccl = C0 + D12b @ Om @ Cb
         Dcl = pl.D11 + D12b @ Om @ D21b
         brl = cp.bmat([[Acl.T @ X + X @ Acl, X @ Bcl, Ccl.T],
                        [Bcl.T @ X, -g2 * np.eye(m1), Dcl.T],
@@ -331,8 +309,6 @@ def _fixed_lyapunov_controller(cp, pls, X, eps, solver, timing, opts):
     _solve(cp.Problem(cp.Minimize(g2), cons), solver, "fixed-Lyapunov controller", timing, opts)
     O = np.asarray(Om.value)
     return LTISystem(O[:n, :n], O[:n, n:], O[n:, :n], O[n:, n:]), float(g2.value)
-
-
 
 
 # ------------------------------------------------------------------ output-feedback synthesis
