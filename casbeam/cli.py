@@ -590,21 +590,27 @@ def _design(args) -> int:
     if args.json:
         print(json.dumps(out, indent=2, default=float))
         return 0
-    for k, v in out.items():
-        label, unit = _label_unit(k)
-        if isinstance(v, (bool, np.bool_)):
-            text = "yes" if v else "NO"
-        elif isinstance(v, Real):
-            text = _g(v)
-        else:
-            text = str(v)
-        print(f"{label:<30} {text}{' ' + unit if unit and text != 'n/a' else ''}")
+    _print_items(out)
     return 0
 
 
+def _print_items(items: dict, indent: str = "") -> None:
+    # nested results (the verification's checks) print as indented rows, not as a raw dict
+    for k, v in items.items():
+        label, unit = _label_unit(k)
+        if isinstance(v, (dict, list, tuple)):
+            print(f"{indent}{label}{'' if v else ' (none)'}")
+            _print_items(v if isinstance(v, dict) else {f"- {x}": "" for x in v}, indent + "  ")
+            continue
+        text = (("yes" if v else "NO") if isinstance(v, (bool, np.bool_))
+                else _g(v) if isinstance(v, Real) else "n/a" if v is None else str(v))
+        print(f"{indent + label:<30} {text}{' ' + unit if unit and text != 'n/a' else ''}".rstrip())
+
+
 def _label_unit(key: str):
-    for suffix, unit in (("_s", "s"), ("_hz", "Hz"), ("_N", "N"), ("_m", "m"), ("_db", "dB"),
-                         ("_deg", "deg"), ("_rad_s", "rad/s")):
+    # longest first: "_rad_s" before "_s", "_m_per_N" before "_N"
+    for suffix, unit in (("_m_per_N", "m/N"), ("_rad_s", "rad/s"), ("_s", "s"), ("_hz", "Hz"),
+                         ("_N", "N"), ("_m", "m"), ("_db", "dB"), ("_deg", "deg")):
         if key.endswith(suffix):
             return key[: -len(suffix)].replace("_", " "), unit
     return key.replace("_", " "), ""

@@ -87,6 +87,20 @@ def test_design_command_matches_the_library(capsys):
     assert out["gamma"] == pytest.approx(ref.gamma, rel=1e-6)
 
 
+
+def test_design_text_output_prints_nested_checks_as_rows(capsys):
+    # the human-readable output: the verification's checks are indented rows with yes/NO,
+    # never a Python dict literal
+    case = str(cli.resources.files("casbeam").joinpath("cases", "paper_config2.toml"))
+    assert cli.main(["design", case, "--method", "riccati"]) == 0
+    text = capsys.readouterr().out
+    assert "{" not in text and "}" not in text
+    lines = text.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.strip() == "verification")
+    nested = [ln for ln in lines[head + 1:] if ln.startswith("  ")]
+    assert nested and all(ln.split() for ln in nested)
+
+
 # ------------------------------------------------------------------ hardening (issue 12)
 _ROD = ("[beam]\nlength = 0.965\nd_root = {d_root}\nd_tip = {d_tip}\nE = {E}\nrho = {rho}\n"
         "[cable]\nanchor = [{ax}, {ay}]\ntension = {P}\nstiffness = 1000.0\n"

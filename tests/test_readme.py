@@ -98,3 +98,40 @@ def test_readme_reproduce_time_is_the_benchmarks_measurement():
     best = json.loads(bench.read_text())["best_cpu_s"]
     assert float(m.group(2)) == round(best, 1)
     assert abs(int(m.group(1)) - best) <= 1.0
+
+
+def test_ci_second_version_step_runs_numerics_on_an_admitted_older_pair():
+    # .ci/run's second step (numpy 1.x, the oldest scipy admitted) must pin versions that
+    # pyproject admits, drop only extras the test extra has, and run the numerical files
+    import sys
+    import tomllib
+
+    root = README.parent
+    ci = (root / ".ci" / "run").read_text() if (root / ".ci" / "run").is_file() else None
+    if ci is None:
+        pytest.skip(".ci/run not found")
+    sys.path.insert(0, str(root / "tests"))
+    try:
+        import _ci
+    finally:
+        sys.path.pop(0)
+    assert "tests/_ci.py extra" in ci and "tests/_ci.py files" in ci
+    pins = dict(re.findall(r'"(numpy|scipy)==([0-9.]+)\.\*"', ci))
+    assert set(pins) == {"numpy", "scipy"}, pins
+    deps = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    floor = {m.group(1): m.group(2) for d in deps["dependencies"]
+             if (m := re.match(r"(numpy|scipy)>=([0-9.]+)", d))}
+
+    def v(s):
+        return tuple(int(x) for x in s.split("."))
+
+    for name in ("numpy", "scipy"):
+        assert v(pins[name]) >= v(floor[name]), (name, pins[name], floor[name])
+    assert v(pins["numpy"]) < (2,), "the second version exists to test numpy 1.x"
+    names = {re.match(r"[A-Za-z0-9_.-]+", d).group(0).lower()
+             for d in deps["optional-dependencies"]["test"]}
+    assert set(_ci.EXCLUDED_EXTRAS) <= names
+    files = _ci.files()
+    assert {"tests/test_elastica.py", "tests/test_fem.py", "tests/test_hinf_norm.py",
+            "tests/test_modal.py", "casbeam"} <= set(files)
+    assert not set(_ci.EXCLUDED_FILES) & {f.split("/")[-1] for f in files}
