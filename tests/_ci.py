@@ -7,8 +7,8 @@ they test no numerics that a numpy/scipy version could move, or need what is not
 there (see ``EXCLUDED_FILES`` and ``EXCLUDED_EXTRAS``), and to keep CI within its budget.
 
 Usage (from the repository root): ``python tests/_ci.py extra`` prints the test extra's
-requirements to install, one per line; ``python tests/_ci.py files`` prints the test files
-and the package (for its doctests) to run.
+requirements to install, one per line; ``python tests/_ci.py files`` prints the test files to
+run.
 """
 
 from __future__ import annotations
@@ -27,10 +27,12 @@ EXCLUDED_EXTRAS = ("slycot", "sphinx", "numpydoc", "myst-parser", "mypy", "nbmak
                    "ipykernel")
 
 #: test files with no numerics a numpy/scipy version could move, or that re-run the
-#: first step's installation (README commands, notebooks, docs, typing, the CLI's
-#: subprocesses, which exercise the same library calls as the in-process tests)
+#: first step's installation (README commands, notebooks, docs, typing, figure layout, the
+#: CLI's subprocesses, which exercise the same library calls as the in-process tests).  The
+#: docstring examples are not rerun either: they are the tests' cases in short (about 150
+#: CPU-s of the 900 a serial run takes), and CI has a 15-minute budget
 EXCLUDED_FILES = ("test_readme.py", "test_docs_build.py", "test_typing.py", "test_jupyter.py",
-                  "test_architecture.py", "test_api.py", "test_cli.py")
+                  "test_architecture.py", "test_api.py", "test_cli.py", "test_figures.py")
 
 
 def extra() -> list[str]:
@@ -42,13 +44,13 @@ def extra() -> list[str]:
 
 
 def files() -> list[str]:
-    """Every ``tests/test_*.py`` minus :data:`EXCLUDED_FILES`, then ``casbeam`` (doctests)."""
+    """Every ``tests/test_*.py`` minus :data:`EXCLUDED_FILES`."""
     missing = [f for f in EXCLUDED_FILES if not (ROOT / "tests" / f).is_file()]
     if missing:  # a renamed file would otherwise silently join the run
         raise SystemExit(f"tests/_ci.py: EXCLUDED_FILES names missing files {missing}")
     chosen = sorted(p.name for p in (ROOT / "tests").glob("test_*.py")
                     if p.name not in EXCLUDED_FILES)
-    return [f"tests/{f}" for f in chosen] + ["casbeam"]
+    return [f"tests/{f}" for f in chosen]
 
 
 if __name__ == "__main__":

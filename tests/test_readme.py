@@ -133,5 +133,5 @@ def test_ci_second_version_step_runs_numerics_on_an_admitted_older_pair():
     assert set(_ci.EXCLUDED_EXTRAS) <= names
     files = _ci.files()
     assert {"tests/test_elastica.py", "tests/test_fem.py", "tests/test_hinf_norm.py",
-            "tests/test_modal.py", "casbeam"} <= set(files)
+            "tests/test_modal.py", "tests/test_hinf_riccati.py"} <= set(files)
     assert not set(_ci.EXCLUDED_FILES) & {f.split("/")[-1] for f in files}
