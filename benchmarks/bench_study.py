@@ -24,9 +24,14 @@ against numpy + scipy.linalg/sparse + casadi (target <= 0.6 CPU-s; see also
 ``bench_import.py``).  The first solve is also split into its parts in fresh processes
 (the BLAS thread-pool scan of the first casbeam call, the mesh's CasADi build, the solve)
 and set against the alternative of a persistent cache of the mesh's functions: their
-CasADi serialization loaded in a new process (``new.cold_start``).
+CasADi serialization loaded in a new process (``new.cold_start``).  The opt-in compiled
+cache (``CASBEAM_COMPILE=1``): the first solve of the paper's mesh in a new process with
+the mesh's cold library cached against the default, processes alternating
+(``new.cold_cache``), and the warm re-solve against the bare Newton with its compiled
+function (``new.compiled_warm``); ``--cold-cache`` measures these rows alone (with the
+default warm re-solve, ``new.warm_default``) and merges them into the existing JSON.
 
-Usage: python benchmarks/bench_study.py [--quick] [--old REV]
+Usage: python benchmarks/bench_study.py [--quick] [--old REV] [--cold-cache]
 Writes benchmarks/results/bench_study.json and bench_study.png.
 """
 
@@ -225,6 +230,98 @@ def compiled_warm() -> dict:
         if res.returncode:
             return {"error": res.stderr[-500:]}
         return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+_FILL_CACHE = r"""
+import json, time
+import casbeam as cb
+from casbeam import paper
+from casbeam.elastica import _store
+t = time.process_time()
+cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+first = time.process_time() - t
+t0 = time.time()
+for c in _store._children:
+    c.wait()
+print(json.dumps({"first": first, "compile_wait_s": time.time() - t0}))
+"""
+
+_FIRST_SOLVE_CACHE = r"""
+import gc, json, sys, time
+import casbeam as cb
+from casbeam import paper
+if sys.argv[1] == "collected":
+    gc.collect()
+t = time.process_time()
+sol = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+first = time.process_time() - t
+prob = sol._impl.prob
+print(json.dumps({"first": first, "compiled": prob.__dict__.get("_cold") is not None,
+                  "sx_built": not prob.__dict__.get("_deferred", False),
+                  "w": sol._impl.w.tolist(), "iterations": sol.stats["iterations"]}))
+"""
+
+
+def cold_cache(runs: int = 7) -> dict:
+    """The first solve of the paper's mesh in a new process with the opt-in compiled cache
+    (``CASBEAM_COMPILE=1``, a temporary ``CASBEAM_CACHE_DIR`` filled by a first process and
+    its background compile) against the default (no cache), processes alternating; CPU
+    time of the ``solve_elastica`` call (import excluded), medians and minima of ``runs``.
+
+    Twice: as imported, and after a ``gc.collect()`` following the import: a new process's
+    first full garbage collection (about 46,000 objects after ``import casbeam``, 18-23 ms)
+    falls into whatever call allocates next, here usually the first solve, on either path.
+    Also: the first solve that schedules the compile (an empty cache, the VM path plus the
+    code generation) and the compile's wall time."""
+    import tempfile
+
+    env = {k: v for k, v in os.environ.items() if k not in ("CASBEAM_COMPILE", "CC")}
+    env.update(PYTHONPATH=str(HERE.parent), OPENBLAS_NUM_THREADS="1")
+
+    def run(code, extra, *args):
+        res = subprocess.run([sys.executable, "-c", code, *args], env={**env, **extra},
+                             cwd=str(HERE.parent), check=True, capture_output=True, text=True)
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        on = {"CASBEAM_COMPILE": "1", "CASBEAM_CACHE_DIR": tmp}
+        fill = run(_FILL_CACHE, on)
+        out["first_solve_scheduling_compile_ms"] = 1e3 * fill["first"]
+        out["compile_wait_s"] = fill["compile_wait_s"]
+        for mode in ("as_imported", "collected"):
+            cached, default = [], []
+            for _ in range(runs):
+                cached.append(run(_FIRST_SOLVE_CACHE, on, mode))
+                default.append(run(_FIRST_SOLVE_CACHE, {}, mode))
+            dev = max(float(np.max(np.abs(np.subtract(c["w"], d["w"]))))
+                      for c, d in zip(cached, default))
+            out[mode] = {
+                "cached_ms_median": 1e3 * float(np.median([c["first"] for c in cached])),
+                "cached_ms_min": 1e3 * min(c["first"] for c in cached),
+                "default_ms_median": 1e3 * float(np.median([d["first"] for d in default])),
+                "default_ms_min": 1e3 * min(d["first"] for d in default),
+                "cached_runs_compiled": sum(c["compiled"] for c in cached),
+                "cached_runs_sx_built": sum(c["sx_built"] for c in cached),
+                "same_iterations": all(c["iterations"] == d["iterations"]
+                                       for c, d in zip(cached, default)),
+                "max_abs_dev_w": dev, "runs": runs}
+    return out
+
+
+def cold_cache_rows(cc: dict) -> list:
+    """Table rows (label, cached ms, default ms, ratio) of :func:`cold_cache`."""
+    rows = []
+    for mode, label in (("as_imported", "as imported"),
+                        ("collected", "after gc.collect() following the import")):
+        r = cc[mode]
+        rows.append((f"first solve, new process, {label} (median)",
+                     f"{r['cached_ms_median']:.1f}", f"{r['default_ms_median']:.1f}",
+                     f"{r['default_ms_median'] / r['cached_ms_median']:.1f}"))
+        rows.append((f"first solve, new process, {label} (min)", f"{r['cached_ms_min']:.1f}",
+                     f"{r['default_ms_min']:.1f}",
+                     f"{r['default_ms_min'] / r['cached_ms_min']:.1f}"))
+    return rows
 
 
 def startup(runs: int = 5, old_tree: Path | None = None) -> dict:
@@ -590,6 +687,72 @@ def _best(runs):
     return out
 
 
+def warm_default() -> dict:
+    """The default warm re-solve (CasADi VM; ``CASBEAM_COMPILE`` must be unset) against the
+    bare root finder from the same start, in alternating batches (as :func:`measure`)."""
+    import casbeam as cb
+    from casbeam import paper
+
+    assert os.environ.get("CASBEAM_COMPILE") is None
+    beam, cable = paper.TABLE1_BEAM, paper.cable(2)
+    base = cb.solve_elastica(beam, cable=cable, tip_mass=paper.TIP_MASS)
+    cab2 = cable.replace(tension=cable.tension + 0.01)
+
+    def warm():
+        return cb.solve_elastica(beam, cable=cab2, tip_mass=paper.TIP_MASS, initial=base)
+
+    st = warm()
+    prob = base._impl.prob
+    w_start, p2 = _newton_start(prob, base._impl.w), st._impl.p
+    a, b, r = _interleaved(warm, lambda: prob._rf_num(w_start, p2))
+    return {"warm": a, "floor": b, "ratio": r}
+
+
+def cold_cache_only(runs: int) -> None:
+    """``--cold-cache``: the issue-21 statics rows alone (the cached first solve against the
+    default, the warm re-solve against the bare Newton, default and compiled), merged into
+    the existing ``bench_study.json`` (``new.cold_cache``, ``new.warm_default``,
+    ``new.compiled_warm`` and their ``new.targets``); the other rows are kept as measured."""
+    from _common import RESULTS, table, write_json
+
+    path = RESULTS / "bench_study.json"
+    data = json.loads(path.read_text()) if path.exists() else {"new": {}}
+    data.pop("machine", None)
+    new = data.setdefault("new", {})
+    wd, cw, cc = warm_default(), compiled_warm(), cold_cache(runs)
+    new.update(warm_default=wd, compiled_warm=cw, cold_cache=cc)
+    nan = float("nan")
+    print(table([("warm re-solve (default: CasADi VM)", f"{1e3 * wd['warm']:.3f}",
+                  f"{1e3 * wd['floor']:.3f}", f"{wd['ratio']:.2f}"),
+                 ("warm re-solve (opt-in compiled cache)", f"{1e3 * cw.get('warm', nan):.3f}",
+                  f"{1e3 * cw.get('floor', nan):.3f}", f"{cw.get('ratio', nan):.2f}")],
+                ["warm re-solve [CPU ms]", "casbeam", "bare Newton", "ratio"]))
+    print()
+    print(table(cold_cache_rows(cc), ["[CPU ms]", "cached (CASBEAM_COMPILE=1)", "default",
+                                      "default/cached"]))
+    print(f"(cache filled by one first solve, {cc['first_solve_scheduling_compile_ms']:.0f} ms "
+          f"with the code generation, and a background compile of {cc['compile_wait_s']:.0f} s)")
+    targets = new.setdefault("targets", {})
+    targets.update(_cold_cache_targets(cc, wd, cw))
+    print(f"wrote {write_json('bench_study', data)}")
+
+
+def _cold_cache_targets(cc, wd, cw):
+    out = {"first_solve_new_process_cached_ms": {"value": cc["as_imported"]["cached_ms_median"],
+                                                 "target": 10.0},
+           "first_solve_new_process_cached_after_gc_ms": {
+               "value": cc["collected"]["cached_ms_median"], "target": 10.0},
+           "first_solve_new_process_ms": {"value": cc["as_imported"]["default_ms_median"],
+                                          "target": 10.0},
+           "warm_static_over_bare_newton": {"value": wd["ratio"], "target": 1.5},
+           "warm_static_ms": {"value": 1e3 * wd["warm"], "target": 0.45},
+           "warm_static_over_bare_newton_compiled_cache": {"value": cw.get("ratio"),
+                                                           "target": 1.5}}
+    for v in out.values():
+        v["met"] = v["value"] is not None and v["value"] <= v["target"]
+    return out
+
+
 def main(quick: bool, old: str | None, runs: int = 2):
     from _common import checkout, plot, table, write_json
 
@@ -652,6 +815,9 @@ def main(quick: bool, old: str | None, runs: int = 2):
               f"{1e3 * su['first_solve_new_process_old']:.1f} ms, new "
               f"{1e3 * su['first_solve_new_process']:.1f} ms")
     new["startup"] = su
+    cc = new["cold_cache"] = cold_cache(3 if quick else 7)
+    print(table(cold_cache_rows(cc), ["[CPU ms]", "cached (CASBEAM_COMPILE=1)", "default",
+                                      "default/cached"]))
     cs = cold_start(3)
     new["cold_start"] = cs
     print(table([("BLAS thread-pool scan (first casbeam call)", f"{1e3 * cs['blas_scan']:.1f}"),
@@ -674,6 +840,10 @@ def main(quick: bool, old: str | None, runs: int = 2):
         "deserialize_over_build": {"value": cs["deserialize_serialized_set"]
                                    / cs["build_serialized_set"], "target": 1.0},
         "import_casbeam_cpu_s": {"value": su["import_casbeam"], "target": 0.6},
+        "first_solve_new_process_cached_ms": {"value": cc["as_imported"]["cached_ms_median"],
+                                              "target": 10.0},
+        "first_solve_new_process_cached_after_gc_ms": {
+            "value": cc["collected"]["cached_ms_median"], "target": 10.0},
     }
     for v in targets.values():
         v["met"] = v["value"] is not None and v["value"] <= v["target"]
@@ -706,10 +876,16 @@ if __name__ == "__main__":
     ap.add_argument("--runs", type=int, default=2,
                     help="alternating old/new measurement processes each (per-stage minimum)")
     ap.add_argument("--measure-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--cold-cache", action="store_true",
+                    help="only the issue-21 statics rows (cached first solve, warm ratios), "
+                         "merged into the existing JSON")
     a = ap.parse_args()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if a.measure_only:
         print(json.dumps(measure(a.quick), default=float))
+    elif a.cold_cache:
+        sys.path.insert(0, str(HERE))
+        cold_cache_only(7 if not a.quick else 3)
     else:
         sys.path.insert(0, str(HERE))
         main(a.quick, a.old, a.runs)

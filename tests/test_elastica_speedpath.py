@@ -427,6 +427,11 @@ def test_store_is_off_by_default_and_keys_what_builds_the_function(monkeypatch, 
     c = solve_elastica(rod, tip_force=(0.0, -1.0), n_intervals=2, adaptive=False,
                        tol_position=1e-3)._impl.prob
     assert _store.key(c, "warm2") is None
+    # a tube nests its solid profile's key: a callable one is an object id there too
+    tube = TaperedBeam.from_profile(1.0, lambda s: 0.01 - 0.004 * s, 70e9, 2700.0, wall=1e-3)
+    t = solve_elastica(tube, tip_force=(0.0, -1.0), n_intervals=2, adaptive=False,
+                       tol_position=1e-3)._impl.prob
+    assert t.key[0][1][0] == "callable" and _store.key(t, "cold") is None
     assert not list(tmp_path.rglob("*.so"))
 
 
@@ -468,7 +473,7 @@ def test_compiled_warm_function_equals_the_vm_and_survives_a_corrupt_library(mon
         # corrupt the library: the checksum fails, it is deleted, the VM answers.  (A new
         # file renamed over it, as casbeam itself writes: truncating a mapped library in
         # place would crash every process that has it loaded, SIGBUS)
-        (so,) = tmp_path.glob("*.so")
+        so = _store._paths(tmp_path, _store.key(prob, "warm2"))[0]
         bad = so.with_suffix(".bad")
         bad.write_bytes(so.read_bytes()[:1000])
         bad.replace(so)
@@ -480,6 +485,158 @@ def test_compiled_warm_function_equals_the_vm_and_survives_a_corrupt_library(mon
         prob.__dict__.pop("_warm_fns", None)
         for c in _store._children:
             c.wait(timeout=240)
+
+
+def _wait_for_compiles():
+    from casbeam.elastica import _store
+    for c in _store._children:
+        c.wait(timeout=240)
+
+
+def _fresh_meshes(monkeypatch):
+    # as in a new process: no mesh built (the solver's last-mesh shortcut included)
+    from casbeam.elastica import _collocation, _solve
+    monkeypatch.setattr(_collocation, "_PROBLEMS", {})
+    monkeypatch.setattr(_solve, "_LAST_MESH", [None])
+
+
+def _cold_solve(**extra):
+    # a small mesh of its own (compiles in about 2 s), cold: follow_path, Newton, estimate
+    return solve_elastica(BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS, n_intervals=2,
+                          degree=3, adaptive=False, tol_position=1e-3, **extra)
+
+
+def test_compiled_cold_path_equals_the_vm_without_building_the_mesh(monkeypatch, tmp_path):
+    # opt-in (CASBEAM_COMPILE=1): the first solve of a mesh whose library is cached loads
+    # the compiled cold functions and runs the root finder's loop in Python (._cold)
+    # instead of building the SX problem.  Same iterations; the solution agrees with the
+    # virtual machine's to k eps cond(J) (measured: bit for bit, the same operations in
+    # the same order).  What the library does not hold (sensitivities, a warm re-solve)
+    # builds the SX problem on first use and agrees as well
+    import shutil
+    from casbeam.elastica import _cold
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("CASBEAM_COMPILE", "1")
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path))
+    _fresh_meshes(monkeypatch)
+    try:
+        vm = _cold_solve()
+        assert vm._impl.prob._cold is None               # no library yet: the VM, compiled
+        _wait_for_compiles()
+        _fresh_meshes(monkeypatch)
+        cm = _cold_solve()
+        prob = cm._impl.prob
+        assert prob._cold is not None and prob._deferred and "g" not in prob.__dict__
+        # the NumPy matrices came from the cache too: the same bytes, shapes, memory order
+        stored = _cold.arrays(prob)
+        assert stored and "G_adj" in stored
+        for k in stored:
+            a, b = np.asarray(getattr(prob, k)), np.asarray(getattr(vm._impl.prob, k))
+            assert a.tobytes() == b.tobytes() and a.shape == b.shape and a.dtype == b.dtype \
+                and a.flags.f_contiguous == b.flags.f_contiguous, k
+        p, w = vm._impl.p, vm._impl.w
+        Jw, _ = vm._impl.prob.jacobians(w, p)
+        tol = 100 * np.finfo(float).eps * np.linalg.cond(Jw.toarray()) * np.max(np.abs(w))
+        assert tol < 1e-6
+        np.testing.assert_allclose(cm._impl.w, w, rtol=0, atol=tol)
+        assert cm.stats["iterations"] == vm.stats["iterations"]
+        assert cm.stats["continuation_steps"] == vm.stats["continuation_steps"]
+        assert cm.branch == vm.branch and cm.stable == vm.stable
+        np.testing.assert_allclose(cm.error_estimate.tip, vm.error_estimate.tip, rtol=1e-6)
+        for f in _FIELDS:
+            np.testing.assert_allclose(getattr(cm, f), getattr(vm, f), rtol=0,
+                                       atol=tol * BEAM.length * 1e3, err_msg=f)
+        # the residual check of the result, on the compiled residual
+        assert cm.stats["residual"] <= 1e-10
+        # sensitivities: the compiled tangent; a warm re-solve: the SX problem, on demand
+        np.testing.assert_allclose(cm.sensitivity("tension").tip, vm.sensitivity("tension").tip,
+                                   rtol=1e-8, atol=1e-14)
+        c2 = paper.cable(2, tension=paper.cable(2).tension + 0.01)
+        kw = dict(tip_mass=paper.TIP_MASS, n_intervals=2, degree=3, adaptive=False,
+                  tol_position=1e-3)
+        np.testing.assert_allclose(solve_elastica(BEAM, cable=c2, initial=cm, **kw).tip,
+                                   solve_elastica(BEAM, cable=c2, initial=vm, **kw).tip,
+                                   rtol=0, atol=1e-12)
+        assert not prob._deferred
+    finally:
+        _wait_for_compiles()
+
+
+def test_compiled_cold_path_falls_back_on_a_corrupt_library_or_no_compiler(monkeypatch,
+                                                                           tmp_path):
+    # a library that fails its checksum is deleted and the mesh built on the VM (same
+    # numbers); without a compiler (CC=/nonexistent) nothing is compiled and the VM answers
+    import shutil
+    from casbeam.elastica import _cold, _store
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.delenv("CASBEAM_COMPILE", raising=False)
+    _fresh_meshes(monkeypatch)
+    ref = _cold_solve()                                 # the default path
+    monkeypatch.setenv("CASBEAM_COMPILE", "1")
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path / "nocc"))
+    monkeypatch.setenv("CC", "/nonexistent")
+    _fresh_meshes(monkeypatch)
+    before = list(_store._children)
+    sol = _cold_solve()
+    assert sol._impl.prob._cold is None and _store._children == before
+    assert not list((tmp_path / "nocc").glob("*.so"))
+    np.testing.assert_array_equal(sol._impl.w, ref._impl.w)
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path))
+    _fresh_meshes(monkeypatch)
+    try:
+        _cold_solve()
+        _wait_for_compiles()
+        so = _store._paths(tmp_path, _store.key(sol._impl.prob, _cold.LIBRARY))[0]
+        assert so.exists()
+        bad = so.with_suffix(".bad")          # renamed over it, as casbeam writes (SIGBUS)
+        bad.write_bytes(so.read_bytes()[:2000] + b"garbage")
+        bad.replace(so)
+        arrays = _store.path(sol._impl.prob, _cold.LIBRARY, ".arrays")
+        raw = bytearray(arrays.read_bytes())
+        raw[-3] ^= 1                            # one bit of the stored matrices: the CRC fails
+        arrays.with_suffix(".bad").write_bytes(bytes(raw))
+        arrays.with_suffix(".bad").replace(arrays)
+        assert _cold.arrays(sol._impl.prob) is None
+        _fresh_meshes(monkeypatch)
+        again = _cold_solve()
+        assert again._impl.prob._cold is None           # checksum failed: the VM
+        assert arrays.exists() and _cold.arrays(again._impl.prob) is not None   # stored anew
+        np.testing.assert_array_equal(again._impl.w, ref._impl.w)
+    finally:
+        _wait_for_compiles()
+
+
+def test_generated_qr_fails_where_the_vm_fails(tmp_path):
+    # CasADi's QR solver raises on a singular matrix (an R diagonal entry below 1e-12); its
+    # generated C does not test and returns the overflowed solve.  The store adds the test
+    # to the generated code, so a compiled function fails where the virtual machine does
+    # (the compiled cold path then hands the call to the VM, which raises as before)
+    import shutil
+    import subprocess
+    from casbeam.elastica import _store
+    cc = shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    A, b = ca.MX.sym("A", 2, 2), ca.MX.sym("b", 2)
+    lin = ca.Linsol("test_qr", "qr", ca.Sparsity.dense(2, 2))
+    f = ca.Function("qr_solve", [A, b], [lin.solve(A, b)])
+    cg = ca.CodeGenerator("qr_solve.c", {"with_header": False})
+    cg.add(f)
+    cg.generate(str(tmp_path) + "/")
+    c_file, so = tmp_path / "qr_solve.c", tmp_path / "qr_solve.so"
+    assert _store._singular_checks(c_file)
+    assert "if (casadi_qr_singular(0, 0, " in c_file.read_text()
+    subprocess.run([cc, *_store.CFLAGS, str(c_file), "-o", str(so), "-lm"], check=True)
+    ext = ca.external("qr_solve", str(so))
+    good = (ca.DM([[2.0, 1.0], [1.0, 3.0]]), ca.DM([1.0, 2.0]))
+    np.testing.assert_array_equal(ext(*good).full(), f(*good).full())
+    singular = (ca.DM([[1.0, 2.0], [2.0, 4.0]]), ca.DM([1.0, 2.0]))
+    for fn in (f, ext):
+        with pytest.raises(RuntimeError):
+            fn(*singular)
 
 
 def test_warm_result_sets_the_attributes_of_init():

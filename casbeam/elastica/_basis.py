@@ -1,5 +1,5 @@
-"""Lagrange bases of the collocation intervals: points, interpolation, derivative and
-integration matrices (NumPy, no CasADi).  The estimate's matrices use the Legendre
+"""The mesh and the Lagrange bases of its collocation intervals: interval bounds, points,
+interpolation, derivative and integration matrices (NumPy, no CasADi).  The estimate's matrices use the Legendre
 Vandermonde matrix (the monomial one lost 8 digits at degree 12)."""
 
 from __future__ import annotations
@@ -71,3 +71,30 @@ def _integration_matrix(nodes):
     """Q[i, j] = int_0^{nodes_i} l_j (Lagrange basis on ``nodes``)."""
     icoef = 0.5 * np.polynomial.legendre.legint(_legendre_coefficients(nodes), lbnd=-1.0, axis=0)
     return np.polynomial.legendre.legvander(2.0 * np.asarray(nodes) - 1.0, len(nodes)) @ icoef
+
+
+def mesh(beam, n_intervals, grading):
+    """Interval bounds in u = s/L, graded toward the tip, aligned with profile breakpoints."""
+    brk = beam.breakpoints / beam.length
+
+    def graded(n):
+        k = np.arange(n + 1) / n
+        return 1.0 - (1.0 - k) ** grading
+
+    if len(brk) == 2:
+        return graded(n_intervals)
+    pieces = []
+    total = brk[-1] - brk[0]
+    for a, b in zip(brk[:-1], brk[1:]):
+        m = max(1, int(round(n_intervals * (b - a) / total)))
+        pieces.append(a + (b - a) * graded(m)[:-1])
+    return np.concatenate(pieces + [[1.0]])
+
+
+def _interior(s_grid, bounds_s):
+    """Points nudged inside their interval so stepped profiles take the interval's side."""
+    s = s_grid.copy()
+    eps = 1e-12 * bounds_s[-1]
+    s[:-1] = np.where(np.isin(np.round(s[:-1], 14), np.round(bounds_s, 14)), s[:-1] + eps, s[:-1])
+    s[-1] -= eps
+    return s

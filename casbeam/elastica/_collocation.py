@@ -15,42 +15,21 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from . import _condensed
-from ._basis import (_integration_matrix, _lagrange_derivative_at, collocation_points,
-                     derivative_matrix, lagrange_matrix)
+from . import _cold, _condensed
+from ._basis import (_integration_matrix, _interior, _lagrange_derivative_at,
+                     collocation_points, derivative_matrix, lagrange_matrix, mesh)
 from ._numeric import _Numeric, singular_error, to_csc
 from . import _tube
 from ._results import _IDX, _LAM, _LEN, _NP
 
 #: quadrature points per interval of the error estimate (exact beyond the defect's degree)
 _EXTRA_QUAD = 3
-
-
-def mesh(beam, n_intervals, grading):
-    """Interval bounds in u = s/L, graded toward the tip, aligned with profile breakpoints."""
-    brk = beam.breakpoints / beam.length
-
-    def graded(n):
-        k = np.arange(n + 1) / n
-        return 1.0 - (1.0 - k) ** grading
-
-    if len(brk) == 2:
-        return graded(n_intervals)
-    pieces = []
-    total = brk[-1] - brk[0]
-    for a, b in zip(brk[:-1], brk[1:]):
-        m = max(1, int(round(n_intervals * (b - a) / total)))
-        pieces.append(a + (b - a) * graded(m)[:-1])
-    return np.concatenate(pieces + [[1.0]])
-
-
-def _interior(s_grid, bounds_s):
-    """Points nudged inside their interval so stepped profiles take the interval's side."""
-    s = s_grid.copy()
-    eps = 1e-12 * bounds_s[-1]
-    s[:-1] = np.where(np.isin(np.round(s[:-1], 14), np.round(bounds_s, 14)), s[:-1] + eps, s[:-1])
-    s[-1] -= eps
-    return s
+#: iterations of the predictor-corrector's root finder: more means "step too long"
+_SHORT_ITER = 8
+#: what :meth:`Collocation._symbolic` builds (a compiled mesh builds it on first use)
+_SYMBOLIC = frozenset(("g", "res_norm", "_jac_sym", "_gz_sym", "expand", "_expand_num",
+                       "_jac_gz_sym", "_rf_args", "rf_short", "_rf_short_num", "_res_norm_num",
+                       "tangent_fn", "adjoint_fn", "_tangent_num", "_adjoint_num", "_hess_sym"))
 
 
 class Collocation:
@@ -61,18 +40,47 @@ class Collocation:
     """
 
     def __init__(self, beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
-                 max_iter):
+                 max_iter, key=None):
         self._fixed_lock = threading.RLock()    # guards the functions built on first use
         self.linear = beam.is_linear_taper
         # hollow tube: the wall thickness is a parameter (p[wall]) of the residual
         self.tube = beam.is_tube and beam._hollow     # False, "wall", "inner", "inner-table"
         self.has_cable = has_cable
         self.degree, self.scheme, self.solver, self.tol = degree, scheme, solver, tol
+        self.max_iter = max_iter
+        self.key, self.key_beam = key, None
+        # the mesh's NumPy arrays, restored from the opt-in cache when it holds them (._cold)
+        cached = _cold.arrays(self) if key is not None else None
+        if cached is None:
+            before = set(self.__dict__)
+            self._arrays(beam, n_intervals, grading)
+            if key is not None:
+                _cold.save_arrays(self, {k: v for k, v in self.__dict__.items()
+                                         if k not in before})
+        else:
+            self.__dict__.update(cached)
+        if not self.linear:
+            self._beam = beam
+        self._geo = None
+        self._unit = {}
+        self._interp = {}
+        # plain Newton steps in one call (built on first use): the warm-start fast path
+        self._fixed = {}
+        # opt-in (CASBEAM_COMPILE=1): a mesh whose compiled library is cached evaluates it
+        # and builds the SX problem only if something else is asked of it (see ._cold)
+        self._cold = _cold.attach(self) if key is not None else None
+        self._deferred = self._cold is not None
+        if not self._deferred:
+            self._symbolic()
+            _cold.schedule(self)
+
+    def _arrays(self, beam, n_intervals, grading):
+        """The mesh, its bases and the NumPy matrices of the estimate and the energy Hessian
+        (what :func:`._cold.save_arrays` stores: the problem key determines all of it)."""
         self.bounds = mesh(beam, n_intervals, grading)
-        N, d = len(self.bounds) - 1, degree
+        N, d = len(self.bounds) - 1, self.degree
         self.N = N
-        self.key = self.key_beam = None
-        tau = np.concatenate([[0.0], collocation_points(d, scheme)])
+        tau = np.concatenate([[0.0], collocation_points(d, self.scheme)])
         self.tau = tau
         self.C = derivative_matrix(tau)[1:]                        # (d, d+1)
         self.Dend = lagrange_matrix(tau, np.array([1.0]))[0]       # (d+1,)
@@ -89,12 +97,19 @@ class Collocation:
             self._ratio4 = (beam.d_root / beam.diameter(_interior(s_grid, self.bounds * L))) ** 4
             self._aint_num = beam.area_integral(s_grid)
             self._aint_L = beam.area_integral(L)
-            self._beam = beam
         self.quad_weight = np.repeat(self.h, d) * np.tile(self.b, N)   # L2 mass (diagonal)
         self._precompute(beam)
         self.coll_psi = 4 * self._coll_points() + 2
-        self._geo = None
-        self._unit = {}
+        # Newton runs on the condensed system (x, y, m eliminated inside the intervals:
+        # 76 instead of 196 unknowns on the paper's mesh, half the QR work); its solution
+        # is expanded to w and verified by the full residual
+        self.z_idx = _condensed.z_index(N, d)
+        self.nz = len(self.z_idx)
+
+    def _symbolic(self):
+        """Build the SX problem: residual, condensed residual, root finders, tangent and
+        adjoint (on construction, or on first use when a compiled library serves the cold
+        solve)."""
         w = ca.SX.sym("w", self.n)
         p = ca.SX.sym("p", _NP)
         g = self._residual(w, p)
@@ -103,11 +118,6 @@ class Collocation:
         Jw = ca.jacobian(g, w)
         self._jac_sym = (w, p, Jw, g)     # self.jac (with dg/dp) is built on first use
         jac_w = ca.Function("elastica_jac_w", [w, p], [Jw])
-        # Newton runs on the condensed system (x, y, m eliminated inside the intervals:
-        # 76 instead of 196 unknowns on the paper's mesh, half the QR work); its solution
-        # is expanded to w and verified by the full residual
-        self.z_idx = _condensed.z_index(N, d)
-        self.nz = len(self.z_idx)
         z = ca.SX.sym("z", self.nz)
         gz, wz = self._condensed(z, p)
         self._gz_sym = (z, p, gz)             # self.gz (the warm path's) on first use
@@ -121,17 +131,17 @@ class Collocation:
         # of a new mesh's build each); the same SX Jacobian, so the iterates are bit for
         # bit those of the self-built one (tests/test_elastica_speedpath.py)
         jac_f_z = ca.Function("jac_f_z", [z, p], [Jz, gz, ca.norm_inf(gz)])
-        opts = {"abstol": tol * 1e-2, "max_iter": max_iter, "error_on_fail": False,
+        opts = {"abstol": self.tol * 1e-2, "max_iter": self.max_iter, "error_on_fail": False,
                 "jacobian_function": jac_f_z}
-        if solver == "kinsol":
+        if self.solver == "kinsol":
             opts["linear_solver_type"] = "dense"
         else:
-            opts["linear_solver"] = "qr" if solver == "newton" else "csparse"
-            if solver == "newton":
+            opts["linear_solver"] = "qr" if self.solver == "newton" else "csparse"
+            if self.solver == "newton":
                 opts["line_search"] = False
-        self._rf_args = (solver, gz_aux, opts)      # self.rf is built on first use
-        # predictor-corrector steps: a corrector needing many iterations means "step too long"
-        self.rf_short = ca.rootfinder("rf_short", solver, gz_aux, {**opts, "max_iter": 8})
+        self._rf_args = (self.solver, gz_aux, opts)      # self.rf is built on first use
+        self.rf_short = ca.rootfinder("rf_short", self.solver, gz_aux,
+                                      {**opts, "max_iter": _SHORT_ITER})
         self._rf_short_num = _Numeric(self.rf_short)
         self._res_norm_num = _Numeric(self.res_norm)
         w0, pm = ca.MX.sym("w0", self.n), ca.MX.sym("p", _NP)
@@ -157,12 +167,11 @@ class Collocation:
         self.adjoint_fn = ca.Function("adjoint", [w0, pm],
                                       [lin.solve(jac_w(w0, pm), ca.DM(sel), True)])
         self._tangent_num, self._adjoint_num = _Numeric(self.tangent_fn), _Numeric(self.adjoint_fn)
-        self._interp = {}
-        self.max_iter = max_iter
         # the energy Hessian's state-dependent parts (warm path) are built on first use
         self._hess_sym = (w, p)
-        # plain Newton steps in one call (built on first use): the warm-start fast path
-        self._fixed = {}
+        self._deferred = False
+        if self._cold is not None:      # keep the compiled evaluators (the same bits)
+            self._cold.install(self)
 
     #: attribute -> (what it is built from, builder): made on first use, because a plain
     #: cold solve needs none of them (about 15 ms of a new mesh's build): the full-length
@@ -184,6 +193,12 @@ class Collocation:
     def __getattr__(self, name):
         d = self.__dict__
         lazy = Collocation._LAZY.get(name)
+        if d.get("_deferred") and (name in _SYMBOLIC or lazy is not None and lazy[0] in _SYMBOLIC):
+            with d["_fixed_lock"]:
+                if d["_deferred"]:
+                    self._symbolic()       # a compiled mesh asked for more than it holds
+            if name in d:
+                return d[name]
         if lazy is None or lazy[0] not in d:
             raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
         with d["_fixed_lock"]:
@@ -614,9 +629,14 @@ class Collocation:
     def newton(self, w0, p, short=False):
         """One root-finder call on the condensed system from ``w0`` (full vector); returns
         (w, converged, iterations, residual) with the full residual of the expanded w."""
-        rf = self._rf_short_num if short else self._rf_num
-        z, _ = rf(w0[self.z_idx], p)
-        its = int(rf.stats().get("iter_count", -1))
+        cold = self._cold
+        out = cold and cold.newton(w0[self.z_idx], p, _SHORT_ITER if short else self.max_iter)
+        if out:
+            z, its = out              # the compiled step in the root finder's loop (._cold)
+        else:
+            rf = self._rf_short_num if short else self._rf_num
+            z, _ = rf(w0[self.z_idx], p)
+            its = int(rf.stats().get("iter_count", -1))
         # the residual is checked here, on the full system at the expanded solution: a
         # failed Newton can report a stale success flag
         w, r = self._expand_num(z, p)
@@ -761,8 +781,7 @@ def problem(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol, 
         if len(_PROBLEMS) > 64:
             _PROBLEMS.clear()
         prob = Collocation(beam, has_cable, n_intervals, degree, scheme, grading, solver, tol,
-                           max_iter)
-        prob.key = key
+                           max_iter, key)
         prob.key_beam = beam if beam.profile is not None else None
         _PROBLEMS[key] = prob
     return prob
