@@ -17,7 +17,9 @@ slower than today (scaled systems: no slower than 2x today).
 
 Issue 21 (``versus_ab13dd``, key ``"ab13dd"`` in the JSON): CPU seconds
 (``time.process_time``, one thread) per system of ``hinfnorm`` before this work (git
-``HEAD`` when the working tree differs from it, else skipped), of today's ``hinfnorm``
+``HEAD``'s ``lti.py``, ``hinf/norm.py`` and ``hinf/_normfast.py`` when the working tree's
+differ, else skipped; each system converted once to that commit's ``LTISystem``, outside
+the timing), of today's ``hinfnorm``
 (AB13DD start through slycot, casbeam's level test and accurate gain on top), of today's
 without slycot (``own``: the modal start) and of SLICOT AB13DD through
 ``control.linfnorm(tol=1e-10)``, interleaved per system (best of 3 rounds of 5 calls) on
@@ -62,25 +64,43 @@ BASELINE = "010aa53"
 PREVIOUS = "7d5bd55"
 
 
-def _baseline(commit: str = BASELINE):
-    """The hinfnorm of git ``commit`` with its own lti module, or None (default: the pre-fix
-    one: Hessenberg, no balancing)."""
+def _git_show(commit: str, path: str):
+    """The text of ``path`` at git ``commit``, or None (no git, or no such file there)."""
     try:
-        src = {f: subprocess.run(["git", "show", f"{commit}:casbeam/{f}"], cwd=ROOT,
-                                 capture_output=True, text=True, check=True).stdout
-               for f in ("lti.py", "hinf/norm.py")}
+        return subprocess.run(["git", "show", f"{commit}:{path}"], cwd=ROOT,
+                              capture_output=True, text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
-    lti = types.ModuleType(f"casbeam._lti_{commit}")
-    lti.__package__ = "casbeam"
-    sys.modules[lti.__name__] = lti      # before exec: dataclasses look their module up
-    exec(compile(src["lti.py"], "baseline lti.py", "exec"), lti.__dict__)
-    norm = types.ModuleType(f"casbeam.hinf._norm_{commit}")
-    norm.__package__ = "casbeam.hinf"
-    code = src["hinf/norm.py"].replace("from ..lti import", f"from casbeam._lti_{commit} import")
-    sys.modules[norm.__name__] = norm
-    exec(compile(code, "baseline norm.py", "exec"), norm.__dict__)
-    return norm.hinfnorm
+
+
+def _module(name: str, package: str, code: str, label: str):
+    mod = types.ModuleType(name)
+    mod.__package__ = package
+    sys.modules[name] = mod      # before exec: dataclasses look their module up
+    exec(compile(code, label, "exec"), mod.__dict__)
+    return mod
+
+
+def _baseline(commit: str = BASELINE):
+    """The hinfnorm of git ``commit`` with its own lti module and (where it has one) its own
+    fast path ``hinf/_normfast.py``, or None (default: the pre-fix one: Hessenberg, no
+    balancing)."""
+    src = {f: _git_show(commit, f"casbeam/{f}") for f in ("lti.py", "hinf/norm.py",
+                                                           "hinf/_normfast.py")}
+    if src["lti.py"] is None or src["hinf/norm.py"] is None:
+        return None
+    tag = commit.replace("~", "_").replace("^", "_")
+    lti_name = f"casbeam._lti_{tag}"
+    lti = _module(lti_name, "casbeam", src["lti.py"], "baseline lti.py")
+    code = src["hinf/norm.py"].replace("from ..lti import", f"from {lti_name} import")
+    if src["hinf/_normfast.py"] is not None:
+        fast_name = f"casbeam.hinf._normfast_{tag}"
+        _module(fast_name, "casbeam.hinf", src["hinf/_normfast.py"].replace(
+            "from ..lti import", f"from {lti_name} import"), "baseline _normfast.py")
+        code = code.replace("from ._normfast import", f"from {fast_name} import")
+    fn = _module(f"casbeam.hinf._norm_{tag}", "casbeam.hinf", code, "baseline norm.py").hinfnorm
+    fn.LTISystem = lti.LTISystem        # to convert the systems once, outside the timing
+    return fn
 
 
 def _slycot():
@@ -202,11 +222,19 @@ def versus_ab13dd(quick: bool = False) -> dict:
     if peer is None:
         return {"skipped": "python-control/slycot not installed"}
     diff = subprocess.run(["git", "diff", "--quiet", "HEAD", "--", "casbeam/hinf/norm.py",
-                           "casbeam/lti.py"], cwd=ROOT).returncode if (ROOT / ".git").exists() else 0
+                           "casbeam/hinf/_normfast.py", "casbeam/lti.py"],
+                          cwd=ROOT).returncode if (ROOT / ".git").exists() else 0
     before = _baseline("HEAD") if diff else None
     methods = {"today": lambda g: hinfnorm(g)[0], "own": _own_start, "ab13dd": peer}
     if before is not None:
-        methods["before"] = lambda g: before((g.A, g.B, g.C, g.D))[0]
+        # each system converted once to the commit's own LTISystem (no validation in the loop)
+        conv = {}
+
+        def _before(g):
+            if id(g) not in conv:
+                conv[id(g)] = (g, before.LTISystem(g.A, g.B, g.C, g.D))
+            return before(conv[id(g)][1])[0]
+        methods["before"] = _before
     recs, total = [], {k: 0.0 for k in methods}
     small = {k: [] for k in methods}              # per-system ratios to AB13DD, n <= 20
     for name, systems in _ab13dd_cases(quick).items():

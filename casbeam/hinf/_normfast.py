@@ -7,14 +7,15 @@ or unrefined peak) move the level up, and the returned value is always casbeam's
 (pivoted, mixed-precision refined) gain at a frequency where the level test found no
 crossing above it.  Two starts:
 
-* SLICOT AB13DD through slycot's public ``ab13dd`` when slycot is installed and n <= 15
-  (disable with ``CASBEAM_AB13DD=0``): its peak frequency only seeds the search, so an
-  inaccurate or wrong AB13DD answer costs more levels, never a wrong norm;
+* SLICOT AB13DD (slycot's f2py routine under its public ``ab13dd``) when slycot is
+  installed and n <= 15 (disable with ``CASBEAM_AB13DD=0``): its peak frequency only seeds
+  the search, so an inaccurate or wrong AB13DD answer costs more levels, never a wrong norm;
 * otherwise one eigendecomposition ``A = V diag(p) V^-1``, reused for every search-grade
   frequency response (``G(jw) = (C V) diag(1/(jw - p)) (V^-1 B) + D``, all frequencies in one
   stacked product), a dense grid over the poles' range and across every resonance band, and
-  a vectorised zoom + parabola on the best local maxima.  The modal gain must agree with the
-  accurate one at the chosen peak (else: a nearly defective A, classic path).
+  a vectorised two-round zoom + parabola (in 1 / gain^2) on the best local maxima.  The
+  modal gain must agree with the accurate one at the chosen peak (else: a nearly defective
+  A, classic path).
 
 The Hamiltonian eigenvalues come from SLICOT's structure-preserving MB03XD when enabled (see
 ``_hameig``), from LAPACK dgeev otherwise; when the dgeev spectrum breaks the Hamiltonian
@@ -22,11 +23,16 @@ symmetry by more than 1e-7 relative the classic path of :mod:`.norm` (with its f
 sweep) takes over, as it does for unstable and marginally stable systems.
 
 Speed (issue 21): at n <= 20 the cost is call overhead, not flops (SLICOT needs ~35 us for a
-4-state system), so LAPACK is called directly (dgebal, dgeev, zgesv, zgetrs: 3-7 us each
-against 13-35 us through numpy.linalg on this machine), the Hamiltonian is filled into one
-preallocated array with its gamma-independent blocks formed once, and sigma_max is evaluated
-in closed form for min(p, m) <= 2 on the float view of the responses (a stacked SVD of 100
-2x2 matrices costs ~0.2 ms).
+4-state system; one numpy operation on a small array costs ~1 us), so LAPACK is called
+directly (dgebal, dgeev, zgesv, zgetrs), the Hamiltonian is filled into one preallocated
+array with its gamma-independent blocks formed once, the complex and extended-precision
+copies the accurate gain reads are formed once per system, sigma_max is evaluated in
+closed form for min(p, m) <= 2 (from the 1x1 or 2x2 Gram matrix: on the modal responses
+stored one row per entry of G, with one-axis reductions, 200 frequencies in ~20 us instead
+of ~60 us), and a level test whose candidate only improves the gain by rounding (~1e-14)
+is not repeated at the same level.  Measured with ``benchmarks/bench_hinfnorm.py
+--ab13dd-only``: the median per-system CPU ratio to ``control.linfnorm`` (AB13DD) at
+n <= 20 went from 2.16 to 1.83 with slycot, and from 3.2 to 2.6 without (own start).
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..lti import as_lti
+from . import _hameig
 
 __all__ = ["fast_norm"]
 
@@ -67,13 +74,13 @@ def _trial_frequencies(w: np.ndarray) -> np.ndarray:
 
 
 
-_DGEBAL, _DGEEV, _ZGEEV, _ZGESV, _ZGETRS, _DGESV = (
-    sla.lapack.dgebal, sla.lapack.dgeev, sla.lapack.zgeev, sla.lapack.zgesv,
-    sla.lapack.zgetrs, sla.lapack.dgesv)
+_DGEBAL, _DGEEV, _ZGESV, _ZGETRS, _DGESV = (
+    sla.lapack.dgebal, sla.lapack.dgeev, sla.lapack.zgesv, sla.lapack.zgetrs, sla.lapack.dgesv)
 # the ufuncs' own reductions: ndarray.any/max go through Python wrappers (~2 us each)
 _ADD, _ANY, _MAX = np.add.reduce, np.logical_or.reduce, np.maximum.reduce
-#: points across a zoom bracket, zoom rounds, local maxima refined
-_ZOOM_PTS, _N_CAND = 257, 4
+#: points per zoom round (two rounds: the second across the first's best two steps), local
+#: maxima refined
+_ZOOM_PTS, _N_CAND = 33, 4
 _ZOOM_FRAC_K = np.arange(_ZOOM_PTS, dtype=float)
 #: the modal evaluator must agree with the accurate one to this (else: classic path)
 _MODAL_RTOL = 1e-7
@@ -84,136 +91,161 @@ _LOG_T = np.linspace(0.0, 1.0, 60)
 _EXT = np.clongdouble
 
 
-def _smax(G: np.ndarray, squared: bool = False) -> np.ndarray:
-    """Largest singular value (``squared``: its square) of each matrix of the stack ``G``
-    (shape (k, r, c)); in closed form for ``min(r, c) <= 2`` (largest eigenvalue of the 1x1
-    or 2x2 Gram matrix)."""
-    if G.shape[1] < G.shape[2]:
-        G = G.transpose(0, 2, 1)              # the Gram matrix of the smaller side
-    if G.shape[0] <= 2 and G.shape[2] <= 2:
-        # one or two matrices (the accurate gains): the Gram matrix by one product each and
-        # its largest eigenvalue in Python scalars (~5 us against ~20 us of array passes)
-        out = []
-        for M in G:
-            Gm = (M.conj().T @ M).tolist()
-            a = Gm[0][0].real
-            if len(Gm) == 1:
-                out.append(a)
-                continue
-            d, b = Gm[1][1].real, Gm[0][1]
-            h = 0.5 * (a - d)
-            out.append(0.5 * (a + d) + (h * h + b.real * b.real + b.imag * b.imag) ** 0.5)
-        s2 = np.array(out)
-        return s2 if squared else np.sqrt(s2)
-    if G.shape[2] > 2:
-        s = np.linalg.svd(G, compute_uv=False)[:, 0]
-        return s * s if squared else s
-    return _smax_flat(np.ascontiguousarray(G, dtype=complex).reshape(G.shape[0], -1),
-                      G.shape[2], squared)
-
-
-def _smax_flat(G: np.ndarray, c: int, squared: bool) -> np.ndarray:
-    """:func:`_smax` of matrices with ``c <= 2`` columns stored row by row in the rows of the
-    contiguous complex array ``G``.  Works on its float view (re, im interleaved), so that
-    every step is one pass over contiguous memory: at n <= 20 the cost of the norm is such
-    passes, not flops."""
-    k = G.shape[0]
-    F = G.view(float)
-    Q = F * F
-    if c == 1:
-        s2 = _ADD(Q, axis=1)
-    else:
-        # Gram [[a0, b], [conj b, a1]] of the two columns; F rows: re0, im0, re1, im1, ...
-        a = _ADD(Q.reshape(k, -1, 2, 2), axis=(1, 3))
-        re = _ADD(F[:, 0::4] * F[:, 2::4] + F[:, 1::4] * F[:, 3::4], axis=1)
-        im = _ADD(F[:, 0::4] * F[:, 3::4] - F[:, 1::4] * F[:, 2::4], axis=1)
-        h = 0.5 * (a[:, 0] - a[:, 1])
-        s2 = 0.5 * (a[:, 0] + a[:, 1]) + np.sqrt(h * h + re * re + im * im)
-    return s2 if squared else np.sqrt(s2)
+def _smax_one(G: np.ndarray) -> float:
+    """Largest singular value of one complex matrix; in Python scalars from the 1x1 or 2x2
+    Gram matrix of its smaller side when that side has at most 2 columns (~3 us, against
+    ~15 us for an SVD call at this size)."""
+    if G.shape[0] < G.shape[1]:
+        G = G.T
+    if G.shape[1] > 2 or G.shape[0] > 16:
+        return float(np.linalg.svd(G, compute_uv=False)[0])
+    rows = G.tolist()
+    if G.shape[1] == 1:
+        return sum(z.real * z.real + z.imag * z.imag for (z,) in rows) ** 0.5
+    a = d = br = bi = 0.0
+    for x, y in rows:
+        a += x.real * x.real + x.imag * x.imag
+        d += y.real * y.real + y.imag * y.imag
+        br += x.real * y.real + x.imag * y.imag          # conj(x) y
+        bi += x.real * y.imag - x.imag * y.real
+    h = 0.5 * (a - d)
+    return (0.5 * (a + d) + (h * h + br * br + bi * bi) ** 0.5) ** 0.5
 
 
 class _Modal:
-    """Search-grade ``sigma_max(G(j w))`` through one eigendecomposition of A."""
+    """Search-grade ``sigma_max(G(j w))`` through one eigendecomposition of A.
 
-    __slots__ = ("p", "W", "D", "shape", "c")
+    The responses are formed transposed, one row per entry of ``G`` and one column per
+    frequency (``G(jw)[i, j] = sum_k CV[i, k] VB[k, j] / (jw - p_k)``: one
+    ``(p m x n) @ (n x nw)`` product), so that the 1x1 or 2x2 Gram matrix of the smaller
+    side is a handful of passes over contiguous rows of length nw: at n <= 20 the cost is
+    such passes, not flops (200 frequencies: 15 us against 60 us for the same sums over
+    the frequency-major layout)."""
+
+    __slots__ = ("p", "Wt", "D", "r", "c")
 
     def __init__(self, p, V, VB, C, D):
-        self.p = p
+        self.p = p[:, None]
         CV = C @ V
         if D.shape[0] < D.shape[1]:            # Gram matrix of the smaller side
             CV, VB, D = VB.T, CV.T, D.T
-        # G(jw)[i, j] = sum_k CV[i, k] VB[k, j] / (jw - p_k): one (nw x n) @ (n x p m) product
-        self.W = (CV.T[:, :, None] * VB[:, None, :]).reshape(p.size, -1)
-        self.D = D.reshape(1, -1) if D.any() else None
-        self.shape = (-1,) + D.shape
-        self.c = D.shape[1] if D.shape[1] <= 2 else 0
+        self.r, self.c = D.shape
+        self.Wt = np.ascontiguousarray(
+            (CV[:, None, :] * VB.T[None, :, :]).reshape(-1, p.size))
+        self.D = D.reshape(-1, 1) if _ANY(D.ravel()) else None
 
     def __call__(self, w: np.ndarray, squared: bool = False) -> np.ndarray:
         # Re p < 0 for every pole here, so j w - p never vanishes
-        G = np.reciprocal(1j * w[:, None] - self.p) @ self.W
+        G = self.Wt @ np.reciprocal(1j * w - self.p)          # (r c) x nw
         if self.D is not None:
             G += self.D
-        if self.c:
-            return _smax_flat(G, self.c, squared)
-        return _smax(G.reshape(self.shape), squared)
+        c, k = self.c, w.size
+        # (one-axis reductions: a reduction over two axes at once costs 5x more here)
+        if c == 1:
+            q = _ADD(_sq(G), axis=0)
+            s2 = q[0::2] + q[1::2]
+        elif c == 2:
+            # the Gram matrix [[a, b], [conj b, d]] of the two columns (rows 0::2, 1::2)
+            q = _ADD(_sq(G).reshape(-1, 2, 2 * k), axis=0)
+            a, d = q[:, 0::2] + q[:, 1::2]
+            b = np.abs(_ADD(G[0::2].conj() * G[1::2], axis=0))
+            s2 = 0.5 * (a + d) + np.hypot(0.5 * (a - d), b)
+        else:
+            Gs = G.T.reshape(-1, self.r, c)
+            s = np.linalg.svd(Gs, compute_uv=False)[:, 0]
+            s2 = s * s
+        return s2 if squared else np.sqrt(s2)
+
+
+def _sq(Z: np.ndarray) -> np.ndarray:
+    """Squares of the real and imaginary parts of complex ``Z`` (its float view squared:
+    re^2, im^2 interleaved along the last axis)."""
+    F = Z.view(float)
+    return F * F
 
 
 def _accurate(g, w: np.ndarray) -> np.ndarray:
     """``sigma_max(G(j w))`` by a pivoted solve and one step of mixed-precision refinement
     per frequency: the arithmetic of :meth:`casbeam.lti._Response.sigma_max` (see there for
     why), with LAPACK zgesv/zgetrs called directly for the one or two frequencies the fast
-    path needs.  ``inf`` where ``j w I - A`` is singular."""
-    A, B, C, D = g.A, g.B, g.C, g.D
-    eye = g.eye
-    G = np.empty((w.size,) + D.shape, dtype=complex)
-    for i, wi in enumerate(w.tolist()):
-        M = (1j * wi) * eye - A
-        lu, piv, X, info = _ZGESV(M, B)
+    path needs, on the complex and extended copies :class:`_Bal` holds.  ``inf`` where
+    ``j w I - A`` is singular."""
+    negA, Bc, Cl, Dl, d = g.negA, g.Bc, g.Cl, g.Dl, g.diag
+    out = []
+    for wi in w.tolist():
+        M = negA.copy()
+        M.ravel()[d] += 1j * wi               # j w I - A (a view: M is C-contiguous)
+        Ml = M.astype(_EXT)
+        lu, piv, X, info = _ZGESV(M, Bc, overwrite_a=1)
         if info != 0:
-            G[i] = np.inf
+            out.append(np.inf)
             continue
         Xl = X.astype(_EXT)
-        R = B - M.astype(_EXT) @ Xl
+        R = Bc - Ml @ Xl                      # the residual in extended precision
         Xl += _ZGETRS(lu, piv, R.astype(complex))[0]
-        G[i] = (C @ Xl + D).astype(complex)
-    return _smax(G)
+        out.append(_smax_one((Cl @ Xl + Dl).astype(complex)))
+    return np.array(out)
 
 
 def _zoom(modal: _Modal, lo: np.ndarray, hi: np.ndarray):
     """Maxima of the modal gain on the intervals [lo_i, hi_i]: ``(w, gain)``.
 
-    One vectorised round of ``_ZOOM_PTS`` points per interval and a parabola (in the gain
-    squared) through the best point and its neighbours; its vertex and vertex value are
-    returned.  On a smooth peak the vertex error is third order in the spacing h, so the gain
-    error is ~(h / width)^4: ~1e-11 relative for 1/256 of a bracket as wide as the peak
-    (the grid's brackets are half a resonance band), and the Hamiltonian level decides
-    anyway (a missed digit costs one more level, never a wrong answer)."""
+    Two vectorised rounds of ``_ZOOM_PTS`` points per interval (the second across the
+    first's best point and its two neighbours, 1/512 of the interval apart), then a parabola
+    in ``1 / gain^2`` through the best point and its neighbours; its vertex and vertex value
+    are returned.  ``1 / |G|^2`` is exactly quadratic near a peak dominated by one resonant
+    pole, and on any smooth peak the vertex error is third order in the spacing h, so the
+    gain error is at most ~(h / width)^4: ~1e-11 relative for 1/512 of a bracket as wide as
+    the peak (the grid's brackets are half a resonance band).  The Hamiltonian level decides
+    anyway (a missed digit costs one more level, never a wrong answer).  66 points where one
+    round of 257 gave half the resolution: at n = 20 the flops of the modal sums count."""
     k = lo.size
     h = (hi - lo) * (1.0 / (_ZOOM_PTS - 1))
     W = lo[:, None] + h[:, None] * _ZOOM_FRAC_K
-    v2 = modal(W.ravel(), squared=True).reshape(k, _ZOOM_PTS)
-    j = v2.argmax(axis=1)
-    rows = np.arange(k)
-    jl, jh = np.maximum(j - 1, 0), np.minimum(j + 1, _ZOOM_PTS - 1)
-    f0, fl, fh = v2[rows, j], v2[rows, jl], v2[rows, jh]
-    den = fl - 2.0 * f0 + fh
-    ok = (jl < j) & (j < jh) & (den < 0.0)
-    step = np.where(ok, (0.5 * h) * (fl - fh) / np.where(ok, den, -1.0), 0.0)
-    step = np.clip(step, -h, h)
-    # the parabola's value at its vertex, f0 + a s / 2 with slope a = (fh - fl) / (2 h)
-    top = f0 + np.where(ok, 0.25 * (fh - fl) * step / np.where(h > 0.0, h, 1.0), 0.0)
-    return W[rows, j] + step, np.sqrt(np.maximum(top, f0))
+    # the second round spans the best point's two neighbours (kept inside the bracket); the
+    # per-interval bookkeeping in Python scalars (k <= 4: ~0.1 us each against ~1 us for a
+    # numpy operation on a 4-vector)
+    best = modal(W.ravel(), True).reshape(k, _ZOOM_PTS).argmax(axis=1).tolist()
+    lo2 = [row[min(max(j, 1), _ZOOM_PTS - 2) - 1] for row, j in zip(W.tolist(), best)]
+    h2 = h * (2.0 / (_ZOOM_PTS - 1))
+    W = np.array(lo2)[:, None] + h2[:, None] * _ZOOM_FRAC_K
+    v2 = modal(W.ravel(), True).reshape(k, _ZOOM_PTS)
+    jbest = v2.argmax(axis=1).tolist()
+    ws, gs = [], []
+    for row, x0, hi_, jb in zip(v2.tolist(), lo2, h2.tolist(), jbest):
+        # the parabola through the reciprocals 1 / gain^2 (exact for one resonant pole,
+        # |G|^2 = |r|^2 / ((w - Im p)^2 + Re p^2), and as smooth as the gain elsewhere) at
+        # the best point and its neighbours, or at the three points nearest the end when
+        # the best is an end point (the peak may lie between it and the next point)
+        j = min(max(jb, 1), _ZOOM_PTS - 2)
+        f0, fl, fh, fb = row[j], row[j - 1], row[j + 1], row[jb]
+        wb = x0 + jb * hi_
+        if f0 > 0.0 and fl > 0.0 and fh > 0.0 and hi_ > 0.0:   # (a zero gain: no parabola)
+            u0, ul, uh = 1.0 / f0, 1.0 / fl, 1.0 / fh
+            den = ul - 2.0 * u0 + uh
+            if den > 0.0:                     # convex: the parabola has a minimum
+                t = min(max(0.5 * (ul - uh) / den, -1.0), 1.0)    # the step in units of h
+                bottom = u0 + 0.5 * t * (uh - ul) + 0.5 * t * t * den
+                if bottom > 0.0 and bottom * fb < 1.0:    # above the best point (else it)
+                    fb, wb = 1.0 / bottom, x0 + (j + t) * hi_
+        ws.append(wb)
+        gs.append(fb ** 0.5)
+    return np.array(ws), np.array(gs)
 
 
 class _Bal:
     """The balanced matrices (what :class:`casbeam.lti._Response` reads), without building
-    and validating another :class:`LTISystem`."""
+    and validating another :class:`LTISystem`, and the complex / extended copies that
+    :func:`_accurate` reads at every frequency."""
 
-    __slots__ = ("A", "B", "C", "D", "nstates", "eye")
+    __slots__ = ("A", "B", "C", "D", "nstates", "negA", "Bc", "Cl", "Dl", "diag")
 
     def __init__(self, A, B, C, D):
         self.A, self.B, self.C, self.D, self.nstates = A, B, C, D, A.shape[0]
-        self.eye = np.eye(A.shape[0])
+        self.negA = (-A).astype(complex)
+        self.Bc = B.astype(complex)
+        self.Cl, self.Dl = C.astype(_EXT), D.astype(_EXT)
+        self.diag = slice(None, None, A.shape[0] + 1)
 
 
 def _balanced(g) -> _Bal:
@@ -230,35 +262,46 @@ def _balanced(g) -> _Bal:
     return _Bal(A * ti[:, None] * t, B * ti[:, None], C * t, g.D)
 
 
-def _eig(A: np.ndarray):
-    """``(p, V)``: eigenvalues and complex eigenvectors of real ``A`` (LAPACK zgeev up to
-    n = 12, where the call costs less than dgeev's real-to-complex unpacking; dgeev above),
-    or ``(None, None)`` if LAPACK fails."""
-    if A.shape[0] <= 12:
-        p, _vl, V, info = _ZGEEV(A.astype(complex), compute_vl=0)
-        return (p, V) if info == 0 else (None, None)
-    wr, wi, _vl, vr, info = _DGEEV(A, compute_vl=0)
+def _eig(A: np.ndarray, vectors: bool):
+    """``(p, V)``: eigenvalues and (``vectors``) complex eigenvectors of real ``A`` by
+    LAPACK dgeev (cheaper than zgeev on the complex copy at every n measured: n = 5 9.7 vs
+    15.7 us, n = 20 99 vs 262 us), ``V`` None without vectors; ``(None, None)`` if LAPACK
+    fails."""
+    wr, wi, _vl, vr, info = _DGEEV(A, compute_vl=0, compute_vr=int(vectors))
     if info != 0:
         return None, None
+    p = wr + 1j * wi
+    if not vectors:
+        return p, None
     V = vr.astype(complex)
     j = np.flatnonzero(wi > 0.0)            # pairs: columns j, j + 1 are re, im parts
     if j.size:
         V[:, j] += 1j * vr[:, j + 1]
         V[:, j + 1] = V[:, j].conj()
-    return wr + 1j * wi, V
+    return p, V
 
 
-_AB13DD = None          # slycot.ab13dd, False when unavailable or disabled
+def _unstable(p: np.ndarray) -> bool:
+    """An eigenvalue with ``Re >= -1e-12 |p|`` (the classic path's test)."""
+    return bool(_ANY(p.real >= -1e-12 * np.abs(p)))
+
+
+_AB13DD = None          # SLICOT AB13DD (slycot), False when unavailable or disabled
 #: above this order the own start is cheaper than AB13DD's (measured by
-#: benchmarks/bench_hinfnorm.py: n = 20 1.18 vs 1.31 ms, n = 40 3.9 vs 6.5 ms per system;
-#: n = 10 0.87 vs 0.69 ms): AB13DD's own level iteration then costs as much as the whole
-#: modal search, and casbeam's level test comes on top of it
+#: benchmarks/bench_hinfnorm.py): AB13DD's own level iteration then costs as much as the
+#: whole modal search, and casbeam's level test comes on top of it
 _AB13DD_MAX_N = 15
+#: AB13DD's tolerance as a multiple of hinfnorm's: its peak must be accurate enough that
+#: casbeam's level ``(1 + 2 tol)`` times the gain there usually has no crossing at all (1e-2
+#: and 1 measured equal: AB13DD's quadratic convergence makes the last digits cheap)
+_AB13DD_TOL = 1e-2
 
 
 def _ab13dd():
-    """slycot's public ``ab13dd`` (SLICOT AB13DD), or False (not installed, or
-    ``CASBEAM_AB13DD=0``); imported on first use (slycot is optional)."""
+    """SLICOT AB13DD (the f2py routine under slycot's public ``ab13dd``, whose argument
+    checks cost ~8 us of a 40 us call at n = 5; the public function if slycot's layout
+    differs), or False (not installed, or ``CASBEAM_AB13DD=0``); imported on first use
+    (slycot is optional)."""
     global _AB13DD
     if _AB13DD is None:
         _AB13DD = False
@@ -266,7 +309,18 @@ def _ab13dd():
             try:
                 from slycot import ab13dd
                 _AB13DD = ab13dd
-            except ImportError:
+                from slycot import _wrapper
+                raw = _wrapper.ab13dd
+
+                def _raw(dico, jobe, equil, jobd, n, m, p, A, E, B, C, D, tol):
+                    fpeak, gpeak, info = raw(dico, jobe, equil, jobd, n, m, p, [0.0, 1.0],
+                                             A, E, B, C, D, tol)
+                    if info != 0:
+                        raise ValueError(f"AB13DD info = {info}")
+                    return (gpeak[0] if gpeak[1] > 0 else np.inf,
+                            fpeak[0] if fpeak[1] > 0 else np.inf)
+                _AB13DD = _raw
+            except (ImportError, AttributeError):
                 pass
     return _AB13DD
 
@@ -282,7 +336,7 @@ def _slicot_start(g, tol: float):
     n = A.shape[0]
     try:
         gpk, fpk = fn("C", "I", "N", "D" if _ANY(D.ravel()) else "Z", n, B.shape[1], C.shape[0],
-                      A, A, B, C, D, 1e-2 * tol)       # E is not read when jobe = "I"
+                      A, A, B, C, D, _AB13DD_TOL * tol)   # E is not read when jobe = "I"
     except Exception:       # noqa: BLE001 - SlycotError / ValueError: no usable start
         return None
     gpk, w = float(gpk), float(fpk)
@@ -296,24 +350,21 @@ def _slicot_start(g, tol: float):
     return acc, w
 
 
-def _modal_of(g, D):
-    """``(poles, _Modal)`` of the balanced system ``g``, or None (dgeev failed, an
-    eigenvalue with Re >= -1e-12 |p|, or eigenvectors too degenerate to invert)."""
-    p, V = _eig(g.A)
-    if p is None:
+def _modal_of(g, p, V):
+    """The :class:`_Modal` evaluator of the balanced system ``g`` with eigenvalues ``p``,
+    eigenvectors ``V``, or None (eigenvectors too degenerate to invert)."""
+    if not np.isfinite(V).all():
         return None
-    mag = np.abs(p)
-    if (p.real >= -1e-12 * mag).any() or not np.isfinite(V).all():
-        return None                           # unstable / marginal: the classic path says so
-    _lu, _piv, VB, info = _ZGESV(V, g.B)
+    _lu, _piv, VB, info = _ZGESV(V, g.Bc)
     if info != 0:
         return None
-    return p, _Modal(p, V, VB, g.C, D)
+    return _Modal(p, V, VB, g.C, g.D)
 
 
 class _Levels:
     """The Hamiltonian of :func:`_hamiltonian` at any level, its gamma-independent parts
-    formed once (``[[A, -B B'/g], [C'C/g, -A']]`` when D = 0)."""
+    formed once (``[[A, -B B'/g], [C'C/g, -A']]`` when D = 0) and filled into one
+    preallocated array."""
 
     def __init__(self, g):
         A, B, C, D = g.A, g.B, g.C, g.D
@@ -321,43 +372,49 @@ class _Levels:
         self.n, self.g = n, g
         self.H = np.empty((2 * n, 2 * n))
         self.zero_d = not _ANY(D.ravel())
+        self.CtC = C.T @ C
         if self.zero_d:
             self.H[:n, :n] = A
             self.H[n:, n:] = -A.T
             # symmetric up to rounding; dgeev does not need more, MB03XD reads one triangle
-            self.BBt, self.CtC = B @ B.T, C.T @ C
+            self.BBt = B @ B.T
         else:
-            self.DtC, self.DtD, self.DDt = D.T @ C, D.T @ D, D @ D.T
-            self.Im, self.Ip = np.eye(D.shape[1]), np.eye(D.shape[0])
+            self.DtC, self.DtD = D.T @ C, D.T @ D
+            self.Im = np.eye(D.shape[1])
 
     def parts(self, gam: float):
-        """``(F, G, Q)`` of the Hamiltonian ``[[F, G], [Q, -F']]`` at level ``gam``."""
+        """``(F, G, Q)`` of the Hamiltonian ``[[F, G], [Q, -F']]`` at level ``gam``.
+
+        With ``R = D'D - gam^2 I`` the Boyd-Balakrishnan blocks are ``F = A - B R^-1 D'C``,
+        ``G = -gam B R^-1 B'`` and ``Q = gam C' (D D' - gam^2 I)^-1 C``; the push-through
+        identity ``(D D' - gam^2 I)^-1 = (D R^-1 D' - I) / gam^2`` gives
+        ``Q = ((D'C)' R^-1 (D'C) - C'C) / gam``: one m x m solve per level."""
         g = self.g
         if self.zero_d:
             return g.A, (-1.0 / gam) * self.BBt, (1.0 / gam) * self.CtC
-        g2 = gam * gam
-        Ri = _DGESV(self.DtD - g2 * self.Im, self.Im)[2]
-        Si = _DGESV(self.DDt - g2 * self.Ip, self.Ip)[2]
+        Ri = _DGESV(self.DtD - (gam * gam) * self.Im, self.Im)[2]
         BRi = g.B @ Ri
         Gm = (-gam) * (BRi @ g.B.T)
-        Qm = gam * (g.C.T @ Si @ g.C)
-        return g.A - BRi @ self.DtC, 0.5 * (Gm + Gm.T), 0.5 * (Qm + Qm.T)
+        Qm = (self.DtC.T @ (Ri @ self.DtC) - self.CtC) * (1.0 / gam)
+        return g.A - BRi @ self.DtC, Gm, Qm
 
     def eigvals(self, gam: float):
         """``(lam, structured)``: the Hamiltonian's eigenvalues (n of them, one per mirror
         pair, from SLICOT MB03XD when enabled; else all 2n from dgeev), or ``(None, _)``."""
-        from ._hameig import hamiltonian_eigvals
-
-        F, Gm, Qm = self.parts(gam)
-        lam = hamiltonian_eigvals(F, Gm, Qm)
-        if lam is not None:
-            return lam, True
         n, H = self.n, self.H
-        if not self.zero_d:
+        if n >= _hameig._MIN_N and _hameig.available():
+            F, Gm, Qm = self.parts(gam)
+            lam = _hameig.hamiltonian_eigvals(F, 0.5 * (Gm + Gm.T), 0.5 * (Qm + Qm.T))
+            if lam is not None:
+                return lam, True
+        if self.zero_d:
+            # the gamma-dependent blocks straight into H (no temporaries)
+            np.multiply(self.BBt, -1.0 / gam, out=H[:n, n:])
+            np.multiply(self.CtC, 1.0 / gam, out=H[n:, :n])
+        else:
+            F, H[:n, n:], H[n:, :n] = self.parts(gam)
             H[:n, :n] = F
             H[n:, n:] = -F.T
-        H[:n, n:] = Gm
-        H[n:, :n] = Qm
         wr, wi, _vl, _vr, info = _DGEEV(H, compute_vl=0, compute_vr=0)
         return (wr + 1j * wi if info == 0 else None), False
 
@@ -373,18 +430,27 @@ def _own_start(g, p, modal):
     w = np.concatenate(([0.0], lo * (10.0 * float(mag.max()) / lo) ** _LOG_T, mag,
                         band[band > 0.0]))
     w.sort()
-    v = modal(w)
+    v = modal(w, squared=True)
     if not np.isfinite(v).all():
         return None, None
     vp = np.concatenate(([-np.inf], v, [-np.inf]))
     peaks = np.flatnonzero((v >= vp[:-2]) & (v >= vp[2:]))
-    top = peaks[np.argsort(v[peaks])[::-1][:_N_CAND]]
-    top = top[v[top] >= 0.9 * v[top[0]]]
-    wz, mz = _zoom(modal, w[np.maximum(top - 1, 0)], w[np.minimum(top + 1, w.size - 1)])
-    # the accurate (pivoted, refined) gain only where the modal one is within 1e-6 of the top
-    order = mz.argsort()[::-1][:2]
-    order = order[mz[order] >= (1.0 - 1e-6) * mz[order[0]]]
-    cand, mod = wz[order], mz[order]
+    # the (at most _N_CAND) best grid maxima within 0.9 of the best gain (0.81 squared), in
+    # Python scalars: a handful of values
+    ranked = sorted(zip(v[peaks].tolist(), peaks.tolist()), reverse=True)[:_N_CAND]
+    top = [i for val, i in ranked if val >= 0.81 * ranked[0][0]]
+    wl = w.tolist()
+    last = len(wl) - 1
+    wz, mz = _zoom(modal, np.array([wl[max(i - 1, 0)] for i in top]),
+                   np.array([wl[min(i + 1, last)] for i in top]))
+    # the accurate (pivoted, refined) gain only where the modal one is within 1e-6 of the
+    # top, and once per peak (two grid maxima may zoom onto the same one)
+    zs = sorted(zip(mz.tolist(), wz.tolist()), reverse=True)[:2]
+    if len(zs) == 2 and (zs[1][0] < (1.0 - 1e-6) * zs[0][0]
+                         or abs(zs[0][1] - zs[1][1]) <= 1e-9 * zs[0][1]):
+        zs = zs[:1]
+    mod = np.array([m for m, _w in zs])
+    cand = np.array([x for _m, x in zs])
     acc = _accurate(g, cand)
     if not (np.abs(mod - acc) <= _MODAL_RTOL * np.maximum(acc, 1e-300) + 1e-300).all():
         return None, None                     # nearly defective A: modal gains unreliable
@@ -426,25 +492,29 @@ def fast_norm(sys, tol: float, ab13dd: bool = True):
     if g.nstates == 0 or g.ninputs == 0 or g.noutputs == 0:
         return None
     D = g.D
-    zero_d = not _ANY(D.ravel())
-    dnorm = 0.0 if zero_d else float(_smax(D[None])[0])
+    dnorm = _smax_one(D) if _ANY(D.ravel()) else 0.0
     g = _balanced(g)
     modal, start = None, None
-    if ab13dd and g.nstates <= _AB13DD_MAX_N and _ab13dd():
-        # stability first (AB13DD would return the L-infinity norm of an unstable system)
-        wr, wi, _vl, _vr, info = _DGEEV(g.A, compute_vl=0, compute_vr=0)
-        if info != 0 or _ANY(wr >= -1e-12 * np.hypot(wr, wi)):
-            return None                       # unstable / marginal: the classic path says so
+    use_ab = ab13dd and g.nstates <= _AB13DD_MAX_N and _ab13dd()
+    # stability first (AB13DD would return the L-infinity norm of an unstable system); the
+    # eigenvectors only where the modal start needs them
+    p, V = _eig(g.A, vectors=not use_ab)
+    if p is None or _unstable(p):
+        return None                           # unstable / marginal: the classic path says so
+    if use_ab:
         start = _slicot_start(g, tol)
+        if start is None:
+            p, V = _eig(g.A, vectors=True)
+            if p is None:
+                return None
     if start is not None:
         # no modal evaluator on this path (nor its eigenvectors): every gain below is the
         # accurate one, so a nearly defective A needs no hand-over
         gl, wpk = start
     else:
-        pm = _modal_of(g, D)
-        if pm is None:
+        modal = _modal_of(g, p, V)
+        if modal is None:
             return None
-        p, modal = pm
         gl, wpk = _own_start(g, p, modal)
         if gl is None:
             return None
@@ -464,16 +534,18 @@ def fast_norm(sys, tol: float, ab13dd: bool = True):
             return None
         alam = np.abs(lam)
         scale = 1e-8 * max(float(_MAX(alam)), 1e-300)
-        tolre = _IMAG_RTOL * np.maximum(alam, scale)
+        floor = np.maximum(alam, scale)
+        tolre = _IMAG_RTOL * floor
         if not structured:
             defect = _pairing_defect(lam)
-            if _ANY(defect > 1e-7 * np.maximum(alam, scale)):
+            if _ANY(defect > 1e-7 * floor):
                 return None                   # unreliable eigenvalues: classic path (sweep)
             tolre = np.maximum(tolre, 10.0 * defect)
         on_axis = np.abs(lam.real) <= tolre
         if not _ANY(on_axis):
             break
-        ws = np.unique(np.abs(lam[on_axis].imag))
+        # (a set in Python: a handful of values, where np.unique costs ~10 us)
+        ws = np.array(sorted(set(np.abs(lam[on_axis].imag).tolist())))
         if ws.size > 1:
             # the mirror pair +-a + j w0 of a refined peak: dgeev's two imaginary parts differ
             # by rounding only; one frequency (an interval 1e-8 wide holds no other peak)
@@ -498,9 +570,14 @@ def fast_norm(sys, tol: float, ab13dd: bool = True):
         k = int(acc.argmax())
         if not acc[k] > gl:
             break                             # crossings only by rounding: the level stands
-        gl, wpk = float(acc[k]), float(wt[k])
+        top = float(acc[k])
+        if top <= gl * (1.0 + 1e-3 * rel):
+            # progress by rounding only (~1e-14: the same peak, evaluated at the pair's
+            # frequency): the level (1 + 2 tol) top differs from the tested one by 2e-13
+            # relative, its Hamiltonian would give the same pair, and [top, gam] is still
+            # a bracket 2 tol wide, so the tested level stands
+            return top, gam, float(wt[k]), iters
+        gl, wpk = top, float(wt[k])
     else:
         return gl, float("inf"), wpk, iters
-    return gl, (1.0 + rel) * gl, wpk, iters
-
-
+    return gl, gam, wpk, iters
