@@ -17,6 +17,10 @@ Usage::
 
     python benchmarks/bench_hinf_compleib.py                 # the 9 plants below, 200 s cap
     python benchmarks/bench_hinf_compleib.py --plants EB4 HE7 --timeout 150
+    python benchmarks/bench_hinf_compleib.py --methods lmi --merge   # keep the stored Riccati
+
+With ``--merge`` the stored records of the (plant, method) pairs not re-run are kept (and the
+meta says which pairs are from this run); without it the section is replaced.
 """
 
 from __future__ import annotations
@@ -176,13 +180,24 @@ def main(argv=None) -> list:
     ap.add_argument("--methods", nargs="*", default=list(METHODS), choices=METHODS)
     ap.add_argument("--timeout", type=float, default=200.0)
     ap.add_argument("--out", default=str(RESULTS))
+    ap.add_argument("--merge", action="store_true",
+                    help="keep the stored records of the (plant, method) pairs not re-run")
     a = ap.parse_args(argv)
     recs = run(a.plants, a.methods, a.timeout)
+    out = Path(a.out)
+    data = json.loads(out.read_text()) if out.exists() else {}
+    merged = None
+    if a.merge and "large" in data:
+        new = {(r["plant"], r["method"]) for r in recs}
+        kept = [r for r in data["large"]["records"] if (r["plant"], r["method"]) not in new]
+        order = {p: k for k, p in enumerate(PLANTS)}
+        recs = sorted(kept + recs, key=lambda r: (order.get(r["plant"], len(order)),
+                                                  METHODS.index(r["method"])))
+        merged = (f"re-run: {sorted(new)}; kept from {data['large']['meta'].get('date')}: "
+                  f"{sorted((r['plant'], r['method']) for r in kept)}")
     rows = table(recs)
     print()
     print_table(rows)
-    out = Path(a.out)
-    data = json.loads(out.read_text()) if out.exists() else {}
     import platform
 
     import casbeam
@@ -192,6 +207,8 @@ def main(argv=None) -> list:
                               "load_average": os.getloadavg()[0],
                               "source": "benchmarks/bench_hinf_compleib.py"},
                      "rows": rows, "records": recs}
+    if merged:
+        data["large"]["meta"]["merged"] = merged
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(data, indent=1, default=float))
     print(f"wrote {out}")

@@ -142,14 +142,52 @@ def test_lmi_matches_riccati_at_n20(name):
 @pytest.mark.parametrize("name", ["AGS", "BDT1"])
 def test_singular_plant_certified_by_the_decoupled_bound(name):
     """Singular plants (D21 rank deficient) of order >= 10: a regularised Riccati loop within
-    1e-4 of the regular side's decoupled SDP bound is returned without the coupled SDP; the
+    1e-4 of the regular side's decoupled bound is returned without the coupled SDP; the
     loop is the best known one (1e-4: that certificate's tolerance) and gamma_opt (the bound)
     is below the independent norm up to the solver's accuracy (1e-6)."""
     ref = reference()[name]
     P, nmeas, ncon = load(name)
     r = hinfsyn(P, nmeas, ncon, method="lmi")
-    assert "certified by the decoupled SDP bound" in r.diagnostics["reconstruction"]
+    # the bound is the regular side's Hamiltonian bisection (casbeam.hinf._lmi_bounds), the
+    # same number as that side's SDP (tests/test_hinf_sdp.py)
+    assert "certified by the decoupled Riccati bound" in r.diagnostics["reconstruction"]
     nrm = _check(P, nmeas, ncon, r)
     assert nrm <= ref["gamma"] * (1 + 1e-4), (nrm, ref)
     assert r.diagnostics["gamma_opt"] <= nrm * (1 + 1e-6)
     assert nrm <= r.diagnostics["gamma_opt"] * (1 + 1e-4)
+
+
+@pytest.mark.slow
+def test_cse2_n60_certified_by_the_regular_side_bound():
+    """CSE2 (n = 60, D21 = 0; ~15 CPU-s, was no answer in 200): a regularised Riccati loop
+    certified by the R side's Hamiltonian bound.  Claimed gamma = independent norm
+    (CLAIM_RTOL), the loop within BEST_RTOL of the best known one, and within 1e-4 (the
+    certificate's tolerance) of the bound, which is below it up to the bisection's 1e-8."""
+    ref = reference()["CSE2"]
+    P, nmeas, ncon = load("CSE2")
+    r = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert "certified by the decoupled Riccati bound" in r.diagnostics["reconstruction"]
+    nrm = _check(P, nmeas, ncon, r)
+    assert nrm <= ref["gamma"] * (1 + BEST_RTOL), (nrm, ref)
+    assert r.diagnostics["gamma_opt"] <= nrm * (1 + 1e-6)
+    assert nrm <= r.diagnostics["gamma_opt"] * (1 + 1e-4)
+
+
+def test_cm1_on_clarabel_without_scs(monkeypatch):
+    """CM1 (n = 20, lightly damped, D21 2x1): certified by the R side's bound with no SDP;
+    and its coupled SDP - where Clarabel ended in NumericalError at every scaling of the old
+    ladder, then SCS ran - is solved by Clarabel at the frequency-scaled retry.  Both loops
+    verified independently and within BEST_RTOL of the best known one."""
+    from casbeam.hinf import lmi
+    ref = reference()["CM1"]
+    P, nmeas, ncon = load("CM1")
+    r = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert "certified by the decoupled Riccati bound" in r.diagnostics["reconstruction"]
+    assert _check(P, nmeas, ncon, r) <= ref["gamma"] * (1 + BEST_RTOL)
+    monkeypatch.setattr(lmi, "_singular_certificate", lambda *a, **k: (None, None))
+    with warnings.catch_warnings(record=True) as ws:
+        warnings.simplefilter("always")
+        r = hinfsyn(P, nmeas, ncon, method="lmi")
+    assert not [w for w in ws if "trying SCS" in str(w.message)]
+    assert r.diagnostics["solver"] == "CLARABEL"
+    assert _check(P, nmeas, ncon, r) <= ref["gamma"] * (1 + BEST_RTOL)

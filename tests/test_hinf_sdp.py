@@ -217,3 +217,53 @@ def test_regular_plants_within_1e4_of_riccati_with_one_verification(make, monkey
     ric = hinfsyn(P, 1, 1, method="riccati")
     assert ric.diagnostics["gamma_lower"] * (1 - 1e-6) <= r.gamma <= ric.gamma * (1 + 1e-4)
     assert n_verified == 1
+
+
+@pytest.mark.filterwarnings("ignore::casbeam.errors.InaccurateSolutionWarning")
+@pytest.mark.parametrize("name,side", [("AGS", "R"), ("AC5", "R"), ("HE2", "R"),
+                                       ("HF2D18", "R")])
+def test_regular_side_bound_equals_the_decoupled_sdp_bound(name, side):
+    """The Hamiltonian bisection of casbeam.hinf._lmi_bounds is the optimum of the regular
+    side's projected LMI (the full-information problem): it matches the decoupled SDP bound
+    on singular COMPleib plants (observed 2e-9 .. 1.2e-8 relative; 1e-6 asserted, the
+    module's 1e-6 for two solutions of a well-posed SDP of unit-size data)."""
+    from _compleib import load
+
+    from casbeam.hinf._lmi_bounds import regular_side_bound
+    P, nmeas, ncon = load(name)
+    _, pl0 = as_partitioned(P, nmeas, ncon)
+    pl, _su, _sy, _c = lmi._scaled(pl0, 1.0)
+    sdp = decoupled_bound(pl, lmi._CAP, {}, _ST, sides=side)
+    assert regular_side_bound(pl, side) == pytest.approx(sdp, rel=1e-6)
+
+
+def test_regular_side_bound_of_the_s_side_is_the_dual_r_side():
+    """The S-LMI of a plant is the R-LMI of its dual (A', C', B', D'): on random regular
+    plants the S-side bisection equals the S-side SDP bound (seeds whose SDP ends 'Solved':
+    observed <= 2.1e-8 relative, 1e-6 asserted as above; where Clarabel ends 'AlmostSolved'
+    its optimum is up to 1.3e-6 above the bisection's, the SDP's stopping point being
+    slightly interior) and is the dual's R-side bisection (the same arithmetic: exact)."""
+    from casbeam.hinf._common import Plant
+    from casbeam.hinf._lmi_bounds import regular_side_bound
+    for seed in (0, 1, 4):
+        _, pl0 = as_partitioned(random_plant(seed, n=5), 1, 1)
+        pl, _su, _sy, _c = lmi._scaled(pl0, 1.0)
+        dual = Plant(pl.A.T, pl.C1.T, pl.C2.T, pl.B1.T, pl.B2.T, pl.D11.T, pl.D21.T, pl.D12.T,
+                     pl.D22.T)
+        sdp = decoupled_bound(pl, lmi._CAP, {}, _ST, sides="S")
+        assert regular_side_bound(pl, "S") == pytest.approx(sdp, rel=1e-6)
+        assert regular_side_bound(pl, "S") == regular_side_bound(dual, "R")
+
+
+def test_frequency_scaling_keeps_the_closed_loop_norm():
+    """A controller of the frequency-scaled plant, mapped back, gives the same closed-loop
+    norm on the original plant (the map is exact; 1e-8: two norm computations)."""
+    from casbeam.hinf import hinfnorm
+    from casbeam.hinf._lmi_bounds import freq_scaled, freq_unscaled
+    from casbeam.lti import lft
+    P = random_plant(0, n=6)
+    _, pl = as_partitioned(P, 1, 1)
+    ps = freq_scaled(pl, 256.0).to_lti()
+    r = hinfsyn(ps, 1, 1, method="riccati")
+    K = freq_unscaled(r.controller, 256.0)
+    assert hinfnorm(lft(P, K, 1, 1))[0] == pytest.approx(r.closed_loop_norm, rel=1e-8)

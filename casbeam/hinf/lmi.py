@@ -19,7 +19,8 @@ not decide it; a large one is not rescaled (shrinking z shrinks D12 against B2).
 plants the optimum is an infimum approached as R or S diverge; the SDP is therefore solved with
 R, S bounded (a large, stated cap relative to the scaled data) so that the interior-point
 solver converges.  If it fails, the disturbance channel is normalised too, then the bound is
-tightened, then SCS is tried; if all fail, a SynthesisError says why and what to try.
+tightened, then frequency is scaled by ~||A|| (:mod:`casbeam.hinf._lmi_bounds`), then SCS is
+tried; if all fail, a SynthesisError says why and what to try.
 
 Reconstruction.  For a relative back-off ``bo`` the level is ``gamma_opt (1 + bo)`` (never an
 absolute term).  The closed-loop Lyapunov matrix X_cl is built from an (R, S) at that level -
@@ -49,6 +50,11 @@ and the regularised Riccati loops (:func:`_singular_certificate`; COMPleib DLR3,
 CPU budget (_SDP_BUDGET, stated in diagnostics["stopped"]; IH, n = 21: 108 -> 57 CPU-s).
 A loop still far above gamma_opt continues the regularisation to eps 1e-7 ... 1e-12
 (IH: loop 1.7155e-4 -> 2.2362e-9, gamma_opt 1.06e-8; 57 -> 47 CPU-s, no stage-3 SDP).
+On a singular plant the regular side's bound is a Hamiltonian bisection (the same number as
+its SDP, without the cone; the SDP only as a fallback): COMPleib CSE2 (n = 60) no answer in
+200 -> 15 CPU-s (its R-side SDP ended in NumericalError after 52 CPU-s), CM1 / CM1_IS 13.5 /
+14.8 -> 0.5 / 0.8 CPU-s without SCS; JE2's coupled SDP is solved by Clarabel at the
+frequency-scaled retry (it was SCS's).
 """
 
 from __future__ import annotations
@@ -63,7 +69,7 @@ from .. import _threads
 from .._validate import real_scalar
 from ..errors import InaccurateSolutionWarning, SynthesisError
 from ..lti import LTISystem
-from . import _sdp
+from . import _lmi_bounds, _sdp
 from ._common import (HinfResult, Plant, as_partitioned, balanced, pbh_check,
                       precisely_verified, restore_d22, result, verify)
 from ._sdp import SolverFailed as _SolverFailed
@@ -326,16 +332,17 @@ def _pow2(x: np.ndarray) -> np.ndarray:
     return np.where(x > 0, 2.0 ** -np.round(np.log2(np.where(x > 0, x, 1.0))), 1.0)
 
 
-def _scaled(pl: Plant, cz: float, wnorm: bool = False
+def _scaled(pl: Plant, cz: float, wnorm: bool = False, alpha: float = 1.0
             ) -> tuple[Plant, np.ndarray, np.ndarray, float]:
     """Balanced plant with unit-norm control/measurement channels and z divided by ``cz``.
 
     Returns ``(plant, su, sy, c)``: a controller K' of the scaled plant gives ``K = diag(su) K'
-    diag(sy)`` for the original one, and gamma = c gamma'.  With ``wnorm`` w is divided by one
-    power of two ``cw`` too (a scalar: the problem is the same up to ``c = cz cw``; not by
-    default, as it can make a small D21 relatively smaller and the SDP less accurate).
+    diag(sy)`` for the original one (:func:`_unscale`), and gamma = c gamma'.  With ``wnorm`` w
+    is divided by one power of two ``cw`` too (a scalar: the problem is the same up to
+    ``c = cz cw``; not by default, as it can make a small D21 relatively smaller and the SDP
+    less accurate).  ``alpha`` != 1 scales frequency first (:func:`_lmi_bounds.freq_scaled`).
     """
-    p = balanced(pl)
+    p = balanced(_lmi_bounds.freq_scaled(pl, alpha))
     cw = 1.0
     if wnorm:
         cw = 1.0 / _pow2(np.max(np.linalg.norm(np.vstack([p.B1, p.D21]), axis=0), initial=0.0))
@@ -378,37 +385,26 @@ def _gain_floor(cl: LTISystem, npts: int = 200) -> float:
     return float(max(max(g), np.linalg.norm(D, 2) if D.size else 0.0))
 
 
-def _regularised(pl: Plant, eps: float, eps_x: float = 0.0) -> Plant:
-    """``z_aug = [z; eps u]``, ``y = C2 x + D21 w + eps v_y`` (D12, D21 of full rank); with
-    ``eps_x > 0`` also ``eps_x x`` in z and ``eps_x v_x`` in the state equation (removes
-    imaginary-axis zeros of the two channels)."""
-    n, m1, m2, p1, p2 = pl.dims
-    Z, I = np.zeros, np.eye
-    k = n if eps_x > 0 else 0
-    return Plant(pl.A, np.hstack([pl.B1, eps_x * I(n)[:, :k], Z((n, p2))]), pl.B2,
-                 np.vstack([pl.C1, eps_x * I(n)[:k], Z((m2, n))]), pl.C2,
-                 sla.block_diag(pl.D11, Z((k, k)), Z((m2, p2))),
-                 np.vstack([pl.D12, Z((k, m2)), eps * I(m2)]),
-                 np.hstack([pl.D21, Z((p2, k)), eps * I(p2)]), pl.D22)
+def _unscale(K: LTISystem, scale, D22) -> LTISystem:
+    """A controller of :func:`_scaled`'s plant (``scale = (su, sy[, alpha])``) as one of the
+    original plant: channel scalings and frequency scaling undone, D22 restored."""
+    su, sy = scale[0], scale[1]
+    Ak, Bk, Ck, Dk = K.matrices()
+    K = LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck, su[:, None] * Dk * sy[None, :])
+    return restore_d22(_lmi_bounds.freq_unscaled(K, scale[2] if len(scale) > 2 else 1.0), D22)
 
 
 def _regularised_riccati(base: Plant, eps: float, scale, D22, eps_x: float = 0.0):
-    """The central Riccati controller of the regularised ``base`` (:func:`_regularised`),
-    in the original plant's channels (``scale = (su, sy)`` undone, D22 restored): (result,
+    """The central Riccati controller of the regularised ``base`` (:func:`casbeam.hinf._lmi_bounds.regularised`),
+    in the original plant's channels (``scale`` undone by :func:`_unscale`): (result,
     controller)."""
-    bu, by = scale
-    r = hinfsyn_riccati(_regularised(base, eps, eps_x).to_lti(), base.dims[4], base.dims[2],
-                        gamma_tol=1e-7)
-    Ak, Bk, Ck, Dk = r.controller.matrices()
-    return r, restore_d22(LTISystem(Ak, Bk * by[None, :], bu[:, None] * Ck,
-                                    bu[:, None] * Dk * by[None, :]), D22)
+    r = hinfsyn_riccati(_lmi_bounds.regularised(base, eps, eps_x).to_lti(), base.dims[4],
+                        base.dims[2], gamma_tol=1e-7)
+    return r, _unscale(r.controller, scale, D22)
 
 
-def _controller_of(pl: Plant, X: np.ndarray, g: float, su, sy, D22) -> LTISystem:
-    Kp = _explicit_controller(pl, X, g)
-    Ak, Bk, Ck, Dk = Kp.matrices()
-    return restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
-                                 su[:, None] * Dk * sy[None, :]), D22)
+def _controller_of(pl: Plant, X: np.ndarray, g: float, scale, D22) -> LTISystem:
+    return _unscale(_explicit_controller(pl, X, g), scale, D22)
 
 
 def _is_regular(pl: Plant) -> bool:
@@ -484,10 +480,14 @@ def _singular_certificate(Porig, pl: Plant, pl_nod: Plant, su, sy, c_g: float, n
     Only the side whose channel is regular is bounded (the R-LMI if D12 has full column rank,
     else the S-LMI if D21 has full row rank; neither: no certificate): the singular side's
     relaxation goes to ~0 (DLR3, D21 = 0: S-side 0.0018 in 83 CPU-s, R-side 82.68197325 in
-    24 CPU-s against the coupled SDP's 82.68197325 in 112 CPU-s).  Then the regularised
+    24 CPU-s against the coupled SDP's 82.68197325 in 112 CPU-s).  That side's optimum is
+    the Hamiltonian bisection of :func:`casbeam.hinf._lmi_bounds.regular_side_bound` (DLR3:
+    82.6819732 in 0.13 CPU-s), the SDP only where it gives no bound.  Then the regularised
     reconstructions of the coupled path (``z += eps u, y += eps v``, scaled and user units)
     are verified until one is within _GOOD of the bound.  ``(result, None)`` or
-    ``(None, None)`` (the coupled path redoes the cheap Riccati designs).
+    ``(None, None)``: an uncertified loop is not handed on, as below an inaccurate SDP
+    optimum it would end the coupled path's search (AC18: 5.490 at eps = 1e-3 against SCS's
+    gamma_opt 5.65, where the search goes on to 5.384 at eps = 1e-6).
     """
     _n, _m1, m2, p1, p2 = pl.dims
     d12 = np.linalg.svd(pl.D12, compute_uv=False) if m2 else np.ones(1)
@@ -497,10 +497,16 @@ def _singular_certificate(Porig, pl: Plant, pl_nod: Plant, su, sy, c_g: float, n
     if side is None:
         return None, None
     try:
-        lb = _sdp.decoupled_bound(pl, _CAP, timing, _sdp.settings(opts, _direct_method()),
-                                  sides=side)
-    except (SynthesisError, ValueError, np.linalg.LinAlgError):
-        return None, None
+        lb, how_lb = _lmi_bounds.regular_side_bound(pl, side), "Riccati"
+    except (ValueError, np.linalg.LinAlgError):
+        lb = None
+    if lb is None:
+        try:
+            lb, how_lb = _sdp.decoupled_bound(pl, _CAP, timing,
+                                              _sdp.settings(opts, _direct_method()),
+                                              sides=side), "SDP"
+        except (SynthesisError, ValueError, np.linalg.LinAlgError):
+            return None, None
     if not lb >= 1e-2:
         return None, None
     D22 = np.asarray(Porig.D, float)[-nmeas:, -ncon:] if nmeas and ncon else np.zeros((p2, m2))
@@ -517,15 +523,22 @@ def _singular_certificate(Porig, pl: Plant, pl_nod: Plant, su, sy, c_g: float, n
                 continue
             if not precisely_verified(cl):
                 nrm = max(nrm, _gain_floor(cl))
+            how = f"regularised Riccati (eps = {eps:g}{tag})"
             if nrm <= lb * c_g * (1.0 + _GOOD):
-                how = (f"regularised Riccati (eps = {eps:g}{tag}), certified by the decoupled "
-                       f"SDP bound ({side} side)")
+                how += f", certified by the decoupled {how_lb} bound ({side} side)"
                 diag = {"gamma_opt": lb * c_g, "gamma_upper": nrm,
                         "backoff": nrm / (lb * c_g) - 1.0, "lmi_level": nrm,
-                        "reconstruction": how, "performance_scaling": c_g, "solver": "CLARABEL",
+                        "reconstruction": how, "performance_scaling": c_g,
+                        "solver": "CLARABEL" if how_lb == "SDP" else "none (Riccati bound)",
                         "sdp_retries": [], **timing}
                 return result(nrm, K, cl, nrm, "lmi", time.perf_counter() - t0, "optimal",
                               diag), None
+            if eps == _REG_EPS[0] and not tag and nrm > 1.01 * lb * c_g:
+                # the regularisation moves the loop by ~eps (CSE2, CM1, CM1_IS, DLR3: the
+                # first loop 1e-8 .. 4e-6 above the bound); 1e-2 above it, the coupling
+                # separates them (JE2: 42.35 against the R-side 37.38), and the smaller eps
+                # are the coupled path's stage 2 anyway
+                return None, None
     return None, None
 
 
@@ -559,10 +572,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
         ``diagnostics``: ``gamma_opt`` (SDP optimum, original units: a lower bound up to the
         solver accuracy), ``backoff``, ``lmi_level``, ``reconstruction`` (``"explicit"`` from the
         stage-1 point, ``"regularised Riccati (eps = ...)"``, ``"interior point"``,
-        ``"fixed Lyapunov matrix"``, ``"Riccati, certified by the decoupled SDP bound"`` - then
-        ``gamma_opt`` is that bound and ``gamma_upper`` the loop - or ``"Riccati (regular
-        plant)"``), ``performance_scaling``, the solver name, its setup/solve times (s) and
-        iterations.
+        ``"fixed Lyapunov matrix"``, ``"Riccati, certified by the decoupled SDP bound"`` or
+        ``"regularised Riccati (...), certified by the decoupled Riccati bound (R side)"`` -
+        then ``gamma_opt`` is that bound and ``gamma_upper`` the loop - or ``"Riccati (regular
+        plant)"``), ``performance_scaling``, the solver name (``"none (Riccati bound)"`` when
+        no SDP was solved), its setup/solve times (s) and iterations.
 
     Raises
     ------
@@ -602,12 +616,16 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
     else:
         seed = None
     # fallbacks when the SDP solver fails, in turn: normalise the disturbance channel too
-    # (AC18: |B1| ~ 360), tighten the bound on R, S (divergence), then SCS (first order)
-    ladder = [(False, _CAP, solver), (True, _CAP, solver), (True, 1e4, solver),
-              (True, 1e4, "SCS")] if solver == "CLARABEL" else [(False, _CAP, solver)]
+    # (AC18: |B1| ~ 360), tighten the bound on R, S (divergence), scale frequency by ~||A||
+    # (JE2, CM1: ||A|| ~ 5e2, 3e2 against unit-norm channels; NumericalError at iteration 1
+    # on JE2, solved in 36 iterations at alpha = 512), then SCS (first order)
+    alphas = _lmi_bounds.freq_factors(pl_nod, balanced(pl_nod).A)
+    ladder = ([(False, _CAP, solver, 1.0), (True, _CAP, solver, 1.0), (True, 1e4, solver, 1.0)]
+              + [(False, _CAP, solver, a) for a in alphas] + [(True, 1e4, "SCS", 1.0)]
+              if solver == "CLARABEL" else [(False, _CAP, solver, 1.0)])
     cz, tried, rescales, step = 1.0, [], 0, 0
     while True:
-        wnorm, cap, solver = ladder[step]
+        wnorm, cap, solver, alpha = ladder[step]
         if solver == "SCS":
             # the first-order fallback gets a budget proportional to what Clarabel used
             # (3x, 5 ... 60 s), and says so: it must not silently eat a minute
@@ -616,7 +634,8 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             warnings.warn(f"LMI synthesis: Clarabel failed ({'; '.join(tried)}); trying SCS "
                           f"with a {budget:.0f} s limit", InaccurateSolutionWarning,
                           stacklevel=3)
-        pl, su, sy, c_g = _scaled(pl_nod, cz, wnorm)
+        pl, su, sy, c_g = _scaled(pl_nod, cz, wnorm, alpha)
+        sc = (su, sy, alpha)
         c_sdp = time.process_time()
         try:
             g1, R1, S1, status = _min_gamma(cp, pl, solver, timing, opts, cap)
@@ -674,7 +693,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             break          # the Riccati seed is already within _GOOD: nothing more to verify
         gb, c = _level(g1, bo), 1.0 + max(bo, 1e-9)
         try:
-            consider(_controller_of(pl, _xcl_from_rs(c * R1, c * S1), gb, su, sy, D22), bo, gb,
+            consider(_controller_of(pl, _xcl_from_rs(c * R1, c * S1), gb, sc, D22), bo, gb,
                      "explicit")
         except (SynthesisError, np.linalg.LinAlgError) as exc:
             last = str(exc)
@@ -699,7 +718,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             # loop far below it: gamma_opt is then an inaccurate SDP optimum, not a bound
             # (NN3: gamma_opt 8.42, loops 8.097 at eps = 1e-4 and 8.042 at a smaller eps)
             break
-        for base, scale, c_b, tag in ((pl, (su, sy), c_g, ""),
+        for base, scale, c_b, tag in ((pl, sc, c_g, ""),
                                       (pl_nod, ones, 1.0, ", user units")):
             try:
                 r, K = _regularised_riccati(base, eps, scale, D22, eps_x)
@@ -719,7 +738,7 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             prev > 10 * gamma_opt or (gamma_opt < 1e-6 and prev > gamma_opt * (1 + _GOOD))) else ():
         if time.process_time() - c0 > _SDP_BUDGET:
             break
-        for base, scale, c_b, tag in ((pl, (su, sy), c_g, ""),
+        for base, scale, c_b, tag in ((pl, sc, c_g, ""),
                                       (pl_nod, ones, 1.0, ", user units")):
             try:
                 r, K = _regularised_riccati(base, eps, scale, D22)
@@ -748,14 +767,11 @@ def hinfsyn_lmi(P, nmeas: int, ncon: int, *, solver: str = "CLARABEL", backoff: 
             Rb, Sb = _projected_interior(cp, [pl], gb, cap, solver0, timing, opts0)
             X = _xcl_from_rs(Rb, Sb)
             try:
-                consider(_controller_of(pl, X, gb, su, sy, D22), bo, gb, "interior point")
+                consider(_controller_of(pl, X, gb, sc, D22), bo, gb, "interior point")
             except (SynthesisError, np.linalg.LinAlgError) as exc:
                 last = str(exc)
                 Kn, _ = _fixed_lyapunov_controller(cp, [pl], X, 0.0, solver0, timing, opts0)
-                Ak, Bk, Ck, Dk = Kn.matrices()
-                consider(restore_d22(LTISystem(Ak, Bk * sy[None, :], su[:, None] * Ck,
-                                               su[:, None] * Dk * sy[None, :]), D22),
-                         bo, gb, "fixed Lyapunov matrix")
+                consider(_unscale(Kn, sc, D22), bo, gb, "fixed Lyapunov matrix")
         except (SynthesisError, np.linalg.LinAlgError) as exc:
             last = str(exc)
     if best is None:
