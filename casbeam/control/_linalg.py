@@ -143,12 +143,83 @@ def _dc(sys):
     return D - C @ np.linalg.solve(A, B)
 
 
+def _reachable(A, B) -> np.ndarray:
+    """Mask of the states reachable from the columns of ``B`` through the nonzero pattern of A.
+
+    Structural (exact zeros, no tolerance): a state outside the mask has ``B[i] == 0`` and
+    ``A[i, j] == 0`` for every state ``j`` inside, so started at zero it stays exactly zero
+    whatever the input.  The full-order plant of a planar rod is the case in point: the tip
+    forces and the cable act in the plane, and the out-of-plane half of the FE states is never
+    driven (the in-plane and out-of-plane DOFs decouple exactly).
+    """
+    nz = np.asarray(A) != 0
+    seen = np.any(np.asarray(B) != 0, axis=1)
+    front = seen.copy()
+    while front.any():
+        front = np.any(nz[:, front], axis=1) & ~seen
+        seen |= front
+    return seen
+
+
+def _poles(A, B) -> np.ndarray:
+    """``eig(A)`` from two smaller eigenproblems: the states reachable from ``B`` and the rest.
+
+    Ordered (reachable, rest), ``A`` is block triangular (:func:`_reachable`: the rest is
+    not fed by the reachable states), so its eigenvalues are those of the two diagonal
+    blocks (the full-order loop of a planar rod: in-plane with controller, out-of-plane).
+    """
+    A = np.asarray(A, dtype=float)
+    live = _reachable(A, B)
+    if live.all() or not live.any():
+        return np.linalg.eigvals(A)
+    return np.concatenate([np.linalg.eigvals(A[np.ix_(live, live)]),
+                           np.linalg.eigvals(A[np.ix_(~live, ~live)])])
+
+
+def _structural(A, B, C):
+    """States that are reachable from ``B`` and observable from ``C`` (:func:`_reachable`).
+
+    The dropped states do not enter the transfer function ``C (sI - A)^-1 B + D``: ordered
+    (kept, dropped) the matrices are block triangular, so the transfer of the kept block
+    alone is the same function, and ``eig(A)`` is ``eig`` of the kept block together with
+    ``eig`` of the dropped one.
+    """
+    return _reachable(A, B) & _reachable(np.asarray(A).T, np.asarray(C).T)
+
+
+def _reduced(sys):
+    """``(A, B, C, D)`` on the states of :func:`_structural` and the eigenvalues of the dropped
+    block (empty when nothing is dropped)."""
+    A, B, C, D = _abcd(sys)
+    keep = _structural(A, B, C)
+    if keep.all():
+        return (A, B, C, D), np.zeros(0, complex)
+    drop = ~keep
+    lam = np.linalg.eigvals(A[np.ix_(drop, drop)])
+    return (A[np.ix_(keep, keep)], B[keep], C[:, keep], D), lam
+
+
 def _hinf(sys) -> float:
     """H-infinity norm by casbeam.hinf's level-set algorithm (inf for an unstable loop: the
-    callers report instability themselves, so no warning)."""
+    callers report instability themselves, so no warning).
+
+    The level set is computed on the structurally reachable and observable states only
+    (:func:`_reduced`: the same transfer function on about half the states of the planar
+    rod's full-order loops, 4x less CPU for the report's norms) when the dropped states are
+    clearly stable; when one of them is not (or is nearly marginal), the whole system goes
+    to ``hinfnorm``, which then returns inf as before.
+    """
     from ..hinf import hinfnorm
 
-    return float(hinfnorm(sys, unstable="ignore")[0])
+    red, lam = _reduced(sys)
+    # 1e-8 relative: four decades beyond hinfnorm's own on-axis test (1e-12 |p|), so a pole
+    # hinfnorm would call marginal is never dropped
+    if lam.size and not np.all(lam.real < -1e-8 * np.maximum(np.abs(lam), 1e-300)):
+        red = sys
+    if np.shape(red[0])[0] == 0:
+        D = np.asarray(red[3], dtype=float)
+        return float(np.linalg.norm(D, 2)) if D.size else 0.0
+    return float(hinfnorm(red, unstable="ignore")[0])
 
 
 def _hinf_sweep(sys, n: int = 4000) -> float:
@@ -169,7 +240,18 @@ def _hinf_sweep(sys, n: int = 4000) -> float:
 
 
 def _freq_eig(A, B, C, D, w):
-    """``C (jw I - A)^-1 B + D`` on a grid via an eigen-decomposition (fast for long grids)."""
+    """``C (jw I - A)^-1 B + D`` on a grid via an eigen-decomposition (fast for long grids).
+
+    On the structurally reachable and observable states (:func:`_structural`): the same
+    transfer function from a smaller eigenproblem.
+    """
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
+    w = np.asarray(w, dtype=float)
+    keep = _structural(A, B, C)
+    if not keep.any():       # no state is both driven and seen: the transfer is D
+        return np.broadcast_to(D.astype(complex), (w.size,) + D.shape).copy()
+    if not keep.all():
+        A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
     lam, V = np.linalg.eig(A)
     if np.linalg.cond(V) > 1e10:  # defective / ill-conditioned: fall back to solves
         eye = np.eye(A.shape[0])

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import CasbeamError
+from ._linalg import _reachable
 
 # ``cl`` below is always a casbeam.control.simulation.ClosedLoop; it is not imported here
 # (simulation imports this module, and modules import in one direction only).
@@ -102,6 +103,11 @@ class _Region:
         big[:n, n:] = self.B
         Phi = sla.expm(big * tau)
         return Phi[:n, :n] @ X + Phi[:n, n:] @ Ue
+
+
+#: steps the switching integrator checks at once when no breakpoint is near (the clipped
+#: cable is slack for about a third of the random test: switches come every ~30 steps)
+_QUIET = 16
 
 
 def _loop_parts(cl, saturate: bool):
@@ -204,6 +210,21 @@ def _simulate_switching(cl, t, U, x0, saturate):
         b2[:ns] = bu
         elems.append((cf, np.zeros(m), bps2, pcs2, b2))
 
+    # outputs are formed at the end from the full state layout (E, cu, the structural block)
+    E_out = np.array([c for c, _d, _bp, _p, _b in elems])
+    # the states that no input, no element output and not x0 reach (the nonzero pattern of
+    # every piece's matrices) stay exactly zero: only the others are integrated, which halves
+    # a planar rod's loop (its out-of-plane FE states are never driven)
+    pattern = A0 != 0
+    for c, _d, _bp, _p, b in elems:
+        pattern = pattern | np.outer(b != 0, c != 0)
+    live = _reachable(pattern, np.column_stack([B0] + [b for *_r, b in elems] + [x0]))
+    n_full = n
+    if not live.all():
+        n = int(live.sum())
+        A0, B0 = A0[np.ix_(live, live)], B0[live]
+        elems = [(c[live], d, bp, pcs, b[live]) for c, d, bp, pcs, b in elems]
+        x0 = x0[live]
     dt = t[1] - t[0] if t.size > 1 else 1.0
     regions = {}
 
@@ -240,11 +261,48 @@ def _simulate_switching(cl, t, U, x0, saturate):
     X = x0.astype(float).copy()
     taus = np.linspace(0.0, dt, 17)[1:]
     n_switch = 0
-    for k in range(N):
+
+    def quiet_run(X, k):
+        """Steps from sample ``k`` that cross no breakpoint, and the states they reach.
+
+        The checks of the step-by-step path below (the piece at the start and at the end of
+        each step, the sub-sample rows inside it) for up to ``_QUIET`` steps at once, on the
+        states of the same products ``Ad x + Bd u``: only the first step that switches goes
+        through the step-by-step path.
+        """
+        key = key_of(X, UE[k])
+        R = region(key)
+        m_ = min(_QUIET, N - 1 - k)
+        Ub = UE[k:k + m_]
+        Xb = np.empty((m_ + 1, n))
+        Xb[0] = X
+        for i in range(m_):
+            Xb[i + 1] = R.Ad @ Xb[i] + R.Bd @ Ub[i]
+        ok = np.ones(m_, bool)
+        for rows in (Xb[:-1], Xb[1:]):
+            Sv = rows @ E.T + Ub @ F.T
+            for e, bp in enumerate(bpl):
+                ok &= np.searchsorted(bp, Sv[:, e], side="left") == key[e]
+        if R.ok_eig:          # (the step-by-step path checks inside a step only then)
+            S, lo, hi = _step_bounds(R, elems, key, taus.size)
+            V = np.hstack([Xb[:-1], Ub]) @ S.T
+            ok &= np.all((V > lo) & (V <= hi), axis=1)
+        bad = np.flatnonzero(~ok)
+        return (m_ if bad.size == 0 else int(bad[0])), Xb
+
+    k = -1
+    while k < N - 1:
+        k += 1
         Ue = UE[k]
         Xs[k] = X
         if k == N - 1:
             break
+        run, Xb = quiet_run(X, k)
+        if run:
+            Xs[k + 1:k + run + 1] = Xb[1:run + 1]
+            X = Xb[run]
+            k += run - 1
+            continue
         left = dt
         guard = 0
         while left > 0:
@@ -329,9 +387,12 @@ def _simulate_switching(cl, t, U, x0, saturate):
             if left <= 1e-15 * dt:
                 break
     # outputs at the samples: [z; sensor (noise-free); command u; applied force]
+    if n < n_full:
+        Xs_live, Xs = Xs, np.zeros((N, n_full))
+        Xs[:, live] = Xs_live
     Xp = Xs[:, :ns]
     uc = Xs @ cu + UE @ du
-    S = Xs @ E.T + UE @ F.T
+    S = Xs @ E_out.T + UE @ F.T
     ef = 0 if lag is None else 1           # the element whose output is the cable force
     pcs_f = np.array(elems[ef][3], dtype=float)
     idx = np.searchsorted(bpl[ef], S[:, ef], side="left")
@@ -356,6 +417,14 @@ def _crosses_inside_step(R, X, Ue, elems, key, n_sub):
     """
     if not R.ok_eig:
         return False
+    S, lo, hi = _step_bounds(R, elems, key, n_sub)
+    vals = S @ np.concatenate([X, Ue])
+    return not bool(np.all((vals > lo) & (vals <= hi)))
+
+
+def _step_bounds(R, elems, key, n_sub):
+    """``(S, lo, hi)`` of region ``R`` (its piece ``key``): the sub-sample rows of every
+    element and the bounds of its piece, built once per region."""
     chk = getattr(R, "_step_check", None)
     if chk is None:
         rows, lo, hi = [], [], []
@@ -365,9 +434,7 @@ def _crosses_inside_step(R, X, Ue, elems, key, n_sub):
             lo.append(np.full(S.shape[0], bp[k - 1] if k > 0 else -np.inf))
             hi.append(np.full(S.shape[0], bp[k] if k < bp.size else np.inf))
         chk = R._step_check = (np.vstack(rows), np.concatenate(lo), np.concatenate(hi))
-    S, lo, hi = chk
-    vals = S @ np.concatenate([X, Ue])
-    return not bool(np.all((vals > lo) & (vals <= hi)))
+    return chk
 
 
 def _crosses_inside(R, X, Ue, elems, key, left, taus):

@@ -15,7 +15,7 @@ import scipy.linalg as sla
 from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
-from ._linalg import _abcd, _dc, _freq_eig, _hinf
+from ._linalg import _abcd, _dc, _freq_eig, _hinf, _reduced
 from .disturbances import Disturbance, impulse_disturbance, random_disturbance
 from .plant import BeamPlant
 from .simulation import _TIP, closed_loop, simulate_closed_loop
@@ -72,10 +72,17 @@ def h2_norm(sys) -> float:
     0.707107
     """
     A, B, C, D = _abcd(sys)
-    if A.shape[0] and np.max(np.linalg.eigvals(A).real) >= 0:
-        return float("inf")
     if np.any(D != 0):
         return float("inf")
+    # eig(A) is that of the reachable-and-observable block with that of the rest, and only
+    # the first enters the Gramian's trace: one small Lyapunov equation (:func:`_reduced`)
+    (A, B, C, _), lam = _reduced((A, B, C, D))
+    if A.shape[0]:
+        lam = np.concatenate([lam, np.linalg.eigvals(A)])
+    if lam.size and np.max(lam.real) >= 0:
+        return float("inf")
+    if A.shape[0] == 0:      # no state both driven and seen: G = D = 0
+        return 0.0
     Pg = sla.solve_continuous_lyapunov(A, -B @ B.T)
     return float(np.sqrt(max(np.trace(C @ Pg @ C.T), 0.0)))
 
@@ -246,7 +253,7 @@ def _tests(plant, controller, *, impulse_direction="y", t_impulse=6.0, dt_impuls
            random=None, random_duration=10.0, random_dt=1e-3, random_seed=0,
            random_bandwidth=50.0, norms=True):
     # norms=False: the H-infinity and H2 norms are NaN (callers that read only the responses
-    # skip the H-infinity norm of the lightly damped open loop, ~0.2 CPU-s per call)
+    # skip the norms of the lightly damped loops, which they never report)
     _hinf_, h2_ = (_hinf, h2_norm) if norms else ((lambda s: float("nan")),) * 2
 
     def dc_(s):

@@ -50,7 +50,7 @@ from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import CasbeamError
-from ._linalg import _abcd, _uniform_time
+from ._linalg import _abcd, _poles, _reachable, _uniform_time
 from ._nonlinear import _simulate_nonlinear, _simulate_switching
 from .disturbances import Disturbance
 from .plant import BeamPlant
@@ -105,7 +105,7 @@ class ClosedLoop(SummaryMixin):
 
     def is_stable(self) -> bool:
         """All closed-loop poles in the open left half plane."""
-        return bool(np.max(np.linalg.eigvals(self.A).real) < 0.0)
+        return bool(np.max(_poles(self.A, self.B).real) < 0.0)
 
     def output_index(self, name: str) -> int:
         try:
@@ -260,7 +260,11 @@ def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
     -----
     ``expm([[A, B], [0, 0]] dt)`` yields ``Ad = e^{A dt}`` and
     ``Bd = int_0^dt e^{A s} ds B`` in one call; the recursion
-    ``x_{k+1} = Ad x_k + Bd u_k`` is then exact for piecewise-constant input.
+    ``x_{k+1} = Ad x_k + Bd u_k`` is then exact for piecewise-constant input (evaluated by
+    blocks of 16 samples, see ``_zoh_states``).  States that
+    neither a nonzero input column nor ``x0`` reaches through the nonzero pattern of ``A``
+    are not stepped: they stay exactly zero (``x`` holds zeros there, as the full recursion
+    would).
 
     Examples
     --------
@@ -282,25 +286,100 @@ def simulate_linear(sys, t, u=None, x0=None) -> TimeResponse:
     x = np.zeros(n) if x0 is None else _v.finite_array("x0", x0).reshape(-1)
     if x.size != n:
         raise ValueError(f"x0 must have {n} entries, got {x.size}")
+    Y, X = _zoh_response(A, B, C, D, t, U, x, states=True)
+    return TimeResponse(t, Y, X)
+
+
+def _zoh_response(A, B, C, D, t, U, x, *, states: bool):
+    """``(Y, X)`` of :func:`simulate_linear` from checked arrays (``X`` None unless
+    ``states``: :func:`simulate_closed_loop` reads the outputs only)."""
+    N, n = t.size, A.shape[0]
+    m = B.shape[1]
     dt = t[1] - t[0] if N > 1 else 0.0
-    big = np.zeros((n + m, n + m))
-    big[:n, :n] = A
-    big[:n, n:] = B
+    # only the states the input or x0 reach are stepped: the others stay exactly zero (the
+    # out-of-plane half of a planar rod's full-order loop), and the recursion's cost is
+    # quadratic in the states
+    live = _reachable(A, np.column_stack([B[:, np.any(U != 0, axis=0)], x]))
+    r = int(live.sum())
+    big = np.zeros((r + m, r + m))
+    big[:r, :r] = A[np.ix_(live, live)]
+    big[:r, r:] = B[live]
     Phi = sla.expm(big * dt)
-    Ad, Bd = Phi[:n, :n], Phi[:n, n:]
-    X = np.empty((N, n))
-    X[0] = x
-    # the recursion is a sequential dependence; Bd u precomputed as one matrix product
-    BU = U @ Bd.T
-    AdT = Ad.T
+    Ad, Bd = Phi[:r, :r], Phi[:r, r:]
     with np.errstate(over="ignore", invalid="ignore"):  # checked just below
-        for k in range(N - 1):
-            X[k + 1] = X[k] @ AdT + BU[k]
-        Y = X @ C.T + U @ D.T
+        Xr = _zoh_states(Ad, Bd, x[live], U)
+        Y = Xr @ C[:, live].T + U @ D.T
     if not np.all(np.isfinite(Y)):
         raise CasbeamError("linear simulation overflowed (unstable system or huge dt); "
                            "check the closed-loop poles")
-    return TimeResponse(t, Y, X)
+    X = None
+    if states:
+        X = Xr if r == n else np.zeros((N, n))
+        if r < n:
+            X[:, live] = Xr
+    return Y, X
+
+
+#: samples per block of :func:`_zoh_states` (16: about the fastest on the paper's 67-state
+#: loops, 3x faster than one matrix-vector product per sample; 64 is slower again)
+_BLOCK = 16
+
+
+def _zoh_states(Ad, Bd, x0, U) -> np.ndarray:
+    """The states ``x_0 .. x_{N-1}`` (rows) of ``x_{k+1} = Ad x_k + Bd u_k``.
+
+    By blocks of ``L = _BLOCK`` samples: inside a block,
+    ``x_{k+j} = Ad^j x_k + sum_{i<j} Ad^(j-1-i) Bd u_{k+i}``, the free part one product with
+    ``[Ad^1 .. Ad^L]`` and the forced part one product of the block's inputs with the
+    (block Toeplitz) impulse responses ``Ad^l Bd``, all blocks at once; only the block starts
+    are a sequential recursion.  The same sums as one matrix-vector product per sample,
+    grouped differently (they agree to rounding, ~1e-14 relative on the paper's loops), in a
+    few large products instead of ``N`` small ones, whose call overhead dominated.  Falls
+    back to the per-sample recursion when the powers or the Toeplitz matrix would be large
+    (many states or inputs).
+    """
+    N, n = U.shape[0], Ad.shape[0]
+    on = np.any(U != 0, axis=0)           # inputs that are zero throughout add nothing
+    U, Bd = U[:, on], Bd[:, on]
+    m = U.shape[1]
+    L = min(_BLOCK, max(N - 1, 1))
+    X = np.empty((N, n))
+    X[0] = x0
+    if N == 1:
+        return X
+    if L * n * n > 2e6 or L * L * m * n > 2e6 or L * m > n:
+        BU = U @ Bd.T                     # per sample: the sequential recursion
+        AdT = Ad.T
+        for k in range(N - 1):
+            X[k + 1] = X[k] @ AdT + BU[k]
+        return X
+    M = Ad.T                              # row form: x_{k+1}^T = x_k^T M + u_k^T Bd^T
+    Mp = np.empty((L, n, n))              # M^1 .. M^L
+    Mp[0] = M
+    for j in range(1, L):
+        Mp[j] = Mp[j - 1] @ M
+    steps = N - 1
+    nb = -(-steps // L)
+    if m:
+        H = np.empty((L, m, n))           # Bd^T M^l, l = 0 .. L-1
+        H[0] = Bd.T
+        H[1:] = Bd.T @ Mp[:-1]
+        T = np.zeros((L, m, L, n))        # input i of a block -> state j + 1 >= i + 1
+        for i in range(L):
+            T[i, :, i:, :] = H[:L - i].transpose(1, 0, 2)
+        Up = np.zeros((nb * L, m))
+        Up[:steps] = U[:steps]
+        F = (Up.reshape(nb, L * m) @ T.reshape(L * m, L * n)).reshape(nb, L, n)
+    else:
+        F = np.zeros((nb, L, n))
+    starts = np.empty((nb, n))
+    x, ML = X[0], Mp[-1]
+    for b in range(nb):
+        starts[b] = x
+        x = x @ ML + F[b, -1]
+    free = starts @ Mp.transpose(1, 0, 2).reshape(n, L * n)
+    X[1:] = (free.reshape(nb, L, n) + F).reshape(nb * L, n)[:steps]
+    return X
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -469,7 +548,7 @@ def simulate_closed_loop(plant: BeamPlant, controller=None, *, t, disturbance: D
     elif nonlinear:
         Y, stats = _simulate_switching(cl, t, U, x0, saturate)
     else:
-        Y = simulate_linear(cl, t, U, x0).y
+        Y = _zoh_response(cl.A, cl.B, cl.C, cl.D, t, U, x0, states=False)[0]
         stats = {"method": "zoh-expm"}
     stats.update(impulse)
     tip = np.zeros((t.size, 3))

@@ -43,7 +43,7 @@ from .. import _threads
 from .. import _validate as _v
 from .._display import SummaryMixin
 from ..errors import DesignWarning
-from ._linalg import _abcd, _dc, _hinf
+from ._linalg import _abcd, _dc, _hinf, _poles, _reachable
 from .metrics import _open_loop, loop_margins
 from .plant import BeamPlant
 from .simulation import _TIP, closed_loop
@@ -272,9 +272,10 @@ def _disturbance_filter(n_channels: int, bandwidth, force_rms: float):
     if bandwidth is None:
         return None
     wc = 2.0 * np.pi * bandwidth
-    from scipy import signal as _sig      # lazy: scipy.signal costs 0.25 s at import
-
-    poles = _sig.buttap(4)[1]
+    # the analog Butterworth prototype's poles, as scipy.signal.buttap(4) writes them
+    # (without importing scipy.signal, which pulls in scipy.stats: ~0.8 CPU-s)
+    m = np.arange(-3.0, 4.0, 2.0)
+    poles = -np.exp(1j * np.pi * m / 8.0)
     zetas = [-p.real for p in poles if p.imag > 0]
     secs = [_section(wc, z) for z in zetas] * 2              # H(s)^2: 4 second-order sections
     A = np.zeros((8, 8))
@@ -307,6 +308,10 @@ def _stationary_cov(A, Bw, C, Dw, filt, force_rms: float = 1.0) -> np.ndarray:
         Aa = np.block([[A, Bw @ Cf], [np.zeros((nf, n)), Af]])
         Ba = np.vstack([np.zeros((n, Bf.shape[1])), Bf])
         Ca = np.hstack([C, Dw @ Cf])
+    # the states the forces do not reach have zero covariance (exactly): one Lyapunov
+    # equation on the others (the in-plane half of a planar rod's loop)
+    live = _reachable(Aa, Ba)
+    Aa, Ba, Ca = Aa[np.ix_(live, live)], Ba[live], Ca[:, live]
     P = sla.solve_continuous_lyapunov(Aa, -Ba @ Ba.T)
     P = 0.5 * (P + P.T)
     return Ca @ P @ Ca.T
@@ -327,13 +332,15 @@ def _impulse_peak(cl, j: int, duration: float, dt: float) -> float:
     """Peak tip displacement norm after a unit impulse on input ``j``, sampled every ``dt``
     on ``[0, duration]`` (exact ``expm`` stepping in blocks of 64 samples)."""
     tips = [cl.output_index(o) for o in _TIP if o in cl.output_names]
-    Ct = cl.C[tips]
-    x = cl.B[:, j].copy()
+    live = _reachable(cl.A, cl.B[:, [j]])    # the others stay exactly zero
+    A = cl.A[np.ix_(live, live)]
+    Ct = cl.C[np.ix_(tips, live)]
+    x = cl.B[live, j].copy()
     n_steps = int(round(duration / dt)) + 1
-    Phi = sla.expm(cl.A * dt)
+    Phi = sla.expm(A * dt)
     blk = min(64, n_steps)
     CP = np.empty((blk, Ct.shape[0], Ct.shape[1]))      # C Phi^k, k < blk
-    M = np.eye(cl.A.shape[0])
+    M = np.eye(A.shape[0])
     for k in range(blk):
         CP[k] = Ct @ M
         M = Phi @ M
@@ -506,7 +513,8 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
     # ---- open loop and closed loop
     clo = closed_loop(P, None)
     cl = closed_loop(P, Kabcd)
-    pole = float(np.max(np.linalg.eigvals(cl.A).real))
+    lam_cl = _poles(cl.A, cl.B)
+    pole = float(np.max(lam_cl.real))
     stable = pole < 0.0
     nw = P.n_disturbances
     tips = [o for o in _TIP if o in cl.output_names]
@@ -563,7 +571,6 @@ def verify_controller(plant: BeamPlant, K, *, targets: Mapping | None = None,
     # ---- targets
     fails = []
     if not stable:
-        lam_cl = np.linalg.eigvals(cl.A)
         w_bad = float(abs(lam_cl[np.argmax(lam_cl.real)].imag))
         fails.append(f"closed loop unstable: pole with real part {pole:.3g} 1/s at "
                      f"{w_bad:.4g} rad/s on the full-order plant (the other performance "
