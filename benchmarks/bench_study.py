@@ -27,8 +27,9 @@ and set against the alternative of a persistent cache of the mesh's functions: t
 CasADi serialization loaded in a new process (``new.cold_start``).  The opt-in compiled
 cache (``CASBEAM_COMPILE=1``): the first solve of the paper's mesh in a new process with
 the mesh's cold library cached against the default, processes alternating
-(``new.cold_cache``), and the warm re-solve against the bare Newton with its compiled
-function (``new.compiled_warm``); ``--cold-cache`` measures these rows alone (with the
+(``new.cold_cache``; with the first warm re-solve after it in the same processes), and
+the warm re-solve against the bare Newton with its compiled function
+(``new.compiled_warm``); ``--cold-cache`` measures these rows alone (with the
 default warm re-solve, ``new.warm_default``) and merges them into the existing JSON.
 
 Usage: python benchmarks/bench_study.py [--quick] [--old REV] [--cold-cache]
@@ -238,8 +239,10 @@ import casbeam as cb
 from casbeam import paper
 from casbeam.elastica import _store
 t = time.process_time()
-cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
+sol = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
 first = time.process_time() - t
+c2 = paper.cable(2, tension=paper.cable(2).tension + 0.01)
+cb.solve_elastica(paper.TABLE1_BEAM, cable=c2, tip_mass=paper.TIP_MASS, initial=sol)
 t0 = time.time()
 for c in _store._children:
     c.wait()
@@ -256,9 +259,18 @@ t = time.process_time()
 sol = cb.solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), tip_mass=paper.TIP_MASS)
 first = time.process_time() - t
 prob = sol._impl.prob
+cold_sx = not prob.__dict__.get("_deferred", False)
+# the first warm re-solve (a study's next point): the one-call warm function
+c2 = paper.cable(2, tension=paper.cable(2).tension + 0.01)
+t = time.process_time()
+ws = cb.solve_elastica(paper.TABLE1_BEAM, cable=c2, tip_mass=paper.TIP_MASS, initial=sol)
+warm = time.process_time() - t
 print(json.dumps({"first": first, "compiled": prob.__dict__.get("_cold") is not None,
-                  "sx_built": not prob.__dict__.get("_deferred", False),
-                  "w": sol._impl.w.tolist(), "iterations": sol.stats["iterations"]}))
+                  "sx_built": cold_sx, "warm": warm,
+                  "warm_sx_built": not prob.__dict__.get("_deferred", False),
+                  "w": sol._impl.w.tolist(), "w_warm": ws._impl.w.tolist(),
+                  "iterations": sol.stats["iterations"],
+                  "warm_iterations": ws.stats["iterations"]}))
 """
 
 
@@ -271,8 +283,11 @@ def cold_cache(runs: int = 7) -> dict:
     Twice: as imported, and after a ``gc.collect()`` following the import: a new process's
     first full garbage collection (about 46,000 objects after ``import casbeam``, 18-23 ms)
     falls into whatever call allocates next, here usually the first solve, on either path.
-    Also: the first solve that schedules the compile (an empty cache, the VM path plus the
-    code generation) and the compile's wall time."""
+    Each process then runs the first warm re-solve (the tension 0.01 N higher, warm-started
+    from that solution, as a study's next point): with the cache it loads the compiled warm
+    function and still builds no SX problem (``cached_runs_sx_built_by_warm``).  Also: the
+    first solve that schedules the compiles (an empty cache, the VM path plus the code
+    generation, then a warm solve that schedules the warm function's) and their wall time."""
     import tempfile
 
     env = {k: v for k, v in os.environ.items() if k not in ("CASBEAM_COMPILE", "CC")}
@@ -294,8 +309,8 @@ def cold_cache(runs: int = 7) -> dict:
             for _ in range(runs):
                 cached.append(run(_FIRST_SOLVE_CACHE, on, mode))
                 default.append(run(_FIRST_SOLVE_CACHE, {}, mode))
-            dev = max(float(np.max(np.abs(np.subtract(c["w"], d["w"]))))
-                      for c, d in zip(cached, default))
+            dev = max(float(np.max(np.abs(np.subtract(c[k], d[k]))))
+                      for c, d in zip(cached, default) for k in ("w", "w_warm"))
             out[mode] = {
                 "cached_ms_median": 1e3 * float(np.median([c["first"] for c in cached])),
                 "cached_ms_min": 1e3 * min(c["first"] for c in cached),
@@ -303,7 +318,13 @@ def cold_cache(runs: int = 7) -> dict:
                 "default_ms_min": 1e3 * min(d["first"] for d in default),
                 "cached_runs_compiled": sum(c["compiled"] for c in cached),
                 "cached_runs_sx_built": sum(c["sx_built"] for c in cached),
-                "same_iterations": all(c["iterations"] == d["iterations"]
+                "warm_cached_ms_median": 1e3 * float(np.median([c["warm"] for c in cached])),
+                "warm_cached_ms_min": 1e3 * min(c["warm"] for c in cached),
+                "warm_default_ms_median": 1e3 * float(np.median([d["warm"] for d in default])),
+                "warm_default_ms_min": 1e3 * min(d["warm"] for d in default),
+                "cached_runs_sx_built_by_warm": sum(c["warm_sx_built"] for c in cached),
+                "same_iterations": all(c["iterations"] == d["iterations"] and
+                                       c["warm_iterations"] == d["warm_iterations"]
                                        for c, d in zip(cached, default)),
                 "max_abs_dev_w": dev, "runs": runs}
     return out
@@ -321,6 +342,14 @@ def cold_cache_rows(cc: dict) -> list:
         rows.append((f"first solve, new process, {label} (min)", f"{r['cached_ms_min']:.1f}",
                      f"{r['default_ms_min']:.1f}",
                      f"{r['default_ms_min'] / r['cached_ms_min']:.1f}"))
+        if "warm_cached_ms_median" in r:
+            rows.append((f"first warm re-solve after it, {label} (median)",
+                         f"{r['warm_cached_ms_median']:.1f}",
+                         f"{r['warm_default_ms_median']:.1f}",
+                         f"{r['warm_default_ms_median'] / r['warm_cached_ms_median']:.1f}"))
+            rows.append((f"first warm re-solve after it, {label} (min)",
+                         f"{r['warm_cached_ms_min']:.1f}", f"{r['warm_default_ms_min']:.1f}",
+                         f"{r['warm_default_ms_min'] / r['warm_cached_ms_min']:.1f}"))
     return rows
 
 

@@ -53,6 +53,34 @@ def test_threads_get_their_own_buffers():
     np.testing.assert_array_equal(np.array(par), np.array(seq))
 
 
+def test_warm_call_keeps_its_inputs_and_equals_the_buffer_call():
+    # _WarmFunction.call sets only the inputs that are not the last call's objects: the
+    # same bits as _Numeric's call (which sets all of them), also after an input changed in
+    # place (the evaluation reads the memory as it is), after a new object, and for an
+    # input that must be converted (a non-contiguous view); a wrong size is rejected
+    from casbeam.elastica import _warm
+    base = _solve(2.0)
+    sol = _solve(2.01, initial=base)
+    impl = base._impl
+    prob, p = impl.prob, sol._impl.p.copy()
+    fn = _warm.warm_function(prob, 2)
+    const, _, _ = _warm._constants(fn, impl, prob, p)
+    args = [impl.w.copy(), impl.w.copy(), p, impl.scale.copy(), const.copy(), fn.no_ref]
+    for _ in range(2):
+        np.testing.assert_array_equal(fn.call(*args), fn.num(*args)[0])
+    args[2][_warm._IDX["tension"]] += 1e-3            # in place: the same object
+    np.testing.assert_array_equal(fn.call(*args), fn.num(*args)[0])
+    args[0] = args[0] + 1e-6                         # a new object
+    np.testing.assert_array_equal(fn.call(*args), fn.num(*args)[0])
+    wide = np.repeat(args[1], 2)[::2]                # a strided view: converted per call
+    assert not wide.flags.c_contiguous
+    np.testing.assert_array_equal(fn.call(args[0], wide, *args[2:]), fn.num(*args)[0])
+    out = fn.call(*args)
+    assert out.size == fn.size and np.isfinite(out).all()
+    with pytest.raises(ValueError):
+        fn.call(args[0][:-1], *args[1:])
+
+
 def test_sweep_equals_chained_public_solves():
     # the sweep validates the rod and loads once and copies the cable per point; chaining
     # the public solver by hand (full validation at every point) must give the same numbers
@@ -563,6 +591,58 @@ def test_compiled_cold_path_equals_the_vm_without_building_the_mesh(monkeypatch,
         _wait_for_compiles()
 
 
+def test_cached_cold_and_warm_solves_build_no_sx_problem(monkeypatch, tmp_path):
+    # opt-in (CASBEAM_COMPILE=1), both libraries cached: a fresh mesh's cold solve and the
+    # warm re-solves after it (the first one, and the second from the same initial, which
+    # adds the Weyl certificate's reference parts) load the compiled functions and never
+    # build the SX problem.  They agree with the virtual machine's to k eps cond(J)
+    # (measured: bit for bit, the same operations in the same order)
+    import shutil
+    from casbeam.elastica import _store, _warm
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("CASBEAM_COMPILE", "1")
+    monkeypatch.setenv("CASBEAM_CACHE_DIR", str(tmp_path))
+    # the one-call path answers where its two Newton steps converge and the estimate is
+    # below a tenth of the tolerance (this coarse mesh: a small step, a loose tolerance)
+    kw = dict(tip_mass=paper.TIP_MASS, n_intervals=2, degree=3, adaptive=False,
+              tol_position=1e-2 * BEAM.length)
+    c2 = paper.cable(2, tension=paper.cable(2).tension + 1e-3)
+    _fresh_meshes(monkeypatch)
+    try:
+        vm = _cold_solve()
+        vm_warm = [solve_elastica(BEAM, cable=c2, initial=vm, **kw) for _ in range(2)]
+        vfn = _warm.warm_function(vm._impl.prob, 2)
+        assert not vfn.compiled
+        # the layout the cache is checked against, from the dimensions: the built functions'
+        assert vfn.expected() == _store.layout([vfn.num.fn, vm._impl.prob._hess_parts_fn])
+        _wait_for_compiles()
+        _fresh_meshes(monkeypatch)
+        cm = _cold_solve()
+        prob = cm._impl.prob
+        cm_warm = [solve_elastica(BEAM, cable=c2, initial=cm, **kw) for _ in range(2)]
+        fn = _warm.warm_function(prob, 2)
+        assert fn.compiled and prob._deferred and "g" not in prob.__dict__
+        assert "_hess_parts_fn" not in prob.__dict__ and cm._impl._weyl is not None
+        p, w = vm._impl.p, vm._impl.w
+        Jw, _ = vm._impl.prob.jacobians(w, p)
+        tol = 100 * np.finfo(float).eps * np.linalg.cond(Jw.toarray()) * np.max(np.abs(w))
+        assert tol < 1e-6
+        for a, b in zip(cm_warm, vm_warm):
+            assert a._impl._hess_parts is not None       # the one-call path answered
+            np.testing.assert_allclose(a._impl.w, b._impl.w, rtol=0, atol=tol)
+            for f in _FIELDS:
+                np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=0,
+                                           atol=tol * BEAM.length * 1e3, err_msg=f)
+            assert a.stats["iterations"] == b.stats["iterations"]
+            assert a.stable == b.stable and a.branch == b.branch
+            np.testing.assert_allclose(a.error_estimate.tip, b.error_estimate.tip, rtol=1e-6)
+        np.testing.assert_allclose(cm._impl._weyl[2], vm._impl._weyl[2], rtol=0,
+                                   atol=tol * 1e3)
+    finally:
+        _wait_for_compiles()
+
+
 def test_compiled_cold_path_falls_back_on_a_corrupt_library_or_no_compiler(monkeypatch,
                                                                            tmp_path):
     # a library that fails its checksum is deleted and the mesh built on the VM (same
@@ -825,3 +905,19 @@ def test_a_plain_cold_solve_builds_none_of_the_lazy_functions():
     np.testing.assert_array_equal(a._impl.w, b._impl.w)
     assert a.stability_margin == b.stability_margin
     assert a.error_estimate.tip == b.error_estimate.tip
+
+
+def test_numeric_call_keeps_converted_arguments_alive():
+    # _Numeric hands CasADi raw pointers: an argument it converts (a list, a strided view)
+    # must live until the evaluation. Before the fix the first converted copy was freed when
+    # the loop moved on, and 2x + y came out wrong on every one of these calls (exact
+    # arithmetic in both: the comparison is bitwise)
+    from casbeam.elastica._numeric import _Numeric
+
+    n = 2000
+    x, y = ca.SX.sym("x", n), ca.SX.sym("y", n)
+    f = _Numeric(ca.Function("f", [x, y], [2 * x + y]))
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a, b = rng.standard_normal(n), rng.standard_normal(2 * n)[::2]
+        np.testing.assert_array_equal(f(a.tolist(), b)[0], 2 * a + b)

@@ -36,10 +36,11 @@ class CollocationImpl:
         Newton count and the tip force.  The attributes of ``__init__`` set at once (a
         warm solve costs about 0.2 ms; ``__init__`` and the assignments after it cost 5 us)."""
         self = cls.__new__(cls)
-        self.__dict__.update(prob=prob, w=w, p=p, scale=scale, Xp=Xp, _post=post,
-                             _adjoint=adjoint, _adjoint_fresh=False, _phi=phi, _hess=None,
-                             _stable=None, _hess_parts=None, iterations=iterations,
-                             _tipf=tipf, _tipj=None, _dw={})
+        # a dict literal given as the instance dict (no keyword-argument dict, no update)
+        self.__dict__ = {"prob": prob, "w": w, "p": p, "scale": scale, "Xp": Xp,
+                         "_post": post, "_adjoint": adjoint, "_adjoint_fresh": False,
+                         "_phi": phi, "_hess": None, "_stable": None, "_hess_parts": None,
+                         "iterations": iterations, "_tipf": tipf, "_tipj": None, "_dw": {}}
         return self
 
     def __getstate__(self):

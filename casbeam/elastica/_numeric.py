@@ -51,12 +51,17 @@ class _Numeric:
                     for o in self.fn.call(list(args))]
         buf, ev = self._buffer()
         nnz_in = self.nnz_in
+        # the buffer keeps raw pointers only: every converted copy must stay alive until the
+        # evaluation (rebinding the loop variable would free it and CasADi would read freed
+        # memory)
+        held = []
         for i, a in enumerate(args):
             if type(a) is not np.ndarray or a.dtype != _F64 or not a.flags.c_contiguous:
                 a = np.ascontiguousarray(a, dtype=float)
             if a.size != nnz_in[i]:
                 raise ValueError(f"argument {i} of {self.fn.name()} has {a.size} entries, "
                                  f"expected {nnz_in[i]}")
+            held.append(a)
             # the caller's arrays are read, never written (CasADi inputs are const)
             _set_arg(buf, i, memoryview(a))
         # NaN-filled: an output the evaluation did not write fails the callers' finiteness
@@ -68,6 +73,7 @@ class _Numeric:
         for i, o in enumerate(outs):
             _set_res(buf, i, memoryview(o))
         ev()
+        del held
         if buf.ret():             # an evaluation error: raise as the DM call does
             raise RuntimeError(f"CasADi evaluation of {self.fn.name()!r} failed "
                                f"(return code {buf.ret()})")

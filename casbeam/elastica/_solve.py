@@ -41,8 +41,9 @@ def _check_inputs(beam, cable, tip_mass, tip_force, tip_moment, gravity):
     if cable is not None and not isinstance(cable, Cable):
         raise TypeError(f"cable must be a Cable or None, got {type(cable).__name__}")
     tip_mass = _scalar("tip_mass", tip_mass, 0.0, 1e9)
-    if isinstance(tip_force, tuple) and len(tip_force) == 2 and \
-            all(type(v) is float and abs(v) <= 1e12 for v in tip_force):
+    if type(tip_force) is tuple and len(tip_force) == 2 and type(tip_force[0]) is float and \
+            type(tip_force[1]) is float and abs(tip_force[0]) <= 1e12 and \
+            abs(tip_force[1]) <= 1e12:
         tf = tip_force                     # the common case, checked without NumPy
     else:
         tf = _v.finite_array("tip_force", tip_force, shape=(2,))

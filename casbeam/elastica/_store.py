@@ -21,12 +21,15 @@ cached (their key holds an object id).  Files are only ever replaced by renaming
 rewritten in place: a loaded library is mapped, and truncating it in place would crash
 every process that has it loaded (SIGBUS); a renamed-over or deleted file is safe.
 
-What is compiled: the warm solve's one-call function (:mod:`._warm`), which brings the warm
-solve within 1.5x of the bare root finder (0.18 against 0.12 ms on the paper's rod), and a
+What is compiled: the warm solve's one-call function with the energy Hessian's parts
+(:mod:`._warm`, one library per mesh and iteration count), which brings the warm solve
+within 1.5x of the bare root finder (0.124 against 0.121 ms on the paper's rod), and a
 mesh's cold library (:mod:`._cold`: the Newton step, tangent, expansion, residual and
-adjoint, one library per mesh), with which the first solve of a cached mesh in a new
-process builds no SX problem at all.  A library may hold several functions (:func:`layout`
-records their sizes, checked when loading without the CasADi originals).  CasADi's QR
+adjoint, one library per mesh).  Both are checked against sizes computed from the mesh's
+dimensions and loaded without building anything, so that the first solve of a cached mesh
+in a new process, and the warm re-solves after it, build no SX problem at all.  A library
+may hold several functions (:func:`layout` records their sizes, checked when loading
+without the CasADi originals).  CasADi's QR
 solver fails on a singular matrix (an R diagonal entry below 1e-12) where its generated
 code would not: :func:`_singular_checks` adds the same test to the generated C, so a
 compiled function fails exactly where the virtual machine does.
@@ -206,16 +209,6 @@ def load_set(prob, name: str, expected: dict):
             return exts
     if not lock.exists():
         _discard(so, meta)          # corrupt or stale: rebuilt by the next schedule
-    return None
-
-
-def load(prob, name: str, fn: ca.Function):
-    """The compiled twin of ``fn`` (a ``casadi.external`` Function) if the cache holds a
-    valid one, else None (and a compile is scheduled when none runs)."""
-    exts = load_set(prob, name, layout([fn]))
-    if exts is not None:
-        return exts[fn.name()]
-    schedule(prob, name, fn)
     return None
 
 

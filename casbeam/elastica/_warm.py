@@ -18,13 +18,18 @@ one CasADi function evaluates, from the start vector:
   points (the formula of :meth:`Collocation.estimate`, as SX);
 * the tip force and the force fields on the grid (the formulas of ``CollocationImpl._fields``).
 
-All of it is returned in one buffer.  The Python side only checks the flags, runs the
-Cholesky test where the certificate does not decide, and builds the result objects (with
-the dataclasses' fields set at once, :func:`_constructor`).  Whenever anything is unusual (Newton
-needs more iterations, a jump, a larger step whose adjoint is not reused, an estimate near
-the tolerance, an unstable equilibrium) :func:`solve` returns no solution and the general
-path (:func:`casbeam.elastica._solve._solve_collocation`) finishes the solve with its
-warnings, from the Newton result already computed.
+All of it is returned in one buffer, the scalars Python reads first (:data:`_HEAD`, one
+``tolist``).  The Python side only checks the flags, runs the Cholesky test where the
+certificate does not decide, and builds the result objects (with the dataclasses' fields
+set at once, :func:`_constructor`); the call checks each input array once and sets only
+the inputs that changed (:meth:`_WarmFunction.call`).  With the opt-in cache
+(:mod:`._store`) the function is loaded from its compiled library without being built, so
+that a mesh served by the cached cold path (:mod:`._cold`) stays without its SX problem.
+Whenever anything is unusual (Newton needs more iterations, a jump, a larger step whose
+adjoint is not reused, an estimate near the tolerance, an unstable equilibrium)
+:func:`solve` returns no solution and the general path
+(:func:`casbeam.elastica._solve._solve_collocation`) finishes the solve with its warnings,
+from the Newton result already computed.
 """
 
 from __future__ import annotations
@@ -40,13 +45,18 @@ import scipy.sparse as sp
 
 from . import _store
 from ._impl import CollocationImpl
-from ._numeric import _Numeric
+from ._numeric import _F64, _Numeric, _set_arg, _set_res
 from ._results import _IDX, _LAM, _LEN, _NP, ElasticaSolution, ErrorEstimate
 
 #: largest nondimensional step whose solution reuses the initial's adjoint (as _solve's)
 ADJOINT_REUSE = 0.05
 _E, _D0 = _IDX["E"], _IDX["d_root"]
 _LOCK = threading.Lock()
+_ret = getattr(ca._casadi, "FunctionBuffer_ret", None) or ca.FunctionBuffer.ret
+#: the scalars at the head of the one call's output, in order
+_HEAD = ("res", "rz", "its", "step", "total", "k", "vv", "v0v0", "vv0", "dd", "vx", "vy",
+         "tip", "emax", "local", "fx", "fyL", "fy0", "tx", "ty", "psi_tip", "m_root")
+_H = len(_HEAD)
 
 
 def _sparse_dm(M):
@@ -152,12 +162,45 @@ class _WarmFunction:
         n, npts, N = prob.n, prob.n_points, prob.N
         nq = N * len(prob.xq)
         nc = N * prob.degree
+        # the output's layout from the mesh's dimensions alone: a library loaded from the
+        # cache is checked against it and used without building the SX problem
+        self.n, self.N, self.npts, self.nc = n, N, npts, nc
+        self.sizes = (8 * nq, nq, nq, npts)                # phi, q_inv, span_q, span_grid
+        # the buffer: the scalars first (_HEAD, one ``tolist``), then w, Xp, the Hessian's
+        # parts, the estimate's per-interval numbers and the force fields on the grid
+        self.o_xp = _H + n
+        self.o_parts = _H + 2 * n
+        self.o_post = self.o_parts + 2 * nc + 1
+        self.o_fields = self.o_post + 3 * N
+        self.size = self.o_fields + 3 * npts
+        self._local = threading.local()     # this thread's buffer and its last inputs
+        self.no_ref = np.zeros(2 * nc + 1)         # the parts input where no test uses it
+        self._parts_num = None       # the parts at an initial solution (_stable_near)
+        self.compiled = False
+        self._prob, self._name, self._next_check = prob, f"warm{k}", None
+        self.num = None
+        if _store.enabled():
+            self._next_check = 0.0
+            self.try_compiled()
+        if self.num is None:
+            self.num = _Numeric(self._build(prob, k))
+
+    def expected(self):
+        """The sizes (:func:`._store.layout`) of this function's library: the one-call
+        function and the energy Hessian's parts (:func:`_reference`), from the mesh's
+        dimensions (checked against the built functions by the tests)."""
+        n, nc = self.n, self.nc
+        return {self._name: [[n, n, _NP, 4, sum(self.sizes), 2 * nc + 1], [self.size]],
+                "hess_parts": [[n, _NP], [2 * nc + 1]]}
+
+    def _build(self, prob, k):
+        """The one-call function (CasADi MX over the mesh's SX functions)."""
+        n, npts, nc = self.n, self.npts, self.nc
         wm, wref, pm = ca.MX.sym("w0", n), ca.MX.sym("w_initial", n), ca.MX.sym("p", _NP)
         scale, ref = ca.MX.sym("scale", 4), ca.MX.sym("parts_initial", 2 * nc + 1)
-        sizes = (8 * nq, nq, nq, npts)                # phi, q_inv, span_q, span_grid
-        const = ca.MX.sym("const", sum(sizes))
+        const = ca.MX.sym("const", sum(self.sizes))
         parts, o = [], 0
-        for m in sizes:
+        for m in self.sizes:
             parts.append(const[o:o + m])
             o += m
         phi, q_inv, span_q, span_g = parts
@@ -177,33 +220,81 @@ class _WarmFunction:
         # finite exactly when every entry is (or, harmlessly, an overflow sends the solve
         # to the general path), one number for Python to test instead of a NumPy pass
         Xp = ca.vec(ca.reshape(w, 4, npts) * ca.repmat(scale, 1, npts))
-        out = ca.vertcat(w, Xp, res, rz, its, ca.norm_inf(w - wref), ca.sum1(w), hp, weyl,
-                         _estimate_mx(prob, w, pm, phi, q_inv, span_q), fields(w, pm, span_g))
-        self.num = _Numeric(ca.Function(f"warm{k}", [wm, wref, pm, scale, const, ref], [out]))
-        self.n, self.N, self.npts, self.nc, self.sizes = n, N, npts, nc, sizes
-        self.o_parts = 2 * n + 5
-        self.o_weyl = self.o_parts + 2 * nc + 1
-        self.o_est = self.o_weyl + 4
-        self.no_ref = np.zeros(2 * nc + 1)         # the parts input where no test uses it
-        self._parts_num = None       # the parts at an initial solution (_stable_near)
-        self.o_fields = self.o_est + 4 + 3 * N + 1
-        self.compiled = False
-        self._prob, self._name, self._next_check = prob, f"warm{k}", None
-        if _store.enabled():
-            self._next_check = 0.0
-            self.try_compiled()
+        est = _estimate_mx(prob, w, pm, phi, q_inv, span_q)
+        fl = fields(w, pm, span_g)
+        N = self.N
+        # the scalars of _HEAD (copies of entries computed once: the same bits)
+        head = ca.vertcat(res, rz, its, ca.norm_inf(w - wref), ca.sum1(w), hp[2 * nc], weyl,
+                          est[:4], est[4 + 3 * N], fl[:3], Xp[n - 4], Xp[n - 3], Xp[n - 2],
+                          Xp[3])
+        out = ca.vertcat(head, w, Xp, hp, est[4:4 + 3 * N], fl[2:])
+        if out.numel() != self.size:      # the layout a cached library is checked against
+            raise RuntimeError(f"{self._name}: {out.numel()} outputs, layout {self.size}")
+        return ca.Function(self._name, [wm, wref, pm, scale, const, ref], [out])
+
+    def call(self, *args):
+        """The output buffer of ``num(*args)`` (a new array; raises RuntimeError where the
+        evaluation fails, as ``_Numeric`` does).
+
+        ``_Numeric``'s call checks and sets every input and splits its outputs; a warm
+        re-solve passes the same arrays (the initial's vector, scale, constants and
+        Hessian parts) call after call.  Each input array is checked once and kept here,
+        so that the buffer's pointer to it stays valid; an input that is the last call's
+        object is not set again (the evaluation reads its memory as it is now, so the
+        result is the same as setting it).  The output is one new NaN-filled array
+        (unwritten entries fail the callers' checks), set on every call."""
+        num = self.num
+        st = getattr(self._local, "st", None)
+        if st is None or st[0] is not num:
+            buf, ev = num._buffer()
+            st = self._local.st = (num, buf, ev, [None] * len(num.nnz_in))
+        _, buf, ev, last = st
+        for i, a in enumerate(args):
+            if a is last[i]:
+                continue
+            if not (type(a) is np.ndarray and a.dtype == _F64 and a.flags.c_contiguous):
+                a = np.ascontiguousarray(a, dtype=float)    # a copy, held until the next call
+            if a.size != num.nnz_in[i]:
+                last[i] = None
+                raise ValueError(f"argument {i} of {num.fn.name()} has {a.size} entries, "
+                                 f"expected {num.nnz_in[i]}")
+            # held (the buffer points into it); a converted copy is never the caller's
+            # next object, so it is set again on every call
+            last[i] = a
+            _set_arg(buf, i, memoryview(a))
+        out = np.empty(self.size)
+        out.fill(np.nan)
+        _set_res(buf, 0, memoryview(out))
+        ev()
+        if _ret(buf):
+            raise RuntimeError(f"CasADi evaluation of {num.fn.name()!r} failed "
+                               f"(return code {_ret(buf)})")
+        return out
+
+    def parts_num(self):
+        """The evaluator of the energy Hessian's parts at an initial solution (the
+        library's compiled one when loaded, else the mesh's, built on first use)."""
+        if self._parts_num is None:
+            self._parts_num = _Numeric(self._prob._hess_parts_fn)
+        return self._parts_num
 
     def try_compiled(self):
         """Switch to the compiled library of this function once the opt-in cache
-        (:mod:`._store`) holds one; re-checked at most every 2 s while a compile runs."""
+        (:mod:`._store`) holds one; re-checked at most every 2 s while a compile runs.
+        Before the function is built (``num`` None) a cached library is loaded without
+        building the SX problem; a missing one is scheduled once the function is built."""
         now = time.monotonic()
         if self._next_check is None or now < self._next_check:
             return
-        ext = _store.load(self._prob, self._name, self.num.fn)
-        if ext is None:
-            self._next_check = now + 2.0
-        else:
-            self.num, self.compiled, self._next_check = _Numeric(ext), True, None
+        exts = _store.load_set(self._prob, self._name, self.expected())
+        if exts is not None:
+            self.num, self.compiled, self._next_check = _Numeric(exts[self._name]), True, None
+            self._parts_num = _Numeric(exts["hess_parts"])
+            return
+        if self.num is None:          # called from __init__: build first, then schedule
+            self.num = _Numeric(self._build(self._prob, int(self._name[4:])))
+        _store.schedule(self._prob, self._name, [self.num.fn, self._prob._hess_parts_fn])
+        self._next_check = now + 2.0
 
 
 def warm_function(prob, k):
@@ -296,9 +387,7 @@ def _reference(fn, src, prob):
             return None
         parts0 = src._hess_parts
         if parts0 is None:
-            if fn._parts_num is None:
-                fn._parts_num = _Numeric(prob._hess_parts_fn)
-            parts0 = fn._parts_num(src.w, src.p)[0]
+            parts0 = fn.parts_num()(src.w, src.p)[0]
         lam0 = src.branch_check()[0]
         margin = 1e3 * fn.nc * _EPS * float(np.linalg.norm(src.reduced_hessian()))
         ref = src._weyl = (lam0 - margin, float(parts0[-1]), np.ascontiguousarray(parts0))
@@ -365,12 +454,14 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
     const, s, same_rod = _constants(fn, src, prob, p)
     ref = _reference(fn, src, prob) if same_rod and o["check_stability"] else None
     try:
-        out = fn.num(start, src.w, p, src.scale, const, fn.no_ref if ref is None else ref[2])[0]
+        out = fn.call(start, src.w, p, src.scale, const, fn.no_ref if ref is None else ref[2])
     except RuntimeError:      # a QR of an exactly singular Jacobian (a critical load)
         return None, None     # the general path: its root finder reports the failure
+    # the scalars of _HEAD in one conversion
+    (res, rz, its, step, total, k_h, vv, v0v0, vv0, dd, vx, vy, tip, emax, local, fx, fyL,
+     fy0, tx, ty, psi_tip, m_root) = out[:_H].tolist()
     n = fn.n
-    w = out[:n]
-    res, rz, its, step, total = out[2 * n:2 * n + 5].tolist()
+    w = out[_H:fn.o_xp]
     its = int(its)
     finite = math.isfinite(total)
     if not (finite and rz <= prob.tol * 1e-2 and res <= prob.tol):
@@ -380,29 +471,24 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
         return None, (w2, ok, k + max(its2, 0), res, None)
     if not (step <= ADJOINT_REUSE and step <= o["max_jump"]):
         return None, (w, True, its, res, None)
-    e = fn.o_est
-    vx, vy, tip, emax = out[e:e + 4].tolist()
     tol_position = o["tol_position"]
     if tip > 0.1 * tol_position:
         # near the tolerance: the general path computes a fresh adjoint
         return None, (w, True, its, res, None)
     N = fn.N
-    Xp = out[n:2 * n].reshape(-1, 4)
-    f = fn.o_fields
-    fx, fyL = out[f:f + 2].tolist()
-    post = (out[e + 4 + N:e + 4 + 3 * N].reshape(2, N).T, float(out[e + 4 + 3 * N]))
+    Xp = out[fn.o_xp:fn.o_parts].reshape(-1, 4)
+    e = fn.o_post
+    post = (out[e + N:e + 3 * N].reshape(2, N).T, local)
     impl = CollocationImpl._warm_result(prob, w, p, src.scale, Xp, post, src.adjoint(),
                                         src.adjoint_points(), its, (fx, fyL))
-    impl._hess_parts = out[fn.o_parts:fn.o_weyl]
+    impl._hess_parts = out[fn.o_parts:e]
     if o["check_stability"]:
-        if ref is not None and _stable_near(ref, out[fn.o_weyl - 1].item(),
-                                            out[fn.o_weyl:e].tolist()):
+        if ref is not None and _stable_near(ref, k_h, (vv, v0v0, vv0, dd)):
             impl._stable = True                    # certified: no Hessian, no Cholesky
         elif not impl.is_stable():
             return None, (w, True, its, res, None)     # the general path warns
     # the solution object, as assemble_solution builds it (test_elastica_speedpath compares
     # every field with the general path's)
-    tx, ty = Xp[-1, 0].item(), Xp[-1, 1].item()
     if cable is not None:
         ax, ay = cable.anchor
         vcx, vcy = ax - tx, ay - ty
@@ -414,16 +500,17 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
     else:
         direction = length = beta = None
     npts = fn.npts
-    fy = out[f + 2:f + 2 + npts]
+    f = fn.o_fields
+    force_x = np.empty(npts)              # np.full's value, without its Python wrapper
+    force_x.fill(fx)
     est = _new_estimate(tip, np.array((vx, vy)), emax, float(tol_position), N, 0,
-                        out[e + 4:e + 4 + N])
+                        out[e:e + N])
     stats = {"continuation_steps": 0, "iterations": its, "residual": res,
              "time": perf_counter() - t0, "n_unknowns": n, "solver": o["solver"],
              "n_intervals": N, "degree": prob.degree, "scheme": prob.scheme, "refinements": 0}
     return _new_solution(beam, cable, tip_mass, tip_force, tip_moment, gravity, s, Xp[:, 0],
-                         Xp[:, 1], Xp[:, 2], Xp[:, 3], np.full(npts, fx), fy,
-                         out[f + 2 + npts:f + 2 + 2 * npts],
-                         out[f + 2 + 2 * npts:f + 2 + 3 * npts], np.array((tx, ty)),
-                         Xp[-1, 2].item(), beta, direction, length,
-                         np.array((-fx, -fy[0].item())), -Xp[0, 3].item(), "collocation", True,
+                         Xp[:, 1], Xp[:, 2], Xp[:, 3], force_x, out[f:f + npts],
+                         out[f + npts:f + 2 * npts], out[f + 2 * npts:f + 3 * npts],
+                         np.array((tx, ty)), psi_tip, beta, direction, length,
+                         np.array((-fx, -fy0)), -m_root, "collocation", True,
                          stats, est, initial.branch, impl), None
