@@ -7,6 +7,10 @@ solve ``(j w I - A) X = B`` on a state scaled by a Parlett-Reinsch balancing wri
 golden-section refinement of every grid maximum within 1 % of the best one, and a Hamiltonian
 check (the Zhou-Doyle-Glover form, not casbeam's Boyd-Balakrishnan form) that no level
 crossing exists just above the answer.
+
+For closed loops whose double-precision gain is itself rounding noise at the 1e-6 level
+(controller gains ~1e12): :class:`ExtendedReference` (the solve in ``np.clongdouble``) and
+:func:`mp_gain` / :func:`mp_loop_gain` (mpmath, the loop never formed in double).
 """
 
 from __future__ import annotations
@@ -150,3 +154,144 @@ def golden_max(f, a: float, b: float, iters: int):
             x1 = b - r * (b - a)
             f1 = f(x1)
     return max(f1, f2)
+
+
+# ------------------------------------------- extended-precision gains (ill-conditioned loops)
+#
+# A closed loop with controller gains of 1e9..1e12 (COMPleib JE2, LMI: |B_K| ~ 2e12) has
+# cond(j w I - A) so large that every double-precision gain above is off by up to 2e-6
+# (2.5e-5 with scipy's A-only balancing), and a grid or golden-section maximum of it is the
+# maximum of that rounding noise, not of the gain.  The solve below is carried out in
+# np.clongdouble (64-bit mantissa on x86: its errors are 4.9e-4 times the double ones) and
+# the peak is confirmed in mpmath.
+
+
+def _solve_ext(M: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``M[k] X[k] = B[k]`` for a stack, Gaussian elimination with partial pivoting in the
+    dtype of ``M`` (written here: no LAPACK, which is double only)."""
+    M, X = M.copy(), B.copy()
+    nb, n, _ = M.shape
+    ar = np.arange(nb)
+    for k in range(n):
+        piv = k + np.argmax(np.abs(M[:, k:, k]), axis=1)
+        rk = M[ar, k].copy()
+        M[ar, k] = M[ar, piv]
+        M[ar, piv] = rk
+        xk = X[ar, k].copy()
+        X[ar, k] = X[ar, piv]
+        X[ar, piv] = xk
+        f = M[:, k + 1:, k] / M[:, k, k][:, None]
+        M[:, k + 1:, k:] -= f[:, :, None] * M[:, k, None, k:]
+        X[:, k + 1:] -= f[:, :, None] * X[:, k, None, :]
+    for k in range(n - 1, -1, -1):
+        X[:, k] -= np.einsum("bj,bjm->bm", M[:, k, k + 1:], X[:, k + 1:])
+        X[:, k] /= M[:, k, k][:, None]
+    return X
+
+
+class ExtendedReference(Reference):
+    """:class:`Reference` with the gain's solve in extended precision (``np.clongdouble``)
+    and a log grid instead of the per-pole clusters (the extended solve costs ~1 ms per
+    frequency at n = 42): ``per_decade`` points per decade plus 9 points across the band of
+    every pole (``Im p + Re p * [-2 .. 2]``), so any resonance is sampled across its width."""
+
+    def __init__(self, A, B, C, D, per_decade: int = 120):
+        super().__init__(A, B, C, D)
+        self.per_decade = int(per_decade)
+
+    def gain(self, w) -> np.ndarray:
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        ext = np.clongdouble
+        out = np.empty(w.size)
+        for i in range(0, w.size, 256):
+            wi = w[i:i + 256]
+            M = ((1j * wi.astype(np.longdouble)).astype(ext)[:, None, None]
+                 * np.eye(self.n, dtype=ext) - self.A.astype(ext))
+            X = _solve_ext(M, np.broadcast_to(self.B.astype(ext), (wi.size,) + self.B.shape))
+            # sigma_max of T is perfectly conditioned (error <= eps ||T||): double SVD
+            T = (self.C.astype(ext) @ X + self.D).astype(complex)
+            out[i:i + 256] = np.linalg.svd(T, compute_uv=False)[:, 0]
+        return out
+
+    def _grid(self) -> np.ndarray:
+        mag = np.abs(self.poles)
+        lo, hi = max(mag.min(), 1e-6) * 1e-3, max(mag.max(), 1e-6) * 1e3
+        pts = [np.geomspace(lo, hi, int(np.ceil(np.log10(hi / lo) * self.per_decade))), [0.0]]
+        for p in self.poles:
+            pts.append(abs(p.imag) + abs(p.real) * np.linspace(-2.0, 2.0, 9))
+        w = np.concatenate(pts)
+        return np.unique(w[w >= 0.0])
+
+
+def _mp_response(mp, A, B, C, D, s):
+    """``C (s I - A)^-1 B + D`` as an mpmath matrix at the working precision: Gaussian
+    elimination with partial pivoting on Python lists, all right-hand sides at once."""
+    n, m = B.shape
+    if n == 0:
+        return mp.matrix(D.tolist()) if D.size else mp.matrix(*D.shape)
+    M = [[(s if i == j else 0) - mp.mpf(float(A[i, j])) for j in range(n)]
+         + [mp.mpf(float(x)) for x in B[i]] for i in range(n)]
+    for k in range(n):
+        piv = max(range(k, n), key=lambda r: abs(M[r][k]))
+        M[k], M[piv] = M[piv], M[k]
+        rk, inv = M[k], 1 / M[k][k]
+        for r in range(k + 1, n):
+            f = M[r][k] * inv
+            if f:
+                row = M[r]
+                for j in range(k + 1, n + m):
+                    row[j] -= f * rk[j]
+    X = [[mp.mpc(0)] * m for _ in range(n)]
+    for k in range(n - 1, -1, -1):
+        inv = 1 / M[k][k]
+        for j in range(m):
+            acc = M[k][n + j]
+            for q in range(k + 1, n):
+                acc -= M[k][q] * X[q][j]
+            X[k][j] = acc * inv
+    T = mp.matrix(D.shape[0], m)
+    for i in range(D.shape[0]):
+        for j in range(m):
+            acc = mp.mpf(float(D[i, j]))
+            for q in range(n):
+                if C[i, q]:
+                    acc += mp.mpf(float(C[i, q])) * X[q][j]
+            T[i, j] = acc
+    return T
+
+
+def _smax_rounded(T) -> float:
+    """sigma_max of an mpmath matrix rounded to double (perfectly conditioned: the error is
+    at most eps ||T||)."""
+    Td = np.array([[complex(T[i, j]) for j in range(T.cols)] for i in range(T.rows)])
+    return float(np.linalg.svd(Td, compute_uv=False)[0]) if Td.size else 0.0
+
+
+def mp_gain(A, B, C, D, w: float, dps: int = 30) -> float:
+    """``sigma_max(C (j w I - A)^-1 B + D)`` with the solve in mpmath at ``dps`` digits."""
+    import mpmath as mp
+    A, B, C, D = (np.atleast_2d(np.array(x, dtype=float)) for x in (A, B, C, D))
+    with mp.workdps(dps):
+        return _smax_rounded(_mp_response(mp, A, B, C, D, mp.mpc(0, float(w))))
+
+
+def mp_loop_gain(P, K, nmeas: int, ncon: int, w: float, dps: int = 30) -> float:
+    """sigma_max of the lower LFT ``P11 + P12 K (I - P22 K)^-1 P21`` at ``j w``, every step
+    in mpmath at ``dps`` digits from the plant's and the controller's own (A, B, C, D): no
+    closed-loop model is formed in double."""
+    import mpmath as mp
+    P = [np.atleast_2d(np.array(x, dtype=float)) for x in P]
+    K = [np.atleast_2d(np.array(x, dtype=float)) for x in K]
+    p1, m1 = P[2].shape[0] - nmeas, P[1].shape[1] - ncon
+    with mp.workdps(dps):
+        s = mp.mpc(0, float(w))
+        G, Kw = _mp_response(mp, *P, s), _mp_response(mp, *K, s)
+        G11, G12 = G[0:p1, 0:m1], G[0:p1, m1:m1 + ncon]
+        G21, G22 = G[p1:p1 + nmeas, 0:m1], G[p1:p1 + nmeas, m1:m1 + ncon]
+        Mk = mp.eye(nmeas) - G22 * Kw
+        Z = mp.matrix(nmeas, m1)
+        for j in range(m1):                 # (lu_solve takes one right-hand side)
+            col = mp.lu_solve(Mk, G21[:, j])
+            for i in range(nmeas):
+                Z[i, j] = col[i]
+        return _smax_rounded(G11 + G12 * (Kw * Z))

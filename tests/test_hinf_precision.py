@@ -133,3 +133,74 @@ def test_loop_gain_against_mpmath_with_a_huge_controller():
     pn, pw, acc, _how = precise_norm(Pl, K, 1, 1, cl, w)
     ref = _mp_norm_near(P, K, 1, 1, pw if 0.0 < pw < np.inf else 1e-3)
     assert pn == pytest.approx(ref, rel=1e-9) and acc <= 1e-8
+
+
+# COMPleib JE2 (n = 21), hinfsyn_lmi (about 90 CPU-s, so stored): tests/data/je2_lmi_loop.npz
+# holds the closed loop (A, B, C, D) as formed in double by tests/_compleib.closed_loop, the
+# controller (AK, BK, CK, DK; |BK| ~ 2e12) and the claimed gamma.  Double-precision gains
+# of this loop are off by up to 2.2e-6 (balanced with B and C) and 2.5e-5 (A-only scipy
+# balancing) below 1 rad/s, so every double-precision "independent" maximum is a maximum of
+# rounding noise: tests/_compleib.hinf_bracket 42.352395 (+2.5e-5), _hinf_reference
+# Reference 42.351391 (+1.3e-6), control.linfnorm / AB13DD 42.36637 at w = 0 (+3.6e-4),
+# against the values below.  Measured with tests/_hinf_reference.mp_gain / mp_loop_gain
+# (30 digits; 40 agree to all 16) and golden_max over [90, 110] / [85, 115] rad/s
+# (22 / 24 iterations); the gain is flat there (98.81 and 98.94 rad/s differ by 3e-12).
+_JE2 = "je2_lmi_loop.npz"
+#: sup_w sigma_max of the stored (double) closed-loop matrices taken as exact
+_JE2_LOOP_NORM = 42.35133464813653
+#: sup_w sigma_max of F_l(P, K) from the plant's and the controller's own matrices
+_JE2_LFT_NORM = 42.3513308443074
+
+
+def _je2():
+    from pathlib import Path
+    return np.load(Path(__file__).resolve().parent / "data" / _JE2)
+
+
+@_EXTENDED
+def test_je2_lmi_loop_norm_against_extended_reference_and_mpmath():
+    from _hinf_reference import ExtendedReference, mp_gain
+    from casbeam.hinf.norm import _bracket, hinfnorm_bracket
+    d = _je2()
+    A, B, C, D = d["A"], d["B"], d["C"], d["D"]
+    # the independent reference, its solve in long double: its error is the double one
+    # (<= 2.2e-6 measured over its grid) times eps_ld / eps_d = 4.9e-4, ~1.1e-9; 1e-8
+    ref, wref = ExtendedReference(A, B, C, D).norm()
+    assert 90.0 < wref < 110.0
+    assert mp_gain(A, B, C, D, wref) == pytest.approx(_JE2_LOOP_NORM, rel=1e-10)   # flat
+    assert ref == pytest.approx(_JE2_LOOP_NORM, rel=1e-8)
+    cl = LTISystem(A, B, C, D)
+    nrm, w = hinfnorm(cl)
+    # hinfnorm's gain is one mixed-precision refinement step on the balanced loop (measured
+    # +3.2e-10 at its peak); 1e-8 is 30x that and 100x inside the 1e-6 of a claim
+    assert mp_gain(A, B, C, D, w) == pytest.approx(_JE2_LOOP_NORM, rel=1e-10)
+    assert nrm == pytest.approx(_JE2_LOOP_NORM, rel=1e-8)
+    assert nrm >= ref * (1.0 - 1e-8)            # no higher peak on the reference's grid
+    for b in (hinfnorm_bracket(cl), _bracket(cl, 1e-10, certify=False)):
+        assert b.lower == pytest.approx(_JE2_LOOP_NORM, rel=1e-8)
+        assert b.upper >= _JE2_LOOP_NORM        # the bracket holds the truth
+    n8, _w8 = hinfnorm(cl, 1e-8)
+    assert n8 == pytest.approx(_JE2_LOOP_NORM, rel=2e-8)
+
+
+@_EXTENDED
+def test_je2_lmi_claim_against_mpmath_lft():
+    from _hinf_reference import mp_loop_gain
+    from casbeam.hinf._common import NORM_RTOL, _NORM_INFO, verify
+    d = _je2()
+    P, ny, nu = load("JE2")
+    K = LTISystem(d["AK"], d["BK"], d["CK"], d["DK"])
+    ok, cl, nrm, why = verify(LTISystem(*P), K, ny, nu, float(d["gamma"]))
+    assert ok, why
+    info = _NORM_INFO[cl]
+    # |BK| 2e12: the double loop is 9e-8 off (its norm is _JE2_LOOP_NORM), so verify must
+    # have switched to the frequency-response LFT in extended precision
+    assert info["norm_evaluation"] in ("long double", "mpmath")
+    assert info["norm_accuracy"] <= 1e-9
+    # the claim: within the estimated accuracy (1.7e-11 measured) of the 30-digit norm,
+    # and the verified bound gamma (1 + NORM_RTOL) above it
+    assert nrm == pytest.approx(_JE2_LFT_NORM, rel=1e-9)
+    assert float(d["gamma"]) * (1.0 + NORM_RTOL) >= _JE2_LFT_NORM
+    _pn, pw, _acc, _how = precise_norm(LTISystem(*P), K, ny, nu, cl, hinfnorm(cl)[1])
+    K4 = (d["AK"], d["BK"], d["CK"], d["DK"])
+    assert mp_loop_gain(P, K4, ny, nu, pw) == pytest.approx(_JE2_LFT_NORM, rel=1e-10)

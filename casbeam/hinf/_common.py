@@ -162,7 +162,13 @@ def verify(P: LTISystem, K: LTISystem, nmeas: int, ncon: int, gamma: float
         return False, None, float("inf"), str(exc)
     if not is_stable(cl):
         return False, cl, float("inf"), "closed loop is unstable"
-    nrm, wpk = hinfnorm(cl)
+    # hinfnorm tests stability again, on the balanced realisation; with |K| >> |P| the two
+    # eigenvalue computations can disagree (NN12, riccati regularize="auto": unbalanced
+    # stable, balanced Re = +0.07).  The loop is rejected either way (an infinite norm),
+    # here with that reason instead of an UnstableSystemWarning from inside the synthesis
+    nrm, wpk = hinfnorm(cl, unstable="ignore")
+    if not np.isfinite(nrm):
+        return False, cl, float("inf"), "closed loop is unstable (balanced realisation)"
     nrm = _checked_norm(P, K, nmeas, ncon, cl, nrm, wpk)
     if not nrm <= gamma * (1.0 + NORM_RTOL):
         return False, cl, nrm, f"closed-loop norm {nrm:.9g} exceeds gamma {gamma:.9g}"
