@@ -77,8 +77,16 @@ def _gain(A, B, C, D, w: float) -> float:
     n = A.shape[0]
     if not np.isfinite(w):
         return float(np.linalg.norm(D, 2)) if D.size else 0.0
-    X = np.linalg.solve(1j * w * np.eye(n) - A, B)     # LU with partial pivoting
-    return float(np.linalg.norm(C @ X + D, 2))
+    M = 1j * w * np.eye(n) - A                          # exact: A real, w on the diagonal
+    X = np.linalg.solve(M, B)                           # LU with partial pivoting
+    # one step of refinement with the residual and C X in extended precision: on loops with
+    # huge controller gains (JE2's LMI loop, |BK| ~ 2e12) a plain double solve is off by up
+    # to 2.5e-5 at low frequency, and the search below would converge on that noise
+    # (tests/test_hinf_precision.py holds that loop with its mpmath norm)
+    ext = np.clongdouble
+    Xe = X.astype(ext)
+    Xe += np.linalg.solve(M, (B - M.astype(ext) @ Xe).astype(complex)).astype(ext)
+    return float(np.linalg.norm((C.astype(ext) @ Xe + D).astype(complex), 2))
 
 
 def hinf_bracket(sys, rtol: float = 1e-6):

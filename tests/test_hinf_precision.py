@@ -140,7 +140,8 @@ def test_loop_gain_against_mpmath_with_a_huge_controller():
 # controller (AK, BK, CK, DK; |BK| ~ 2e12) and the claimed gamma.  Double-precision gains
 # of this loop are off by up to 2.2e-6 (balanced with B and C) and 2.5e-5 (A-only scipy
 # balancing) below 1 rad/s, so every double-precision "independent" maximum is a maximum of
-# rounding noise: tests/_compleib.hinf_bracket 42.352395 (+2.5e-5), _hinf_reference
+# rounding noise: tests/_compleib.hinf_bracket 42.352395 (+2.5e-5; now refined in extended
+# precision, see the test after the next), _hinf_reference
 # Reference 42.351391 (+1.3e-6), control.linfnorm / AB13DD 42.36637 at w = 0 (+3.6e-4),
 # against the values below.  Measured with tests/_hinf_reference.mp_gain / mp_loop_gain
 # (30 digits; 40 agree to all 16) and golden_max over [90, 110] / [85, 115] rad/s
@@ -204,3 +205,17 @@ def test_je2_lmi_claim_against_mpmath_lft():
     _pn, pw, _acc, _how = precise_norm(LTISystem(*P), K, ny, nu, cl, hinfnorm(cl)[1])
     K4 = (d["AK"], d["BK"], d["CK"], d["DK"])
     assert mp_loop_gain(P, K4, ny, nu, pw) == pytest.approx(_JE2_LFT_NORM, rel=1e-10)
+
+
+@_EXTENDED
+def test_compleib_bracket_is_not_a_maximum_of_rounding_noise_on_je2():
+    # tests/_compleib.hinf_bracket (the COMPleib tests' and benchmarks' judge of every claim)
+    # refines each gain once with an extended-precision residual; in double alone it read
+    # 42.352395 (+2.5e-5) at 0.0068 rad/s, so JE2's correct claim looked like a false
+    # certificate.  Refined, its error is about (eps cond)^2 + eps_ld cond ~ 1e-10 (measured
+    # 1.4e-10); 1e-8 leaves 70x, 100x inside a claim's 1e-6.  Its upper end must hold the truth
+    from _compleib import hinf_bracket
+    d = _je2()
+    lo, up = hinf_bracket((d["A"], d["B"], d["C"], d["D"]))
+    assert lo == pytest.approx(_JE2_LOOP_NORM, rel=1e-8)
+    assert up >= _JE2_LOOP_NORM
