@@ -198,7 +198,13 @@ def test_rms_matches_time_domain_simulation(whip, whip_v):
     Ct = np.hstack([cl.C[rows], np.zeros((3, nf))])
     P = sla.solve_continuous_lyapunov(A, -B @ B.T)
     X = sla.solve_continuous_lyapunov(A, -P @ Ct.T @ Ct @ P)
-    assert np.trace(Ct @ P @ Ct.T) == pytest.approx(whip_v.rms_closed_m**2, rel=1e-9)
+    # the gate solves its own (reduced, balanced) Lyapunov equation: two solutions of an
+    # equation conditioned 2 |A| |P| / |B B'| ~ 1.4e10 on this loop (|BK| ~ 1e12) agree to
+    # about eps cond = 3e-6 (measured 9e-9 .. 2.2e-7 across numpy 1.26 and 2.x); 10 eps cond
+    cond = (2 * np.linalg.norm(A, "fro") * np.linalg.norm(P, "fro")
+            / np.linalg.norm(B @ B.T, "fro"))
+    assert np.trace(Ct @ P @ Ct.T) == pytest.approx(whip_v.rms_closed_m**2,
+                                                    rel=10 * np.finfo(float).eps * cond)
     sd = math.sqrt(4.0 * np.trace(Ct @ X @ Ct.T) / T)
     # 4 sigma plus the 0.3 % filter approximation (on the mean square: 0.6 %)
     assert abs(ms - whip_v.rms_closed_m**2) < 4 * sd + 6e-3 * ms

@@ -233,8 +233,14 @@ def test_the_clipped_cable_simulation_on_the_driven_states(loop, monkeypatch):
     monkeypatch.setattr(_nonlinear, "_QUIET", 0)
     full = cb.simulate_closed_loop(G, K, t=d.t, disturbance=d, nonlinear=True)
     assert red.stats["n_switches"] == full.stats["n_switches"] > 0
+    # each switching time is sampled through an eigen-decomposition of the piece's matrix,
+    # so each switch moves the state by about eps cond(V) relative (cond(V) ~ 2e6 on this
+    # loop); 4 eps cond(V) per switch (12 switches: 2.3e-8) over the measured 1e-9 .. 3.3e-9
+    # (numpy 2.x and 1.26 differ here: the same sums in another order)
+    cond_v = np.linalg.cond(np.linalg.eig(loop[2].A)[1])
+    tol = 4 * red.stats["n_switches"] * np.finfo(float).eps * cond_v
     for a, b in ((red.tip, full.tip), (red.force, full.force)):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * np.abs(b).max())
+        np.testing.assert_allclose(a, b, rtol=0, atol=tol * np.abs(b).max())
 
 
 def test_the_gate_random_load_filter_is_the_butterworth_of_scipy():
