@@ -472,24 +472,35 @@ def test_pbh_no_false_positive_on_compleib(name):
 # tests/data/compleib_reference.json ("methods": "lmi"; own LFT and grid + Hamiltonian norm
 # in tests/_compleib.py), so the test does not depend on the LMI code of the day.  Measured
 # 2026-12-23 (auto / LMI - 1): BDT1 +3.0e-7, HF2D_IS7 +4.5e-8, NN8 +6.0e-8, WEC2 +2.9e-8,
-# and lower than the LMI: NN3 -1.0e-2, ROC9 -1.4e-3.  Known gaps (not tested): AC18 +1.95e-3
-# (its Riccati tests are unreliable below eps ~ 2e-3: the bisection ends below the singular
-# optimum and every central controller needs a large back-off) and AC1, whose infimum is 0
-# (3.3e-7 vs the LMI's 2.6e-10, both ~0 against the plant's unit scale).
+# and lower than the LMI: NN3 -1.0e-2, ROC9 -1.4e-3.  AC18 was +1.95e-3 with one eps for all
+# channels (rows of C2 7e-3 and 1e3: below eps ~ 2e-3 its Riccati tests are unreliable, the
+# bisection ends below the singular optimum and the central controllers need large
+# back-offs); with eps per channel +3.8e-4 (slow test below).  Known gap (not tested): AC1,
+# whose infimum is 0 (3.3e-7 vs the LMI's 2.6e-10, both ~0 against the plant's unit scale).
 _AUTO_VS_LMI = {
     "BDT1": "nw < ny and nz < nu (dimensions)",
     "HF2D_IS7": "D21 = 0",
     "NN3": "rank-deficient D12; loop verified in long double",
     "NN8": "D21 = 0; loop verified in long double",
+    # was +1.7e-2: the search kept eps = 5.9e-9, whose loop (|K| ~ 1.5e16) is 6.214 exactly
+    # (60-digit mpmath, from P's and K's realisations) but 6.39 formed in double; auto now
+    # ranks such loops by their double-precision norm too (measured -1.2e-5)
+    "NN12": "D21 = 0; loop reproducible in double",
     "ROC9": "dimensions",
     "WEC2": "D21 = 0",
 }
-#: designs of regularize="auto": at most the 12 decades and the golden-section search's 6
-#: (its two interior points, then one per further step)
+#: claim vs independent double-precision norm where the loop itself is not reproducible to
+#: 1e-6 in double: NN12's controller has |K| ~ 3e12, so any double-formed loop is off by up to
+#: ~|K| u ~ 1e-4 relative (three double references: 6.2831684, 6.2832005, 6.2832649; the
+#: claim 6.2831681 equals a 60-digit mpmath evaluation from P's and K's realisations)
+_CLAIM_RTOL = {"NN12": 1e-4}
+#: designs of regularize="auto" per family of eps (common, per channel): at most the 12
+#: decades and the golden-section search's 6 (its two interior points, then one per step)
 _AUTO_MAX_DESIGNS = 12 + 6
 
 
-@pytest.mark.parametrize("name", sorted(_AUTO_VS_LMI))
+@pytest.mark.parametrize("name", sorted(_AUTO_VS_LMI) + [
+    pytest.param("AC18", marks=pytest.mark.slow)])
 def test_regularize_auto_reaches_the_lmi_loop(name):
     from _compleib import reference
     from _hinf_reference import Reference
@@ -499,7 +510,8 @@ def test_regularize_auto_reaches_the_lmi_loop(name):
     lmi = reference()[name]["methods"]["lmi"]
     r = hinfsyn_riccati(P, ny, nu, regularize="auto")
     A, B, C, D = _independent_closed_loop(P, r.controller, ny, nu)
-    assert np.max(np.linalg.eigvals(A).real) < 0.0, _AUTO_VS_LMI[name]
+    why = _AUTO_VS_LMI.get(name, "D21 = 0, channels 5 decades apart (eps per channel)")
+    assert np.max(np.linalg.eigvals(A).real) < 0.0, why
     ref, _ = Reference(A, B, C, D).norm()
     # the result's gamma is its loop's verified norm, not the regularised design's level
     # (which bounds it up to the verification's evaluation tolerance NORM_RTOL)
@@ -509,7 +521,10 @@ def test_regularize_auto_reaches_the_lmi_loop(name):
     # ... and agrees with the independent double-precision norm: the issue's 1e-6 on claims
     # (measured <= 3.6e-7, NN3, where the reference itself is the less accurate one: its
     # loop has |K| ~ 1e6 and casbeam evaluates it in long double)
-    assert r.gamma == pytest.approx(ref, rel=1e-6), _AUTO_VS_LMI[name]
+    assert r.gamma == pytest.approx(ref, rel=_CLAIM_RTOL.get(name, 1e-6)), why
     # the issue's target: within 1e-3 of the LMI's verified loop where that one is lower
-    assert ref <= lmi * (1.0 + 1e-3), _AUTO_VS_LMI[name]
-    assert len(r.diagnostics["regularize_ladder"]) <= _AUTO_MAX_DESIGNS
+    assert ref <= lmi * (1.0 + 1e-3), why
+    nfam = r.diagnostics["regularize_families"]
+    assert len(r.diagnostics["regularize_ladder"]) <= _AUTO_MAX_DESIGNS * nfam
+    if name == "AC18":          # the per-channel family is the one that reaches it
+        assert nfam == 2 and r.diagnostics["regularize_channels"] is not None

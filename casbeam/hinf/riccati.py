@@ -40,6 +40,9 @@ _AUTO_K = tuple(range(1, 13))
 #: stayed 1e-3 above the best on all of them (rounding has taken over), or after two
 #: failures in a row
 _AUTO_PAST = 3
+#: regularize="auto" also searches eps per channel when the channels' scales (norms of the
+#: rows of [C2, D21], of the columns of [B2; D12]) spread by more than this factor
+_AUTO_SPREAD = 10.0
 
 
 def _normalise(pl: Plant):
@@ -445,8 +448,13 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         blocks) for the smallest *verified* norm: the decades k = 1..12 (until the norm has
         stayed 1e-3 above the best for three decades past it, or two designs fail in a
         row), then a golden-section search on log10(eps) around the best decade: at most 18
-        designs.  ``diagnostics``
-        records ``regularize`` and the augmented design's ``gamma_regularized``.
+        designs.  When the channels' sizes (norms of the columns of ``[B2; D12]``, of the rows
+        of ``[C2, D21]``) spread by more than 10x, the same search is repeated with
+        ``eps_i = 10^-k`` times each channel's own norm (``z_aug = [z; eps diag(wu) u]``,
+        ``y_aug = y + eps diag(wv) v``) and the better verified loop is kept (at most 36
+        designs).  ``diagnostics`` records ``regularize``, ``regularize_channels`` (the
+        per-channel eps, or None), ``regularize_families`` and the augmented design's
+        ``gamma_regularized``.
 
     Returns
     -------
@@ -510,6 +518,19 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
         return _regularized(Porig, pl0, nmeas, ncon, float(regularize), t0, args)
     best, tried, last = _auto_search(
         lambda eps: _regularized(Porig, pl0, nmeas, ncon, eps, t0, args), _reg_scale(pl0))
+    weights = _channel_weights(pl0)
+    if weights is not None:
+        # channels of very different sizes: a common eps drowns the small measurements in
+        # noise (or makes the small controls expensive) long before it is negligible on the
+        # large ones, whose Riccati equations are then ill-conditioned (AC18: rows of C2
+        # 7e-3 and 1e3); eps_i = 10^-k times each channel's own norm is a second family
+        bw, tw, lw = _auto_search(
+            lambda eps: _regularized(Porig, pl0, nmeas, ncon, eps, t0, args, weights),
+            _reg_scale(pl0))
+        tried = tried + tw
+        if bw is not None and (best is None or _rank(bw) < _rank(best)):
+            best = bw
+        last = last or lw
     if best is None:
         raise SynthesisError(f"Riccati synthesis with regularize='auto': no eps in "
                              f"{_reg_scale(pl0) * 10.0 ** -_AUTO_K[0]:.3g} ... "
@@ -517,6 +538,7 @@ def hinfsyn_riccati(P, nmeas: int, ncon: int, *, gamma_tol: float = 1e-6,
                              f"controller (last failure: {last}). Hint: use method='lmi'")
     diag = dict(best.diagnostics)
     diag["regularize_ladder"] = tried
+    diag["regularize_families"] = 1 if weights is None else 2
     return result(best.gamma, best.controller, best.closed_loop, best.closed_loop_norm,
                   "riccati", time.perf_counter() - t0, best.status, diag)
 
@@ -534,7 +556,8 @@ def _auto_search(design, scale: float):
     best for ``_AUTO_PAST`` decades past it (a plateau within 1e-3 goes on), or two designs in a row fail after a success; then the
     best decade is refined by a golden-section search on log10(eps) over its two neighbouring
     decades (five steps: its two interior points, then one new design per step, six designs).
-    So at most 12 + 6 = 18 Riccati designs, each verified on the original plant.  Returns
+    So at most 12 + 6 = 18 Riccati designs, each verified on the original plant (and ranked
+    by :func:`_rank`).  Returns
     ``(best, tried, last_failure)``.
     """
     tried, cache, last = [], {}, ""
@@ -550,8 +573,7 @@ def _auto_search(design, scale: float):
             except SynthesisError as exc:        # AssumptionError included
                 cache[key], last = None, str(exc)
                 tried.append((eps, None))
-        r = cache[key]
-        return np.inf if r is None else r.gamma
+        return _rank(cache[key])
 
     best_k, fails = None, 0
     for k in _AUTO_K:
@@ -578,8 +600,18 @@ def _auto_search(design, scale: float):
             lo, hi, x1, x2 = lo, x2, x2 - phi * (x2 - lo), x1
         else:
             lo, hi, x1, x2 = x1, hi, x2, x1 + phi * (hi - x1)
-    kbest = min((k for k in cache if cache[k] is not None), key=lambda k: cache[k].gamma)
+    kbest = min((k for k in cache if cache[k] is not None), key=lambda k: _rank(cache[k]))
     return cache[kbest], tried, last
+
+
+def _rank(r) -> float:
+    """What regularize="auto" minimises: the verified norm, or, for a loop whose norm needed
+    extended precision (controller gains ~1e16 at tiny eps: NN12's double-precision loop is
+    6.39, its exact one 6.21), the larger of that and the double-precision loop's norm, so
+    that the chosen loop is one that can be formed and checked in double precision."""
+    if r is None:
+        return np.inf
+    return max(r.gamma, float(r.diagnostics.get("norm_double", r.gamma)))
 
 
 def _singularity(pl: Plant) -> str | None:
@@ -606,37 +638,58 @@ def _reg_scale(pl: Plant) -> float:
     return float(s) if s > 0.0 else 1.0
 
 
-def _augmented(pl: Plant, eps: float, states: bool) -> Plant:
-    """``z_aug = [z; eps u (; eps x)]``, ``y_aug = y + eps v``, ``(x' += eps w_x)``."""
+def _channel_weights(pl: Plant):
+    """Per-channel weights of regularize="auto" (None if the channels are alike).
+
+    ``(wu, wv)``: the norms of the columns of ``[B2; D12]`` and of the rows of ``[C2, D21]``
+    of the balanced plant over :func:`_reg_scale`, so that ``eps_j = eps wu_j``,
+    ``eps_i = eps wv_i``; None when neither set spreads by more than ``_AUTO_SPREAD`` (the
+    family would repeat the common eps) or a channel is zero (its eps would be 0)."""
+    b = balanced(pl)
+    wu = np.linalg.norm(np.vstack([b.B2, b.D12]), axis=0)
+    wv = np.linalg.norm(np.hstack([b.C2, b.D21]), axis=1)
+    if not (wu.size and wv.size and wu.min() > 0.0 and wv.min() > 0.0):
+        return None
+    if max(wu.max() / wu.min(), wv.max() / wv.min()) <= _AUTO_SPREAD:
+        return None
+    s = _reg_scale(pl)
+    return wu / s, wv / s
+
+
+def _augmented(pl: Plant, eps: float, states: bool, weights=None) -> Plant:
+    """``z_aug = [z; eps u (; eps x)]``, ``y_aug = y + eps v``, ``(x' += eps w_x)``; with
+    ``weights = (wu, wv)`` the u and v terms are ``eps diag(wu) u`` and ``eps diag(wv) v``."""
     n, m1, m2, p1, p2 = pl.dims
     I, Z = np.eye, np.zeros
     kx = n if states else 0
+    wu, wv = (np.ones(m2), np.ones(p2)) if weights is None else weights
     B1 = np.hstack([pl.B1, Z((n, p2)), eps * I(n)[:, :kx]])
     C1 = np.vstack([pl.C1, Z((m2, n)), eps * I(n)[:kx]])
     D11 = np.zeros((p1 + m2 + kx, m1 + p2 + kx))
     D11[:p1, :m1] = pl.D11
-    D12 = np.vstack([pl.D12, eps * I(m2), Z((kx, m2))])
-    D21 = np.hstack([pl.D21, eps * I(p2), Z((p2, kx))])
+    D12 = np.vstack([pl.D12, eps * np.diag(wu), Z((kx, m2))])
+    D21 = np.hstack([pl.D21, eps * np.diag(wv), Z((p2, kx))])
     return Plant(pl.A, B1, pl.B2, C1, pl.C2, D11, D12, D21, pl.D22)
 
 
 def _regularized(Porig: LTISystem, pl: Plant, nmeas: int, ncon: int, eps: float, t0: float,
-                 args) -> HinfResult:
+                 args, weights=None) -> HinfResult:
     """Design for z_aug = [z; eps u], y_aug = y + eps v; verify on the original plant.
 
     If the augmented plant violates an imaginary-axis condition (a mode on the axis that z
     does not see or w does not reach, e.g. an integrator in COMPleib's AC1), the state is
     regularised too: ``z_aug`` also gets ``eps x`` and ``x'`` an extra disturbance
-    ``eps w_x``, which satisfies both conditions at every frequency."""
+    ``eps w_x``, which satisfies both conditions at every frequency.  ``weights``: per-channel
+    factors of eps (see :func:`_channel_weights`)."""
     states = False
     try:
-        aug = _augmented(pl, eps, False)
+        aug = _augmented(pl, eps, False, weights)
         ra = _design(aug.to_lti(), aug, nmeas, ncon, t0, *args)
     except AssumptionError as exc:
         if "imaginary-axis" not in str(exc):
             raise
         states = True
-        aug = _augmented(pl, eps, True)
+        aug = _augmented(pl, eps, True, weights)
         ra = _design(aug.to_lti(), aug, nmeas, ncon, t0, *args)
     # the original loop w -> z is a sub-block of the augmented w_aug -> z_aug: same poles,
     # norm <= the augmented design's gamma; its independently computed norm is the answer
@@ -645,9 +698,13 @@ def _regularized(Porig: LTISystem, pl: Plant, nmeas: int, ncon: int, eps: float,
         raise SynthesisError(f"Riccati synthesis with regularize={eps:.3g}: the controller "
                              f"failed verification on the original plant ({why}). Hint: try "
                              "another eps or method='lmi'")
-    diag = dict(ra.diagnostics)
+    # the norm-evaluation keys of the augmented loop are replaced by the original loop's
+    diag = {k: v for k, v in ra.diagnostics.items()
+            if k not in ("norm_accuracy", "norm_evaluation", "norm_double")}
     diag.update(regularize=float(eps), gamma_regularized=float(ra.gamma),
-                regularized_states=states)
+                regularized_states=states,
+                regularize_channels=None if weights is None else
+                [float(eps) * w for w in np.concatenate(weights)])
     return result(nrm, ra.controller, cl, nrm, "riccati", time.perf_counter() - t0, ra.status,
                   diag)
 
