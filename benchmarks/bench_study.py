@@ -497,8 +497,9 @@ def _static_derivative(st, s):
     return st.sensitivity("tension").evaluate(s)
 
 
-def measure(quick: bool) -> dict:
-    """Stage times [s] of the casbeam found on sys.path (CPU time, 1 BLAS thread)."""
+def _paper_warm():
+    """The paper rod's config-2 statics and the warm re-solve every row times: 0.01 N more
+    tension, started from it."""
     import casbeam as cb
     from casbeam import paper
 
@@ -509,6 +510,16 @@ def measure(quick: bool) -> dict:
     def warm():
         return cb.solve_elastica(beam, cable=cab2, tip_mass=paper.TIP_MASS, initial=base)
 
+    return base, warm
+
+
+def measure(quick: bool) -> dict:
+    """Stage times [s] of the casbeam found on sys.path (CPU time, 1 BLAS thread)."""
+    import casbeam as cb
+    from casbeam import paper
+
+    beam, cable = paper.TABLE1_BEAM, paper.cable(2)
+    base, warm = _paper_warm()
     st = warm()
     model = cb.build_fe_model(st)
     modal = cb.modal_analysis(model, 10)
@@ -719,17 +730,9 @@ def _best(runs):
 def warm_default() -> dict:
     """The default warm re-solve (CasADi VM; ``CASBEAM_COMPILE`` must be unset) against the
     bare root finder from the same start, in alternating batches (as :func:`measure`)."""
-    import casbeam as cb
-    from casbeam import paper
-
-    assert os.environ.get("CASBEAM_COMPILE") is None
-    beam, cable = paper.TABLE1_BEAM, paper.cable(2)
-    base = cb.solve_elastica(beam, cable=cable, tip_mass=paper.TIP_MASS)
-    cab2 = cable.replace(tension=cable.tension + 0.01)
-
-    def warm():
-        return cb.solve_elastica(beam, cable=cab2, tip_mass=paper.TIP_MASS, initial=base)
-
+    if os.environ.get("CASBEAM_COMPILE") is not None:
+        raise RuntimeError("warm_default measures the virtual machine: unset CASBEAM_COMPILE")
+    base, warm = _paper_warm()
     st = warm()
     prob = base._impl.prob
     w_start, p2 = _newton_start(prob, base._impl.w), st._impl.p

@@ -921,3 +921,19 @@ def test_numeric_call_keeps_converted_arguments_alive():
     for _ in range(20):
         a, b = rng.standard_normal(n), rng.standard_normal(2 * n)[::2]
         np.testing.assert_array_equal(f(a.tolist(), b)[0], 2 * a + b)
+
+
+def test_deferred_names_are_exactly_what_the_symbolic_build_sets():
+    # a mesh served by the compiled cache builds its SX problem when one of _SYMBOLIC's
+    # names is asked for; a name the build sets but the list misses would raise
+    # AttributeError on a cached mesh only (so a test on the VM path would never see it)
+    from casbeam.elastica import _collocation
+
+    prob = solve_elastica(paper.TABLE1_BEAM, cable=paper.cable(2), n_intervals=5)._impl.prob
+    built = _collocation._SYMBOLIC | set(_collocation.Collocation._LAZY)
+    fresh = object.__new__(_collocation.Collocation)
+    fresh.__dict__.update({k: v for k, v in prob.__dict__.items() if k not in built})
+    fresh._cold = None
+    before = set(fresh.__dict__)
+    fresh._symbolic()
+    assert set(fresh.__dict__) - before == set(_collocation._SYMBOLIC) - before

@@ -84,7 +84,7 @@ def attach(prob):
     exts = _store.load_set(prob, LIBRARY, expected(prob))
     if exts is None:
         return None
-    lib = ColdLibrary({name: _Numeric(fn) for name, fn in exts.items()}, prob.tol * 1e-2)
+    lib = ColdLibrary({name: _Numeric(fn) for name, fn in exts.items()}, prob.rf_abstol)
     lib.install(prob)
     return lib
 
@@ -223,7 +223,7 @@ class ColdLibrary:
     nums : dict
         ``_Numeric`` of each function of :func:`expected`, by name.
     abstol : float
-        The root finder's residual tolerance (``tol * 1e-2``, as the mesh builds it).
+        The root finder's residual tolerance (the mesh's ``rf_abstol``).
     """
 
     def __init__(self, nums, abstol):

@@ -47,6 +47,7 @@ class Collocation:
         self.tube = beam.is_tube and beam._hollow     # False, "wall", "inner", "inner-table"
         self.has_cable = has_cable
         self.degree, self.scheme, self.solver, self.tol = degree, scheme, solver, tol
+        self.rf_abstol = tol * 1e-2      # the root finders' residual tolerance (|g|_inf)
         self.max_iter = max_iter
         self.key, self.key_beam = key, None
         # the mesh's NumPy arrays, restored from the opt-in cache when it holds them (._cold)
@@ -131,7 +132,7 @@ class Collocation:
         # of a new mesh's build each); the same SX Jacobian, so the iterates are bit for
         # bit those of the self-built one (tests/test_elastica_speedpath.py)
         jac_f_z = ca.Function("jac_f_z", [z, p], [Jz, gz, ca.norm_inf(gz)])
-        opts = {"abstol": self.tol * 1e-2, "max_iter": self.max_iter, "error_on_fail": False,
+        opts = {"abstol": self.rf_abstol, "max_iter": self.max_iter, "error_on_fail": False,
                 "jacobian_function": jac_f_z}
         if self.solver == "kinsol":
             opts["linear_solver_type"] = "dense"
@@ -663,7 +664,7 @@ class Collocation:
         """MX of up to ``k`` root-finder iterations from the full vector ``wm``:
         ``(w, full residual, condensed residual, iterations)`` (see :meth:`newton_steps`)."""
         lin = ca.Linsol(name, "qr", self._jac_gz.sparsity_out(0))
-        z, its, abstol = wm[self.z_idx], 1, self.tol * 1e-2
+        z, its, abstol = wm[self.z_idx], 1, self.rf_abstol
         for _ in range(k):
             # the root finder's iteration: J and g at z, the QR step taken only while the
             # residual is above its tolerance (a select: a short-circuit branch would redo
@@ -698,7 +699,7 @@ class Collocation:
             return self.newton(w0, p) + (None,)
         res, its = float(r[0]), int(its[0])
         finite = bool(np.isfinite(w).all())
-        if finite and rz[0] <= self.tol * 1e-2 and res <= self.tol:
+        if finite and rz[0] <= self.rf_abstol and res <= self.tol:
             return w, True, its, res, parts
         w2, ok, its2, res = self.newton(w if finite and math.isfinite(res) else w0, p)
         return w2, ok, k + max(its2, 0), res, None

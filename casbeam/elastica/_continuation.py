@@ -238,7 +238,7 @@ def _corrector(prob, path, z0, v, max_iter=12):
         res = float(np.max(np.abs(g)))
         if not np.all(np.isfinite(F)):
             return z, False, it, np.inf
-        if res <= prob.tol * 1e-2:
+        if res <= prob.rf_abstol:
             return z, True, it, res
         Jw, Jp = prob.jacobians(w, p)
         A = _bordered(Jw, Jp @ path.dp, v)

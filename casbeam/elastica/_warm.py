@@ -464,7 +464,7 @@ def solve(beam, cable, tip_mass, tip_force, tip_moment, gravity, prob, p, initia
     w = out[_H:fn.o_xp]
     its = int(its)
     finite = math.isfinite(total)
-    if not (finite and rz <= prob.tol * 1e-2 and res <= prob.tol):
+    if not (finite and rz <= prob.rf_abstol and res <= prob.tol):
         # Newton needs more iterations: the root finder continues from the k-th iterate,
         # as newton_steps does, and the general path takes it from there
         w2, ok, its2, res = prob.newton(w if finite and res < math.inf else start, p)
