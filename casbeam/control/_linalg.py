@@ -222,23 +222,6 @@ def _hinf(sys) -> float:
     return float(hinfnorm(red, unstable="ignore")[0])
 
 
-def _hinf_sweep(sys, n: int = 4000) -> float:
-    """Peak singular value on a log grid refined around the modal frequencies."""
-    A, B, C, D = sys
-    lam = np.linalg.eigvals(A)
-    if np.max(lam.real) >= 0:
-        return float("inf")
-    wn = np.abs(lam)
-    w = np.unique(np.concatenate([np.logspace(-2, 5, n), wn[wn > 0],
-                                  np.abs(lam.imag[lam.imag > 0])]))
-    I = np.eye(A.shape[0])
-    best = np.linalg.norm(_dc(sys), 2)
-    for wi in w:
-        G = C @ np.linalg.solve(1j * wi * I - A, B) + D
-        best = max(best, np.linalg.svd(G, compute_uv=False)[0])
-    return float(best)
-
-
 def _freq_eig(A, B, C, D, w):
     """``C (jw I - A)^-1 B + D`` on a grid via an eigen-decomposition (fast for long grids).
 
