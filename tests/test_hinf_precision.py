@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from _compleib import load
-from _hinf_reference import golden_max
+from _hinf_reference import golden_max, mp_loop_gain
 from casbeam.errors import InaccurateSolutionWarning
 from casbeam.hinf import hinfnorm, hinfsyn
 from casbeam.hinf._precise import LoopGain, needs_precision, precise_norm
@@ -23,39 +23,9 @@ from casbeam.lti import LTISystem, lft
 mp = pytest.importorskip("mpmath")
 
 
-def _mp_resp(A, B, C, D, s):
-    n = A.shape[0]
-    out = mp.matrix(D.tolist()) if D.size else mp.matrix(*D.shape)
-    if n == 0:
-        return out
-    M = mp.matrix(n, n)
-    for i in range(n):
-        for j in range(n):
-            M[i, j] = (s if i == j else 0) - mp.mpf(float(A[i, j]))
-    return mp.matrix(C.tolist()) * _mp_solve(M, mp.matrix(B.tolist())) + out
-
-
-def _mp_solve(M, B):
-    X = mp.matrix(B.rows, B.cols)
-    for j in range(B.cols):
-        col = mp.lu_solve(M, B[:, j])
-        for i in range(B.rows):
-            X[i, j] = col[i]
-    return X
-
-
 def _mp_gain(P, K, ny, nu, w):
-    A, B, C, D = (np.asarray(x, float) for x in P)
-    p1, m1 = C.shape[0] - ny, B.shape[1] - nu
-    with mp.workdps(40):
-        s = mp.mpc(0, w)
-        G = _mp_resp(A, B, C, D, s)
-        Kw = _mp_resp(K.A, K.B, K.C, K.D, s)
-        T = G[0:p1, 0:m1] + G[0:p1, m1:m1 + nu] * (
-            Kw * _mp_solve(mp.eye(ny) - G[p1:p1 + ny, m1:m1 + nu] * Kw, G[p1:p1 + ny, 0:m1]))
-        H = T.H * T
-        ev = [H[0, 0]] if H.rows == 1 else mp.eighe(H, eigvals_only=True)
-        return float(mp.sqrt(max(mp.re(e) for e in ev)))
+    # the loop's gain with every step in 40-digit mpmath from P's and K's own matrices
+    return mp_loop_gain(P, K.matrices(), ny, nu, w, dps=40)
 
 
 def _mp_norm_near(P, K, ny, nu, w0, span=1.5, iters=40):
@@ -186,7 +156,6 @@ def test_je2_lmi_loop_norm_against_extended_reference_and_mpmath():
 
 @_EXTENDED
 def test_je2_lmi_claim_against_mpmath_lft():
-    from _hinf_reference import mp_loop_gain
     from casbeam.hinf._common import NORM_RTOL, _NORM_INFO, verify
     d = _je2()
     P, ny, nu = load("JE2")
