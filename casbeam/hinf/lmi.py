@@ -53,7 +53,7 @@ A loop still far above gamma_opt continues the regularisation to eps 1e-7 ... 1e
 On a singular plant the regular side's bound is a Hamiltonian bisection (the same number as
 its SDP, without the cone; the SDP only as a fallback): COMPleib CSE2 (n = 60) no answer in
 200 -> 15 CPU-s (its R-side SDP ended in NumericalError after 52 CPU-s), CM1 / CM1_IS 13.5 /
-14.8 -> 0.5 / 0.8 CPU-s without SCS; JE2's coupled SDP is solved by Clarabel at the
+14.8 -> 0.50 / 0.41 CPU-s without SCS; JE2's coupled SDP is solved by Clarabel at the
 frequency-scaled retry (it was SCS's).
 """
 
